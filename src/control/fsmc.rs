@@ -1,0 +1,161 @@
+//! The sampled filtered sliding mode controller of fsmc-math.md.
+//!
+//! Per sample, with `ξ = x − x_ref`, `z = Cξ`, `e = z − ẑ`:
+//! `v = sgn(CB) ρ e/(|e|+ε)`, `d̂ = βe/CB + v`, `σ̂ = (CA+λC)ξ + CB(u + d̂)`,
+//! `ω = (1/CB)[−(CA²+λCA)ξ − (CAB+λCB)u − γσ̂ − δ sgn σ̂]`, then explicit Euler:
+//! `u ← u + Ts ω`, `ẑ ← ẑ + Ts (CAξ + βe + CB(u + v))`.
+
+use super::design::Design;
+
+/// What the controller produces at one sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Signals {
+    /// Control sent to the plant (the integrator state, held over the sample).
+    pub u: f64,
+    /// The switching signal, `u̇`.
+    pub omega: f64,
+    /// Estimated sliding variable.
+    pub sigma_hat: f64,
+    /// Estimated matched disturbance.
+    pub d_hat: f64,
+}
+
+/// Controller state and the row vectors precomputed from the design, so that a sample
+/// is a handful of dot products and no allocation.
+#[derive(Clone, Debug)]
+pub struct Fsmc {
+    /// `C`
+    c: Vec<f64>,
+    /// `C A`
+    ca: Vec<f64>,
+    /// `C A + λ C`
+    surface: Vec<f64>,
+    /// `C A² + λ C A`
+    surface_rate: Vec<f64>,
+    cb: f64,
+    /// `C A B + λ C B`
+    surface_rate_u: f64,
+    gamma: f64,
+    delta: f64,
+    beta: f64,
+    rho: f64,
+    epsilon: f64,
+    u0: f64,
+    u: f64,
+    z_hat: f64,
+    /// `ẑ` is set to `Cξ` at the first sample, so that `e(0) = 0`.
+    started: bool,
+}
+
+/// Sign with `sgn(0) = 0` (unlike `f64::signum`).
+pub fn sgn(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
+    row.iter()
+        .zip(x.iter().zip(x_ref))
+        .map(|(r, (x, xr))| r * (x - xr))
+        .sum()
+}
+
+impl Fsmc {
+    pub fn new(design: &Design) -> Fsmc {
+        let a = design.a();
+        let c = design.c();
+        let g = design.gains();
+        let ca = c * a;
+        let surface = &ca + c * g.lambda;
+        let surface_rate = &ca * a + &ca * g.lambda;
+        let cb = design.cb();
+        let cab = ca.dot(&design.b().transpose());
+        Fsmc {
+            c: c.iter().copied().collect(),
+            ca: ca.iter().copied().collect(),
+            surface: surface.iter().copied().collect(),
+            surface_rate: surface_rate.iter().copied().collect(),
+            cb,
+            surface_rate_u: cab + g.lambda * cb,
+            gamma: g.gamma,
+            delta: g.delta,
+            beta: g.beta,
+            rho: g.rho,
+            epsilon: g.epsilon,
+            u0: design.u0(),
+            u: design.u0(),
+            z_hat: 0.0,
+            started: false,
+        }
+    }
+
+    /// Number of plant states the controller expects.
+    pub fn order(&self) -> usize {
+        self.c.len()
+    }
+
+    /// Back to the state before the first sample.
+    pub fn reset(&mut self) {
+        self.u = self.u0;
+        self.z_hat = 0.0;
+        self.started = false;
+    }
+
+    /// The integrator state `u`.
+    pub fn u(&self) -> f64 {
+        self.u
+    }
+
+    /// The estimator state `ẑ` (equal to `Cξ` before the first sample).
+    pub fn z_hat(&self) -> Option<f64> {
+        self.started.then_some(self.z_hat)
+    }
+
+    /// The signals at the current sample for measurement `x`, without advancing.
+    pub fn signals(&self, x: &[f64], x_ref: &[f64]) -> Signals {
+        self.evaluate(x, x_ref).0
+    }
+
+    /// One sample: computes the signals for measurement `x` and advances `u` and `ẑ` by `ts`.
+    /// Returns the signals of this sample (with `u` as applied during it).
+    pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
+        let (signals, z_hat, z_hat_rate) = self.evaluate(x, x_ref);
+        self.u += ts * signals.omega;
+        self.z_hat = z_hat + ts * z_hat_rate;
+        self.started = true;
+        signals
+    }
+
+    /// Signals, the estimator state used, and `ẑ̇`.
+    fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> (Signals, f64, f64) {
+        debug_assert_eq!(x.len(), self.c.len());
+        debug_assert_eq!(x_ref.len(), self.c.len());
+        let z = dot_error(&self.c, x, x_ref);
+        let z_hat = if self.started { self.z_hat } else { z };
+        let e = z - z_hat;
+        let v = sgn(self.cb) * self.rho * e / (e.abs() + self.epsilon);
+        let d_hat = self.beta * e / self.cb + v;
+        let sigma_hat = dot_error(&self.surface, x, x_ref) + self.cb * (self.u + d_hat);
+        let omega = (-dot_error(&self.surface_rate, x, x_ref)
+            - self.surface_rate_u * self.u
+            - self.gamma * sigma_hat
+            - self.delta * sgn(sigma_hat))
+            / self.cb;
+        let z_hat_rate = dot_error(&self.ca, x, x_ref) + self.beta * e + self.cb * (self.u + v);
+        (
+            Signals {
+                u: self.u,
+                omega,
+                sigma_hat,
+                d_hat,
+            },
+            z_hat,
+            z_hat_rate,
+        )
+    }
+}

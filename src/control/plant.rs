@@ -1,0 +1,284 @@
+//! The linear plant `ẋ = A x + B (u + d)` with a sinusoidal matched disturbance, integrated with
+//! classic RK4 on internal substeps of each communication step (`u` and `d_ext` held constant).
+
+use nalgebra::{DMatrix, DVector};
+
+/// `d(t) = amplitude · sin(frequency · t + phase)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sinusoid {
+    pub amplitude: f64,
+    /// rad/s
+    pub frequency: f64,
+    /// rad
+    pub phase: f64,
+}
+
+impl Sinusoid {
+    /// The paper's `d = cos 2t`.
+    pub const PAPER: Sinusoid = Sinusoid {
+        amplitude: 1.0,
+        frequency: 2.0,
+        phase: std::f64::consts::FRAC_PI_2,
+    };
+    pub const ZERO: Sinusoid = Sinusoid {
+        amplitude: 0.0,
+        frequency: 0.0,
+        phase: 0.0,
+    };
+    pub fn at(&self, t: f64) -> f64 {
+        if self.amplitude == 0.0 {
+            0.0
+        } else {
+            self.amplitude * (self.frequency * t + self.phase).sin()
+        }
+    }
+}
+
+/// Why a plant cannot be built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlantError {
+    Size(String),
+    NotFinite(String),
+    BadInternalStep(f64),
+}
+
+impl std::fmt::Display for PlantError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlantError::Size(s) => write!(f, "{s}"),
+            PlantError::NotFinite(field) => write!(f, "{field} is not a finite number"),
+            PlantError::BadInternalStep(h) => {
+                write!(f, "internal_step = {h} must be a positive finite number")
+            }
+        }
+    }
+}
+
+impl std::error::Error for PlantError {}
+
+/// A linear plant with its state and the RK4 work vectors (allocated once).
+#[derive(Clone, Debug)]
+pub struct LinearPlant {
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    x0: DVector<f64>,
+    pub disturbance: Sinusoid,
+    /// Upper bound for one RK4 substep, seconds.
+    internal_step: f64,
+    x: DVector<f64>,
+    work: [DVector<f64>; 5],
+}
+
+impl LinearPlant {
+    pub fn new(
+        a: DMatrix<f64>,
+        b: DVector<f64>,
+        x0: DVector<f64>,
+        disturbance: Sinusoid,
+        internal_step: f64,
+    ) -> Result<LinearPlant, PlantError> {
+        let n = a.nrows();
+        if n == 0 || a.ncols() != n {
+            return Err(PlantError::Size(format!(
+                "A must be square and non-empty, found {}x{}",
+                a.nrows(),
+                a.ncols()
+            )));
+        }
+        if b.len() != n {
+            return Err(PlantError::Size(format!(
+                "B has {} entries, expected {n}",
+                b.len()
+            )));
+        }
+        if x0.len() != n {
+            return Err(PlantError::Size(format!(
+                "x0 has {} entries, expected {n}",
+                x0.len()
+            )));
+        }
+        for i in 0..n {
+            for j in 0..n {
+                finite(&format!("A[{},{}]", i + 1, j + 1), a[(i, j)])?;
+            }
+            finite(&format!("B[{}]", i + 1), b[i])?;
+            finite(&format!("x0[{}]", i + 1), x0[i])?;
+        }
+        finite("d_amplitude", disturbance.amplitude)?;
+        finite("d_frequency", disturbance.frequency)?;
+        finite("d_phase", disturbance.phase)?;
+        if !(internal_step.is_finite() && internal_step > 0.0) {
+            return Err(PlantError::BadInternalStep(internal_step));
+        }
+        let zero = DVector::zeros(n);
+        Ok(LinearPlant {
+            x: x0.clone(),
+            a,
+            b,
+            x0,
+            disturbance,
+            internal_step,
+            work: [
+                zero.clone(),
+                zero.clone(),
+                zero.clone(),
+                zero.clone(),
+                zero,
+            ],
+        })
+    }
+
+    pub fn order(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn state(&self) -> &[f64] {
+        self.x.as_slice()
+    }
+
+    pub fn reset(&mut self) {
+        self.x.copy_from(&self.x0);
+    }
+
+    /// Total matched disturbance `d(t) + d_ext`.
+    pub fn disturbance_at(&self, t: f64, d_ext: f64) -> f64 {
+        self.disturbance.at(t) + d_ext
+    }
+
+    /// Number of RK4 substeps for a step of length `h`: at most `internal_step` long, and
+    /// short enough against the fastest mode (`|A|∞·dt ≤ 0.1`) and the disturbance period.
+    pub fn substeps(&self, h: f64) -> usize {
+        let mut dt = self.internal_step;
+        let a_norm = self.a.row_iter().map(|r| r.abs().sum()).fold(0.0, f64::max);
+        if a_norm > 0.0 {
+            dt = dt.min(0.1 / a_norm);
+        }
+        if self.disturbance.amplitude != 0.0 && self.disturbance.frequency != 0.0 {
+            dt = dt.min(0.1 / self.disturbance.frequency.abs());
+        }
+        ((h / dt).ceil() as usize).max(1)
+    }
+
+    /// Advances the state from `t` to `t + h` with `u` and `d_ext` held constant.
+    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) {
+        let m = self.substeps(h);
+        let dt = h / m as f64;
+        for k in 0..m {
+            self.rk4(t + k as f64 * dt, dt, u, d_ext);
+        }
+    }
+
+    /// `out = A x + B (u + d(t) + d_ext)`
+    fn rate(
+        a: &DMatrix<f64>,
+        b: &DVector<f64>,
+        x: &DVector<f64>,
+        input: f64,
+        out: &mut DVector<f64>,
+    ) {
+        out.gemv(1.0, a, x, 0.0);
+        out.axpy(input, b, 1.0);
+    }
+
+    fn rk4(&mut self, t: f64, dt: f64, u: f64, d_ext: f64) {
+        let [k1, k2, k3, k4, tmp] = &mut self.work;
+        let input = |s: f64| u + d_ext + self.disturbance.at(s);
+        Self::rate(&self.a, &self.b, &self.x, input(t), k1);
+        tmp.copy_from(&self.x);
+        tmp.axpy(0.5 * dt, k1, 1.0);
+        Self::rate(&self.a, &self.b, tmp, input(t + 0.5 * dt), k2);
+        tmp.copy_from(&self.x);
+        tmp.axpy(0.5 * dt, k2, 1.0);
+        Self::rate(&self.a, &self.b, tmp, input(t + 0.5 * dt), k3);
+        tmp.copy_from(&self.x);
+        tmp.axpy(dt, k3, 1.0);
+        Self::rate(&self.a, &self.b, tmp, input(t + dt), k4);
+        self.x.axpy(dt / 6.0, k1, 1.0);
+        self.x.axpy(dt / 3.0, k2, 1.0);
+        self.x.axpy(dt / 3.0, k3, 1.0);
+        self.x.axpy(dt / 6.0, k4, 1.0);
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<(), PlantError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(PlantError::NotFinite(field.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Exact zero-order-hold step from the matrix exponential of `[[A, B], [0, 0]]·h`.
+    fn exact_step(a: &DMatrix<f64>, b: &DVector<f64>, x: &DVector<f64>, u: f64, h: f64) -> DVector<f64> {
+        let n = a.nrows();
+        let mut m = DMatrix::zeros(n + 1, n + 1);
+        m.view_mut((0, 0), (n, n)).copy_from(&(a * h));
+        m.view_mut((0, n), (n, 1)).copy_from(&(b * h));
+        let e = m.exp();
+        e.view((0, 0), (n, n)) * x + e.view((0, n), (n, 1)) * DVector::from_element(1, u)
+    }
+
+    fn check_against_expm(a: DMatrix<f64>, b: DVector<f64>, x0: DVector<f64>) {
+        let mut plant = LinearPlant::new(a.clone(), b.clone(), x0.clone(), Sinusoid::ZERO, 1e-4).unwrap();
+        let mut x = x0;
+        let h = 1e-3;
+        for k in 0..2000 {
+            let u = (k as f64 * 0.37).sin();
+            plant.advance(k as f64 * h, h, u, 0.0);
+            x = exact_step(&a, &b, &x, u, h);
+            let err = (DVector::from_column_slice(plant.state()) - &x).amax();
+            assert!(err < 1e-10 * x.amax().max(1.0), "step {k}: error {err:e}");
+        }
+    }
+
+    #[test]
+    fn matches_matrix_exponential_paper_plant() {
+        check_against_expm(
+            crate::control::design::paper_a(),
+            crate::control::design::paper_b(),
+            DVector::from_column_slice(&[1.0, 1.0]),
+        );
+    }
+
+    #[test]
+    fn matches_matrix_exponential_third_order() {
+        let a = DMatrix::from_row_slice(3, 3, &[-1.0, 2.0, 0.0, -2.0, -1.0, 0.5, 0.0, 1.0, -4.0]);
+        let b = DVector::from_column_slice(&[0.0, 1.0, 1.0]);
+        check_against_expm(a, b, DVector::from_column_slice(&[1.0, -1.0, 0.5]));
+    }
+
+    #[test]
+    fn disturbance_enters_with_b() {
+        // With A = 0, x(t) = x0 + B ∫ d: for d = sin t over [0, π], the integral is 2.
+        let mut plant = LinearPlant::new(
+            DMatrix::zeros(1, 1),
+            DVector::from_element(1, 1.0),
+            DVector::from_element(1, 0.0),
+            Sinusoid { amplitude: 1.0, frequency: 1.0, phase: 0.0 },
+            1e-3,
+        )
+        .unwrap();
+        let steps = 1000;
+        let h = std::f64::consts::PI / steps as f64;
+        for k in 0..steps {
+            plant.advance(k as f64 * h, h, 0.0, 0.0);
+        }
+        assert!((plant.state()[0] - 2.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn rejects_bad_plants() {
+        let a = crate::control::design::paper_a();
+        let b = crate::control::design::paper_b();
+        let x0 = DVector::from_column_slice(&[1.0, f64::NAN]);
+        let e = LinearPlant::new(a.clone(), b.clone(), x0, Sinusoid::PAPER, 1e-4).unwrap_err();
+        assert_eq!(e, PlantError::NotFinite("x0[2]".into()));
+        let x0 = DVector::from_column_slice(&[1.0, 1.0]);
+        let e = LinearPlant::new(a, b, x0, Sinusoid::PAPER, 0.0).unwrap_err();
+        assert_eq!(e, PlantError::BadInternalStep(0.0));
+    }
+}
