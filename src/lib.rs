@@ -6,3 +6,10 @@
 //! and [`master`] (a co-simulation master that loads any FMI 2.0 CS FMU).
 
 pub mod control;
+pub mod export;
+pub mod fmi2;
+pub mod models;
+
+/// The factory the FMU binary's `fmi2Instantiate` uses: the one place the generic FMI layer
+/// meets this project's models.
+pub(crate) const MODEL_FACTORY: fmi2::ModelFactory = models::create_model;

@@ -88,7 +88,10 @@ impl fmt::Display for DesignError {
                 "C*B = {cb:e} is zero: the surface must have relative degree one (choose C with C*B != 0)"
             ),
             DesignError::NonMinimumPhase { zeros } => {
-                write!(f, "the zeros of (A, B, C) must have negative real parts; found")?;
+                write!(
+                    f,
+                    "the zeros of (A, B, C) must have negative real parts; found"
+                )?;
                 for z in zeros {
                     write!(f, " {:.6}{:+.6}i", z.re, z.im)?;
                 }
@@ -199,7 +202,11 @@ impl Design {
         }
         let zeros = transmission_zeros(&a, &b, &c, cb);
         let zero_tol = RANK_TOL * a.norm().max(1.0);
-        let bad: Vec<_> = zeros.iter().copied().filter(|z| z.re >= -zero_tol).collect();
+        let bad: Vec<_> = zeros
+            .iter()
+            .copied()
+            .filter(|z| z.re >= -zero_tol)
+            .collect();
         if !bad.is_empty() {
             return Err(DesignError::NonMinimumPhase { zeros: bad });
         }
@@ -353,7 +360,9 @@ fn controllability_rank(a: &DMatrix<f64>, b: &DVector<f64>) -> usize {
     if max == 0.0 {
         return 0;
     }
-    sv.iter().filter(|s| **s > RANK_TOL * max * n as f64).count()
+    sv.iter()
+        .filter(|s| **s > RANK_TOL * max * n as f64)
+        .count()
 }
 
 #[cfg(test)]
@@ -396,7 +405,10 @@ mod tests {
     fn rejects_zero_on_imaginary_axis() {
         // C = [1, 0]: the zero sits at the origin, which is not in the open left half plane.
         let e = Design::new(paper_a(), paper_b(), row(&[1.0, 0.0]), Gains::PAPER, 0.0);
-        assert!(matches!(e, Err(DesignError::NonMinimumPhase { .. })), "{e:?}");
+        assert!(
+            matches!(e, Err(DesignError::NonMinimumPhase { .. })),
+            "{e:?}"
+        );
     }
 
     #[test]
@@ -434,12 +446,27 @@ mod tests {
     fn rejects_size_mismatches() {
         let a3 = DMatrix::<f64>::identity(3, 3);
         let e = Design::new(a3, paper_b(), row(&[1.0, 1.0]), Gains::PAPER, 0.0);
-        assert!(matches!(e, Err(DesignError::SizeMismatch { field: "B", .. })));
-        let e = Design::new(paper_a(), paper_b(), row(&[1.0, 1.0, 1.0]), Gains::PAPER, 0.0);
-        assert!(matches!(e, Err(DesignError::SizeMismatch { field: "C", .. })));
+        assert!(matches!(
+            e,
+            Err(DesignError::SizeMismatch { field: "B", .. })
+        ));
+        let e = Design::new(
+            paper_a(),
+            paper_b(),
+            row(&[1.0, 1.0, 1.0]),
+            Gains::PAPER,
+            0.0,
+        );
+        assert!(matches!(
+            e,
+            Err(DesignError::SizeMismatch { field: "C", .. })
+        ));
         let rect = DMatrix::<f64>::zeros(2, 3);
         let e = Design::new(rect, paper_b(), row(&[1.0, 1.0]), Gains::PAPER, 0.0);
-        assert!(matches!(e, Err(DesignError::SizeMismatch { field: "A", .. })));
+        assert!(matches!(
+            e,
+            Err(DesignError::SizeMismatch { field: "A", .. })
+        ));
         let e = Design::new(
             DMatrix::zeros(0, 0),
             DVector::zeros(0),
@@ -477,8 +504,19 @@ mod tests {
         let mut g = Gains::PAPER;
         g.rho = f64::NAN;
         let e = Design::new(paper_a(), paper_b(), row(&[1.0, 1.0]), g, 0.0);
-        assert_eq!(e, Err(DesignError::NotFinite { field: "rho".into() }));
-        let e = Design::new(paper_a(), paper_b(), row(&[1.0, 1.0]), Gains::PAPER, f64::NAN);
+        assert_eq!(
+            e,
+            Err(DesignError::NotFinite {
+                field: "rho".into()
+            })
+        );
+        let e = Design::new(
+            paper_a(),
+            paper_b(),
+            row(&[1.0, 1.0]),
+            Gains::PAPER,
+            f64::NAN,
+        );
         assert_eq!(e, Err(DesignError::NotFinite { field: "u0".into() }));
     }
 
@@ -513,6 +551,9 @@ mod tests {
         let d = Design::new(a, b, row(&[2.0, 3.0, 1.0]), Gains::PAPER, 0.0).unwrap();
         let mut re: Vec<f64> = d.zeros().iter().map(|z| z.re).collect();
         re.sort_by(f64::total_cmp);
-        assert!((re[0] + 1.0).abs() < 1e-9 && (re[1] + 0.5).abs() < 1e-9, "{re:?}");
+        assert!(
+            (re[0] + 1.0).abs() < 1e-9 && (re[1] + 0.5).abs() < 1e-9,
+            "{re:?}"
+        );
     }
 }

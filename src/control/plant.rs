@@ -118,18 +118,24 @@ impl LinearPlant {
             x0,
             disturbance,
             internal_step,
-            work: [
-                zero.clone(),
-                zero.clone(),
-                zero.clone(),
-                zero.clone(),
-                zero,
-            ],
+            work: [zero.clone(), zero.clone(), zero.clone(), zero.clone(), zero],
         })
     }
 
     pub fn order(&self) -> usize {
         self.x.len()
+    }
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+    pub fn b(&self) -> &DVector<f64> {
+        &self.b
+    }
+    pub fn x0(&self) -> &[f64] {
+        self.x0.as_slice()
+    }
+    pub fn internal_step(&self) -> f64 {
+        self.internal_step
     }
 
     pub fn state(&self) -> &[f64] {
@@ -213,7 +219,13 @@ mod tests {
     use super::*;
 
     /// Exact zero-order-hold step from the matrix exponential of `[[A, B], [0, 0]]·h`.
-    fn exact_step(a: &DMatrix<f64>, b: &DVector<f64>, x: &DVector<f64>, u: f64, h: f64) -> DVector<f64> {
+    fn exact_step(
+        a: &DMatrix<f64>,
+        b: &DVector<f64>,
+        x: &DVector<f64>,
+        u: f64,
+        h: f64,
+    ) -> DVector<f64> {
         let n = a.nrows();
         let mut m = DMatrix::zeros(n + 1, n + 1);
         m.view_mut((0, 0), (n, n)).copy_from(&(a * h));
@@ -223,7 +235,8 @@ mod tests {
     }
 
     fn check_against_expm(a: DMatrix<f64>, b: DVector<f64>, x0: DVector<f64>) {
-        let mut plant = LinearPlant::new(a.clone(), b.clone(), x0.clone(), Sinusoid::ZERO, 1e-4).unwrap();
+        let mut plant =
+            LinearPlant::new(a.clone(), b.clone(), x0.clone(), Sinusoid::ZERO, 1e-4).unwrap();
         let mut x = x0;
         let h = 1e-3;
         for k in 0..2000 {
@@ -258,7 +271,11 @@ mod tests {
             DMatrix::zeros(1, 1),
             DVector::from_element(1, 1.0),
             DVector::from_element(1, 0.0),
-            Sinusoid { amplitude: 1.0, frequency: 1.0, phase: 0.0 },
+            Sinusoid {
+                amplitude: 1.0,
+                frequency: 1.0,
+                phase: 0.0,
+            },
             1e-3,
         )
         .unwrap();

@@ -1,0 +1,185 @@
+//! The exporter: design file → `.fmu` (modelDescription.xml, binary, resources, documentation).
+
+pub mod model_description;
+
+use crate::fmi2::VariableTable;
+use crate::models::{DESIGN_RESOURCE, DesignFile, Kind, build_model, guid};
+use model_description::{FmuInfo, model_description, xml_double};
+use quick_xml::escape::escape;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use zip::write::SimpleFileOptions;
+
+/// The file name cargo gives the cdylib that goes into every FMU.
+pub const LIBRARY_FILE: &str = "libfsmc.so";
+
+/// What an export wrote.
+#[derive(Debug, Clone)]
+pub struct Exported {
+    pub path: PathBuf,
+    pub model_identifier: String,
+    pub guid: String,
+    pub variables: usize,
+}
+
+/// Finds the FMU binary: `$FSMC_LIBRARY`, else `libfsmc.so` beside the running executable
+/// (or one level up, where test binaries in `deps/` find it).
+pub fn find_library() -> Result<PathBuf, String> {
+    if let Some(p) = std::env::var_os("FSMC_LIBRARY") {
+        let p = PathBuf::from(p);
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(format!("FSMC_LIBRARY={} is not a file", p.display()))
+        };
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot locate the executable: {e}"))?;
+    let mut dir = exe.parent();
+    for _ in 0..2 {
+        if let Some(d) = dir {
+            let candidate = d.join(LIBRARY_FILE);
+            if candidate.is_file() {
+                return Ok(candidate);
+            }
+            dir = d.parent();
+        }
+    }
+    Err(format!(
+        "{LIBRARY_FILE} not found beside {}: build it with `cargo build --release` or set FSMC_LIBRARY",
+        exe.display()
+    ))
+}
+
+/// Writes the `.fmu` for a checked design. Nothing is written unless every part is ready;
+/// the archive is assembled in a temporary file and renamed into place.
+pub fn export_fmu(design: &DesignFile, library: &Path, out: &Path) -> Result<Exported, String> {
+    let model = build_model(design)?;
+    let table = model.variables();
+    let design_toml = design.to_toml();
+    let guid = guid(&design_toml);
+    let id = design.model_identifier();
+    let description = design
+        .description
+        .clone()
+        .unwrap_or_else(|| match design.kind {
+            Kind::Fsmc => format!(
+                "Filtered sliding mode controller for a {}-state plant",
+                design.order()
+            ),
+            Kind::Plant => format!(
+                "Linear plant dx/dt = A x + B (u + d), {} states",
+                design.order()
+            ),
+        });
+    let experiment = design
+        .experiment
+        .as_ref()
+        .map(|e| (e.start, e.stop, e.step))
+        .or(Some((0.0, 10.0, 1e-3)));
+    let info = FmuInfo {
+        model_name: &id,
+        model_identifier: &id,
+        guid: &guid,
+        description: &description,
+        default_experiment: experiment,
+    };
+    let xml = model_description(&info, table);
+    let html = documentation(&info, design, table);
+    let binary = std::fs::read(library)
+        .map_err(|e| format!("cannot read the FMU binary {}: {e}", library.display()))?;
+
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    let partial = out.with_extension("fmu.partial");
+    let result = write_zip(
+        &partial,
+        &[
+            ("modelDescription.xml", xml.as_bytes(), 0o644),
+            (&format!("binaries/linux64/{id}.so"), &binary, 0o755),
+            (
+                &format!("resources/{DESIGN_RESOURCE}"),
+                design_toml.as_bytes(),
+                0o644,
+            ),
+            ("documentation/index.html", html.as_bytes(), 0o644),
+        ],
+    )
+    .and_then(|()| std::fs::rename(&partial, out));
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&partial);
+        return Err(format!("cannot write {}: {e}", out.display()));
+    }
+    Ok(Exported {
+        path: out.to_path_buf(),
+        model_identifier: id,
+        guid,
+        variables: table.len(),
+    })
+}
+
+fn write_zip(path: &Path, entries: &[(&str, &[u8], u32)]) -> std::io::Result<()> {
+    let file = std::fs::File::create(path)?;
+    let mut zip = zip::ZipWriter::new(file);
+    for (name, bytes, mode) in entries {
+        let options = SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(*mode);
+        zip.start_file(*name, options)
+            .map_err(std::io::Error::other)?;
+        zip.write_all(bytes)?;
+    }
+    zip.finish().map_err(std::io::Error::other)?;
+    Ok(())
+}
+
+/// `documentation/index.html`: what the FMU is and a table of its variables.
+fn documentation(info: &FmuInfo, design: &DesignFile, table: &VariableTable) -> String {
+    let mut rows = String::new();
+    for (vr, v) in table.iter() {
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(v.name.as_str()),
+            v.causality.as_str(),
+            v.variability.as_str(),
+            v.start.map(xml_double).unwrap_or_default(),
+            escape(v.unit.as_deref().unwrap_or("")),
+            escape(v.description.as_str()),
+        ));
+    }
+    let about = match design.kind {
+        Kind::Fsmc => {
+            "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
+            (<code>du/dt = omega</code>) acts as a low-pass filter: the switching law drives <code>omega</code>, the \
+            plant receives the continuous <code>u</code>. A disturbance estimator gives <code>d_hat</code> and the \
+            estimated sliding variable <code>sigma_hat = (CA + lambda C)(x - x_ref) + CB (u + d_hat)</code>.</p>\
+            <p>The controller samples once per communication step: the step size is its sample period. \
+            Connect the plant's <code>x[i]</code> to <code>x[i]</code> and <code>u</code> to the plant's input. \
+            <code>u</code> is a state (no direct feedthrough from <code>x</code>); <code>omega</code>, \
+            <code>sigma_hat</code> and <code>d_hat</code> depend on the inputs of the same step. \
+            The parameters are checked at fmi2ExitInitializationMode (CB != 0, minimum phase, controllable, \
+            positive gains) and the step size at each new value (Ts*(beta + |CB| rho/epsilon) &lt; 2).</p>"
+        }
+        Kind::Plant => {
+            "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> with the matched disturbance \
+            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
+            with classic RK4 on substeps no longer than <code>internal_step</code> (and short against the fastest \
+            mode of A and the disturbance period), with <code>u</code> and <code>d_ext</code> held constant.</p>"
+        }
+    };
+    format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title>\
+        <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}\
+        td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left}}</style></head><body>\n\
+        <h1>{name}</h1>\n<p>{description}</p>\n{about}\n\
+        <p>FMI 2.0 Co-Simulation, binary for linux64, GUID <code>{guid}</code>, generated by fsmc {version}. \
+        The design this FMU was built from is in <code>resources/{DESIGN_RESOURCE}</code>.</p>\n\
+        <h2>Variables</h2>\n<table><tr><th>name</th><th>value reference</th><th>causality</th><th>variability</th>\
+        <th>start</th><th>unit</th><th>description</th></tr>\n{rows}</table>\n</body></html>\n",
+        name = escape(info.model_name),
+        description = escape(info.description),
+        guid = info.guid,
+        version = env!("CARGO_PKG_VERSION"),
+    )
+}

@@ -1,0 +1,771 @@
+//! The `extern "C"` shell: the 34 functions of the FMI 2.0 common and Co-Simulation API.
+//! This is the only place with `unsafe`: every pointer and length is checked here, every
+//! entry point catches panics, and the safe [`Instance`] does the rest.
+// The safety contract of every function here is the FMI 2.0 standard's, not repeated per item.
+#![allow(clippy::missing_safety_doc)]
+
+use super::instance::{Function, Instance, LOG_CATEGORIES, LogSink, Status, StatusKind};
+use super::uri::resource_dir;
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+pub type Fmi2Component = *mut c_void;
+pub type Fmi2ComponentEnvironment = *mut c_void;
+pub type Fmi2FmuState = *mut c_void;
+pub type Fmi2ValueReference = u32;
+pub type Fmi2Real = f64;
+pub type Fmi2Integer = c_int;
+pub type Fmi2Boolean = c_int;
+pub type Fmi2Char = c_char;
+pub type Fmi2String = *const Fmi2Char;
+pub type Fmi2Byte = c_char;
+/// `fmi2Status` (a C enum: int-sized).
+pub type Fmi2Status = c_int;
+/// `fmi2Type`: 0 = ModelExchange, 1 = CoSimulation.
+pub type Fmi2Type = c_int;
+/// `fmi2StatusKind`
+pub type Fmi2StatusKind = c_int;
+
+pub const FMI2_TRUE: Fmi2Boolean = 1;
+pub const FMI2_FALSE: Fmi2Boolean = 0;
+const FMI2_COSIMULATION: Fmi2Type = 1;
+
+pub type Fmi2CallbackLogger = Option<
+    unsafe extern "C" fn(
+        env: Fmi2ComponentEnvironment,
+        instance_name: Fmi2String,
+        status: Fmi2Status,
+        category: Fmi2String,
+        message: Fmi2String,
+        ...
+    ),
+>;
+pub type Fmi2CallbackAllocateMemory =
+    Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
+pub type Fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
+pub type Fmi2StepFinished =
+    Option<unsafe extern "C" fn(env: Fmi2ComponentEnvironment, status: Fmi2Status)>;
+
+/// `fmi2CallbackFunctions`
+#[repr(C)]
+pub struct Fmi2CallbackFunctions {
+    pub logger: Fmi2CallbackLogger,
+    pub allocate_memory: Fmi2CallbackAllocateMemory,
+    pub free_memory: Fmi2CallbackFreeMemory,
+    pub step_finished: Fmi2StepFinished,
+    pub component_environment: Fmi2ComponentEnvironment,
+}
+
+/// Tells a live component from a stray pointer (and from a freed one, most of the time).
+const MAGIC: u64 = 0x464d_4932_4653_4d43; // "FMI2FSMC"
+
+struct Component {
+    magic: u64,
+    instance: Instance,
+}
+
+/// Sends messages to the host's logger with a copy of the instance name. The message is
+/// formatted here and passed as the format string with `%` doubled, so printf-style hosts
+/// print it as is.
+struct HostLogger {
+    logger: Fmi2CallbackLogger,
+    environment: Fmi2ComponentEnvironment,
+    instance_name: CString,
+    /// One NUL-terminated copy per declared category.
+    categories: Vec<CString>,
+}
+
+impl HostLogger {
+    fn new(functions: &Fmi2CallbackFunctions, instance_name: &str) -> HostLogger {
+        HostLogger {
+            logger: functions.logger,
+            environment: functions.component_environment,
+            instance_name: to_c_string(instance_name),
+            categories: LOG_CATEGORIES.iter().map(|(c, _)| to_c_string(c)).collect(),
+        }
+    }
+}
+
+fn to_c_string(s: &str) -> CString {
+    CString::new(s.replace('\0', " ")).unwrap_or_default()
+}
+
+impl LogSink for HostLogger {
+    fn log(&mut self, status: Status, category: &'static str, message: &str) {
+        let Some(logger) = self.logger else { return };
+        let index = LOG_CATEGORIES
+            .iter()
+            .position(|(c, _)| *c == category)
+            .unwrap_or(2);
+        let text = to_c_string(&message.replace('%', "%%"));
+        // SAFETY: the host gave us this logger for the instance's lifetime; every string is a
+        // valid NUL-terminated copy that outlives the call; no variadic arguments are passed,
+        // and the message contains no conversion specifications.
+        unsafe {
+            logger(
+                self.environment,
+                self.instance_name.as_ptr(),
+                status as Fmi2Status,
+                self.categories[index].as_ptr(),
+                text.as_ptr(),
+            )
+        }
+    }
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "panic".to_string()
+    }
+}
+
+/// The component behind `c`, if `c` is one of ours.
+unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
+    if c.is_null() || (c as usize) % std::mem::align_of::<Component>() != 0 {
+        return None;
+    }
+    // SAFETY: non-NULL and aligned; the host promises it came from fmi2Instantiate and
+    // was not freed. The magic number catches some violations of that promise.
+    let comp = unsafe { &mut *(c as *mut Component) };
+    (comp.magic == MAGIC).then_some(comp)
+}
+
+/// The common prologue: a valid component, panics caught and turned into fmi2Error.
+unsafe fn with_instance(
+    c: Fmi2Component,
+    function: Function,
+    body: impl FnOnce(&mut Instance) -> Status,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract of `component`.
+    let Some(comp) = (unsafe { component(c) }) else {
+        return Status::Error as Fmi2Status;
+    };
+    match catch_unwind(AssertUnwindSafe(|| body(&mut comp.instance))) {
+        Ok(status) => status as Fmi2Status,
+        Err(payload) => {
+            let message = panic_message(payload.as_ref());
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                comp.instance.poison(function, &message)
+            }));
+            Status::Error as Fmi2Status
+        }
+    }
+}
+
+/// A C array as a slice: NULL is only accepted for length 0.
+unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> Result<&'a [T], String> {
+    if len == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(format!("{what} is NULL but its length is {len}"));
+    }
+    if (ptr as usize) % std::mem::align_of::<T>() != 0 {
+        return Err(format!("{what} is not aligned"));
+    }
+    if len > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+        return Err(format!("{what}: length {len} is too large"));
+    }
+    // SAFETY: non-NULL, aligned, size in range; the host promises `len` valid elements.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
+}
+
+unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize, what: &str) -> Result<&'a mut [T], String> {
+    // SAFETY: same checks as `slice`; the host promises the memory is writable.
+    unsafe { slice(ptr as *const T, len, what) }
+        .map(|s| unsafe { std::slice::from_raw_parts_mut(s.as_ptr() as *mut T, s.len()) })
+}
+
+unsafe fn c_str<'a>(ptr: Fmi2String, what: &str) -> Result<&'a str, String> {
+    if ptr.is_null() {
+        return Err(format!("{what} is NULL"));
+    }
+    // SAFETY: non-NULL; the host promises a NUL-terminated string.
+    unsafe { CStr::from_ptr(ptr) }
+        .to_str()
+        .map_err(|_| format!("{what} is not valid UTF-8"))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instance_name: Fmi2String,
+    fmu_type: Fmi2Type,
+    fmu_guid: Fmi2String,
+    fmu_resource_location: Fmi2String,
+    functions: *const Fmi2CallbackFunctions,
+    _visible: Fmi2Boolean,
+    logging_on: Fmi2Boolean,
+) -> Fmi2Component {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: NULL-checked; the host promises a valid struct for the instance's lifetime.
+        let functions = unsafe { functions.as_ref() };
+        // SAFETY: each string is NULL-checked inside c_str.
+        let name = unsafe { c_str(instance_name, "instanceName") }.unwrap_or("(unnamed)");
+        let fail = |message: String| {
+            if let Some(functions) = functions {
+                HostLogger::new(functions, name).log(
+                    Status::Error,
+                    "logStatusError",
+                    &format!("fmi2Instantiate: {message}"),
+                );
+            }
+            std::ptr::null_mut()
+        };
+        let Some(functions) = functions else {
+            return std::ptr::null_mut();
+        };
+        if instance_name.is_null() {
+            return fail("instanceName is NULL".into());
+        }
+        if fmu_type != FMI2_COSIMULATION {
+            return fail(format!(
+                "fmuType {fmu_type} is not supported: this FMU implements Co-Simulation (1) only"
+            ));
+        }
+        // SAFETY: NULL-checked inside c_str.
+        let guid = match unsafe { c_str(fmu_guid, "fmuGUID") } {
+            Ok(g) => g,
+            Err(e) => return fail(e),
+        };
+        let resources = if fmu_resource_location.is_null() {
+            None
+        } else {
+            // SAFETY: non-NULL, checked inside c_str.
+            let uri = match unsafe { c_str(fmu_resource_location, "fmuResourceLocation") } {
+                Ok(u) => u,
+                Err(e) => return fail(e),
+            };
+            match resource_dir(uri) {
+                Ok(dir) => Some(dir),
+                Err(e) => return fail(e),
+            }
+        };
+        let model = match (crate::MODEL_FACTORY)(guid, resources.as_deref()) {
+            Ok(m) => m,
+            Err(e) => return fail(e),
+        };
+        let sink = Box::new(HostLogger::new(functions, name));
+        let instance = Instance::new(name, model, sink, logging_on != FMI2_FALSE);
+        Box::into_raw(Box::new(Component {
+            magic: MAGIC,
+            instance,
+        })) as Fmi2Component
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+    // SAFETY: validated by `component`; after the check we own the box fmi2Instantiate leaked.
+    let Some(comp) = (unsafe { component(c) }) else {
+        return;
+    };
+    let state = comp.instance.state();
+    if Function::FreeInstance.allowed_states() & state as u16 == 0 {
+        comp.instance.log_error(
+            Function::FreeInstance,
+            &format!("illegal call in state {}", state.name()),
+        );
+        return;
+    }
+    comp.magic = 0;
+    // SAFETY: `c` was produced by Box::into_raw in fmi2Instantiate and is freed once (magic reset).
+    let boxed = unsafe { Box::from_raw(c as *mut Component) };
+    let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: Fmi2Component,
+    logging_on: Fmi2Boolean,
+    n_categories: usize,
+    categories: *const Fmi2String,
+) -> Fmi2Status {
+    let f = Function::SetDebugLogging;
+    // SAFETY: pointers are checked in `slice` and `c_str`.
+    unsafe {
+        with_instance(c, f, |inst| {
+            let parsed = slice(categories, n_categories, "categories").and_then(|list| {
+                list.iter()
+                    .map(|p| c_str(*p, "category").map(str::to_owned))
+                    .collect::<Result<Vec<_>, _>>()
+            });
+            match parsed {
+                Ok(list) => {
+                    let refs: Vec<&str> = list.iter().map(String::as_str).collect();
+                    inst.set_debug_logging(logging_on != FMI2_FALSE, &refs)
+                }
+                Err(e) => inst.call(f, |_| Err(e)),
+            }
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: Fmi2Component,
+    tolerance_defined: Fmi2Boolean,
+    tolerance: Fmi2Real,
+    start_time: Fmi2Real,
+    stop_time_defined: Fmi2Boolean,
+    stop_time: Fmi2Real,
+) -> Fmi2Status {
+    // SAFETY: no pointers besides the component.
+    unsafe {
+        with_instance(c, Function::SetupExperiment, |inst| {
+            inst.setup_experiment(
+                (tolerance_defined != FMI2_FALSE).then_some(tolerance),
+                start_time,
+                (stop_time_defined != FMI2_FALSE).then_some(stop_time),
+            )
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: no pointers besides the component.
+    unsafe {
+        with_instance(
+            c,
+            Function::EnterInitializationMode,
+            Instance::enter_initialization_mode,
+        )
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: no pointers besides the component.
+    unsafe {
+        with_instance(
+            c,
+            Function::ExitInitializationMode,
+            Instance::exit_initialization_mode,
+        )
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: no pointers besides the component.
+    unsafe { with_instance(c, Function::Terminate, Instance::terminate) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: no pointers besides the component.
+    unsafe { with_instance(c, Function::Reset, Instance::reset) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2Real,
+) -> Fmi2Status {
+    let f = Function::GetReal;
+    // SAFETY: arrays are checked in `slice`/`slice_mut`.
+    unsafe {
+        with_instance(c, f, |inst| {
+            match (slice(vr, nvr, "vr"), slice_mut(value, nvr, "value")) {
+                (Ok(vr), Ok(value)) => inst.get_real(vr, value),
+                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
+            }
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2Real,
+) -> Fmi2Status {
+    let f = Function::SetReal;
+    // SAFETY: arrays are checked in `slice`.
+    unsafe {
+        with_instance(c, f, |inst| {
+            match (slice(vr, nvr, "vr"), slice(value, nvr, "value")) {
+                (Ok(vr), Ok(value)) => inst.set_real(vr, value),
+                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
+            }
+        })
+    }
+}
+
+/// Get/Set of a type the models have no variables of.
+unsafe fn no_variables<T>(
+    c: Fmi2Component,
+    f: Function,
+    type_name: &str,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+) -> Fmi2Status {
+    // SAFETY: arrays are checked in `slice`.
+    unsafe {
+        with_instance(c, f, |inst| {
+            match (slice(vr, nvr, "vr"), slice(value, nvr, "value")) {
+                (Ok(vr), Ok(_)) => inst.no_variables_of_type(f, type_name, vr),
+                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
+            }
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetInteger(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2Integer,
+) -> Fmi2Status {
+    // SAFETY: forwarded to the checked helper.
+    unsafe {
+        no_variables(
+            c,
+            Function::GetInteger,
+            "Integer",
+            vr,
+            nvr,
+            value as *const Fmi2Integer,
+        )
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    // SAFETY: forwarded to the checked helper.
+    unsafe {
+        no_variables(
+            c,
+            Function::GetBoolean,
+            "Boolean",
+            vr,
+            nvr,
+            value as *const Fmi2Boolean,
+        )
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetString(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2String,
+) -> Fmi2Status {
+    // SAFETY: forwarded to the checked helper.
+    unsafe {
+        no_variables(
+            c,
+            Function::GetString,
+            "String",
+            vr,
+            nvr,
+            value as *const Fmi2String,
+        )
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetInteger(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2Integer,
+) -> Fmi2Status {
+    // SAFETY: forwarded to the checked helper.
+    unsafe { no_variables(c, Function::SetInteger, "Integer", vr, nvr, value) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2Boolean,
+) -> Fmi2Status {
+    // SAFETY: forwarded to the checked helper.
+    unsafe { no_variables(c, Function::SetBoolean, "Boolean", vr, nvr, value) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetString(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2String,
+) -> Fmi2Status {
+    // SAFETY: forwarded to the checked helper.
+    unsafe { no_variables(c, Function::SetString, "String", vr, nvr, value) }
+}
+
+const NO_FMU_STATE: &str = "canGetAndSetFMUstate and canSerializeFMUstate are false";
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetFMUstate(
+    c: Fmi2Component,
+    _state: *mut Fmi2FmuState,
+) -> Fmi2Status {
+    let f = Function::GetFmuState;
+    // SAFETY: only the component is touched.
+    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, _state: Fmi2FmuState) -> Fmi2Status {
+    let f = Function::SetFmuState;
+    // SAFETY: only the component is touched.
+    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: Fmi2Component,
+    _state: *mut Fmi2FmuState,
+) -> Fmi2Status {
+    let f = Function::FreeFmuState;
+    // SAFETY: only the component is touched.
+    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: Fmi2Component,
+    _state: Fmi2FmuState,
+    _size: *mut usize,
+) -> Fmi2Status {
+    let f = Function::SerializedFmuStateSize;
+    // SAFETY: only the component is touched.
+    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: Fmi2Component,
+    _state: Fmi2FmuState,
+    _bytes: *mut Fmi2Byte,
+    _size: usize,
+) -> Fmi2Status {
+    let f = Function::SerializeFmuState;
+    // SAFETY: only the component is touched.
+    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: Fmi2Component,
+    _bytes: *const Fmi2Byte,
+    _size: usize,
+    _state: *mut Fmi2FmuState,
+) -> Fmi2Status {
+    let f = Function::DeSerializeFmuState;
+    // SAFETY: only the component is touched.
+    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+    c: Fmi2Component,
+    _v_unknown_ref: *const Fmi2ValueReference,
+    _n_unknown: usize,
+    _v_known_ref: *const Fmi2ValueReference,
+    _n_known: usize,
+    _dv_known: *const Fmi2Real,
+    _dv_unknown: *mut Fmi2Real,
+) -> Fmi2Status {
+    let f = Function::GetDirectionalDerivative;
+    // SAFETY: only the component is touched.
+    unsafe {
+        with_instance(c, f, |inst| {
+            inst.unsupported(f, "providesDirectionalDerivative is false")
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+    c: Fmi2Component,
+    _vr: *const Fmi2ValueReference,
+    _nvr: usize,
+    _order: *const Fmi2Integer,
+    _value: *const Fmi2Real,
+) -> Fmi2Status {
+    let f = Function::SetRealInputDerivatives;
+    // SAFETY: only the component is touched.
+    unsafe {
+        with_instance(c, f, |inst| {
+            inst.unsupported(f, "canInterpolateInputs is false")
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+    c: Fmi2Component,
+    _vr: *const Fmi2ValueReference,
+    _nvr: usize,
+    _order: *const Fmi2Integer,
+    _value: *mut Fmi2Real,
+) -> Fmi2Status {
+    let f = Function::GetRealOutputDerivatives;
+    // SAFETY: only the component is touched.
+    unsafe {
+        with_instance(c, f, |inst| {
+            inst.unsupported(f, "maxOutputDerivativeOrder is 0")
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2DoStep(
+    c: Fmi2Component,
+    current_communication_point: Fmi2Real,
+    communication_step_size: Fmi2Real,
+    _no_set_fmu_state_prior_to_current_point: Fmi2Boolean,
+) -> Fmi2Status {
+    // SAFETY: no pointers besides the component.
+    unsafe {
+        with_instance(c, Function::DoStep, |inst| {
+            inst.do_step(current_communication_point, communication_step_size)
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
+    let f = Function::CancelStep;
+    // SAFETY: only the component is touched. CancelStep is only legal in StepInProgress,
+    // which this FMU never enters (every step completes synchronously).
+    unsafe {
+        with_instance(c, f, |inst| {
+            inst.unsupported(f, "canRunAsynchronuously is false")
+        })
+    }
+}
+
+/// The status getters: check the out-pointer, then ask the instance.
+unsafe fn status_query<T>(
+    c: Fmi2Component,
+    f: Function,
+    kind: Fmi2StatusKind,
+    value: *mut T,
+    body: impl FnOnce(&mut Instance, StatusKind, &mut T) -> Status,
+) -> Fmi2Status {
+    // SAFETY: the out-pointer is checked in `slice_mut`.
+    unsafe {
+        with_instance(c, f, |inst| match slice_mut(value, 1, "value") {
+            Ok(out) => body(inst, StatusKind::from_c(kind), &mut out[0]),
+            Err(e) => inst.call(f, |_| Err(e)),
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut Fmi2Status,
+) -> Fmi2Status {
+    let f = Function::GetStatus;
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query(c, f, kind, value, |inst, kind, _| {
+            inst.call(f, |inst| inst.status_unavailable(kind))
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut Fmi2Real,
+) -> Fmi2Status {
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query(
+            c,
+            Function::GetRealStatus,
+            kind,
+            value,
+            Instance::get_real_status,
+        )
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut Fmi2Integer,
+) -> Fmi2Status {
+    let f = Function::GetIntegerStatus;
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query(c, f, kind, value, |inst, kind, _| {
+            inst.call(f, |inst| inst.status_unavailable(kind))
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query(
+            c,
+            Function::GetBooleanStatus,
+            kind,
+            value,
+            |inst, kind, out| {
+                let mut flag = false;
+                let status = inst.get_boolean_status(kind, &mut flag);
+                *out = if flag { FMI2_TRUE } else { FMI2_FALSE };
+                status
+            },
+        )
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut Fmi2String,
+) -> Fmi2Status {
+    let f = Function::GetStringStatus;
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query(c, f, kind, value, |inst, kind, _| {
+            inst.call(f, |inst| inst.status_unavailable(kind))
+        })
+    }
+}

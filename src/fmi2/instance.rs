@@ -1,0 +1,781 @@
+//! One FMU instance in safe Rust: the FMI 2.0 Co-Simulation state machine, the value store
+//! with its access rules, lazy output evaluation, and logging. The `extern "C"` shell in
+//! `ffi.rs` turns C pointers into slices and calls these methods.
+
+use super::model::{Log, Model};
+use super::variables::Variable;
+
+/// `fmi2Status`
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(i32)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+    Pending = 5,
+}
+
+/// The states of the FMI 2.0 Co-Simulation state machine, as bits so that each function
+/// can say in which states it may be called.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum State {
+    Instantiated = 1 << 0,
+    InitializationMode = 1 << 1,
+    StepComplete = 1 << 2,
+    StepInProgress = 1 << 3,
+    StepFailed = 1 << 4,
+    StepCanceled = 1 << 5,
+    Terminated = 1 << 6,
+    Error = 1 << 7,
+    Fatal = 1 << 8,
+}
+
+impl State {
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "Instantiated",
+            State::InitializationMode => "InitializationMode",
+            State::StepComplete => "StepComplete",
+            State::StepInProgress => "StepInProgress",
+            State::StepFailed => "StepFailed",
+            State::StepCanceled => "StepCanceled",
+            State::Terminated => "Terminated",
+            State::Error => "Error",
+            State::Fatal => "Fatal",
+        }
+    }
+}
+
+const INSTANTIATED: u16 = State::Instantiated as u16;
+const INIT: u16 = State::InitializationMode as u16;
+const STEP_COMPLETE: u16 = State::StepComplete as u16;
+const STEP_IN_PROGRESS: u16 = State::StepInProgress as u16;
+const STEP_FAILED: u16 = State::StepFailed as u16;
+const STEP_CANCELED: u16 = State::StepCanceled as u16;
+const TERMINATED: u16 = State::Terminated as u16;
+const ERROR: u16 = State::Error as u16;
+
+/// Every function of the FMI 2.0 common and Co-Simulation API that takes an instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Function {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFmuState,
+    SetFmuState,
+    FreeFmuState,
+    SerializedFmuStateSize,
+    SerializeFmuState,
+    DeSerializeFmuState,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+}
+
+impl Function {
+    pub fn name(self) -> &'static str {
+        match self {
+            Function::SetDebugLogging => "fmi2SetDebugLogging",
+            Function::FreeInstance => "fmi2FreeInstance",
+            Function::SetupExperiment => "fmi2SetupExperiment",
+            Function::EnterInitializationMode => "fmi2EnterInitializationMode",
+            Function::ExitInitializationMode => "fmi2ExitInitializationMode",
+            Function::Terminate => "fmi2Terminate",
+            Function::Reset => "fmi2Reset",
+            Function::GetReal => "fmi2GetReal",
+            Function::GetInteger => "fmi2GetInteger",
+            Function::GetBoolean => "fmi2GetBoolean",
+            Function::GetString => "fmi2GetString",
+            Function::SetReal => "fmi2SetReal",
+            Function::SetInteger => "fmi2SetInteger",
+            Function::SetBoolean => "fmi2SetBoolean",
+            Function::SetString => "fmi2SetString",
+            Function::GetFmuState => "fmi2GetFMUstate",
+            Function::SetFmuState => "fmi2SetFMUstate",
+            Function::FreeFmuState => "fmi2FreeFMUstate",
+            Function::SerializedFmuStateSize => "fmi2SerializedFMUstateSize",
+            Function::SerializeFmuState => "fmi2SerializeFMUstate",
+            Function::DeSerializeFmuState => "fmi2DeSerializeFMUstate",
+            Function::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
+            Function::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
+            Function::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
+            Function::DoStep => "fmi2DoStep",
+            Function::CancelStep => "fmi2CancelStep",
+            Function::GetStatus => "fmi2GetStatus",
+            Function::GetRealStatus => "fmi2GetRealStatus",
+            Function::GetIntegerStatus => "fmi2GetIntegerStatus",
+            Function::GetBooleanStatus => "fmi2GetBooleanStatus",
+            Function::GetStringStatus => "fmi2GetStringStatus",
+        }
+    }
+
+    /// The states in which the standard allows the call (FMI 2.0.4, section 4.2.4).
+    pub fn allowed_states(self) -> u16 {
+        let free =
+            INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
+        let get = INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
+        match self {
+            Function::SetDebugLogging => free | STEP_IN_PROGRESS,
+            Function::FreeInstance | Function::Reset => free,
+            Function::SetupExperiment | Function::EnterInitializationMode => INSTANTIATED,
+            Function::ExitInitializationMode => INIT,
+            Function::Terminate => STEP_COMPLETE | STEP_FAILED,
+            Function::GetReal
+            | Function::GetInteger
+            | Function::GetBoolean
+            | Function::GetString
+            | Function::GetDirectionalDerivative => get,
+            Function::SetReal => INSTANTIATED | INIT | STEP_COMPLETE,
+            Function::SetInteger | Function::SetBoolean | Function::SetString => {
+                INSTANTIATED | INIT | STEP_COMPLETE
+            }
+            Function::GetFmuState
+            | Function::SetFmuState
+            | Function::FreeFmuState
+            | Function::SerializedFmuStateSize
+            | Function::SerializeFmuState
+            | Function::DeSerializeFmuState => free,
+            Function::SetRealInputDerivatives => INSTANTIATED | INIT | STEP_COMPLETE,
+            Function::GetRealOutputDerivatives => {
+                STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR
+            }
+            Function::DoStep => STEP_COMPLETE,
+            Function::CancelStep => STEP_IN_PROGRESS,
+            Function::GetStatus
+            | Function::GetRealStatus
+            | Function::GetIntegerStatus
+            | Function::GetBooleanStatus
+            | Function::GetStringStatus => {
+                STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | STEP_CANCELED | TERMINATED
+            }
+        }
+    }
+}
+
+/// Log categories declared in modelDescription.xml.
+pub const LOG_CATEGORIES: [(&str, &str); 4] = [
+    ("logEvents", "Information: initialization, steps, resets"),
+    ("logStatusWarning", "Warnings: the FMU continues"),
+    ("logStatusError", "Errors: the call failed"),
+    ("logStatusFatal", "Fatal errors: the instance is unusable"),
+];
+
+/// Where log messages go: the host's logger through the FFI shell, or a test's buffer.
+pub trait LogSink {
+    fn log(&mut self, status: Status, category: &'static str, message: &str);
+}
+
+/// `fmi2StatusKind`
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StatusKind {
+    DoStepStatus,
+    PendingStatus,
+    LastSuccessfulTime,
+    Terminated,
+    Unknown(i32),
+}
+
+impl StatusKind {
+    pub fn from_c(kind: i32) -> StatusKind {
+        match kind {
+            0 => StatusKind::DoStepStatus,
+            1 => StatusKind::PendingStatus,
+            2 => StatusKind::LastSuccessfulTime,
+            3 => StatusKind::Terminated,
+            other => StatusKind::Unknown(other),
+        }
+    }
+}
+
+/// The relative tolerance for comparing a communication point with the FMU's time.
+const TIME_TOLERANCE: f64 = 1e-9;
+
+pub struct Instance {
+    name: String,
+    model: Box<dyn Model>,
+    values: Vec<f64>,
+    state: State,
+    sink: Box<dyn LogSink>,
+    logging_on: bool,
+    /// Which categories pass when logging is on (indices into [`LOG_CATEGORIES`]).
+    categories_on: [bool; LOG_CATEGORIES.len()],
+    start_time: f64,
+    time: f64,
+    /// Parameters changed since the model was last configured.
+    config_stale: bool,
+    /// Inputs or state changed since outputs were last calculated.
+    outputs_stale: bool,
+    /// The last step's end, for `fmi2LastSuccessfulTime`.
+    last_successful_time: f64,
+}
+
+/// Collects a model's messages during one call and forwards them to the sink.
+struct ModelLog<'a> {
+    sink: &'a mut dyn LogSink,
+    logging_on: bool,
+    events_on: bool,
+    warned: bool,
+}
+
+impl Log for ModelLog<'_> {
+    fn warning(&mut self, message: &str) {
+        self.warned = true;
+        self.sink.log(Status::Warning, "logStatusWarning", message);
+    }
+    fn info(&mut self, message: &str) {
+        if self.logging_on && self.events_on {
+            self.sink.log(Status::Ok, "logEvents", message);
+        }
+    }
+}
+
+type CallResult = Result<Status, String>;
+
+impl Instance {
+    pub fn new(
+        name: &str,
+        model: Box<dyn Model>,
+        sink: Box<dyn LogSink>,
+        logging_on: bool,
+    ) -> Instance {
+        let values = model.variables().start_values();
+        Instance {
+            name: name.to_string(),
+            model,
+            values,
+            state: State::Instantiated,
+            sink,
+            logging_on,
+            categories_on: [true; LOG_CATEGORIES.len()],
+            start_time: 0.0,
+            time: 0.0,
+            config_stale: true,
+            outputs_stale: true,
+            last_successful_time: 0.0,
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn model(&self) -> &dyn Model {
+        self.model.as_ref()
+    }
+
+    /// Logs an error of `function` (always passed to the host, whatever the logging flags).
+    pub fn log_error(&mut self, function: Function, message: &str) {
+        let text = format!("{}: {}", function.name(), message);
+        self.sink.log(Status::Error, "logStatusError", &text);
+    }
+
+    fn log_info(&mut self, message: &str) {
+        if self.logging_on && self.categories_on[0] {
+            self.sink.log(Status::Ok, "logEvents", message);
+        }
+    }
+
+    /// Runs `body` if `function` is allowed in the current state; an error from it is logged
+    /// with the function's name and moves the instance to the Error state.
+    pub fn call(
+        &mut self,
+        function: Function,
+        body: impl FnOnce(&mut Self) -> CallResult,
+    ) -> Status {
+        if self.state as u16 & function.allowed_states() == 0 {
+            let message = format!("illegal call in state {}", self.state.name());
+            return self.fail(function, &message);
+        }
+        match body(self) {
+            Ok(status) => status,
+            Err(message) => self.fail(function, &message),
+        }
+    }
+
+    /// Logs and enters the Error state (Fatal stays Fatal).
+    pub fn fail(&mut self, function: Function, message: &str) -> Status {
+        self.log_error(function, message);
+        if self.state != State::Fatal {
+            self.state = State::Error;
+        }
+        Status::Error
+    }
+
+    /// Marks the instance unusable after a panic inside the model.
+    pub fn poison(&mut self, function: Function, message: &str) {
+        self.log_error(function, &format!("internal error: {message}"));
+        self.state = State::Error;
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {
+        self.call(Function::SetDebugLogging, |inst| {
+            let mut enabled = [categories.is_empty(); LOG_CATEGORIES.len()];
+            for category in categories {
+                match LOG_CATEGORIES.iter().position(|(c, _)| c == category) {
+                    Some(i) => enabled[i] = true,
+                    None => {
+                        return Err(format!(
+                            "unknown log category \"{category}\" (declared: {})",
+                            LOG_CATEGORIES.map(|(c, _)| c).join(", ")
+                        ));
+                    }
+                }
+            }
+            inst.logging_on = on;
+            inst.categories_on = enabled;
+            Ok(Status::Ok)
+        })
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Status {
+        self.call(Function::SetupExperiment, |inst| {
+            if !start.is_finite() {
+                return Err(format!("start time {start} is not finite"));
+            }
+            if let Some(stop) = stop {
+                if !(stop >= start) {
+                    return Err(format!("stop time {stop} is before start time {start}"));
+                }
+            }
+            if let Some(tol) = tolerance {
+                if !(tol.is_finite() && tol > 0.0) {
+                    return Err(format!("tolerance {tol} must be positive"));
+                }
+            }
+            inst.start_time = start;
+            inst.time = start;
+            inst.last_successful_time = start;
+            Ok(Status::Ok)
+        })
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        self.call(Function::EnterInitializationMode, |inst| {
+            inst.state = State::InitializationMode;
+            inst.time = inst.start_time;
+            inst.config_stale = true;
+            inst.outputs_stale = true;
+            let message = format!("initialization mode at t = {}", inst.time);
+            inst.log_info(&message);
+            Ok(Status::Ok)
+        })
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        self.call(Function::ExitInitializationMode, |inst| {
+            let status = inst.refresh()?;
+            inst.state = State::StepComplete;
+            Ok(status)
+        })
+    }
+
+    /// Configures the model if parameters changed and recalculates outputs if stale.
+    fn refresh(&mut self) -> CallResult {
+        let mut status = Status::Ok;
+        if self.config_stale {
+            let mut log = ModelLog {
+                sink: self.sink.as_mut(),
+                logging_on: self.logging_on,
+                events_on: self.categories_on[0],
+                warned: false,
+            };
+            self.model
+                .configure(&self.values, &mut log)
+                .map_err(|e| format!("invalid parameters: {e}"))?;
+            if log.warned {
+                status = Status::Warning;
+            }
+            self.config_stale = false;
+            self.outputs_stale = true;
+        }
+        if self.outputs_stale {
+            self.model.calculate(self.time, &mut self.values);
+            self.outputs_stale = false;
+        }
+        Ok(status)
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        self.call(Function::Terminate, |inst| {
+            inst.state = State::Terminated;
+            let message = format!("terminated at t = {}", inst.time);
+            inst.log_info(&message);
+            Ok(Status::Ok)
+        })
+    }
+
+    /// Back to the state right after instantiation: start values, time, model state.
+    pub fn reset(&mut self) -> Status {
+        self.call(Function::Reset, |inst| {
+            inst.values = inst.model.variables().start_values();
+            inst.state = State::Instantiated;
+            inst.start_time = 0.0;
+            inst.time = 0.0;
+            inst.last_successful_time = 0.0;
+            inst.config_stale = true;
+            inst.outputs_stale = true;
+            inst.log_info("reset");
+            Ok(Status::Ok)
+        })
+    }
+
+    fn variable(&self, vr: u32) -> Result<&Variable, String> {
+        self.model.variables().get(vr).ok_or_else(|| {
+            format!(
+                "unknown value reference {vr} (the model has {} Real variables)",
+                self.model.variables().len()
+            )
+        })
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        self.call(Function::GetReal, |inst| {
+            if vrs.len() != out.len() {
+                return Err("value reference and value arrays differ in length".into());
+            }
+            for &vr in vrs {
+                inst.variable(vr)?;
+            }
+            // In Error/Terminated the last consistent values are returned as they are.
+            let status = if matches!(inst.state, State::InitializationMode | State::StepComplete) {
+                inst.refresh()?
+            } else {
+                Status::Ok
+            };
+            for (o, &vr) in out.iter_mut().zip(vrs) {
+                *o = inst.values[vr as usize];
+            }
+            Ok(status)
+        })
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        self.call(Function::SetReal, |inst| {
+            if vrs.len() != values.len() {
+                return Err("value reference and value arrays differ in length".into());
+            }
+            let initialized = inst.state == State::StepComplete;
+            // Check everything first so that a rejected call changes nothing.
+            for (&vr, &value) in vrs.iter().zip(values) {
+                let v = inst.variable(vr)?;
+                let allowed = if initialized {
+                    v.settable_after_init()
+                } else {
+                    v.settable_before_init()
+                };
+                if !allowed {
+                    return Err(format!(
+                        "{} (vr {vr}) is a {} {} variable and cannot be set in state {}",
+                        v.name,
+                        v.variability.as_str(),
+                        v.causality.as_str(),
+                        inst.state.name()
+                    ));
+                }
+                if !value.is_finite() {
+                    return Err(format!("{} (vr {vr}): value {value} is not finite", v.name));
+                }
+            }
+            for (&vr, &value) in vrs.iter().zip(values) {
+                if inst
+                    .model
+                    .variables()
+                    .get(vr)
+                    .is_some_and(Variable::is_parameter)
+                {
+                    inst.config_stale = true;
+                }
+                inst.values[vr as usize] = value;
+            }
+            inst.outputs_stale = true;
+            Ok(Status::Ok)
+        })
+    }
+
+    /// Get/Set for types this layer has no variables of: an empty request succeeds, any value
+    /// reference is unknown.
+    pub fn no_variables_of_type(
+        &mut self,
+        function: Function,
+        type_name: &str,
+        vrs: &[u32],
+    ) -> Status {
+        self.call(function, |_| match vrs.first() {
+            None => Ok(Status::Ok),
+            Some(vr) => Err(format!(
+                "unknown value reference {vr}: the model has no {type_name} variables"
+            )),
+        })
+    }
+
+    /// A function the model does not support (its capability flag is false).
+    pub fn unsupported(&mut self, function: Function, why: &str) -> Status {
+        self.call(function, |_| Err(format!("not supported: {why}")))
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        self.call(Function::DoStep, |inst| {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(format!(
+                    "communication step size {h} must be positive and finite"
+                ));
+            }
+            if !t.is_finite() {
+                return Err(format!("communication point {t} is not finite"));
+            }
+            let tolerance = TIME_TOLERANCE * inst.time.abs().max(1.0);
+            if (t - inst.time).abs() > tolerance {
+                return Err(format!(
+                    "communication point {t} does not match the FMU's time {} (difference {:e})",
+                    inst.time,
+                    t - inst.time
+                ));
+            }
+            let mut log = ModelLog {
+                sink: inst.sink.as_mut(),
+                logging_on: inst.logging_on,
+                events_on: inst.categories_on[0],
+                warned: false,
+            };
+            inst.model.do_step(t, h, &inst.values, &mut log)?;
+            let status = if log.warned {
+                Status::Warning
+            } else {
+                Status::Ok
+            };
+            inst.time = t + h;
+            inst.last_successful_time = inst.time;
+            inst.outputs_stale = true;
+            Ok(status)
+        })
+    }
+
+    pub fn get_real_status(&mut self, kind: StatusKind, out: &mut f64) -> Status {
+        self.call(Function::GetRealStatus, |inst| match kind {
+            StatusKind::LastSuccessfulTime => {
+                *out = inst.last_successful_time;
+                Ok(Status::Ok)
+            }
+            other => inst.status_unavailable(other),
+        })
+    }
+
+    pub fn get_boolean_status(&mut self, kind: StatusKind, out: &mut bool) -> Status {
+        self.call(Function::GetBooleanStatus, |inst| match kind {
+            StatusKind::Terminated => {
+                // The FMU never asks the master to end the simulation.
+                *out = false;
+                Ok(Status::Ok)
+            }
+            other => inst.status_unavailable(other),
+        })
+    }
+
+    /// A status kind this FMU has no value for: fmi2Discard, as the standard prescribes.
+    pub fn status_unavailable(&mut self, kind: StatusKind) -> CallResult {
+        let message = format!(
+            "status {kind:?} is not available: this FMU completes every fmi2DoStep synchronously"
+        );
+        self.sink.log(Status::Discard, "logStatusWarning", &message);
+        Ok(Status::Discard)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::variables::{Variable, VariableTable};
+    use std::sync::{Arc, Mutex};
+
+    /// y = k·x, with an internal integrator s of x: out2 = s.
+    struct Gain {
+        table: VariableTable,
+        k: f64,
+        s: f64,
+    }
+
+    impl Model for Gain {
+        fn variables(&self) -> &VariableTable {
+            &self.table
+        }
+        fn configure(&mut self, values: &[f64], _log: &mut dyn Log) -> Result<(), String> {
+            if values[0] < 0.0 {
+                return Err("k must not be negative".into());
+            }
+            self.k = values[0];
+            self.s = 0.0;
+            Ok(())
+        }
+        fn calculate(&self, _time: f64, values: &mut [f64]) {
+            values[2] = self.k * values[1];
+            values[3] = self.s;
+        }
+        fn do_step(
+            &mut self,
+            _t: f64,
+            h: f64,
+            values: &[f64],
+            _log: &mut dyn Log,
+        ) -> Result<(), String> {
+            self.s += h * values[1];
+            Ok(())
+        }
+    }
+
+    #[derive(Clone, Default)]
+    struct Buffer(Arc<Mutex<Vec<String>>>);
+    impl LogSink for Buffer {
+        fn log(&mut self, status: Status, category: &'static str, message: &str) {
+            self.0
+                .lock()
+                .unwrap()
+                .push(format!("{status:?} {category} {message}"));
+        }
+    }
+
+    fn instance() -> (Instance, Buffer) {
+        let mut table = VariableTable::new();
+        table.push(Variable::parameter("k", 2.0, ""));
+        table.push(Variable::input("x", 0.0, ""));
+        table.push(Variable::output("y", "", vec![1]));
+        table.push(Variable::output("s", "", vec![]));
+        let buffer = Buffer::default();
+        let model = Gain {
+            table,
+            k: 0.0,
+            s: 0.0,
+        };
+        (
+            Instance::new("test", Box::new(model), Box::new(buffer.clone()), false),
+            buffer,
+        )
+    }
+
+    fn initialized() -> (Instance, Buffer) {
+        let (mut i, b) = instance();
+        assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Status::Ok);
+        (i, b)
+    }
+
+    #[test]
+    fn outputs_follow_inputs_set_in_the_same_step() {
+        let (mut i, _) = initialized();
+        assert_eq!(i.set_real(&[1], &[3.0]), Status::Ok);
+        let mut y = [0.0];
+        assert_eq!(i.get_real(&[2], &mut y), Status::Ok);
+        assert_eq!(y[0], 6.0);
+        assert_eq!(i.do_step(0.0, 0.5,), Status::Ok);
+        let mut s = [0.0];
+        i.get_real(&[3], &mut s);
+        assert_eq!(s[0], 1.5);
+    }
+
+    #[test]
+    fn illegal_call_is_logged_and_enters_error() {
+        let (mut i, log) = instance();
+        assert_eq!(i.do_step(0.0, 0.1), Status::Error);
+        assert_eq!(i.state(), State::Error);
+        let messages = log.0.lock().unwrap().join("\n");
+        assert!(
+            messages.contains("fmi2DoStep: illegal call in state Instantiated"),
+            "{messages}"
+        );
+        assert_eq!(i.reset(), Status::Ok);
+        assert_eq!(i.state(), State::Instantiated);
+    }
+
+    #[test]
+    fn invalid_parameters_fail_at_exit_initialization() {
+        let (mut i, log) = instance();
+        assert_eq!(i.set_real(&[0], &[-1.0]), Status::Ok);
+        i.setup_experiment(None, 0.0, None);
+        i.enter_initialization_mode();
+        assert_eq!(i.exit_initialization_mode(), Status::Error);
+        assert!(
+            log.0
+                .lock()
+                .unwrap()
+                .last()
+                .unwrap()
+                .contains("k must not be negative")
+        );
+    }
+
+    #[test]
+    fn set_rules_and_values() {
+        let (mut i, _) = initialized();
+        assert_eq!(
+            i.set_real(&[0], &[1.0]),
+            Status::Error,
+            "fixed parameter after init"
+        );
+        let (mut i, _) = initialized();
+        assert_eq!(i.set_real(&[2], &[1.0]), Status::Error, "output");
+        let (mut i, _) = initialized();
+        assert_eq!(i.set_real(&[1], &[f64::NAN]), Status::Error, "NaN");
+        let (mut i, _) = initialized();
+        assert_eq!(i.set_real(&[9], &[1.0]), Status::Error, "unknown vr");
+    }
+
+    #[test]
+    fn communication_point_is_checked_with_tolerance() {
+        let (mut i, _) = initialized();
+        assert_eq!(i.do_step(0.0, 0.1), Status::Ok);
+        assert_eq!(i.do_step(0.1 + 1e-15, 0.1), Status::Ok);
+        assert_eq!(i.do_step(0.5, 0.1), Status::Error);
+        let (mut i, _) = initialized();
+        assert_eq!(i.do_step(0.0, 0.0), Status::Error);
+        let (mut i, _) = initialized();
+        assert_eq!(i.do_step(0.0, f64::NAN), Status::Error);
+    }
+
+    #[test]
+    fn reset_restores_start() {
+        let (mut i, _) = initialized();
+        i.set_real(&[1], &[1.0]);
+        i.do_step(0.0, 1.0);
+        assert_eq!(i.reset(), Status::Ok);
+        i.setup_experiment(None, 0.0, None);
+        i.enter_initialization_mode();
+        i.exit_initialization_mode();
+        let mut v = [0.0; 2];
+        i.get_real(&[1, 3], &mut v);
+        assert_eq!(v, [0.0, 0.0]);
+    }
+}

@@ -1,0 +1,40 @@
+//! What a model gives the generic FMI layer.
+
+use super::variables::VariableTable;
+use std::path::Path;
+
+/// Messages a model wants the host to see. Only called when something happens, so it may
+/// allocate.
+pub trait Log {
+    fn warning(&mut self, message: &str);
+    fn info(&mut self, message: &str);
+}
+
+/// A co-simulation model behind the FMI layer. The layer owns the value store
+/// (`values[vr]`, laid out by [`Model::variables`]) and the state machine; the model owns its
+/// internal state.
+pub trait Model: Send {
+    /// The table that also produced the modelDescription.xml.
+    fn variables(&self) -> &VariableTable;
+
+    /// Builds the internal state from the parameters in `values` (start of a run).
+    /// A parameter set the model cannot use gives the reason.
+    fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String>;
+
+    /// Writes every calculated output into `values` from the internal state, the inputs in
+    /// `values` and `time`. Must not allocate.
+    fn calculate(&self, time: f64, values: &mut [f64]);
+
+    /// Advances the internal state from `time` to `time + h` with the inputs in `values`.
+    /// Must not allocate on the normal path.
+    fn do_step(
+        &mut self,
+        time: f64,
+        h: f64,
+        values: &[f64],
+        log: &mut dyn Log,
+    ) -> Result<(), String>;
+}
+
+/// Creates models at `fmi2Instantiate`: checks the GUID against the resources it reads.
+pub type ModelFactory = fn(guid: &str, resources: Option<&Path>) -> Result<Box<dyn Model>, String>;

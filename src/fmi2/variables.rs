@@ -1,0 +1,210 @@
+//! The variable table: the single description of a model's variables, read by the runtime
+//! (value store, access rules) and by the modelDescription.xml writer.
+
+/// `causality` of a ScalarVariable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+/// `variability` of a ScalarVariable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// `initial` of a ScalarVariable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        }
+    }
+}
+
+impl Variability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+impl Initial {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Approx => "approx",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// One Real ScalarVariable. Its value reference is its position in the table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub description: String,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// `None` where the standard forbids the attribute (inputs).
+    pub initial: Option<Initial>,
+    /// Present exactly where the standard requires it (inputs, exact/approx).
+    pub start: Option<f64>,
+    pub unit: Option<String>,
+    /// For outputs: the value references of the inputs it depends on directly
+    /// (`dependencies` in `<Outputs>`); empty means no direct feedthrough.
+    pub depends_on: Vec<u32>,
+}
+
+impl Variable {
+    /// A fixed parameter with an exact start value.
+    pub fn parameter(name: impl Into<String>, start: f64, description: impl Into<String>) -> Self {
+        Variable {
+            name: name.into(),
+            description: description.into(),
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            start: Some(start),
+            unit: None,
+            depends_on: Vec::new(),
+        }
+    }
+
+    /// A continuous input with a start value.
+    pub fn input(name: impl Into<String>, start: f64, description: impl Into<String>) -> Self {
+        Variable {
+            name: name.into(),
+            description: description.into(),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            start: Some(start),
+            unit: None,
+            depends_on: Vec::new(),
+        }
+    }
+
+    /// A calculated continuous output depending directly on `depends_on` (input value references).
+    pub fn output(
+        name: impl Into<String>,
+        description: impl Into<String>,
+        depends_on: Vec<u32>,
+    ) -> Self {
+        Variable {
+            name: name.into(),
+            description: description.into(),
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            start: None,
+            unit: None,
+            depends_on,
+        }
+    }
+
+    pub fn with_unit(mut self, unit: &str) -> Self {
+        self.unit = Some(unit.to_string());
+        self
+    }
+
+    /// May `fmi2SetReal` write it before or during initialization mode?
+    pub fn settable_before_init(&self) -> bool {
+        self.variability != Variability::Constant
+            && (self.causality == Causality::Input
+                || matches!(self.initial, Some(Initial::Exact | Initial::Approx)))
+    }
+
+    /// May `fmi2SetReal` write it after initialization?
+    pub fn settable_after_init(&self) -> bool {
+        self.causality == Causality::Input
+            || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
+    }
+
+    /// Does changing it require the model to be configured again?
+    pub fn is_parameter(&self) -> bool {
+        self.causality == Causality::Parameter
+    }
+}
+
+/// All variables of a model, value reference = index.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct VariableTable {
+    variables: Vec<Variable>,
+}
+
+impl VariableTable {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a variable and returns its value reference.
+    pub fn push(&mut self, variable: Variable) -> u32 {
+        debug_assert!(
+            self.by_name(&variable.name).is_none(),
+            "duplicate variable {}",
+            variable.name
+        );
+        self.variables.push(variable);
+        (self.variables.len() - 1) as u32
+    }
+
+    pub fn get(&self, vr: u32) -> Option<&Variable> {
+        self.variables.get(vr as usize)
+    }
+
+    pub fn len(&self) -> usize {
+        self.variables.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.variables.is_empty()
+    }
+
+    /// `(value reference, variable)` in table order.
+    pub fn iter(&self) -> impl Iterator<Item = (u32, &Variable)> {
+        self.variables
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (i as u32, v))
+    }
+
+    pub fn by_name(&self, name: &str) -> Option<u32> {
+        self.variables
+            .iter()
+            .position(|v| v.name == name)
+            .map(|i| i as u32)
+    }
+
+    /// The value store as it is after instantiation: start values, 0 where there is none.
+    pub fn start_values(&self) -> Vec<f64> {
+        self.variables
+            .iter()
+            .map(|v| v.start.unwrap_or(0.0))
+            .collect()
+    }
+}

@@ -1,0 +1,398 @@
+//! The TOML design files of `fmu/` (and of users), and their checks. The exporter writes the
+//! normalised file to `resources/design.toml`; the FMU binary reads it back at instantiation.
+
+use crate::control::{Design, Gains, LinearPlant, Sinusoid};
+use nalgebra::{DMatrix, DVector, RowDVector};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Which FMU a design file describes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// The FSMC controller.
+    Fsmc,
+    /// The linear plant `ẋ = Ax + B(u + d)`.
+    Plant,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignFile {
+    pub kind: Kind,
+    /// The FMU's modelIdentifier (and binary name); defaults to "FSMC" or "Plant".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_identifier: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    pub plant: PlantSection,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ControllerSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<DisturbanceSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub experiment: Option<ExperimentSection>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct PlantSection {
+    /// n×n, as rows.
+    pub A: Vec<Vec<f64>>,
+    /// n entries.
+    pub B: Vec<f64>,
+    /// Initial state (plant FMU); zeros when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x0: Option<Vec<f64>>,
+    /// Upper bound for the plant's internal RK4 step, seconds.
+    #[serde(default = "default_internal_step")]
+    pub internal_step: f64,
+}
+
+fn default_internal_step() -> f64 {
+    1e-4
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct ControllerSection {
+    /// The surface row vector, n entries.
+    pub C: Vec<f64>,
+    #[serde(default = "paper::lambda")]
+    pub lambda: f64,
+    #[serde(default = "paper::gamma")]
+    pub gamma: f64,
+    #[serde(default = "paper::delta")]
+    pub delta: f64,
+    #[serde(default = "paper::beta")]
+    pub beta: f64,
+    #[serde(default = "paper::rho")]
+    pub rho: f64,
+    #[serde(default = "paper::epsilon")]
+    pub epsilon: f64,
+    #[serde(default)]
+    pub u0: f64,
+}
+
+mod paper {
+    use crate::control::Gains;
+    pub fn lambda() -> f64 {
+        Gains::PAPER.lambda
+    }
+    pub fn gamma() -> f64 {
+        Gains::PAPER.gamma
+    }
+    pub fn delta() -> f64 {
+        Gains::PAPER.delta
+    }
+    pub fn beta() -> f64 {
+        Gains::PAPER.beta
+    }
+    pub fn rho() -> f64 {
+        Gains::PAPER.rho
+    }
+    pub fn epsilon() -> f64 {
+        Gains::PAPER.epsilon
+    }
+}
+
+/// `d(t) = amplitude · sin(frequency · t + phase)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceSection {
+    #[serde(default)]
+    pub amplitude: f64,
+    #[serde(default)]
+    pub frequency: f64,
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// `<DefaultExperiment>`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentSection {
+    #[serde(default)]
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+}
+
+/// A design file that failed to load or check: says which file and which field.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignFileError {
+    pub file: String,
+    pub field: String,
+    pub reason: String,
+}
+
+impl std::fmt::Display for DesignFileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.field.is_empty() {
+            write!(f, "{}: {}", self.file, self.reason)
+        } else {
+            write!(f, "{}: {}: {}", self.file, self.field, self.reason)
+        }
+    }
+}
+
+impl std::error::Error for DesignFileError {}
+
+impl DesignFile {
+    /// Reads and checks a design file.
+    pub fn load(path: &Path) -> Result<DesignFile, DesignFileError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| DesignFileError {
+            file: file.clone(),
+            field: String::new(),
+            reason: format!("cannot read: {e}"),
+        })?;
+        DesignFile::parse(&text, &file)
+    }
+
+    /// Parses and checks design text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<DesignFile, DesignFileError> {
+        let design: DesignFile = toml::from_str(text).map_err(|e| DesignFileError {
+            file: file.to_string(),
+            field: String::new(),
+            reason: e.to_string().trim_end().to_string(),
+        })?;
+        design.check().map_err(|(field, reason)| DesignFileError {
+            file: file.to_string(),
+            field,
+            reason,
+        })?;
+        Ok(design)
+    }
+
+    /// The normalised TOML that goes into `resources/design.toml`.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a design file serialises")
+    }
+
+    pub fn model_identifier(&self) -> String {
+        self.model_identifier
+            .clone()
+            .unwrap_or_else(|| match self.kind {
+                Kind::Fsmc => "FSMC".to_string(),
+                Kind::Plant => "Plant".to_string(),
+            })
+    }
+
+    pub fn order(&self) -> usize {
+        self.plant.A.len()
+    }
+
+    /// The controller design (kind = "fsmc").
+    pub fn controller_design(&self) -> Result<Design, (String, String)> {
+        let c = self.controller.as_ref().ok_or_else(|| {
+            (
+                "[controller]".to_string(),
+                "missing: an fsmc design needs C and the gains".to_string(),
+            )
+        })?;
+        let gains = Gains {
+            lambda: c.lambda,
+            gamma: c.gamma,
+            delta: c.delta,
+            beta: c.beta,
+            rho: c.rho,
+            epsilon: c.epsilon,
+        };
+        let (a, b) = self.plant_matrices()?;
+        if c.C.len() != self.order() {
+            return Err((
+                "controller.C".into(),
+                format!(
+                    "has {} entries, expected {} (the order of A)",
+                    c.C.len(),
+                    self.order()
+                ),
+            ));
+        }
+        Design::new(a, b, RowDVector::from_row_slice(&c.C), gains, c.u0).map_err(|e| {
+            let field = match &e {
+                crate::control::DesignError::NonPositiveGain { name, .. } => {
+                    format!("controller.{name}")
+                }
+                crate::control::DesignError::NotFinite { field } => field.clone(),
+                crate::control::DesignError::ZeroCB { .. }
+                | crate::control::DesignError::NonMinimumPhase { .. } => "controller.C".into(),
+                crate::control::DesignError::NotControllable { .. } => "plant.A, plant.B".into(),
+                _ => String::new(),
+            };
+            (field, e.to_string())
+        })
+    }
+
+    /// The plant (kind = "plant").
+    pub fn linear_plant(&self) -> Result<LinearPlant, (String, String)> {
+        let (a, b) = self.plant_matrices()?;
+        let n = self.order();
+        let x0 = self.plant.x0.clone().unwrap_or_else(|| vec![0.0; n]);
+        if x0.len() != n {
+            return Err((
+                "plant.x0".into(),
+                format!("has {} entries, expected {n}", x0.len()),
+            ));
+        }
+        let d = self.disturbance.clone().unwrap_or(DisturbanceSection {
+            amplitude: 0.0,
+            frequency: 0.0,
+            phase: 0.0,
+        });
+        let disturbance = Sinusoid {
+            amplitude: d.amplitude,
+            frequency: d.frequency,
+            phase: d.phase,
+        };
+        LinearPlant::new(
+            a,
+            b,
+            DVector::from_vec(x0),
+            disturbance,
+            self.plant.internal_step,
+        )
+        .map_err(|e| ("plant".into(), e.to_string()))
+    }
+
+    fn plant_matrices(&self) -> Result<(DMatrix<f64>, DVector<f64>), (String, String)> {
+        let n = self.plant.A.len();
+        if n == 0 {
+            return Err((
+                "plant.A".into(),
+                "is empty: the plant needs at least one state".into(),
+            ));
+        }
+        for (i, row) in self.plant.A.iter().enumerate() {
+            if row.len() != n {
+                return Err((
+                    "plant.A".into(),
+                    format!(
+                        "row {} has {} entries, expected {n} (A must be square)",
+                        i + 1,
+                        row.len()
+                    ),
+                ));
+            }
+        }
+        if self.plant.B.len() != n {
+            return Err((
+                "plant.B".into(),
+                format!("has {} entries, expected {n}", self.plant.B.len()),
+            ));
+        }
+        let flat: Vec<f64> = self.plant.A.iter().flatten().copied().collect();
+        Ok((
+            DMatrix::from_row_slice(n, n, &flat),
+            DVector::from_column_slice(&self.plant.B),
+        ))
+    }
+
+    /// Every check that does not need a sample period.
+    fn check(&self) -> Result<(), (String, String)> {
+        let id = self.model_identifier();
+        if id.is_empty()
+            || !id
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
+            return Err((
+                "model_identifier".into(),
+                format!(
+                    "\"{id}\" must be a C identifier (letters, digits, _), it names the binary"
+                ),
+            ));
+        }
+        match self.kind {
+            Kind::Fsmc => {
+                self.controller_design()?;
+                if self.disturbance.is_some() {
+                    return Err((
+                        "[disturbance]".into(),
+                        "belongs to a plant design, not an fsmc one".into(),
+                    ));
+                }
+            }
+            Kind::Plant => {
+                self.linear_plant()?;
+                if self.controller.is_some() {
+                    return Err((
+                        "[controller]".into(),
+                        "belongs to an fsmc design, not a plant one".into(),
+                    ));
+                }
+            }
+        }
+        if let Some(e) = &self.experiment {
+            if !(e.step > 0.0 && e.step.is_finite() && e.stop > e.start && e.start.is_finite()) {
+                return Err((
+                    "experiment".into(),
+                    "needs start < stop and a positive step".into(),
+                ));
+            }
+            if self.kind == Kind::Fsmc {
+                let design = self.controller_design()?;
+                design
+                    .check_sample_period(e.step)
+                    .map_err(|err| ("experiment.step".to_string(), err.to_string()))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FSMC: &str = r#"
+kind = "fsmc"
+[plant]
+A = [[2.0, 0.0], [1.0, 0.0]]
+B = [1.0, 0.0]
+[controller]
+C = [1.0, 1.0]
+"#;
+
+    #[test]
+    fn defaults_are_the_paper_gains() {
+        let d = DesignFile::parse(FSMC, "x.toml").unwrap();
+        assert_eq!(d.controller_design().unwrap(), Design::paper_example());
+        // The normalised form round-trips.
+        assert_eq!(DesignFile::parse(&d.to_toml(), "y").unwrap(), d);
+    }
+
+    #[test]
+    fn errors_name_file_and_field() {
+        let bad = FSMC.replace("C = [1.0, 1.0]", "C = [0.0, 1.0]");
+        let e = DesignFile::parse(&bad, "my.toml").unwrap_err();
+        assert_eq!(e.file, "my.toml");
+        assert_eq!(e.field, "controller.C");
+        assert!(e.reason.contains("C*B"), "{e}");
+
+        let bad = FSMC.replace("C = [1.0, 1.0]", "C = [1.0, 1.0]\nepsilon = -0.5");
+        let e = DesignFile::parse(&bad, "my.toml").unwrap_err();
+        assert_eq!(e.field, "controller.epsilon");
+
+        let bad = FSMC.replace("B = [1.0, 0.0]", "B = [1.0]");
+        let e = DesignFile::parse(&bad, "my.toml").unwrap_err();
+        assert_eq!(e.field, "plant.B");
+
+        let bad = FSMC.replace("kind = \"fsmc\"", "kind = \"pid\"");
+        let e = DesignFile::parse(&bad, "my.toml").unwrap_err();
+        assert!(
+            e.to_string().starts_with("my.toml: ") && e.reason.contains("kind"),
+            "{e}"
+        );
+
+        let bad = format!("{FSMC}\n[experiment]\nstop = 10.0\nstep = 0.05\n");
+        let e = DesignFile::parse(&bad, "my.toml").unwrap_err();
+        assert_eq!(e.field, "experiment.step");
+        assert!(e.reason.contains("diverges"), "{e}");
+    }
+}

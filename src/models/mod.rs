@@ -1,0 +1,62 @@
+//! The FMUs this project ships: each design file kind becomes a [`Model`] with its variable
+//! table. The FMU binary is the same for all of them; `resources/design.toml` says which
+//! model an instance is, and the GUID ties that file to the modelDescription.xml.
+
+pub mod design_file;
+pub mod fsmc;
+pub mod plant;
+
+pub use design_file::{DesignFile, DesignFileError, Kind};
+
+use crate::fmi2::Model;
+use std::path::Path;
+
+/// Where the design sits inside an FMU.
+pub const DESIGN_RESOURCE: &str = "design.toml";
+
+/// The GUID of an FMU: a name-based UUID of the crate version and the exact bytes of its
+/// `resources/design.toml`, so a modelDescription.xml and a design (or a binary of another
+/// version) that do not belong together are refused at instantiation.
+pub fn guid(design_toml: &str) -> String {
+    let namespace = uuid::Uuid::NAMESPACE_URL;
+    let name = format!("fsmc-fmu/{}/{}", env!("CARGO_PKG_VERSION"), design_toml);
+    format!("{{{}}}", uuid::Uuid::new_v5(&namespace, name.as_bytes()))
+}
+
+/// The model a checked design file describes.
+pub fn build_model(design: &DesignFile) -> Result<Box<dyn Model>, String> {
+    let err = |(field, reason): (String, String)| format!("{field}: {reason}");
+    match design.kind {
+        Kind::Fsmc => {
+            let d = design.controller_design().map_err(err)?;
+            Ok(Box::new(fsmc::FsmcModel::new(&d)))
+        }
+        Kind::Plant => {
+            let p = design.linear_plant().map_err(err)?;
+            Ok(Box::new(plant::PlantModel::new(&p)))
+        }
+    }
+}
+
+/// The [`crate::fmi2::ModelFactory`] of the FMU binary.
+pub fn create_model(
+    guid_from_host: &str,
+    resources: Option<&Path>,
+) -> Result<Box<dyn Model>, String> {
+    let dir = resources.ok_or_else(|| {
+        format!("fmuResourceLocation is NULL: this FMU reads its design from resources/{DESIGN_RESOURCE}")
+    })?;
+    let path = dir.join(DESIGN_RESOURCE);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read the design {}: {e}", path.display()))?;
+    let expected = guid(&text);
+    if guid_from_host != expected {
+        return Err(format!(
+            "GUID mismatch: the host passed {guid_from_host}, but {} gives {expected} (modelDescription.xml and resources do not belong together)",
+            path.display()
+        ));
+    }
+    let design =
+        DesignFile::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
+    build_model(&design)
+}

@@ -1,0 +1,173 @@
+//! The linear plant behind the FMI layer: its variable table and the [`Model`] adapter.
+
+use crate::control::{LinearPlant, Sinusoid};
+use crate::fmi2::{Log, Model, Variable, VariableTable};
+use nalgebra::{DMatrix, DVector};
+
+/// Where each variable sits in the value store (value reference of the first element).
+#[derive(Clone, Copy, Debug)]
+pub struct PlantLayout {
+    pub n: usize,
+    pub x: u32,
+    pub d: u32,
+    pub u: u32,
+    pub d_ext: u32,
+    pub a: u32,
+    pub b: u32,
+    pub x0: u32,
+    /// d_amplitude, d_frequency, d_phase, internal_step in that order.
+    pub settings: u32,
+}
+
+pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantLayout) {
+    let (a, b, x0) = (plant.a(), plant.b(), plant.x0());
+    let n = plant.order();
+    let mut t = VariableTable::new();
+    let x = 0;
+    for i in 1..=n {
+        t.push(Variable::output(
+            format!("x[{i}]"),
+            format!("plant state {i}"),
+            vec![],
+        ));
+    }
+    let u_vr = n as u32 + 1;
+    let d_ext_vr = n as u32 + 2;
+    let d = t.push(Variable::output(
+        "d",
+        "matched disturbance acting now: d_amplitude*sin(d_frequency*t + d_phase) + d_ext",
+        vec![d_ext_vr],
+    ));
+    let u = t.push(Variable::input("u", 0.0, "control input"));
+    let d_ext = t.push(Variable::input(
+        "d_ext",
+        0.0,
+        "additional matched disturbance from outside",
+    ));
+    debug_assert_eq!((u, d_ext), (u_vr, d_ext_vr));
+    let a_vr = t.len() as u32;
+    for i in 0..n {
+        for j in 0..n {
+            t.push(Variable::parameter(
+                format!("A[{},{}]", i + 1, j + 1),
+                a[(i, j)],
+                "plant matrix A",
+            ));
+        }
+    }
+    let b_vr = t.len() as u32;
+    for i in 0..n {
+        t.push(Variable::parameter(
+            format!("B[{}]", i + 1),
+            b[i],
+            "plant input vector B",
+        ));
+    }
+    let x0_vr = t.len() as u32;
+    for (i, v) in x0.iter().enumerate() {
+        t.push(Variable::parameter(
+            format!("x0[{}]", i + 1),
+            *v,
+            format!("initial value of x[{}]", i + 1),
+        ));
+    }
+    let settings = t.len() as u32;
+    let s = plant.disturbance;
+    t.push(Variable::parameter(
+        "d_amplitude",
+        s.amplitude,
+        "disturbance amplitude",
+    ));
+    t.push(
+        Variable::parameter("d_frequency", s.frequency, "disturbance angular frequency")
+            .with_unit("rad/s"),
+    );
+    t.push(Variable::parameter("d_phase", s.phase, "disturbance phase").with_unit("rad"));
+    t.push(
+        Variable::parameter(
+            "internal_step",
+            plant.internal_step(),
+            "upper bound of the RK4 substep inside each communication step",
+        )
+        .with_unit("s"),
+    );
+    let layout = PlantLayout {
+        n,
+        x,
+        d,
+        u,
+        d_ext,
+        a: a_vr,
+        b: b_vr,
+        x0: x0_vr,
+        settings,
+    };
+    (t, layout)
+}
+
+pub struct PlantModel {
+    table: VariableTable,
+    layout: PlantLayout,
+    plant: Option<LinearPlant>,
+}
+
+impl PlantModel {
+    pub fn new(plant: &LinearPlant) -> PlantModel {
+        let (table, layout) = variable_table(plant);
+        PlantModel {
+            table,
+            layout,
+            plant: None,
+        }
+    }
+
+    pub fn layout(&self) -> &PlantLayout {
+        &self.layout
+    }
+}
+
+impl Model for PlantModel {
+    fn variables(&self) -> &VariableTable {
+        &self.table
+    }
+
+    fn configure(&mut self, values: &[f64], _log: &mut dyn Log) -> Result<(), String> {
+        let l = &self.layout;
+        let n = l.n;
+        let at = |vr: u32, k: usize| values[vr as usize + k];
+        let a = DMatrix::from_fn(n, n, |i, j| at(l.a, i * n + j));
+        let b = DVector::from_fn(n, |i, _| at(l.b, i));
+        let x0 = DVector::from_fn(n, |i, _| at(l.x0, i));
+        let disturbance = Sinusoid {
+            amplitude: at(l.settings, 0),
+            frequency: at(l.settings, 1),
+            phase: at(l.settings, 2),
+        };
+        let plant = LinearPlant::new(a, b, x0, disturbance, at(l.settings, 3))
+            .map_err(|e| e.to_string())?;
+        self.plant = Some(plant);
+        Ok(())
+    }
+
+    fn calculate(&self, time: f64, values: &mut [f64]) {
+        let Some(plant) = &self.plant else { return };
+        let l = &self.layout;
+        values[l.x as usize..l.x as usize + l.n].copy_from_slice(plant.state());
+        values[l.d as usize] = plant.disturbance_at(time, values[l.d_ext as usize]);
+    }
+
+    fn do_step(
+        &mut self,
+        time: f64,
+        h: f64,
+        values: &[f64],
+        _log: &mut dyn Log,
+    ) -> Result<(), String> {
+        let Some(plant) = &mut self.plant else {
+            return Err("the plant is not configured".into());
+        };
+        let l = &self.layout;
+        plant.advance(time, h, values[l.u as usize], values[l.d_ext as usize]);
+        Ok(())
+    }
+}
