@@ -8,7 +8,9 @@
 pub mod control;
 pub mod export;
 pub mod fmi2;
+pub mod metrics;
 pub mod models;
+pub mod plot;
 
 /// The factory the FMU binary's `fmi2Instantiate` uses: the one place the generic FMI layer
 /// meets this project's models.

@@ -41,7 +41,7 @@ class Slave:
 
 
 def closed_loop(controller_fmu, plant_fmu, stop=10.0, step=1e-3, controller_parameters=None, plant_parameters=None):
-    """Jacobi coupling: read both at t_k, set the inputs, step both. Returns {column: array}."""
+    """Jacobi coupling: read both at t_k, set the inputs, record, step both. Returns {column: array}."""
     ctrl = Slave(controller_fmu, "FSMC")
     plant = Slave(plant_fmu, "Plant")
     ctrl.start(parameters=controller_parameters)
@@ -54,15 +54,15 @@ def closed_loop(controller_fmu, plant_fmu, stop=10.0, step=1e-3, controller_para
     n_steps = int(round(stop / step))
     for k in range(n_steps + 1):
         t = k * step
-        yc = ctrl.get(ctrl.outputs)
-        yp = plant.get(plant.outputs)
-        rows.append([t] + list(yc) + list(yp))
-        if k == n_steps:
-            break
-        ctrl_vals = dict(zip(ctrl.outputs, yc))
-        plant_vals = dict(zip(plant.outputs, yp))
+        ctrl_vals = dict(zip(ctrl.outputs, ctrl.get(ctrl.outputs)))
+        plant_vals = dict(zip(plant.outputs, plant.get(plant.outputs)))
         ctrl.fmu.setReal([ctrl.vr[n] for n in to_ctrl], [plant_vals[n] for n in to_ctrl])
         plant.fmu.setReal([plant.vr[n] for n in to_plant], [ctrl_vals[n] for n in to_plant])
+        # Record after the inputs of t_k are set, so that outputs with direct feedthrough
+        # (omega, sigma_hat, d_hat) belong to the state at t_k, not to the previous step's inputs.
+        rows.append([t] + list(ctrl.get(ctrl.outputs)) + list(plant.get(plant.outputs)))
+        if k == n_steps:
+            break
         ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
         plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
     ctrl.close()
