@@ -6,3 +6,4 @@
 //! and [`master`] (a co-simulation master that loads any FMI 2.0 CS FMU).
 
 pub mod control;
+pub mod master;

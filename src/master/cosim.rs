@@ -1,0 +1,397 @@
+//! The fixed-step Jacobi co-simulation loop, connections between participants and the
+//! recorded trajectory.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+use super::MasterError;
+use super::fmu::{Fmu, Instance};
+use super::model_description::{ModelDescription, ScalarVariable, VariableKind};
+
+/// One FMU instance taking part in a co-simulation.
+pub struct Participant<'a> {
+    /// The instance name, e.g. "FSMC"; also the prefix of its columns in the trajectory.
+    pub name: String,
+    /// The loaded FMU.
+    pub fmu: &'a Fmu,
+    /// Real variables set by name after fmi2SetupExperiment, before initialization.
+    pub parameters: Vec<(String, f64)>,
+}
+
+/// Output `from` of one participant feeds input `to` (participant index, value reference).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Connection {
+    /// (participant index, value reference of a Real output)
+    pub from: (usize, u32),
+    /// (participant index, value reference of a Real input)
+    pub to: (usize, u32),
+}
+
+/// Simulation options of [`run_jacobi`].
+pub struct Options {
+    /// Start time.
+    pub start: f64,
+    /// Stop time.
+    pub stop: f64,
+    /// Communication step size.
+    pub step: f64,
+    /// Called after each recorded row with the fraction done (0 to 1).
+    pub progress: Option<Box<dyn FnMut(f64)>>,
+}
+
+/// The Real outputs of all participants at every communication point.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    /// "Participant.variable" of every column, participant order then modelDescription order.
+    pub names: Vec<String>,
+    /// The communication points t_k = start + k·step.
+    pub time: Vec<f64>,
+    /// One row per time point, one value per name.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Trajectory {
+    /// Writes `"time","A.x",...` then one line per row, values in Rust's shortest round-trip
+    /// formatting.
+    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+        let file = std::fs::File::create(path)?;
+        let mut out = std::io::BufWriter::new(file);
+        let mut line = String::from("\"time\"");
+        for name in &self.names {
+            // CSV quoting: a quote inside a field is doubled.
+            let _ = write!(line, ",\"{}\"", name.replace('"', "\"\""));
+        }
+        writeln!(out, "{line}")?;
+        for (t, row) in self.time.iter().zip(&self.rows) {
+            line.clear();
+            let _ = write!(line, "{t}");
+            for value in row {
+                let _ = write!(line, ",{value}");
+            }
+            writeln!(out, "{line}")?;
+        }
+        out.flush()
+    }
+
+    /// The column of this name ("time" gives the time points).
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        if name == "time" {
+            return Some(self.time.clone());
+        }
+        let index = self.names.iter().position(|n| n == name)?;
+        Some(self.rows.iter().map(|row| row[index]).collect())
+    }
+}
+
+fn real_outputs(description: &ModelDescription) -> impl Iterator<Item = &ScalarVariable> {
+    description
+        .outputs()
+        .filter(|v| v.kind == VariableKind::Real)
+}
+
+/// Connects every Real output of each participant to the Real input of the same name of every
+/// *other* participant. Order: source participant, then output order, then destination
+/// participant.
+pub fn connect_by_name(participants: &[Participant]) -> Vec<Connection> {
+    let descriptions: Vec<&ModelDescription> =
+        participants.iter().map(|p| p.fmu.description()).collect();
+    connect_descriptions_by_name(&descriptions)
+}
+
+/// [`connect_by_name`] on bare model descriptions (participant i = `descriptions[i]`).
+pub fn connect_descriptions_by_name(descriptions: &[&ModelDescription]) -> Vec<Connection> {
+    let mut connections = Vec::new();
+    for (i, source) in descriptions.iter().enumerate() {
+        for output in real_outputs(source) {
+            for (j, destination) in descriptions.iter().enumerate() {
+                if i == j {
+                    continue;
+                }
+                if let Some(input) = destination.variable(&output.name)
+                    && input.causality == "input"
+                    && input.kind == VariableKind::Real
+                {
+                    connections.push(Connection {
+                        from: (i, output.value_reference),
+                        to: (j, input.value_reference),
+                    });
+                }
+            }
+        }
+    }
+    connections
+}
+
+/// Resolves "Participant.variable" to (index, variable), or says why not.
+fn resolve<'p>(
+    side: &str,
+    participants: &[(&str, &'p ModelDescription)],
+) -> Result<(usize, &'p ScalarVariable), String> {
+    let side = side.trim();
+    let Some((participant, variable)) = side.split_once('.') else {
+        return Err(format!("{side:?} is not of the form Participant.variable"));
+    };
+    let Some(index) = participants.iter().position(|(n, _)| *n == participant) else {
+        let known: Vec<&str> = participants.iter().map(|(n, _)| *n).collect();
+        return Err(format!(
+            "no participant named {participant:?} (participants: {})",
+            known.join(", ")
+        ));
+    };
+    let description = participants[index].1;
+    let Some(found) = description.variable(variable) else {
+        return Err(format!(
+            "{participant} (model {}) has no variable {variable:?}",
+            description.model_name
+        ));
+    };
+    if found.kind != VariableKind::Real {
+        return Err(format!(
+            "{participant}.{variable} is a {:?} variable; only Real variables can be connected",
+            found.kind
+        ));
+    }
+    Ok((index, found))
+}
+
+/// Parses "Plant.x[1]=FSMC.x[1]": a Real output of one participant feeds a Real input.
+/// Participant names never contain '.', variable names may (and may even contain '=': the
+/// split is the one `=` at which both sides resolve).
+pub fn parse_connection(
+    spec: &str,
+    participants: &[Participant],
+) -> Result<Connection, MasterError> {
+    let table: Vec<(&str, &ModelDescription)> = participants
+        .iter()
+        .map(|p| (p.name.as_str(), p.fmu.description()))
+        .collect();
+    parse_connection_between(spec, &table)
+}
+
+/// [`parse_connection`] on (participant name, model description) pairs.
+pub fn parse_connection_between(
+    spec: &str,
+    participants: &[(&str, &ModelDescription)],
+) -> Result<Connection, MasterError> {
+    let error = |message: String| MasterError::Connection {
+        spec: spec.to_string(),
+        message,
+    };
+    let splits: Vec<usize> = spec.match_indices('=').map(|(i, _)| i).collect();
+    if splits.is_empty() {
+        return Err(error("expected Source.output=Destination.input".into()));
+    }
+    let mut first_error = None;
+    let mut found = Vec::new();
+    for &at in &splits {
+        match (
+            resolve(&spec[..at], participants),
+            resolve(&spec[at + 1..], participants),
+        ) {
+            (Ok(from), Ok(to)) => found.push((from, to)),
+            (Err(e), _) | (_, Err(e)) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    let ((from_index, from), (to_index, to)) = match found.len() {
+        1 => found.pop().expect("one element"),
+        0 => return Err(error(first_error.unwrap_or_default())),
+        _ => {
+            return Err(error(
+                "ambiguous: more than one '=' splits it into two variables".into(),
+            ));
+        }
+    };
+    if from.causality != "output" {
+        return Err(error(format!(
+            "the source {:?} has causality {:?}, expected output",
+            from.name, from.causality
+        )));
+    }
+    if to.causality != "input" {
+        return Err(error(format!(
+            "the destination {:?} has causality {:?}, expected input",
+            to.name, to.causality
+        )));
+    }
+    Ok(Connection {
+        from: (from_index, from.value_reference),
+        to: (to_index, to.value_reference),
+    })
+}
+
+/// The Real outputs of one participant: their value references (modelDescription order).
+struct Recorded {
+    vrs: Vec<u32>,
+    values: Vec<f64>,
+}
+
+/// Runs the fixed-step Jacobi scheme; see the module documentation of [`super`] for the exact
+/// sequence of FMI calls.
+pub fn run_jacobi(
+    participants: &[Participant],
+    connections: &[Connection],
+    options: Options,
+) -> Result<Trajectory, MasterError> {
+    let Options {
+        start,
+        stop,
+        step,
+        mut progress,
+    } = options;
+    if !(start.is_finite() && stop.is_finite() && step.is_finite()) {
+        return Err(MasterError::Options {
+            message: format!("start={start}, stop={stop} and step={step} must be finite"),
+        });
+    }
+    if step <= 0.0 {
+        return Err(MasterError::Options {
+            message: format!("the step size must be positive, got {step}"),
+        });
+    }
+    if stop < start {
+        return Err(MasterError::Options {
+            message: format!("the stop time {stop} is before the start time {start}"),
+        });
+    }
+    let steps = ((stop - start) / step).round();
+    if steps > u32::MAX as f64 {
+        return Err(MasterError::Options {
+            message: format!("{steps} steps are too many"),
+        });
+    }
+    let steps = steps as u64;
+
+    // Column layout and where each connection's source value sits.
+    let mut names = Vec::new();
+    let mut recorded = Vec::with_capacity(participants.len());
+    for participant in participants {
+        let vrs: Vec<u32> = real_outputs(participant.fmu.description())
+            .map(|v| {
+                names.push(format!("{}.{}", participant.name, v.name));
+                v.value_reference
+            })
+            .collect();
+        recorded.push(Recorded {
+            values: vec![0.0; vrs.len()],
+            vrs,
+        });
+    }
+    // Per destination participant: (input vrs, (source participant, index in its outputs)).
+    let mut inputs: Vec<(Vec<u32>, Vec<(usize, usize)>)> =
+        vec![(Vec::new(), Vec::new()); participants.len()];
+    for connection in connections {
+        let describe = || {
+            format!(
+                "{}:{} -> {}:{}",
+                connection.from.0, connection.from.1, connection.to.0, connection.to.1
+            )
+        };
+        let (i, vr) = connection.from;
+        let (j, input_vr) = connection.to;
+        if i >= participants.len() || j >= participants.len() {
+            return Err(MasterError::Connection {
+                spec: describe(),
+                message: format!("there are only {} participants", participants.len()),
+            });
+        }
+        let Some(position) = recorded[i].vrs.iter().position(|&v| v == vr) else {
+            return Err(MasterError::Connection {
+                spec: describe(),
+                message: format!(
+                    "value reference {vr} is not a Real output of {}",
+                    participants[i].name
+                ),
+            });
+        };
+        let destination = &mut inputs[j];
+        if destination.0.contains(&input_vr) {
+            return Err(MasterError::Connection {
+                spec: describe(),
+                message: format!(
+                    "input value reference {input_vr} of {} is connected twice",
+                    participants[j].name
+                ),
+            });
+        }
+        destination.0.push(input_vr);
+        destination.1.push((i, position));
+    }
+
+    let mut instances: Vec<Instance<'_>> = Vec::with_capacity(participants.len());
+    for participant in participants {
+        let mut instance = participant.fmu.instantiate(&participant.name, false)?;
+        instance.setup_experiment(start, None)?;
+        for (name, value) in &participant.parameters {
+            let origin = || {
+                format!(
+                    "{} (participant {})",
+                    participant.fmu.path().display(),
+                    participant.name
+                )
+            };
+            let Some(variable) = participant.fmu.description().variable(name) else {
+                return Err(MasterError::Variable {
+                    origin: origin(),
+                    variable: name.clone(),
+                    message: "no such variable in the model description".into(),
+                });
+            };
+            if variable.kind != VariableKind::Real {
+                return Err(MasterError::Variable {
+                    origin: origin(),
+                    variable: name.clone(),
+                    message: format!("is {:?}, only Real parameters can be set", variable.kind),
+                });
+            }
+            instance.set_real(&[variable.value_reference], &[*value])?;
+        }
+        instance.enter_initialization_mode()?;
+        instance.exit_initialization_mode()?;
+        instances.push(instance);
+    }
+
+    let mut trajectory = Trajectory {
+        names,
+        time: Vec::with_capacity(steps as usize + 1),
+        rows: Vec::with_capacity(steps as usize + 1),
+    };
+    let mut input_values = Vec::new();
+    for k in 0..=steps {
+        let t = start + k as f64 * step;
+        let mut row = Vec::with_capacity(trajectory.names.len());
+        for (instance, outputs) in instances.iter_mut().zip(&mut recorded) {
+            instance.get_real(&outputs.vrs, &mut outputs.values)?;
+            row.extend_from_slice(&outputs.values);
+        }
+        trajectory.time.push(t);
+        trajectory.rows.push(row);
+        if let Some(progress) = progress.as_mut() {
+            progress(if steps == 0 {
+                1.0
+            } else {
+                k as f64 / steps as f64
+            });
+        }
+        if k == steps {
+            break;
+        }
+        for (instance, (vrs, sources)) in instances.iter_mut().zip(&inputs) {
+            if vrs.is_empty() {
+                continue;
+            }
+            input_values.clear();
+            input_values.extend(sources.iter().map(|&(i, at)| recorded[i].values[at]));
+            instance.set_real(vrs, &input_values)?;
+        }
+        for instance in &mut instances {
+            instance.do_step(t, step)?;
+        }
+    }
+    for instance in &mut instances {
+        instance.terminate()?;
+    }
+    Ok(trajectory)
+}

@@ -1,0 +1,164 @@
+//! The one error type of the master. Every message names the file involved (the FMU or the
+//! modelDescription source), and the FMI function or the variable that failed.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// How many of the FMU's most recent log messages an error message quotes.
+const QUOTED_LOG_MESSAGES: usize = 20;
+
+/// Everything that can go wrong while importing an FMU or running a co-simulation.
+#[derive(Debug)]
+pub enum MasterError {
+    /// A file system operation failed.
+    Io {
+        /// The file or directory the operation was about.
+        path: PathBuf,
+        /// What was being done, e.g. "reading" or "creating the extraction directory".
+        action: String,
+        /// The underlying error.
+        error: std::io::Error,
+    },
+    /// The FMU is not a readable zip archive.
+    Zip {
+        /// The FMU file.
+        fmu: PathBuf,
+        /// What the zip reader said.
+        message: String,
+    },
+    /// A zip entry would be written outside the extraction directory, is a symbolic link, or is
+    /// otherwise refused.
+    UnsafeEntry {
+        /// The FMU file.
+        fmu: PathBuf,
+        /// The entry name as stored in the archive.
+        entry: String,
+        /// Why it is refused.
+        reason: String,
+    },
+    /// modelDescription.xml is not well-formed or not a valid FMI 2.0 model description.
+    ModelDescription {
+        /// The source the XML came from (a file path or a description of it).
+        source: String,
+        /// 1-based line number of the offending markup.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The shared library could not be loaded or a symbol is missing.
+    Library {
+        /// The FMU file.
+        fmu: PathBuf,
+        /// What failed, including the library path or the symbol name.
+        message: String,
+    },
+    /// An FMI function returned an error status or `fmi2Instantiate` returned NULL.
+    Fmi {
+        /// The FMU file.
+        fmu: PathBuf,
+        /// The instance name.
+        instance: String,
+        /// The FMI function, e.g. "fmi2DoStep".
+        function: &'static str,
+        /// The status name ("fmi2Error", ...) or "NULL" for a failed instantiation.
+        status: String,
+        /// Extra context, e.g. " at t=1.234" (starts with a space or is empty).
+        context: String,
+        /// The FMU's log messages so far (the most recent ones are quoted in the message).
+        log: Vec<String>,
+    },
+    /// A variable is unknown, has the wrong type or causality, or is used inconsistently.
+    Variable {
+        /// Where: the FMU file or the participant.
+        origin: String,
+        /// The variable name (or value reference when no name is known).
+        variable: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A connection specification or a connection is invalid.
+    Connection {
+        /// The connection as given.
+        spec: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The simulation options are invalid.
+    Options {
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl fmt::Display for MasterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MasterError::Io {
+                path,
+                action,
+                error,
+            } => write!(f, "{}: {action} failed: {error}", path.display()),
+            MasterError::Zip { fmu, message } => {
+                write!(
+                    f,
+                    "{}: not a readable zip archive: {message}",
+                    fmu.display()
+                )
+            }
+            MasterError::UnsafeEntry { fmu, entry, reason } => write!(
+                f,
+                "{}: refusing zip entry {entry:?}: {reason}",
+                fmu.display()
+            ),
+            MasterError::ModelDescription {
+                source,
+                line,
+                message,
+            } => write!(f, "{source}:{line}: {message}"),
+            MasterError::Library { fmu, message } => write!(f, "{}: {message}", fmu.display()),
+            MasterError::Fmi {
+                fmu,
+                instance,
+                function,
+                status,
+                context,
+                log,
+            } => {
+                write!(
+                    f,
+                    "{}: instance {instance:?}: {function} returned {status}{context}",
+                    fmu.display()
+                )?;
+                if !log.is_empty() {
+                    let skip = log.len().saturating_sub(QUOTED_LOG_MESSAGES);
+                    write!(f, "; FMU log:")?;
+                    if skip > 0 {
+                        write!(f, "\n  ({skip} earlier messages omitted)")?;
+                    }
+                    for message in &log[skip..] {
+                        write!(f, "\n  {message}")?;
+                    }
+                }
+                Ok(())
+            }
+            MasterError::Variable {
+                origin,
+                variable,
+                message,
+            } => write!(f, "{origin}: variable {variable:?}: {message}"),
+            MasterError::Connection { spec, message } => {
+                write!(f, "connection {spec:?}: {message}")
+            }
+            MasterError::Options { message } => write!(f, "invalid simulation options: {message}"),
+        }
+    }
+}
+
+impl std::error::Error for MasterError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            MasterError::Io { error, .. } => Some(error),
+            _ => None,
+        }
+    }
+}

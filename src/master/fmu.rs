@@ -1,0 +1,406 @@
+//! Loading an FMU (extract, parse, dlopen, resolve) and driving one instance of it.
+
+use std::ffi::{CString, c_void};
+use std::path::{Path, PathBuf};
+use std::ptr::NonNull;
+
+use libloading::Library;
+
+use super::MasterError;
+use super::fmi2::{self, CallbackFunctions, Functions, LogEnvironment};
+use super::model_description::ModelDescription;
+use super::unzip::{self, TempDir};
+
+/// A loaded FMI 2.0 Co-Simulation FMU: its extracted content, description and library.
+pub struct Fmu {
+    // Field order is drop order: the function pointers and the library go before the directory
+    // holding the library file is removed.
+    functions: Functions,
+    #[allow(dead_code)] // kept loaded for `functions`
+    library: Library,
+    description: ModelDescription,
+    path: PathBuf,
+    directory: TempDir,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("path", &self.path)
+            .field("directory", &self.directory.path())
+            .field("model_identifier", &self.description.model_identifier)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Turns an absolute path into a `file://` URI, percent-encoding everything but the RFC 3986
+/// unreserved characters and `/`.
+fn file_uri(path: &Path) -> String {
+    use std::os::unix::ffi::OsStrExt;
+    let mut uri = String::from("file://");
+    for &byte in path.as_os_str().as_bytes() {
+        if byte.is_ascii_alphanumeric() || b"-._~/".contains(&byte) {
+            uri.push(char::from(byte));
+        } else {
+            uri.push_str(&format!("%{byte:02X}"));
+        }
+    }
+    uri
+}
+
+fn c_string(text: &str, what: &str, fmu: &Path) -> Result<CString, MasterError> {
+    CString::new(text).map_err(|_| MasterError::Variable {
+        origin: fmu.display().to_string(),
+        variable: text.to_string(),
+        message: format!("the {what} contains a NUL byte"),
+    })
+}
+
+impl Fmu {
+    /// Extracts the FMU into a fresh temporary directory (removed when the `Fmu` is dropped),
+    /// parses `modelDescription.xml`, loads `binaries/linux64/<modelIdentifier>.so` and resolves
+    /// the FMI 2.0 functions.
+    pub fn load(path: &Path) -> Result<Fmu, MasterError> {
+        let directory = TempDir::new("fsmc-fmu-").map_err(|error| MasterError::Io {
+            path: std::env::temp_dir(),
+            action: format!("creating an extraction directory for {}", path.display()),
+            error,
+        })?;
+        unzip::extract(path, directory.path())?;
+
+        let xml_path = directory.path().join("modelDescription.xml");
+        let source = format!("{}!modelDescription.xml", path.display());
+        let bytes = std::fs::read(&xml_path).map_err(|error| MasterError::Io {
+            path: path.to_path_buf(),
+            action: "reading modelDescription.xml from the FMU".into(),
+            error,
+        })?;
+        let xml = String::from_utf8(bytes).map_err(|e| {
+            let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+            MasterError::ModelDescription {
+                source: source.clone(),
+                line,
+                message: "not valid UTF-8".into(),
+            }
+        })?;
+        let description = ModelDescription::parse(&xml, &source)?;
+
+        let identifier = &description.model_identifier;
+        if identifier.is_empty() || identifier.contains(['/', '\0']) || identifier.starts_with('.')
+        {
+            return Err(MasterError::Library {
+                fmu: path.to_path_buf(),
+                message: format!("modelIdentifier {identifier:?} is not a valid file name"),
+            });
+        }
+        let library_path = directory
+            .path()
+            .join("binaries")
+            .join("linux64")
+            .join(format!("{identifier}.so"));
+        if !library_path.is_file() {
+            return Err(MasterError::Library {
+                fmu: path.to_path_buf(),
+                message: format!(
+                    "the FMU has no binaries/linux64/{identifier}.so (no Linux x86_64 binary for modelIdentifier {identifier:?})"
+                ),
+            });
+        }
+        // SAFETY: loading a shared library runs its initialisers; that is inherent to importing
+        // an FMU, whose code the user chose to run. RTLD_NOW reports unresolved symbols here
+        // rather than in the middle of a simulation; RTLD_LOCAL keeps the symbols of two FMUs
+        // apart. The path is in our own fresh directory, so each load is a separate copy.
+        let library = unsafe {
+            libloading::os::unix::Library::open(
+                Some(&library_path),
+                libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_LOCAL,
+            )
+        }
+        .map_err(|e| MasterError::Library {
+            fmu: path.to_path_buf(),
+            message: format!("cannot load binaries/linux64/{identifier}.so: {e}"),
+        })?;
+        let library = Library::from(library);
+        let functions = Functions::resolve(&library).map_err(|message| MasterError::Library {
+            fmu: path.to_path_buf(),
+            message,
+        })?;
+        Ok(Fmu {
+            functions,
+            library,
+            description,
+            path: path.to_path_buf(),
+            directory,
+        })
+    }
+
+    /// The parsed `modelDescription.xml`.
+    pub fn description(&self) -> &ModelDescription {
+        &self.description
+    }
+
+    /// The path the FMU was loaded from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The directory the FMU was extracted into.
+    pub fn directory(&self) -> &Path {
+        self.directory.path()
+    }
+
+    /// `file:///abs/path/resources` of the extracted FMU.
+    pub fn resource_uri(&self) -> String {
+        file_uri(&self.directory.path().join("resources"))
+    }
+
+    /// `fmi2Instantiate` as Co-Simulation, not visible. With `logging_on` the FMU is asked to
+    /// log and messages of status ≥ fmi2Warning are also printed to stderr.
+    pub fn instantiate(
+        &self,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Result<Instance<'_>, MasterError> {
+        let name = c_string(instance_name, "instance name", &self.path)?;
+        let guid = c_string(&self.description.guid, "GUID", &self.path)?;
+        let resources = c_string(&self.resource_uri(), "resource URI", &self.path)?;
+        let environment = Box::new(LogEnvironment::new(logging_on));
+        let callbacks = Box::new(CallbackFunctions::new(&*environment));
+        // SAFETY: fmi2Instantiate with valid NUL-terminated strings that live for the call, and
+        // a callbacks struct and environment that are boxed in the returned `Instance` (or
+        // dropped after the call if it fails), so they outlive the FMU instance.
+        let component = unsafe {
+            (self.functions.instantiate)(
+                name.as_ptr(),
+                fmi2::FMI2_CO_SIMULATION,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &*callbacks,
+                fmi2::FMI2_FALSE,
+                if logging_on {
+                    fmi2::FMI2_TRUE
+                } else {
+                    fmi2::FMI2_FALSE
+                },
+            )
+        };
+        let Some(component) = NonNull::new(component) else {
+            return Err(MasterError::Fmi {
+                fmu: self.path.clone(),
+                instance: instance_name.to_string(),
+                function: "fmi2Instantiate",
+                status: "NULL".into(),
+                context: String::new(),
+                log: environment.messages(),
+            });
+        };
+        Ok(Instance {
+            fmu: self,
+            component,
+            name: instance_name.to_string(),
+            _callbacks: callbacks,
+            environment,
+        })
+    }
+}
+
+/// One FMU instance. Dropping it calls `fmi2FreeInstance`.
+pub struct Instance<'a> {
+    fmu: &'a Fmu,
+    component: NonNull<c_void>,
+    name: String,
+    // Both must outlive the component: Drop frees the component first, then these fields drop.
+    _callbacks: Box<CallbackFunctions>,
+    environment: Box<LogEnvironment>,
+}
+
+impl std::fmt::Debug for Instance<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Instance")
+            .field("fmu", &self.fmu.path)
+            .field("name", &self.name)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Instance<'_> {
+    /// The instance name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The FMU this is an instance of.
+    pub fn fmu(&self) -> &Fmu {
+        self.fmu
+    }
+
+    /// Every message the FMU sent to the logger so far.
+    pub fn log_messages(&self) -> Vec<String> {
+        self.environment.messages()
+    }
+
+    /// Whether messages of status ≥ fmi2Warning are printed to stderr as they arrive.
+    pub fn set_echo_to_stderr(&mut self, echo: bool) {
+        self.environment
+            .echo
+            .store(echo, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// fmi2OK and fmi2Warning pass; anything else is an error naming the function.
+    fn check(
+        &self,
+        function: &'static str,
+        status: fmi2::Status,
+        context: impl FnOnce() -> String,
+    ) -> Result<(), MasterError> {
+        if status == fmi2::FMI2_OK || status == fmi2::FMI2_WARNING {
+            Ok(())
+        } else {
+            Err(MasterError::Fmi {
+                fmu: self.fmu.path.clone(),
+                instance: self.name.clone(),
+                function,
+                status: fmi2::status_name(status),
+                context: context(),
+                log: self.log_messages(),
+            })
+        }
+    }
+
+    fn component(&self) -> fmi2::Component {
+        self.component.as_ptr()
+    }
+
+    /// `fmi2SetupExperiment` without tolerance; `stop` = None means stopTimeDefined = false.
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), MasterError> {
+        // SAFETY: a live component of this library; plain values only.
+        let status = unsafe {
+            (self.fmu.functions.setup_experiment)(
+                self.component(),
+                fmi2::FMI2_FALSE,
+                0.0,
+                start,
+                if stop.is_some() {
+                    fmi2::FMI2_TRUE
+                } else {
+                    fmi2::FMI2_FALSE
+                },
+                stop.unwrap_or(0.0),
+            )
+        };
+        self.check("fmi2SetupExperiment", status, || {
+            format!(" (start={start})")
+        })
+    }
+
+    /// `fmi2EnterInitializationMode`
+    pub fn enter_initialization_mode(&mut self) -> Result<(), MasterError> {
+        // SAFETY: a live component of this library.
+        let status = unsafe { (self.fmu.functions.enter_initialization_mode)(self.component()) };
+        self.check("fmi2EnterInitializationMode", status, String::new)
+    }
+
+    /// `fmi2ExitInitializationMode`
+    pub fn exit_initialization_mode(&mut self) -> Result<(), MasterError> {
+        // SAFETY: a live component of this library.
+        let status = unsafe { (self.fmu.functions.exit_initialization_mode)(self.component()) };
+        self.check("fmi2ExitInitializationMode", status, String::new)
+    }
+
+    fn check_lengths(&self, function: &str, vrs: usize, values: usize) -> Result<(), MasterError> {
+        if vrs == values {
+            Ok(())
+        } else {
+            Err(MasterError::Variable {
+                origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
+                variable: format!("{vrs} value references"),
+                message: format!("{function} was given {values} values for {vrs} value references"),
+            })
+        }
+    }
+
+    /// `fmi2SetReal`
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), MasterError> {
+        self.check_lengths("fmi2SetReal", vrs.len(), values.len())?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call.
+        let status = unsafe {
+            (self.fmu.functions.set_real)(
+                self.component(),
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.check("fmi2SetReal", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2GetReal`
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), MasterError> {
+        self.check_lengths("fmi2GetReal", vrs.len(), values.len())?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
+        // only `vrs.len()` values.
+        let status = unsafe {
+            (self.fmu.functions.get_real)(
+                self.component(),
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetReal", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = fmi2True)`
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), MasterError> {
+        // SAFETY: a live component of this library; plain values only.
+        let status =
+            unsafe { (self.fmu.functions.do_step)(self.component(), t, h, fmi2::FMI2_TRUE) };
+        self.check("fmi2DoStep", status, || format!(" at t={t} (step {h})"))
+    }
+
+    /// `fmi2Terminate`
+    pub fn terminate(&mut self) -> Result<(), MasterError> {
+        // SAFETY: a live component of this library.
+        let status = unsafe { (self.fmu.functions.terminate)(self.component()) };
+        self.check("fmi2Terminate", status, String::new)
+    }
+
+    /// `fmi2Reset`
+    pub fn reset(&mut self) -> Result<(), MasterError> {
+        // SAFETY: a live component of this library.
+        let status = unsafe { (self.fmu.functions.reset)(self.component()) };
+        self.check("fmi2Reset", status, String::new)
+    }
+}
+
+impl Drop for Instance<'_> {
+    fn drop(&mut self) {
+        // SAFETY: the component came from this library's fmi2Instantiate and is freed exactly
+        // once, here; the callbacks and environment it may use are dropped only afterwards.
+        unsafe { (self.fmu.functions.free_instance)(self.component()) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_uri_encodes() {
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b/résources")),
+            "file:///tmp/a%20b/r%C3%A9sources"
+        );
+        assert_eq!(
+            file_uri(Path::new("/tmp/fsmc-fmu-1/resources")),
+            "file:///tmp/fsmc-fmu-1/resources"
+        );
+    }
+}

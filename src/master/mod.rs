@@ -1,0 +1,36 @@
+//! An FMI 2.0 Co-Simulation master: imports any FMI 2.0 CS FMU for Linux x86_64 and runs
+//! several of them with a fixed-step Jacobi (parallel) coupling.
+//!
+//! * [`Fmu::load`] extracts the FMU safely into a fresh temporary directory (removed on drop),
+//!   parses `modelDescription.xml` ([`ModelDescription`]), loads
+//!   `binaries/linux64/<modelIdentifier>.so` and resolves the FMI functions.
+//! * [`Fmu::instantiate`] gives an [`Instance`], a thin checked wrapper of the FMI calls;
+//!   dropping it calls `fmi2FreeInstance`.
+//! * [`run_jacobi`] runs the loop. For every participant: `fmi2Instantiate` (Co-Simulation,
+//!   its own resource URI, not visible, logging off), `fmi2SetupExperiment` (no tolerance, no
+//!   stop time), `fmi2SetReal` of its parameters, `fmi2EnterInitializationMode`,
+//!   `fmi2ExitInitializationMode`. Then for k = 0..=N, N = round((stop−start)/step),
+//!   t_k = start + k·step: read all Real outputs (one row of the [`Trajectory`]); stop if
+//!   k = N; set every connected input to the value read; `fmi2DoStep(t_k, step)` for every
+//!   participant in order. Finally `fmi2Terminate` for each.
+//!
+//! Status handling: fmi2OK and fmi2Warning pass (the message stays in the instance's log);
+//! fmi2Discard, fmi2Error, fmi2Fatal and fmi2Pending are errors that quote the FMU's log.
+
+mod cosim;
+mod error;
+mod fmi2;
+mod fmu;
+mod model_description;
+mod unzip;
+
+#[cfg(test)]
+mod tests;
+
+pub use cosim::{
+    Connection, Options, Participant, Trajectory, connect_by_name, connect_descriptions_by_name,
+    parse_connection, parse_connection_between, run_jacobi,
+};
+pub use error::MasterError;
+pub use fmu::{Fmu, Instance};
+pub use model_description::{DefaultExperiment, ModelDescription, ScalarVariable, VariableKind};

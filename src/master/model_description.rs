@@ -1,0 +1,639 @@
+//! Parsing of an FMI 2.0 `modelDescription.xml`: the parts a Co-Simulation master needs.
+//!
+//! Unknown elements (unit and type definitions, model structure, vendor annotations, ...) are
+//! skipped. Every error names the source and the 1-based line of the offending markup.
+
+use quick_xml::XmlVersion;
+use quick_xml::events::{BytesStart, Event};
+use std::collections::HashSet;
+
+use super::MasterError;
+
+/// The type of a scalar variable (the child element of `<ScalarVariable>`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VariableKind {
+    /// `<Real>`
+    Real,
+    /// `<Integer>`
+    Integer,
+    /// `<Boolean>`
+    Boolean,
+    /// `<String>`
+    String,
+    /// `<Enumeration>`
+    Enumeration,
+}
+
+impl VariableKind {
+    fn from_element(name: &str) -> Option<VariableKind> {
+        match name {
+            "Real" => Some(VariableKind::Real),
+            "Integer" => Some(VariableKind::Integer),
+            "Boolean" => Some(VariableKind::Boolean),
+            "String" => Some(VariableKind::String),
+            "Enumeration" => Some(VariableKind::Enumeration),
+            _ => None,
+        }
+    }
+}
+
+/// One `<ScalarVariable>`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScalarVariable {
+    /// The unique variable name, e.g. `x[1]`.
+    pub name: String,
+    /// The value reference used in the fmi2Get/Set calls.
+    pub value_reference: u32,
+    /// `parameter`, `calculatedParameter`, `input`, `output`, `local` (default) or `independent`.
+    pub causality: String,
+    /// `constant`, `fixed`, `tunable`, `discrete` or `continuous` (default).
+    pub variability: String,
+    /// The type element.
+    pub kind: VariableKind,
+    /// The `start` attribute of the type element, unparsed.
+    pub start: Option<String>,
+    /// The `description` attribute.
+    pub description: Option<String>,
+}
+
+/// `<DefaultExperiment>`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DefaultExperiment {
+    /// `startTime`
+    pub start_time: Option<f64>,
+    /// `stopTime`
+    pub stop_time: Option<f64>,
+    /// `stepSize`
+    pub step_size: Option<f64>,
+    /// `tolerance`
+    pub tolerance: Option<f64>,
+}
+
+/// What the master knows about an FMU from its `modelDescription.xml`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelDescription {
+    /// `fmiVersion`, starts with "2."
+    pub fmi_version: String,
+    /// `modelName`
+    pub model_name: String,
+    /// `guid`, passed to fmi2Instantiate.
+    pub guid: String,
+    /// `modelIdentifier` of `<CoSimulation>`: the shared library's base name.
+    pub model_identifier: String,
+    /// `canHandleVariableCommunicationStepSize` of `<CoSimulation>`.
+    pub can_handle_variable_step: bool,
+    /// All scalar variables in document order.
+    pub variables: Vec<ScalarVariable>,
+    /// `<DefaultExperiment>`, if present.
+    pub default_experiment: Option<DefaultExperiment>,
+}
+
+impl ModelDescription {
+    /// Parses a model description. `source` names where the XML came from (used in errors).
+    pub fn parse(xml: &str, source: &str) -> Result<ModelDescription, MasterError> {
+        Parser::new(xml, source).parse()
+    }
+
+    /// The variable with this exact name.
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// Variables with causality `output`, in document order.
+    pub fn outputs(&self) -> impl Iterator<Item = &ScalarVariable> {
+        self.variables.iter().filter(|v| v.causality == "output")
+    }
+
+    /// Variables with causality `input`, in document order.
+    pub fn inputs(&self) -> impl Iterator<Item = &ScalarVariable> {
+        self.variables.iter().filter(|v| v.causality == "input")
+    }
+}
+
+/// The attributes of one element, decoded, with the element's line for error messages.
+struct Element {
+    name: String,
+    line: usize,
+    attributes: Vec<(String, String)>,
+}
+
+impl Element {
+    fn get(&self, key: &str) -> Option<&str> {
+        self.attributes
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+/// A `<ScalarVariable>` whose type element has not been seen yet.
+struct PendingVariable {
+    line: usize,
+    name: String,
+    value_reference: u32,
+    causality: String,
+    variability: String,
+    description: Option<String>,
+    kind: Option<(VariableKind, Option<String>)>,
+}
+
+struct Parser<'a> {
+    xml: &'a str,
+    source: &'a str,
+}
+
+impl<'a> Parser<'a> {
+    fn new(xml: &'a str, source: &'a str) -> Self {
+        Parser {
+            xml: xml.strip_prefix('\u{feff}').unwrap_or(xml),
+            source,
+        }
+    }
+
+    fn line_of(&self, byte: u64) -> usize {
+        let end = usize::try_from(byte)
+            .unwrap_or(usize::MAX)
+            .min(self.xml.len());
+        1 + self.xml.as_bytes()[..end]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+    }
+
+    fn error(&self, line: usize, message: impl Into<String>) -> MasterError {
+        MasterError::ModelDescription {
+            source: self.source.to_string(),
+            line,
+            message: message.into(),
+        }
+    }
+
+    /// Decodes a start or empty tag that ended at byte `end`.
+    fn element(&self, tag: &BytesStart<'_>, end: u64) -> Result<Element, MasterError> {
+        let end = usize::try_from(end)
+            .unwrap_or(usize::MAX)
+            .min(self.xml.len());
+        // `<` cannot occur inside attribute values of well-formed XML, so the last `<` before
+        // the end of the tag is where the tag starts.
+        let start = self.xml[..end].rfind('<').unwrap_or(0);
+        let line = self.line_of(start as u64);
+        let name = tag.name().as_ref().to_string();
+        let mut attributes = Vec::new();
+        for attribute in tag.attributes() {
+            let attribute = attribute
+                .map_err(|e| self.error(line, format!("malformed attribute in <{name}>: {e}")))?;
+            let key = attribute.key.as_ref().to_string();
+            let value = attribute
+                .normalized_value(XmlVersion::Implicit1_0)
+                .map_err(|e| {
+                    self.error(
+                        line,
+                        format!("bad value of attribute {key} in <{name}>: {e}"),
+                    )
+                })?
+                .into_owned();
+            attributes.push((key, value));
+        }
+        Ok(Element {
+            name,
+            line,
+            attributes,
+        })
+    }
+
+    fn required<'e>(&self, element: &'e Element, key: &str) -> Result<&'e str, MasterError> {
+        element.get(key).ok_or_else(|| {
+            self.error(
+                element.line,
+                format!("<{}> lacks the required attribute {key}", element.name),
+            )
+        })
+    }
+
+    fn real(&self, element: &Element, key: &str) -> Result<Option<f64>, MasterError> {
+        element
+            .get(key)
+            .map(|text| {
+                text.trim().parse::<f64>().map_err(|_| {
+                    self.error(
+                        element.line,
+                        format!(
+                            "attribute {key}={text:?} of <{}> is not a real number",
+                            element.name
+                        ),
+                    )
+                })
+            })
+            .transpose()
+    }
+
+    fn boolean(&self, element: &Element, key: &str) -> Result<Option<bool>, MasterError> {
+        element
+            .get(key)
+            .map(|text| match text.trim() {
+                "true" | "1" => Ok(true),
+                "false" | "0" => Ok(false),
+                _ => Err(self.error(
+                    element.line,
+                    format!(
+                        "attribute {key}={text:?} of <{}> is not a boolean",
+                        element.name
+                    ),
+                )),
+            })
+            .transpose()
+    }
+
+    fn parse(&self) -> Result<ModelDescription, MasterError> {
+        let mut reader = quick_xml::Reader::from_str(self.xml);
+        reader.config_mut().check_end_names = true;
+
+        // Names of the open elements, outermost first.
+        let mut stack: Vec<String> = Vec::new();
+        let mut root: Option<Element> = None;
+        let mut model_identifier: Option<String> = None;
+        let mut can_handle_variable_step = false;
+        let mut default_experiment = None;
+        let mut variables: Vec<ScalarVariable> = Vec::new();
+        let mut names = HashSet::new();
+        let mut pending: Option<PendingVariable> = None;
+        let mut seen_root_end = false;
+
+        loop {
+            let event = reader.read_event().map_err(|e| {
+                self.error(
+                    self.line_of(reader.error_position()),
+                    format!("not well-formed XML: {e}"),
+                )
+            })?;
+            let end = reader.buffer_position();
+            let (tag, is_empty) = match event {
+                Event::Start(tag) => (tag, false),
+                Event::Empty(tag) => (tag, true),
+                Event::End(tag) => {
+                    let name = tag.name().as_ref().to_string();
+                    let line = self.line_of(end);
+                    if stack.pop().as_deref() != Some(name.as_str()) {
+                        return Err(self.error(line, format!("unexpected </{name}>")));
+                    }
+                    if name == "ScalarVariable"
+                        && stack.last().map(String::as_str) == Some("ModelVariables")
+                    {
+                        let variable = pending
+                            .take()
+                            .expect("pending variable is set at its start tag");
+                        self.finish_variable(variable, &mut variables, &mut names)?;
+                    }
+                    if stack.is_empty() {
+                        seen_root_end = true;
+                    }
+                    continue;
+                }
+                Event::Eof => break,
+                Event::Text(text) => {
+                    if stack.is_empty() && !text.trim().is_empty() {
+                        return Err(self.error(self.line_of(end), "text outside the root element"));
+                    }
+                    continue;
+                }
+                _ => continue,
+            };
+            let element = self.element(&tag, end)?;
+            if seen_root_end {
+                return Err(self.error(
+                    element.line,
+                    format!("second root element <{}>", element.name),
+                ));
+            }
+            let open_name = (!is_empty).then(|| element.name.clone());
+            let parent = stack.last().map(String::as_str);
+            match (parent, element.name.as_str()) {
+                (None, "fmiModelDescription") => {
+                    let version = self.required(&element, "fmiVersion")?;
+                    if !version.starts_with("2.") {
+                        return Err(self.error(
+                            element.line,
+                            format!("fmiVersion {version:?} is not supported (FMI 2.0 only)"),
+                        ));
+                    }
+                    self.required(&element, "modelName")?;
+                    self.required(&element, "guid")?;
+                    root = Some(element);
+                }
+                (None, other) => {
+                    return Err(self.error(
+                        element.line,
+                        format!("the root element is <{other}>, expected <fmiModelDescription>"),
+                    ));
+                }
+                (Some("fmiModelDescription"), "CoSimulation") => {
+                    model_identifier =
+                        Some(self.required(&element, "modelIdentifier")?.to_string());
+                    can_handle_variable_step = self
+                        .boolean(&element, "canHandleVariableCommunicationStepSize")?
+                        .unwrap_or(false);
+                }
+                (Some("fmiModelDescription"), "DefaultExperiment") => {
+                    default_experiment = Some(DefaultExperiment {
+                        start_time: self.real(&element, "startTime")?,
+                        stop_time: self.real(&element, "stopTime")?,
+                        step_size: self.real(&element, "stepSize")?,
+                        tolerance: self.real(&element, "tolerance")?,
+                    });
+                }
+                (Some("ModelVariables"), "ScalarVariable") => {
+                    let variable = self.start_variable(&element)?;
+                    if is_empty {
+                        self.finish_variable(variable, &mut variables, &mut names)?;
+                    } else {
+                        pending = Some(variable);
+                    }
+                }
+                (Some("ScalarVariable"), type_name) => {
+                    if let (Some(kind), Some(variable)) =
+                        (VariableKind::from_element(type_name), pending.as_mut())
+                    {
+                        if variable.kind.is_some() {
+                            return Err(self.error(
+                                element.line,
+                                format!(
+                                    "variable {:?} has a second type element <{type_name}>",
+                                    variable.name
+                                ),
+                            ));
+                        }
+                        variable.kind = Some((kind, element.get("start").map(str::to_string)));
+                    }
+                }
+                _ => {}
+            }
+            if let Some(name) = open_name {
+                stack.push(name);
+            }
+        }
+
+        let last_line = self.line_of(self.xml.len() as u64);
+        if let Some(open) = stack.last() {
+            return Err(self.error(
+                last_line,
+                format!("unexpected end of file: <{open}> is not closed"),
+            ));
+        }
+        let Some(root) = root else {
+            return Err(self.error(last_line, "no <fmiModelDescription> element"));
+        };
+        let Some(model_identifier) = model_identifier else {
+            return Err(self.error(
+                root.line,
+                "no <CoSimulation> element: this FMU does not support Co-Simulation",
+            ));
+        };
+        let attribute = |key: &str| root.get(key).unwrap_or_default().to_string();
+        Ok(ModelDescription {
+            fmi_version: attribute("fmiVersion"),
+            model_name: attribute("modelName"),
+            guid: attribute("guid"),
+            model_identifier,
+            can_handle_variable_step,
+            variables,
+            default_experiment,
+        })
+    }
+
+    fn start_variable(&self, element: &Element) -> Result<PendingVariable, MasterError> {
+        let name = self.required(element, "name")?.to_string();
+        let vr_text = self.required(element, "valueReference")?;
+        let value_reference = vr_text.trim().parse::<u32>().map_err(|_| {
+            self.error(
+                element.line,
+                format!("variable {name:?}: valueReference={vr_text:?} is not an unsigned 32-bit integer"),
+            )
+        })?;
+        Ok(PendingVariable {
+            line: element.line,
+            name,
+            value_reference,
+            causality: element.get("causality").unwrap_or("local").to_string(),
+            variability: element
+                .get("variability")
+                .unwrap_or("continuous")
+                .to_string(),
+            description: element.get("description").map(str::to_string),
+            kind: None,
+        })
+    }
+
+    fn finish_variable(
+        &self,
+        variable: PendingVariable,
+        variables: &mut Vec<ScalarVariable>,
+        names: &mut HashSet<String>,
+    ) -> Result<(), MasterError> {
+        let Some((kind, start)) = variable.kind else {
+            return Err(self.error(
+                variable.line,
+                format!(
+                    "variable {:?} has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)",
+                    variable.name
+                ),
+            ));
+        };
+        if !names.insert(variable.name.clone()) {
+            return Err(self.error(
+                variable.line,
+                format!("variable name {:?} is used twice", variable.name),
+            ));
+        }
+        variables.push(ScalarVariable {
+            name: variable.name,
+            value_reference: variable.value_reference,
+            causality: variable.causality,
+            variability: variable.variability,
+            kind,
+            start,
+            description: variable.description,
+        });
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Plant" guid="{abc}"
+  generationTool="test">
+  <CoSimulation modelIdentifier="plant" canHandleVariableCommunicationStepSize="true"/>
+  <UnitDefinitions><Unit name="m"/></UnitDefinitions>
+  <DefaultExperiment startTime="0" stopTime="10" stepSize="1e-3"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="0" causality="input" description="force &amp; more">
+      <Real start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="x[1]" valueReference="1" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="n" valueReference="0" causality="parameter" variability="fixed">
+      <Integer start="3"/>
+      <Annotations><Tool name="t"><Real/></Tool></Annotations>
+    </ScalarVariable>
+    <ScalarVariable name="on" valueReference="1"><Boolean/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="2"/></Outputs></ModelStructure>
+</fmiModelDescription>
+"#;
+
+    fn error_of(xml: &str) -> (usize, String) {
+        match ModelDescription::parse(xml, "test.xml") {
+            Err(MasterError::ModelDescription {
+                source,
+                line,
+                message,
+            }) => {
+                assert_eq!(source, "test.xml");
+                (line, message)
+            }
+            other => panic!("expected a model description error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn parses_a_complete_description() {
+        let md = ModelDescription::parse(GOOD, "test.xml").unwrap();
+        assert_eq!(md.fmi_version, "2.0");
+        assert_eq!(md.model_name, "Plant");
+        assert_eq!(md.guid, "{abc}");
+        assert_eq!(md.model_identifier, "plant");
+        assert!(md.can_handle_variable_step);
+        assert_eq!(
+            md.default_experiment,
+            Some(DefaultExperiment {
+                start_time: Some(0.0),
+                stop_time: Some(10.0),
+                step_size: Some(1e-3),
+                tolerance: None
+            })
+        );
+        assert_eq!(md.variables.len(), 4);
+        let u = md.variable("u").unwrap();
+        assert_eq!(u.kind, VariableKind::Real);
+        assert_eq!(u.start.as_deref(), Some("0"));
+        assert_eq!(u.description.as_deref(), Some("force & more"));
+        assert_eq!(u.variability, "continuous");
+        let n = md.variable("n").unwrap();
+        assert_eq!(n.kind, VariableKind::Integer);
+        assert_eq!(n.start.as_deref(), Some("3"));
+        let on = md.variable("on").unwrap();
+        assert_eq!(on.causality, "local");
+        assert_eq!(on.kind, VariableKind::Boolean);
+        let outputs: Vec<_> = md.outputs().map(|v| v.name.as_str()).collect();
+        assert_eq!(outputs, ["x[1]"]);
+        let inputs: Vec<_> = md.inputs().map(|v| v.name.as_str()).collect();
+        assert_eq!(inputs, ["u"]);
+        assert!(md.variable("nope").is_none());
+    }
+
+    #[test]
+    fn malformed_xml_names_the_line() {
+        let xml = "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"m\" guid=\"g\">\n\
+                   <CoSimulation modelIdentifier=\"m\"/>\n\
+                   <ModelVariables>\n\
+                   </ModelVariablez>\n\
+                   </fmiModelDescription>\n";
+        let (line, message) = error_of(xml);
+        assert_eq!(line, 4, "{message}");
+        let (line, _) = error_of(
+            "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"m\" guid=\"g\">\n\
+             <CoSimulation modelIdentifier=\"m\" modelIdentifier=\"n\"/>\n</fmiModelDescription>",
+        );
+        assert_eq!(line, 2);
+        let (line, message) = error_of(
+            "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"m\" guid=\"g\">\n<CoSimulation modelIdentifier=\"m\"/>\n",
+        );
+        assert!(message.contains("not closed"), "{message}");
+        assert_eq!(line, 3);
+        let (_, message) = error_of("");
+        assert!(message.contains("no <fmiModelDescription>"), "{message}");
+    }
+
+    #[test]
+    fn missing_required_attributes_name_the_line() {
+        let (line, message) = error_of(&GOOD.replace(" guid=\"{abc}\"", ""));
+        assert_eq!(line, 2);
+        assert!(message.contains("guid"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace("modelIdentifier=\"plant\" ", ""));
+        assert_eq!(line, 4);
+        assert!(message.contains("modelIdentifier"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace("name=\"x[1]\" ", ""));
+        assert_eq!(line, 11);
+        assert!(message.contains("name"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace(
+            "valueReference=\"1\" causality=\"output\"",
+            "causality=\"output\"",
+        ));
+        assert_eq!(line, 11);
+        assert!(message.contains("valueReference"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace(
+            "valueReference=\"1\" causality",
+            "valueReference=\"1.5\" causality",
+        ));
+        assert_eq!(line, 11);
+        assert!(
+            message.contains("1.5") && message.contains("x[1]"),
+            "{message}"
+        );
+
+        let (line, message) = error_of(&GOOD.replace(
+            "valueReference=\"1\" causality",
+            "valueReference=\"-1\" causality",
+        ));
+        assert_eq!(line, 11, "{message}");
+    }
+
+    #[test]
+    fn semantic_errors() {
+        let (line, message) =
+            error_of(&GOOD.replace("<Real/></ScalarVariable>", "</ScalarVariable>"));
+        assert_eq!(line, 11);
+        assert!(message.contains("no type element"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace("name=\"on\"", "name=\"u\""));
+        assert_eq!(line, 16);
+        assert!(message.contains("twice"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace(
+            "  <CoSimulation modelIdentifier=\"plant\" canHandleVariableCommunicationStepSize=\"true\"/>\n",
+            "",
+        ));
+        assert_eq!(line, 2);
+        assert!(message.contains("CoSimulation"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\""));
+        assert_eq!(line, 2);
+        assert!(message.contains("3.0"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace("stepSize=\"1e-3\"", "stepSize=\"small\""));
+        assert_eq!(line, 6);
+        assert!(message.contains("stepSize"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace(
+            "canHandleVariableCommunicationStepSize=\"true\"",
+            "canHandleVariableCommunicationStepSize=\"yes\"",
+        ));
+        assert_eq!(line, 4);
+        assert!(message.contains("boolean"), "{message}");
+    }
+
+    #[test]
+    fn error_display_names_source_and_line() {
+        let err = ModelDescription::parse("<x/>", "/tmp/a.fmu!modelDescription.xml").unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.starts_with("/tmp/a.fmu!modelDescription.xml:1: "),
+            "{text}"
+        );
+    }
+}
