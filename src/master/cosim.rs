@@ -228,6 +228,15 @@ struct Recorded {
     values: Vec<f64>,
 }
 
+/// The connected inputs of one participant.
+#[derive(Default)]
+struct Inputs {
+    /// Input value references, in connection order.
+    vrs: Vec<u32>,
+    /// For each: (source participant, index among its recorded outputs).
+    sources: Vec<(usize, usize)>,
+}
+
 /// Runs the fixed-step Jacobi scheme; see the module documentation of [`super`] for the exact
 /// sequence of FMI calls.
 pub fn run_jacobi(
@@ -279,9 +288,7 @@ pub fn run_jacobi(
             vrs,
         });
     }
-    // Per destination participant: (input vrs, (source participant, index in its outputs)).
-    let mut inputs: Vec<(Vec<u32>, Vec<(usize, usize)>)> =
-        vec![(Vec::new(), Vec::new()); participants.len()];
+    let mut inputs: Vec<Inputs> = (0..participants.len()).map(|_| Inputs::default()).collect();
     for connection in connections {
         let describe = || {
             format!(
@@ -307,7 +314,7 @@ pub fn run_jacobi(
             });
         };
         let destination = &mut inputs[j];
-        if destination.0.contains(&input_vr) {
+        if destination.vrs.contains(&input_vr) {
             return Err(MasterError::Connection {
                 spec: describe(),
                 message: format!(
@@ -316,8 +323,8 @@ pub fn run_jacobi(
                 ),
             });
         }
-        destination.0.push(input_vr);
-        destination.1.push((i, position));
+        destination.vrs.push(input_vr);
+        destination.sources.push((i, position));
     }
 
     let mut instances: Vec<Instance<'_>> = Vec::with_capacity(participants.len());
@@ -378,13 +385,18 @@ pub fn run_jacobi(
         if k == steps {
             break;
         }
-        for (instance, (vrs, sources)) in instances.iter_mut().zip(&inputs) {
-            if vrs.is_empty() {
+        for (instance, destination) in instances.iter_mut().zip(&inputs) {
+            if destination.vrs.is_empty() {
                 continue;
             }
             input_values.clear();
-            input_values.extend(sources.iter().map(|&(i, at)| recorded[i].values[at]));
-            instance.set_real(vrs, &input_values)?;
+            input_values.extend(
+                destination
+                    .sources
+                    .iter()
+                    .map(|&(i, at)| recorded[i].values[at]),
+            );
+            instance.set_real(&destination.vrs, &input_values)?;
         }
         for instance in &mut instances {
             instance.do_step(t, step)?;

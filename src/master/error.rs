@@ -4,6 +4,8 @@
 use std::fmt;
 use std::path::PathBuf;
 
+use super::fmi2::status_name;
+
 /// How many of the FMU's most recent log messages an error message quotes.
 const QUOTED_LOG_MESSAGES: usize = 20;
 
@@ -52,7 +54,16 @@ pub enum MasterError {
         /// What failed, including the library path or the symbol name.
         message: String,
     },
-    /// An FMI function returned an error status or `fmi2Instantiate` returned NULL.
+    /// `fmi2Instantiate` returned NULL.
+    Instantiate {
+        /// The FMU file.
+        fmu: PathBuf,
+        /// The instance name.
+        instance: String,
+        /// The FMU's log messages so far (the most recent ones are quoted in the message).
+        log: Vec<String>,
+    },
+    /// An FMI function returned a status other than fmi2OK or fmi2Warning.
     Fmi {
         /// The FMU file.
         fmu: PathBuf,
@@ -60,8 +71,8 @@ pub enum MasterError {
         instance: String,
         /// The FMI function, e.g. "fmi2DoStep".
         function: &'static str,
-        /// The status name ("fmi2Error", ...) or "NULL" for a failed instantiation.
-        status: String,
+        /// The raw `fmi2Status` value (2 = fmi2Discard, 3 = fmi2Error, ...).
+        status: i32,
         /// Extra context, e.g. " at t=1.234" (starts with a space or is empty).
         context: String,
         /// The FMU's log messages so far (the most recent ones are quoted in the message).
@@ -90,6 +101,21 @@ pub enum MasterError {
     },
 }
 
+/// Appends the most recent log messages, if any.
+fn write_log(f: &mut fmt::Formatter<'_>, log: &[String]) -> fmt::Result {
+    if !log.is_empty() {
+        let skip = log.len().saturating_sub(QUOTED_LOG_MESSAGES);
+        write!(f, "; FMU log:")?;
+        if skip > 0 {
+            write!(f, "\n  ({skip} earlier messages omitted)")?;
+        }
+        for message in &log[skip..] {
+            write!(f, "\n  {message}")?;
+        }
+    }
+    Ok(())
+}
+
 impl fmt::Display for MasterError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -116,6 +142,14 @@ impl fmt::Display for MasterError {
                 message,
             } => write!(f, "{source}:{line}: {message}"),
             MasterError::Library { fmu, message } => write!(f, "{}: {message}", fmu.display()),
+            MasterError::Instantiate { fmu, instance, log } => {
+                write!(
+                    f,
+                    "{}: instance {instance:?}: fmi2Instantiate returned NULL",
+                    fmu.display()
+                )?;
+                write_log(f, log)
+            }
             MasterError::Fmi {
                 fmu,
                 instance,
@@ -126,20 +160,11 @@ impl fmt::Display for MasterError {
             } => {
                 write!(
                     f,
-                    "{}: instance {instance:?}: {function} returned {status}{context}",
-                    fmu.display()
+                    "{}: instance {instance:?}: {function} returned {}{context}",
+                    fmu.display(),
+                    status_name(*status)
                 )?;
-                if !log.is_empty() {
-                    let skip = log.len().saturating_sub(QUOTED_LOG_MESSAGES);
-                    write!(f, "; FMU log:")?;
-                    if skip > 0 {
-                        write!(f, "\n  ({skip} earlier messages omitted)")?;
-                    }
-                    for message in &log[skip..] {
-                        write!(f, "\n  {message}")?;
-                    }
-                }
-                Ok(())
+                write_log(f, log)
             }
             MasterError::Variable {
                 origin,

@@ -188,12 +188,9 @@ impl Fmu {
             )
         };
         let Some(component) = NonNull::new(component) else {
-            return Err(MasterError::Fmi {
+            return Err(MasterError::Instantiate {
                 fmu: self.path.clone(),
                 instance: instance_name.to_string(),
-                function: "fmi2Instantiate",
-                status: "NULL".into(),
-                context: String::new(),
                 log: environment.messages(),
             });
         };
@@ -263,7 +260,7 @@ impl Instance<'_> {
                 fmu: self.fmu.path.clone(),
                 instance: self.name.clone(),
                 function,
-                status: fmi2::status_name(status),
+                status,
                 context: context(),
                 log: self.log_messages(),
             })
