@@ -16,8 +16,8 @@ pub struct Fmu {
     // Field order is drop order: the function pointers and the library go before the directory
     // holding the library file is removed.
     functions: Functions,
-    #[allow(dead_code)] // kept loaded for `functions`
-    library: Library,
+    /// Kept loaded for `functions`.
+    _library: Library,
     description: ModelDescription,
     path: PathBuf,
     directory: TempDir,
@@ -130,7 +130,7 @@ impl Fmu {
         })?;
         Ok(Fmu {
             functions,
-            library,
+            _library: library,
             description,
             path: path.to_path_buf(),
             directory,

@@ -168,7 +168,9 @@ typedef struct {
     fmi2ComponentEnvironment componentEnvironment;
 } fmi2CallbackFunctions;
 
-enum { VR_U, VR_Y, VR_A, VR_B, VR_X0, VR_TIME, VR_FAIL_AT, NVR };
+enum { VR_U, VR_Y, VR_A, VR_B, VR_X0, VR_TIME, VR_FAIL_AT, VR_LIVE, NVR };
+/* Global on purpose: shows whether two loads of an FMU share one copy of the library. */
+static int live_instances = 0;
 typedef struct {
     fmi2CallbackFunctions cb;
     char name[64];
@@ -198,9 +200,10 @@ fmi2Component fmi2Instantiate(fmi2String name, int type, fmi2String guid, fmi2St
     strncpy(c->name, name, sizeof c->name - 1);
     defaults(c);
     (void)logging;
+    live_instances++;
     return c;
 }
-void fmi2FreeInstance(fmi2Component c) { Inst* i = c; i->cb.freeMemory(i); }
+void fmi2FreeInstance(fmi2Component c) { Inst* i = c; live_instances--; i->cb.freeMemory(i); }
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, double tol, double start,
                                fmi2Boolean stopDef, double stop) {
     Inst* i = c; (void)tol; (void)stop;
@@ -215,7 +218,7 @@ fmi2Status fmi2Reset(fmi2Component c) { defaults((Inst*)c); return 0; }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference* vr, size_t n, const double* v) {
     Inst* i = c;
     for (size_t k = 0; k < n; k++) {
-        if (vr[k] >= NVR || vr[k] == VR_Y || vr[k] == VR_TIME) { LOG(i, 3, "logError", "cannot set this vr"); return 3; }
+        if (vr[k] >= NVR || vr[k] == VR_Y || vr[k] == VR_TIME || vr[k] == VR_LIVE) { LOG(i, 3, "logError", "cannot set this vr"); return 3; }
         i->v[vr[k]] = v[k];
     }
     return 0;
@@ -224,7 +227,8 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference* vr, size_t n, 
     Inst* i = c;
     for (size_t k = 0; k < n; k++) {
         if (vr[k] >= NVR) { LOG(i, 3, "logError", "bad vr"); return 3; }
-        v[k] = vr[k] == VR_Y ? i->x : vr[k] == VR_TIME ? i->time : i->v[vr[k]];
+        v[k] = vr[k] == VR_Y ? i->x : vr[k] == VR_TIME ? i->time
+             : vr[k] == VR_LIVE ? (double)live_instances : i->v[vr[k]];
     }
     return 0;
 }
@@ -259,6 +263,7 @@ fn model_xml(input: &str, output: &str) -> String {
     <ScalarVariable name="time" valueReference="5" causality="output"><Real/></ScalarVariable>
     <ScalarVariable name="fail_at" valueReference="6" causality="parameter" variability="tunable"><Real start="1e300"/></ScalarVariable>
     <ScalarVariable name="flag" valueReference="0" causality="output"><Boolean/></ScalarVariable>
+    <ScalarVariable name="live" valueReference="7" causality="local"><Real/></ScalarVariable>
   </ModelVariables>
 </fmiModelDescription>
 "#
@@ -438,6 +443,27 @@ fn end_to_end_instance_calls_and_errors() {
         // A stop time is refused by this model, which checks what the master passes.
         let err = instance.setup_experiment(0.0, Some(1.0)).unwrap_err();
         assert!(err.to_string().contains("fmi2SetupExperiment"), "{err}");
+    }
+
+    // Two loads of the same FMU file are separate copies of the library (own statics).
+    {
+        let again = Fmu::load(&fmu_path).unwrap();
+        assert_ne!(again.directory(), fmu.directory());
+        let mut first = fmu.instantiate("one", false).unwrap();
+        let _second = fmu.instantiate("two", false).unwrap();
+        let mut other = again.instantiate("three", false).unwrap();
+        let mut live = [0.0];
+        first.get_real(&[7], &mut live).unwrap();
+        assert_eq!(live, [2.0]);
+        other.get_real(&[7], &mut live).unwrap();
+        assert_eq!(live, [1.0]);
+        let directory = again.directory().to_path_buf();
+        drop(other);
+        drop(again);
+        assert!(
+            !directory.exists(),
+            "the extraction directory is removed on drop"
+        );
     }
 
     // An error in the loop names the function, the time and quotes the FMU's log.
