@@ -8,6 +8,7 @@
 pub mod control;
 pub mod export;
 pub mod fmi2;
+pub mod master;
 pub mod metrics;
 pub mod models;
 pub mod plot;
