@@ -6,6 +6,7 @@
 //! and [`master`] (a co-simulation master that loads any FMI 2.0 CS FMU).
 
 pub mod control;
+pub mod experiments;
 pub mod export;
 pub mod fmi2;
 pub mod master;

@@ -36,7 +36,9 @@ pub fn max_abs(values: &[f64]) -> f64 {
 
 /// Total variation of `u` per second over the samples with `from ≤ t ≤ to`.
 pub fn total_variation_per_second(time: &[f64], u: &[f64], from: f64, to: f64) -> Option<f64> {
-    let idx: Vec<usize> = (0..time.len()).filter(|&k| time[k] >= from && time[k] <= to).collect();
+    let idx: Vec<usize> = (0..time.len())
+        .filter(|&k| time[k] >= from && time[k] <= to)
+        .collect();
     let (&first, &last) = (idx.first()?, idx.last()?);
     let span = time[last] - time[first];
     if span <= 0.0 {
@@ -61,7 +63,10 @@ mod tests {
         assert_eq!(settling_time(&t, &decay, 1e-9), None);
         // sin over one period, 1 s: TV = 4.
         let tt: Vec<f64> = (0..=10_000).map(|k| k as f64 * 1e-4).collect();
-        let u: Vec<f64> = tt.iter().map(|t| (2.0 * std::f64::consts::PI * t).sin()).collect();
+        let u: Vec<f64> = tt
+            .iter()
+            .map(|t| (2.0 * std::f64::consts::PI * t).sin())
+            .collect();
         let tv = total_variation_per_second(&tt, &u, 0.0, 1.0).unwrap();
         assert!((tv - 4.0).abs() < 1e-6, "{tv}");
         assert_eq!(max_abs(&[-3.0, 2.0]), 3.0);

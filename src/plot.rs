@@ -24,16 +24,23 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel]) -> 
     let root = SVGBackend::new(path, (900, height)).into_drawing_area();
     let err = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| err(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 22))
+        .map_err(|e| err(&e))?;
     let areas = root.split_evenly((panels.len(), 1));
-    let (t0, t1) = (time.first().copied().unwrap_or(0.0), time.last().copied().unwrap_or(1.0));
+    let (t0, t1) = (
+        time.first().copied().unwrap_or(0.0),
+        time.last().copied().unwrap_or(1.0),
+    );
     for (area, panel) in areas.iter().zip(panels) {
         let (mut lo, mut hi) = panel
             .series
             .iter()
             .flat_map(|(_, v)| v.iter().copied())
             .filter(|v| v.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
         if !(lo.is_finite() && hi.is_finite()) {
             (lo, hi) = (-1.0, 1.0);
         }
@@ -54,7 +61,10 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel]) -> 
         for (i, (name, values)) in panel.series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
             chart
-                .draw_series(LineSeries::new(time.iter().copied().zip(values.iter().copied()), color.stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    time.iter().copied().zip(values.iter().copied()),
+                    color.stroke_width(1),
+                ))
                 .map_err(|e| err(&e))?
                 .label(*name)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));

@@ -368,6 +368,24 @@ pub fn run_jacobi(
     let mut input_values = Vec::new();
     for k in 0..=steps {
         let t = start + k as f64 * step;
+        for (instance, outputs) in instances.iter_mut().zip(&mut recorded) {
+            instance.get_real(&outputs.vrs, &mut outputs.values)?;
+        }
+        for (instance, destination) in instances.iter_mut().zip(&inputs) {
+            if destination.vrs.is_empty() {
+                continue;
+            }
+            input_values.clear();
+            input_values.extend(
+                destination
+                    .sources
+                    .iter()
+                    .map(|&(i, at)| recorded[i].values[at]),
+            );
+            instance.set_real(&destination.vrs, &input_values)?;
+        }
+        // Record after the inputs of t_k are set: outputs with direct feedthrough then belong
+        // to the state at t_k rather than to the previous step's inputs.
         let mut row = Vec::with_capacity(trajectory.names.len());
         for (instance, outputs) in instances.iter_mut().zip(&mut recorded) {
             instance.get_real(&outputs.vrs, &mut outputs.values)?;
@@ -384,19 +402,6 @@ pub fn run_jacobi(
         }
         if k == steps {
             break;
-        }
-        for (instance, destination) in instances.iter_mut().zip(&inputs) {
-            if destination.vrs.is_empty() {
-                continue;
-            }
-            input_values.clear();
-            input_values.extend(
-                destination
-                    .sources
-                    .iter()
-                    .map(|&(i, at)| recorded[i].values[at]),
-            );
-            instance.set_real(&destination.vrs, &input_values)?;
         }
         for instance in &mut instances {
             instance.do_step(t, step)?;

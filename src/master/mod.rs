@@ -10,9 +10,10 @@
 //!   its own resource URI, not visible, logging off), `fmi2SetupExperiment` (no tolerance, no
 //!   stop time), `fmi2SetReal` of its parameters, `fmi2EnterInitializationMode`,
 //!   `fmi2ExitInitializationMode`. Then for k = 0..=N, N = round((stop−start)/step),
-//!   t_k = start + k·step: read all Real outputs (one row of the [`Trajectory`]); stop if
-//!   k = N; set every connected input to the value read; `fmi2DoStep(t_k, step)` for every
-//!   participant in order. Finally `fmi2Terminate` for each.
+//!   t_k = start + k·step: read all Real outputs; set every connected input to the value
+//!   read; read the outputs again as one row of the [`Trajectory`] (so outputs with direct
+//!   feedthrough belong to the inputs of t_k); stop if k = N; `fmi2DoStep(t_k, step)` for
+//!   every participant in order. Finally `fmi2Terminate` for each.
 //!
 //! Status handling: fmi2OK and fmi2Warning pass (the message stays in the instance's log);
 //! fmi2Discard, fmi2Error, fmi2Fatal and fmi2Pending are errors that quote the FMU's log.
