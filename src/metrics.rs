@@ -56,10 +56,10 @@ mod tests {
     fn on_known_signals() {
         let t: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
         let s: Vec<f64> = t.iter().map(|t| 0.5 - t).collect();
-        assert_eq!(reaching_time(&t, &s), Some(0.5));
+        assert_eq!(reaching_time(&t, &s), Some(t[50]));
         let decay: Vec<f64> = t.iter().map(|t| (-5.0 * t).exp()).collect();
         // e^{-5t} < 0.1 for t > ln(10)/5 = 0.4605: first grid point 0.47.
-        assert_eq!(settling_time(&t, &decay, 0.1), Some(0.47));
+        assert_eq!(settling_time(&t, &decay, 0.1), Some(t[47]));
         assert_eq!(settling_time(&t, &decay, 1e-9), None);
         // sin over one period, 1 s: TV = 4.
         let tt: Vec<f64> = (0..=10_000).map(|k| k as f64 * 1e-4).collect();
