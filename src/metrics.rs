@@ -15,7 +15,7 @@ pub fn reaching_time(time: &[f64], sigma: &[f64]) -> Option<f64> {
 /// The time after which `norm < threshold` holds to the end of the run; `None` when the last
 /// sample is still at or above the threshold.
 pub fn settling_time(time: &[f64], norm: &[f64], threshold: f64) -> Option<f64> {
-    match norm.iter().rposition(|v| !(*v < threshold)) {
+    match norm.iter().rposition(|v| v.is_nan() || *v >= threshold) {
         None => time.first().copied(),
         Some(k) if k + 1 < time.len() => Some(time[k + 1]),
         Some(_) => None,

@@ -1,5 +1,6 @@
 //! modelDescription.xml from the variable table (quick-xml; no hand-written XML).
 
+use crate::fmi2::variables::VarType;
 use crate::fmi2::{Causality, Initial, LOG_CATEGORIES, VariableTable};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
@@ -93,6 +94,35 @@ fn write(info: &FmuInfo, table: &VariableTable) -> io::Result<String> {
                         Ok(())
                     })?;
             }
+            if !table.enumerations().is_empty() {
+                w.create_element("TypeDefinitions")
+                    .write_inner_content(|w| {
+                        for e in table.enumerations() {
+                            w.create_element("SimpleType")
+                                .with_attributes([
+                                    ("name", e.name.as_str()),
+                                    ("description", e.description.as_str()),
+                                ])
+                                .write_inner_content(|w| {
+                                    w.create_element("Enumeration").write_inner_content(|w| {
+                                        for (name, value, description) in &e.items {
+                                            let value = value.to_string();
+                                            w.create_element("Item")
+                                                .with_attributes([
+                                                    ("name", name.as_str()),
+                                                    ("value", value.as_str()),
+                                                    ("description", description.as_str()),
+                                                ])
+                                                .write_empty()?;
+                                        }
+                                        Ok(())
+                                    })?;
+                                    Ok(())
+                                })?;
+                        }
+                        Ok(())
+                    })?;
+            }
             w.create_element("LogCategories").write_inner_content(|w| {
                 for (name, description) in LOG_CATEGORIES {
                     w.create_element("Category")
@@ -126,19 +156,30 @@ fn write(info: &FmuInfo, table: &VariableTable) -> io::Result<String> {
                         if let Some(initial) = v.initial {
                             attributes.push(("initial", initial.as_str()));
                         }
-                        let start = v.start.map(xml_double);
-                        let mut real = Vec::new();
+                        let (element, start) = match v.ty {
+                            VarType::Real => ("Real", v.start.map(xml_double)),
+                            VarType::Integer => {
+                                ("Integer", v.start.map(|s| (s as i32).to_string()))
+                            }
+                            VarType::Enumeration(_) => {
+                                ("Enumeration", v.start.map(|s| (s as i32).to_string()))
+                            }
+                        };
+                        let mut typed = Vec::new();
+                        if let VarType::Enumeration(e) = v.ty {
+                            typed.push(("declaredType", table.enumerations()[e].name.as_str()));
+                        }
                         if let Some(unit) = &v.unit {
-                            real.push(("unit", unit.as_str()));
+                            typed.push(("unit", unit.as_str()));
                         }
                         if let Some(start) = &start {
-                            real.push(("start", start.as_str()));
+                            typed.push(("start", start.as_str()));
                         }
                         w.create_element("ScalarVariable")
                             .with_attributes(attributes)
                             .write_inner_content(|w| {
-                                w.create_element("Real")
-                                    .with_attributes(real)
+                                w.create_element(element)
+                                    .with_attributes(typed)
                                     .write_empty()?;
                                 Ok(())
                             })?;

@@ -437,16 +437,15 @@ pub unsafe extern "C" fn fmi2GetInteger(
     nvr: usize,
     value: *mut Fmi2Integer,
 ) -> Fmi2Status {
-    // SAFETY: forwarded to the checked helper.
+    let f = Function::GetInteger;
+    // SAFETY: arrays are checked in `slice`/`slice_mut`.
     unsafe {
-        no_variables(
-            c,
-            Function::GetInteger,
-            "Integer",
-            vr,
-            nvr,
-            value as *const Fmi2Integer,
-        )
+        with_instance(c, f, |inst| {
+            match (slice(vr, nvr, "vr"), slice_mut(value, nvr, "value")) {
+                (Ok(vr), Ok(value)) => inst.get_integer(vr, value),
+                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
+            }
+        })
     }
 }
 
@@ -497,8 +496,16 @@ pub unsafe extern "C" fn fmi2SetInteger(
     nvr: usize,
     value: *const Fmi2Integer,
 ) -> Fmi2Status {
-    // SAFETY: forwarded to the checked helper.
-    unsafe { no_variables(c, Function::SetInteger, "Integer", vr, nvr, value) }
+    let f = Function::SetInteger;
+    // SAFETY: arrays are checked in `slice`.
+    unsafe {
+        with_instance(c, f, |inst| {
+            match (slice(vr, nvr, "vr"), slice(value, nvr, "value")) {
+                (Ok(vr), Ok(value)) => inst.set_integer(vr, value),
+                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
+            }
+        })
+    }
 }
 
 #[unsafe(no_mangle)]

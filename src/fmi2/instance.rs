@@ -3,7 +3,7 @@
 //! `ffi.rs` turns C pointers into slices and calls these methods.
 
 use super::model::{Log, Model};
-use super::variables::Variable;
+use super::variables::{VarType, Variable};
 
 /// `fmi2Status`
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -208,6 +208,8 @@ impl StatusKind {
     }
 }
 
+const LENGTH_MISMATCH: &str = "value reference and value arrays differ in length";
+
 /// The relative tolerance for comparing a communication point with the FMU's time.
 const TIME_TOLERANCE: f64 = 1e-9;
 
@@ -367,7 +369,7 @@ impl Instance {
                 return Err(format!("start time {start} is not finite"));
             }
             if let Some(stop) = stop {
-                if !(stop >= start) {
+                if stop.is_nan() || stop < start {
                     return Err(format!("stop time {stop} is before start time {start}"));
                 }
             }
@@ -462,13 +464,45 @@ impl Instance {
         })
     }
 
+    /// A known variable whose values are accessed through `fmi2Get<access>`/`fmi2Set<access>`.
+    fn typed_variable(&self, vr: u32, access: &str) -> Result<&Variable, String> {
+        let v = self.variable(vr)?;
+        if v.ty.access_name() != access {
+            return Err(format!(
+                "{} (vr {vr}) is a {} variable, not {access}",
+                v.name,
+                v.ty.access_name()
+            ));
+        }
+        Ok(v)
+    }
+
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.call(Function::GetReal, |inst| {
-            if vrs.len() != out.len() {
+        let len = out.len();
+        self.get_values(Function::GetReal, "Real", vrs, len, |k, v| out[k] = v)
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        let len = out.len();
+        self.get_values(Function::GetInteger, "Integer", vrs, len, |k, v| {
+            out[k] = v as i32
+        })
+    }
+
+    fn get_values(
+        &mut self,
+        function: Function,
+        access: &str,
+        vrs: &[u32],
+        len: usize,
+        mut write: impl FnMut(usize, f64),
+    ) -> Status {
+        self.call(function, |inst| {
+            if vrs.len() != len {
                 return Err("value reference and value arrays differ in length".into());
             }
             for &vr in vrs {
-                inst.variable(vr)?;
+                inst.typed_variable(vr, access)?;
             }
             // In Error/Terminated the last consistent values are returned as they are.
             let status = if matches!(inst.state, State::InitializationMode | State::StepComplete) {
@@ -476,22 +510,40 @@ impl Instance {
             } else {
                 Status::Ok
             };
-            for (o, &vr) in out.iter_mut().zip(vrs) {
-                *o = inst.values[vr as usize];
+            for (k, &vr) in vrs.iter().enumerate() {
+                write(k, inst.values[vr as usize]);
             }
             Ok(status)
         })
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        self.call(Function::SetReal, |inst| {
-            if vrs.len() != values.len() {
-                return Err("value reference and value arrays differ in length".into());
-            }
+        if vrs.len() != values.len() {
+            return self.call(Function::SetReal, |_| Err(LENGTH_MISMATCH.into()));
+        }
+        self.set_values(Function::SetReal, "Real", vrs, |k| values[k])
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        if vrs.len() != values.len() {
+            return self.call(Function::SetInteger, |_| Err(LENGTH_MISMATCH.into()));
+        }
+        self.set_values(Function::SetInteger, "Integer", vrs, |k| values[k] as f64)
+    }
+
+    fn set_values(
+        &mut self,
+        function: Function,
+        access: &str,
+        vrs: &[u32],
+        value_at: impl Fn(usize) -> f64,
+    ) -> Status {
+        self.call(function, |inst| {
             let initialized = inst.state == State::StepComplete;
             // Check everything first so that a rejected call changes nothing.
-            for (&vr, &value) in vrs.iter().zip(values) {
-                let v = inst.variable(vr)?;
+            for (k, &vr) in vrs.iter().enumerate() {
+                let value = value_at(k);
+                let v = inst.typed_variable(vr, access)?;
                 let allowed = if initialized {
                     v.settable_after_init()
                 } else {
@@ -509,8 +561,28 @@ impl Instance {
                 if !value.is_finite() {
                     return Err(format!("{} (vr {vr}): value {value} is not finite", v.name));
                 }
+                if let VarType::Enumeration(e) = v.ty {
+                    let enumeration = &inst.model.variables().enumerations()[e];
+                    if !enumeration
+                        .items
+                        .iter()
+                        .any(|(_, item, _)| *item as f64 == value)
+                    {
+                        let items: Vec<String> = enumeration
+                            .items
+                            .iter()
+                            .map(|(name, item, _)| format!("{name} = {item}"))
+                            .collect();
+                        return Err(format!(
+                            "{} (vr {vr}): {value} is not an item of {} ({})",
+                            v.name,
+                            enumeration.name,
+                            items.join(", ")
+                        ));
+                    }
+                }
             }
-            for (&vr, &value) in vrs.iter().zip(values) {
+            for (k, &vr) in vrs.iter().enumerate() {
                 if inst
                     .model
                     .variables()
@@ -519,7 +591,7 @@ impl Instance {
                 {
                     inst.config_stale = true;
                 }
-                inst.values[vr as usize] = value;
+                inst.values[vr as usize] = value_at(k);
             }
             inst.outputs_stale = true;
             Ok(Status::Ok)
@@ -673,6 +745,15 @@ mod tests {
         table.push(Variable::input("x", 0.0, ""));
         table.push(Variable::output("y", "", vec![1]));
         table.push(Variable::output("s", "", vec![]));
+        let mode = table.declare_enumeration(crate::fmi2::variables::EnumerationType {
+            name: "Mode".into(),
+            description: String::new(),
+            items: vec![
+                ("a".into(), 1, String::new()),
+                ("b".into(), 2, String::new()),
+            ],
+        });
+        table.push(Variable::enumeration_parameter("mode", mode, 1, ""));
         let buffer = Buffer::default();
         let model = Gain {
             table,
@@ -751,6 +832,39 @@ mod tests {
         assert_eq!(i.set_real(&[1], &[f64::NAN]), Status::Error, "NaN");
         let (mut i, _) = initialized();
         assert_eq!(i.set_real(&[9], &[1.0]), Status::Error, "unknown vr");
+    }
+
+    #[test]
+    fn integer_and_enumeration_access() {
+        let (mut i, log) = instance();
+        let mut m = [0];
+        assert_eq!(i.set_integer(&[4], &[2]), Status::Ok);
+        assert_eq!(i.set_integer(&[4], &[3]), Status::Error, "not an item");
+        assert!(
+            log.0
+                .lock()
+                .unwrap()
+                .last()
+                .unwrap()
+                .contains("not an item of Mode (a = 1, b = 2)")
+        );
+        let (mut i, _) = instance();
+        i.setup_experiment(None, 0.0, None);
+        i.enter_initialization_mode();
+        assert_eq!(i.get_integer(&[4], &mut m), Status::Ok);
+        assert_eq!(m, [1]);
+        let mut r = [0.0];
+        assert_eq!(
+            i.get_real(&[4], &mut r),
+            Status::Error,
+            "Integer through GetReal"
+        );
+        let (mut i, _) = instance();
+        assert_eq!(
+            i.set_integer(&[0], &[1]),
+            Status::Error,
+            "Real through SetInteger"
+        );
     }
 
     #[test]

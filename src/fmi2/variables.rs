@@ -63,10 +63,40 @@ impl Initial {
     }
 }
 
-/// One Real ScalarVariable. Its value reference is its position in the table.
+/// The type of a ScalarVariable. Integer and Enumeration values live in the same `f64`
+/// store as Real ones (every `i32` is exact in an `f64`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    /// An index into [`VariableTable::enumerations`].
+    Enumeration(usize),
+}
+
+impl VarType {
+    /// The FMI type name, as in `fmi2GetReal` / `fmi2GetInteger`.
+    pub fn access_name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer | VarType::Enumeration(_) => "Integer",
+        }
+    }
+}
+
+/// An enumeration type, declared in `<TypeDefinitions>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnumerationType {
+    pub name: String,
+    pub description: String,
+    /// `(name, value, description)`
+    pub items: Vec<(String, i32, String)>,
+}
+
+/// One ScalarVariable. Its value reference is its position in the table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Variable {
     pub name: String,
+    pub ty: VarType,
     pub description: String,
     pub causality: Causality,
     pub variability: Variability,
@@ -85,6 +115,7 @@ impl Variable {
     pub fn parameter(name: impl Into<String>, start: f64, description: impl Into<String>) -> Self {
         Variable {
             name: name.into(),
+            ty: VarType::Real,
             description: description.into(),
             causality: Causality::Parameter,
             variability: Variability::Fixed,
@@ -99,6 +130,7 @@ impl Variable {
     pub fn input(name: impl Into<String>, start: f64, description: impl Into<String>) -> Self {
         Variable {
             name: name.into(),
+            ty: VarType::Real,
             description: description.into(),
             causality: Causality::Input,
             variability: Variability::Continuous,
@@ -117,6 +149,7 @@ impl Variable {
     ) -> Self {
         Variable {
             name: name.into(),
+            ty: VarType::Real,
             description: description.into(),
             causality: Causality::Output,
             variability: Variability::Continuous,
@@ -124,6 +157,31 @@ impl Variable {
             start: None,
             unit: None,
             depends_on,
+        }
+    }
+
+    /// A fixed Integer parameter.
+    pub fn integer_parameter(
+        name: impl Into<String>,
+        start: i32,
+        description: impl Into<String>,
+    ) -> Self {
+        Variable {
+            ty: VarType::Integer,
+            ..Variable::parameter(name, start as f64, description)
+        }
+    }
+
+    /// A fixed parameter of enumeration type `enumeration` (index into the table's list).
+    pub fn enumeration_parameter(
+        name: impl Into<String>,
+        enumeration: usize,
+        start: i32,
+        description: impl Into<String>,
+    ) -> Self {
+        Variable {
+            ty: VarType::Enumeration(enumeration),
+            ..Variable::parameter(name, start as f64, description)
         }
     }
 
@@ -155,11 +213,22 @@ impl Variable {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct VariableTable {
     variables: Vec<Variable>,
+    enumerations: Vec<EnumerationType>,
 }
 
 impl VariableTable {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Declares an enumeration type and returns its index for [`Variable::enumeration_parameter`].
+    pub fn declare_enumeration(&mut self, enumeration: EnumerationType) -> usize {
+        self.enumerations.push(enumeration);
+        self.enumerations.len() - 1
+    }
+
+    pub fn enumerations(&self) -> &[EnumerationType] {
+        &self.enumerations
     }
 
     /// Adds a variable and returns its value reference.
