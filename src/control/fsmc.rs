@@ -116,6 +116,18 @@ impl Fsmc {
         self.started.then_some(self.z_hat)
     }
 
+    /// The dynamic state `(u, ẑ, started)` as numbers, for snapshots.
+    pub fn state(&self) -> [f64; 3] {
+        [self.u, self.z_hat, if self.started { 1.0 } else { 0.0 }]
+    }
+
+    /// Restores a state taken with [`Fsmc::state`].
+    pub fn set_state(&mut self, state: [f64; 3]) {
+        self.u = state[0];
+        self.z_hat = state[1];
+        self.started = state[2] != 0.0;
+    }
+
     /// The signals at the current sample for measurement `x`, without advancing.
     pub fn signals(&self, x: &[f64], x_ref: &[f64]) -> Signals {
         self.evaluate(x, x_ref).0

@@ -142,6 +142,11 @@ impl LinearPlant {
         self.x.as_slice()
     }
 
+    /// Overwrites the state (snapshots); `x` must have `order()` entries.
+    pub fn set_state(&mut self, x: &[f64]) {
+        self.x.copy_from_slice(x);
+    }
+
     pub fn reset(&mut self) {
         self.x.copy_from(&self.x0);
     }

@@ -716,6 +716,13 @@ mod tests {
             values[2] = self.k * values[1];
             values[3] = self.s;
         }
+        fn save_state(&self, out: &mut Vec<f64>) {
+            out.push(self.s);
+        }
+        fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+            self.s = state[0];
+            Ok(())
+        }
         fn do_step(
             &mut self,
             _t: f64,

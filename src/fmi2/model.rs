@@ -25,6 +25,13 @@ pub trait Model: Send {
     /// `values` and `time`. Must not allocate.
     fn calculate(&self, time: f64, values: &mut [f64]);
 
+    /// Appends the internal state (what `configure` does not rebuild from the parameters) to
+    /// `out` as numbers, for FMU state snapshots and their serialization.
+    fn save_state(&self, out: &mut Vec<f64>);
+
+    /// Restores a state written by `save_state`, after `configure` with the same parameters.
+    fn restore_state(&mut self, state: &[f64]) -> Result<(), String>;
+
     /// Advances the internal state from `time` to `time + h` with the inputs in `values`.
     /// Must not allocate on the normal path.
     fn do_step(

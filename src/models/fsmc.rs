@@ -213,6 +213,32 @@ impl Model for FsmcModel {
         values[l.d_hat as usize] = s.d_hat;
     }
 
+    fn save_state(&self, out: &mut Vec<f64>) {
+        if let Some((_, controller)) = &self.running {
+            out.extend_from_slice(&controller.state());
+            out.push(self.checked_step);
+        }
+    }
+
+    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let Some((_, controller)) = &mut self.running else {
+            return if state.is_empty() {
+                Ok(())
+            } else {
+                Err("the controller is not configured".into())
+            };
+        };
+        let [u, z_hat, started, checked_step] = state else {
+            return Err(format!(
+                "FSMC state has {} numbers, expected 4",
+                state.len()
+            ));
+        };
+        controller.set_state([*u, *z_hat, *started]);
+        self.checked_step = *checked_step;
+        Ok(())
+    }
+
     fn do_step(
         &mut self,
         _time: f64,

@@ -156,6 +156,31 @@ impl Model for PlantModel {
         values[l.d as usize] = plant.disturbance_at(time, values[l.d_ext as usize]);
     }
 
+    fn save_state(&self, out: &mut Vec<f64>) {
+        if let Some(plant) = &self.plant {
+            out.extend_from_slice(plant.state());
+        }
+    }
+
+    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let Some(plant) = &mut self.plant else {
+            return if state.is_empty() {
+                Ok(())
+            } else {
+                Err("the plant is not configured".into())
+            };
+        };
+        if state.len() != plant.order() {
+            return Err(format!(
+                "plant state has {} numbers, expected {}",
+                state.len(),
+                plant.order()
+            ));
+        }
+        plant.set_state(state);
+        Ok(())
+    }
+
     fn do_step(
         &mut self,
         time: f64,
