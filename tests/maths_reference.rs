@@ -130,7 +130,7 @@ fn paper_example_matches_continuous_closed_loop() {
 
 #[test]
 fn third_order_plant_matches_continuous_closed_loop() {
-    // An unstable third-order plant with a minimum-phase surface (zeros at −0.5 and −1).
+    // An unstable third-order plant with a minimum-phase surface (zeros at −0.22 and −2.28).
     let a = DMatrix::from_row_slice(3, 3, &[0.5, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
     let b = DVector::from_column_slice(&[0.0, 0.0, 1.0]);
     let c = RowDVector::from_row_slice(&[1.0, 1.5, 0.5]);
@@ -145,7 +145,14 @@ fn third_order_plant_matches_continuous_closed_loop() {
         0.0,
     )
     .unwrap();
-    assert_eq!(design.zeros().len(), 2);
+    // Zeros = roots of C adj(sI − A) B = 0.5 s² + 1.25 s + 0.25.
+    let mut zeros: Vec<f64> = design.zeros().iter().map(|z| z.re).collect();
+    zeros.sort_by(f64::total_cmp);
+    let root = 1.0625f64.sqrt();
+    assert!(
+        (zeros[0] - (-1.25 - root)).abs() < 1e-9 && (zeros[1] - (-1.25 + root)).abs() < 1e-9,
+        "{zeros:?}"
+    );
     let d = Sinusoid {
         amplitude: 0.5,
         frequency: 1.0,

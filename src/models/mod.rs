@@ -60,3 +60,68 @@ pub fn create_model(
         DesignFile::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
     build_model(&design)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn resources_with(text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!(
+            "fsmc-models-{}-{:x}",
+            std::process::id(),
+            text.len() ^ text.as_ptr() as usize
+        ));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(DESIGN_RESOURCE), text).unwrap();
+        dir
+    }
+
+    fn shipped(name: &str) -> String {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fmu")
+            .join(name);
+        DesignFile::load(&path).unwrap().to_toml()
+    }
+
+    #[test]
+    fn instantiates_with_the_matching_guid_only() {
+        let text = shipped("FSMC.toml");
+        let dir = resources_with(&text);
+        let model = create_model(&guid(&text), Some(&dir)).unwrap();
+        // 4 outputs, 2 + 2 inputs, 4 + 2 + 2 matrix entries, 7 gains.
+        assert_eq!(model.variables().len(), 23);
+        assert!(model.variables().by_name("x_ref[2]").is_some());
+        let e = create_model("{00000000-0000-0000-0000-000000000000}", Some(&dir))
+            .err()
+            .unwrap();
+        assert!(e.contains("GUID mismatch"), "{e}");
+        // A design edited after export no longer matches the GUID in modelDescription.xml.
+        let edited = text.replace("delta = 16.08", "delta = 20.0");
+        assert_ne!(edited, text);
+        std::fs::write(dir.join(DESIGN_RESOURCE), &edited).unwrap();
+        assert!(create_model(&guid(&text), Some(&dir)).is_err());
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn missing_or_malformed_resources_are_reported() {
+        let e = create_model("{x}", None).err().unwrap();
+        assert!(e.contains("fmuResourceLocation is NULL"), "{e}");
+        let e = create_model("{x}", Some(std::path::Path::new("/nonexistent/resources")))
+            .err()
+            .unwrap();
+        assert!(e.contains("cannot read the design"), "{e}");
+        let broken = "kind = \"fsmc\"\n[plant]\nA = [[1.0]]\n";
+        let dir = resources_with(broken);
+        let e = create_model(&guid(broken), Some(&dir)).err().unwrap();
+        assert!(e.contains("design.toml") && e.contains("B"), "{e}");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn guid_is_stable_and_content_addressed() {
+        assert_eq!(guid("a"), guid("a"));
+        assert_ne!(guid("a"), guid("b"));
+        assert!(guid("a").starts_with('{') && guid("a").len() == 38);
+    }
+}
