@@ -80,13 +80,15 @@ fn main() -> ExitCode {
     }
 }
 
+/// `--library`, else the binary beside this executable.
+fn library_or_default(library: Option<PathBuf>) -> Result<PathBuf, String> {
+    library.map_or_else(find_library, Ok)
+}
+
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Demo { out_dir, library } => {
-            let library = match library {
-                Some(l) => l,
-                None => find_library()?,
-            };
+            let library = library_or_default(library)?;
             let summary = paper_example(
                 &library,
                 &PathBuf::from("fmu"),
@@ -174,10 +176,7 @@ fn run(cli: Cli) -> Result<(), String> {
             output,
             library,
         } => {
-            let library = match library {
-                Some(l) => l,
-                None => find_library()?,
-            };
+            let library = library_or_default(library)?;
             let designs = match design {
                 Some(d) => vec![d],
                 None => vec![

@@ -23,6 +23,21 @@ def recording_callbacks():
     return callbacks, messages
 
 
+def initialize(fmu):
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+
+
+def logged_controller(fmu_dir):
+    """An initialized FSMC instance whose log messages are recorded."""
+    c = Slave(fmu_dir / "FSMC.fmu", "FSMC")
+    callbacks, messages = recording_callbacks()
+    c.fmu.instantiate(callbacks=callbacks)
+    initialize(c.fmu)
+    return c, messages
+
+
 def run_plant(slave, steps, u=0.5, h=1e-3):
     vr = [slave.vr["x[1]"], slave.vr["x[2]"]]
     out = []
@@ -39,9 +54,7 @@ def test_reset_restores_time_state_and_parameters(fmu_dir):
     first = run_plant(p, 500)
     p.fmu.reset()
     # After reset the start values are back: x0[1] = 1 again, and time restarts at 0.
-    p.fmu.setupExperiment(startTime=0.0)
-    p.fmu.enterInitializationMode()
-    p.fmu.exitInitializationMode()
+    initialize(p.fmu)
     assert p.get(["x[1]", "x[2]"]) == [1.0, 1.0]
     p.fmu.reset()
     p.fmu.setupExperiment(startTime=0.0)
@@ -99,21 +112,14 @@ def test_invalid_parameters_fail_at_exit_initialization(fmu_dir):
     assert text.startswith("fmi2ExitInitializationMode: invalid parameters: C*B") , text
     # After the error the instance can be reset and used again.
     c.fmu.reset()
-    c.fmu.setupExperiment(startTime=0.0)
-    c.fmu.enterInitializationMode()
-    c.fmu.exitInitializationMode()
+    initialize(c.fmu)
     c.fmu.doStep(0.0, 1e-3)
     c.fmu.terminate()
     c.fmu.freeInstance()
 
 
 def test_nan_input_is_refused(fmu_dir):
-    c = Slave(fmu_dir / "FSMC.fmu", "FSMC")
-    callbacks, messages = recording_callbacks()
-    c.fmu.instantiate(callbacks=callbacks)
-    c.fmu.setupExperiment(startTime=0.0)
-    c.fmu.enterInitializationMode()
-    c.fmu.exitInitializationMode()
+    c, messages = logged_controller(fmu_dir)
     with pytest.raises(FMICallException):
         c.fmu.setReal([c.vr["x[1]"]], [float("nan")])
     assert "x[1]" in messages[-1][2] and "not finite" in messages[-1][2], messages
@@ -123,20 +129,13 @@ def test_nan_input_is_refused(fmu_dir):
 
 def test_step_size_beyond_the_estimator_limit_is_an_error(fmu_dir):
     # Ts * (beta + |CB| rho / epsilon) = 0.02 * 102.4 = 2.05 >= 2: the discrete estimator diverges.
-    c = Slave(fmu_dir / "FSMC.fmu", "FSMC")
-    callbacks, messages = recording_callbacks()
-    c.fmu.instantiate(callbacks=callbacks)
-    c.fmu.setupExperiment(startTime=0.0)
-    c.fmu.enterInitializationMode()
-    c.fmu.exitInitializationMode()
+    c, messages = logged_controller(fmu_dir)
     with pytest.raises(FMICallException):
         c.fmu.doStep(0.0, 0.02)
     assert "diverges" in messages[-1][2], messages
     c.fmu.reset()
     # 0.015 * 102.4 = 1.54: allowed, with a warning that the estimator oscillates.
-    c.fmu.setupExperiment(startTime=0.0)
-    c.fmu.enterInitializationMode()
-    c.fmu.exitInitializationMode()
+    initialize(c.fmu)
     c.fmu.doStep(0.0, 0.015)
     assert messages[-1][0] == 1 and "oscillates" in messages[-1][2], messages
     c.fmu.freeInstance()
