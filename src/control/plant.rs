@@ -56,7 +56,8 @@ impl std::fmt::Display for PlantError {
 
 impl std::error::Error for PlantError {}
 
-/// A linear plant with its state and the RK4 work vectors (allocated once).
+/// A linear plant with its state and the RK4 work vectors (allocated once). The step works
+/// on plain slices: for the small n of a plant, loops beat nalgebra's general gemv.
 #[derive(Clone, Debug)]
 pub struct LinearPlant {
     a: DMatrix<f64>,
@@ -65,8 +66,13 @@ pub struct LinearPlant {
     pub disturbance: Sinusoid,
     /// Upper bound for one RK4 substep, seconds.
     internal_step: f64,
-    x: DVector<f64>,
-    work: [DVector<f64>; 5],
+    /// `A` row-major, for the step.
+    a_rows: Vec<f64>,
+    /// `‖A‖∞`, which bounds the substep.
+    a_norm: f64,
+    x: Vec<f64>,
+    /// k1, k2, k3, k4 and the stage state, `n` each.
+    work: Vec<f64>,
 }
 
 impl LinearPlant {
@@ -110,15 +116,24 @@ impl LinearPlant {
         if !(internal_step.is_finite() && internal_step > 0.0) {
             return Err(PlantError::BadInternalStep(internal_step));
         }
-        let zero = DVector::zeros(n);
+        let a_rows: Vec<f64> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| a[(i, j)])
+            .collect();
+        let a_norm = a_rows
+            .chunks(n)
+            .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
         Ok(LinearPlant {
-            x: x0.clone(),
+            x: x0.iter().copied().collect(),
             a,
             b,
             x0,
             disturbance,
             internal_step,
-            work: [zero.clone(), zero.clone(), zero.clone(), zero.clone(), zero],
+            a_rows,
+            a_norm,
+            work: vec![0.0; 5 * n],
         })
     }
 
@@ -139,7 +154,7 @@ impl LinearPlant {
     }
 
     pub fn state(&self) -> &[f64] {
-        self.x.as_slice()
+        &self.x
     }
 
     /// Overwrites the state (snapshots); `x` must have `order()` entries.
@@ -148,7 +163,7 @@ impl LinearPlant {
     }
 
     pub fn reset(&mut self) {
-        self.x.copy_from(&self.x0);
+        self.x.copy_from_slice(self.x0.as_slice());
     }
 
     /// Total matched disturbance `d(t) + d_ext`.
@@ -160,9 +175,8 @@ impl LinearPlant {
     /// short enough against the fastest mode (`|A|∞·dt ≤ 0.1`) and the disturbance period.
     pub fn substeps(&self, h: f64) -> usize {
         let mut dt = self.internal_step;
-        let a_norm = self.a.row_iter().map(|r| r.abs().sum()).fold(0.0, f64::max);
-        if a_norm > 0.0 {
-            dt = dt.min(0.1 / a_norm);
+        if self.a_norm > 0.0 {
+            dt = dt.min(0.1 / self.a_norm);
         }
         if self.disturbance.amplitude != 0.0 && self.disturbance.frequency != 0.0 {
             dt = dt.min(0.1 / self.disturbance.frequency.abs());
@@ -179,35 +193,46 @@ impl LinearPlant {
         }
     }
 
-    /// `out = A x + B (u + d(t) + d_ext)`
-    fn rate(
-        a: &DMatrix<f64>,
-        b: &DVector<f64>,
-        x: &DVector<f64>,
-        input: f64,
-        out: &mut DVector<f64>,
-    ) {
-        out.gemv(1.0, a, x, 0.0);
-        out.axpy(input, b, 1.0);
-    }
-
     fn rk4(&mut self, t: f64, dt: f64, u: f64, d_ext: f64) {
-        let [k1, k2, k3, k4, tmp] = &mut self.work;
-        let input = |s: f64| u + d_ext + self.disturbance.at(s);
-        Self::rate(&self.a, &self.b, &self.x, input(t), k1);
-        tmp.copy_from(&self.x);
-        tmp.axpy(0.5 * dt, k1, 1.0);
-        Self::rate(&self.a, &self.b, tmp, input(t + 0.5 * dt), k2);
-        tmp.copy_from(&self.x);
-        tmp.axpy(0.5 * dt, k2, 1.0);
-        Self::rate(&self.a, &self.b, tmp, input(t + 0.5 * dt), k3);
-        tmp.copy_from(&self.x);
-        tmp.axpy(dt, k3, 1.0);
-        Self::rate(&self.a, &self.b, tmp, input(t + dt), k4);
-        self.x.axpy(dt / 6.0, k1, 1.0);
-        self.x.axpy(dt / 3.0, k2, 1.0);
-        self.x.axpy(dt / 3.0, k3, 1.0);
-        self.x.axpy(dt / 6.0, k4, 1.0);
+        let n = self.x.len();
+        let (k1, rest) = self.work.split_at_mut(n);
+        let (k2, rest) = rest.split_at_mut(n);
+        let (k3, rest) = rest.split_at_mut(n);
+        let (k4, stage) = rest.split_at_mut(n);
+        let (a, b, x) = (&self.a_rows, self.b.as_slice(), &mut self.x);
+        let input_start = u + d_ext + self.disturbance.at(t);
+        let input_mid = u + d_ext + self.disturbance.at(t + 0.5 * dt);
+        let input_end = u + d_ext + self.disturbance.at(t + dt);
+        rate(a, b, x, input_start, k1);
+        combine(stage, x, 0.5 * dt, k1);
+        rate(a, b, stage, input_mid, k2);
+        combine(stage, x, 0.5 * dt, k2);
+        rate(a, b, stage, input_mid, k3);
+        combine(stage, x, dt, k3);
+        rate(a, b, stage, input_end, k4);
+        for i in 0..n {
+            x[i] += dt / 6.0 * k1[i];
+            x[i] += dt / 3.0 * k2[i];
+            x[i] += dt / 3.0 * k3[i];
+            x[i] += dt / 6.0 * k4[i];
+        }
+    }
+}
+
+/// `out = A x + B·input`, `A` row-major.
+fn rate(a: &[f64], b: &[f64], x: &[f64], input: f64, out: &mut [f64]) {
+    let n = x.len();
+    for (i, o) in out.iter_mut().enumerate() {
+        let row = &a[i * n..(i + 1) * n];
+        let ax: f64 = row.iter().zip(x).fold(0.0, |acc, (a, x)| acc + a * x);
+        *o = b[i] * input + ax;
+    }
+}
+
+/// `out = x + c·k`
+fn combine(out: &mut [f64], x: &[f64], c: f64, k: &[f64]) {
+    for ((o, x), k) in out.iter_mut().zip(x).zip(k) {
+        *o = c * k + x;
     }
 }
 
