@@ -1,0 +1,111 @@
+//! Benchmarks (1)–(3) of issue 6: the bare control law, the same sample through the C ABI of
+//! the exported FMU, and the plant FMU's `fmi2DoStep`. `cargo bench --bench step`.
+
+mod common;
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use fsmc::control::{Design, Fsmc, LinearPlant, Sinusoid};
+use nalgebra::DVector;
+
+const TS: f64 = 1e-3;
+
+/// (1) one `Fsmc::step` for the paper's design (n = 2) and a 6-state design.
+fn control_law(c: &mut Criterion) {
+    let mut group = c.benchmark_group("control_law");
+    for (n, design) in [(2, Design::paper_example()), (6, common::design_n6())] {
+        let mut controller = Fsmc::new(&design);
+        let x: Vec<f64> = (0..n).map(|i| 0.3 - 0.1 * i as f64).collect();
+        let x_ref = vec![0.0; n];
+        group.bench_function(format!("fsmc_step_n{n}"), |b| {
+            b.iter(|| controller.step(black_box(&x), black_box(&x_ref), black_box(TS)))
+        });
+        assert!(controller.u().is_finite());
+    }
+    group.finish();
+}
+
+/// (2) `fmi2SetReal(x) + fmi2DoStep + fmi2GetReal(u, omega, sigma_hat, d_hat)` on the FSMC
+/// library dlopen'ed from the exported FMU, through raw function pointers.
+/// (3) the plant FMU's `fmi2DoStep` at 1 ms (default internal step 1e-4: 10 RK4 substeps),
+/// beside the bare `LinearPlant::advance` it wraps. With u = 0 the unstable plant's state
+/// overflows after a few hundred simulated seconds; RK4 has no data-dependent branch and
+/// SSE arithmetic on inf/NaN runs at full speed, so the cost per step is unaffected.
+fn fmi_abi(c: &mut Criterion) {
+    let fmus = common::export_fmus();
+    let mut group = c.benchmark_group("fmi_abi");
+
+    let ctrl = common::RawInstance::new(&fmus.fsmc, &[]);
+    let inputs = [ctrl.vr("x[1]"), ctrl.vr("x[2]")];
+    let outputs = [
+        ctrl.vr("u"),
+        ctrl.vr("omega"),
+        ctrl.vr("sigma_hat"),
+        ctrl.vr("d_hat"),
+    ];
+    let x = [0.3, 0.2];
+    let mut y = [0.0; 4];
+    let mut t = 0.0;
+    group.bench_function("fsmc_set_step_get_n2", |b| {
+        b.iter(|| {
+            // SAFETY: a live component; arrays of the lengths passed.
+            unsafe {
+                let s1 =
+                    (ctrl.set_real)(ctrl.component, inputs.as_ptr(), 2, black_box(&x).as_ptr());
+                let s2 = (ctrl.do_step)(ctrl.component, t, TS, 1);
+                let s3 = (ctrl.get_real)(ctrl.component, outputs.as_ptr(), 4, y.as_mut_ptr());
+                debug_assert_eq!((s1, s2, s3), (0, 0, 0));
+                black_box(s1 | s2 | s3);
+            }
+            t += TS;
+            black_box(&y);
+        })
+    });
+    assert!(y.iter().all(|v| v.is_finite()), "the FSMC diverged: {y:?}");
+    drop(ctrl);
+
+    let plant = common::RawInstance::new(&fmus.plant, &[]);
+    let mut t = 0.0;
+    group.bench_function("plant_do_step_1ms", |b| {
+        b.iter(|| {
+            // SAFETY: a live component.
+            let status = unsafe { (plant.do_step)(plant.component, t, TS, 1) };
+            black_box(status);
+            t += TS;
+        })
+    });
+    drop(plant);
+
+    let mut bare = LinearPlant::new(
+        fsmc::control::design::paper_a(),
+        fsmc::control::design::paper_b(),
+        DVector::from_column_slice(&[1.0, 1.0]),
+        Sinusoid {
+            amplitude: 1.0,
+            frequency: 2.0,
+            phase: std::f64::consts::FRAC_PI_2,
+        },
+        1e-4,
+    )
+    .expect("the paper's plant");
+    assert_eq!(bare.substeps(TS), 10);
+    let mut t = 0.0;
+    group.bench_function("plant_advance_1ms_bare", |b| {
+        b.iter(|| {
+            bare.advance(t, TS, black_box(0.0), 0.0);
+            t += TS;
+        })
+    });
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3));
+    targets = control_law, fmi_abi
+}
+criterion_main!(benches);
