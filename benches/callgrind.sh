@@ -14,3 +14,6 @@ for case in law2 law6 abi2 plant_abi plant_bare; do
   a=$(ir "$case" "$n"); b=$(ir "$case" $((2 * n)))
   printf '%-12s %14.1f\n' "$case" "$(echo "($b - $a) / $n" | bc -l)"
 done
+# One closed loop is 10 000 steps: 1 and 2 runs, per step.
+a=$(ir master 1); b=$(ir master 2)
+printf '%-12s %14.1f\n' "master/step" "$(echo "($b - $a) / 10000" | bc -l)"

@@ -10,7 +10,8 @@
 //! `benches/callgrind.sh` does this for every case. Without arguments (as `cargo bench`
 //! runs it) it runs every case once, as a smoke test.
 //! CASE: law2, law6 (`Fsmc::step`), abi2 (FSMC `fmi2SetReal + fmi2DoStep + fmi2GetReal`),
-//! plant_abi (Plant `fmi2DoStep` 1 ms), plant_bare (`LinearPlant::advance` 1 ms).
+//! plant_abi (Plant `fmi2DoStep` 1 ms), plant_bare (`LinearPlant::advance` 1 ms), master (the
+//! paper's closed loop, 10 s at 1 ms, in `run_jacobi`: divide by 10 000 for a step).
 
 mod common;
 
@@ -76,6 +77,13 @@ fn run(case: &str, n_iter: u64, fmus: &common::ExportedFmus) {
                 t += TS;
             }
             black_box(plant.state());
+        }
+        "master" => {
+            let fsmc = fsmc::master::Fmu::load(&fmus.fsmc).expect("FSMC.fmu");
+            let plant = fsmc::master::Fmu::load(&fmus.plant).expect("Plant.fmu");
+            for _ in 0..n_iter {
+                black_box(common::closed_loop(&fsmc, &plant, None));
+            }
         }
         other => panic!("unknown case {other}"),
     }
