@@ -65,8 +65,8 @@ fn write(info: &FmuInfo, table: &VariableTable) -> io::Result<String> {
                     ("canRunAsynchronuously", "false"),
                     ("canBeInstantiatedOnlyOncePerProcess", "false"),
                     ("canNotUseMemoryManagementFunctions", "true"),
-                    ("canGetAndSetFMUstate", "false"),
-                    ("canSerializeFMUstate", "false"),
+                    ("canGetAndSetFMUstate", "true"),
+                    ("canSerializeFMUstate", "true"),
                     ("providesDirectionalDerivative", "false"),
                 ])
                 .write_empty()?;

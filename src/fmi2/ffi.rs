@@ -4,6 +4,7 @@
 // The safety contract of every function here is the FMI 2.0 standard's, not repeated per item.
 #![allow(clippy::missing_safety_doc)]
 
+use super::fmu_state::{Snapshot, fnv1a};
 use super::instance::{Function, Instance, LOG_CATEGORIES, LogSink, Status, StatusKind};
 use super::uri::resource_dir;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
@@ -62,6 +63,82 @@ const MAGIC: u64 = 0x464d_4932_4653_4d43; // "FMI2FSMC"
 struct Component {
     magic: u64,
     instance: Instance,
+    /// FNV-1a of the GUID: ties serialized FMU states to this FMU.
+    fingerprint: u64,
+    fmu_states: FmuStates,
+}
+
+/// Tells our FMU states from other pointers (checked after the owner list).
+const STATE_MAGIC: u64 = 0x5354_4154_4653_4d43; // "STATFSMC"
+
+struct FmuState {
+    magic: u64,
+    snapshot: Snapshot,
+}
+
+/// The FMU states an instance handed out (`fmi2GetFMUstate`, `fmi2DeSerializeFMUstate`) and
+/// that were not freed yet. A pointer from the host is only dereferenced if it is in this list,
+/// so a foreign, stale or garbage pointer is refused without being touched.
+#[derive(Default)]
+struct FmuStates(Vec<*mut FmuState>);
+
+impl FmuStates {
+    /// The snapshot behind `ptr`, if this instance handed it out and has not freed it.
+    fn get(&self, ptr: Fmi2FmuState) -> Result<&Snapshot, String> {
+        let ptr = ptr as *mut FmuState;
+        if ptr.is_null() {
+            return Err("FMUstate is NULL".into());
+        }
+        if !self.0.contains(&ptr) {
+            return Err(format!(
+                "FMUstate {ptr:p} was not created by this instance or was already freed"
+            ));
+        }
+        // SAFETY: in the list, so it is a live Box<FmuState> this instance created.
+        let state = unsafe { &*ptr };
+        if state.magic != STATE_MAGIC {
+            return Err(format!("FMUstate {ptr:p} is corrupted"));
+        }
+        Ok(&state.snapshot)
+    }
+
+    /// Stores `snapshot` in `*out`: a new FMU state if `*out` is NULL, else the existing one
+    /// of this instance is overwritten (as the standard allows).
+    fn store(&mut self, out: &mut Fmi2FmuState, snapshot: Snapshot) -> Result<(), String> {
+        if out.is_null() {
+            let ptr = Box::into_raw(Box::new(FmuState {
+                magic: STATE_MAGIC,
+                snapshot,
+            }));
+            self.0.push(ptr);
+            *out = ptr as Fmi2FmuState;
+            return Ok(());
+        }
+        self.get(*out)?;
+        // SAFETY: validated just above: a live box of this instance.
+        unsafe { (*(*out as *mut FmuState)).snapshot = snapshot };
+        Ok(())
+    }
+
+    fn free(&mut self, ptr: Fmi2FmuState) -> Result<(), String> {
+        self.get(ptr)?;
+        let ptr = ptr as *mut FmuState;
+        self.0.retain(|p| *p != ptr);
+        // SAFETY: validated, and removed from the list, so it is freed exactly once.
+        let mut boxed = unsafe { Box::from_raw(ptr) };
+        boxed.magic = 0;
+        drop(boxed);
+        Ok(())
+    }
+}
+
+impl Drop for FmuStates {
+    fn drop(&mut self) {
+        for ptr in self.0.drain(..) {
+            // SAFETY: every pointer in the list is a live box this instance created.
+            drop(unsafe { Box::from_raw(ptr) });
+        }
+    }
 }
 
 /// Sends messages to the host's logger with a copy of the instance name. The message is
@@ -148,6 +225,33 @@ unsafe fn with_instance(
         Ok(status) => status as Fmi2Status,
         Err(payload) => {
             let message = panic_message(payload.as_ref());
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                comp.instance.poison(function, &message)
+            }));
+            Status::Error as Fmi2Status
+        }
+    }
+}
+
+/// Like [`with_instance`], with the whole component (for the FMU-state functions).
+unsafe fn with_component(
+    c: Fmi2Component,
+    function: Function,
+    body: impl FnOnce(&mut Component) -> Status,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract of `component`.
+    let Some(comp) = (unsafe { component(c) }) else {
+        return Status::Error as Fmi2Status;
+    };
+    let comp_ptr: *mut Component = comp;
+    // SAFETY: `comp_ptr` is the live component; the closure's borrow ends before the handler
+    // below uses it again.
+    match catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *comp_ptr }))) {
+        Ok(status) => status as Fmi2Status,
+        Err(payload) => {
+            let message = panic_message(payload.as_ref());
+            // SAFETY: as above; the closure has ended.
+            let comp = unsafe { &mut *comp_ptr };
             let _ = catch_unwind(AssertUnwindSafe(|| {
                 comp.instance.poison(function, &message)
             }));
@@ -263,6 +367,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
         Box::into_raw(Box::new(Component {
             magic: MAGIC,
             instance,
+            fingerprint: fnv1a(guid.as_bytes()),
+            fmu_states: FmuStates::default(),
         })) as Fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())
@@ -530,68 +636,131 @@ pub unsafe extern "C" fn fmi2SetString(
     unsafe { no_variables(c, Function::SetString, "String", vr, nvr, value) }
 }
 
-const NO_FMU_STATE: &str = "canGetAndSetFMUstate and canSerializeFMUstate are false";
-
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetFMUstate(
-    c: Fmi2Component,
-    _state: *mut Fmi2FmuState,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     let f = Function::GetFmuState;
-    // SAFETY: only the component is touched.
-    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+    // SAFETY: the out-pointer is checked in `slice_mut`, an existing FMU state in `FmuStates`.
+    unsafe {
+        with_component(c, f, |comp| {
+            let states = &mut comp.fmu_states;
+            comp.instance.call(f, |inst| {
+                let out = &mut slice_mut(state, 1, "FMUstate")?[0];
+                if !out.is_null() {
+                    states.get(*out)?;
+                }
+                states.store(out, inst.snapshot())?;
+                Ok(Status::Ok)
+            })
+        })
+    }
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, _state: Fmi2FmuState) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
     let f = Function::SetFmuState;
-    // SAFETY: only the component is touched.
-    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+    // SAFETY: the FMU state is validated against the component's list before use.
+    unsafe {
+        with_component(c, f, |comp| {
+            let states = &comp.fmu_states;
+            comp.instance
+                .call(f, |inst| inst.restore(states.get(state)?))
+        })
+    }
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: Fmi2Component,
-    _state: *mut Fmi2FmuState,
+    state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
     let f = Function::FreeFmuState;
-    // SAFETY: only the component is touched.
-    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+    // SAFETY: the pointer to the FMU state is checked in `slice_mut`, the state itself
+    // against the component's list.
+    unsafe {
+        with_component(c, f, |comp| {
+            let states = &mut comp.fmu_states;
+            comp.instance.call(f, |_| {
+                let out = &mut slice_mut(state, 1, "FMUstate")?[0];
+                // The standard: freeing a NULL FMU state does nothing.
+                if !out.is_null() {
+                    states.free(*out)?;
+                    *out = std::ptr::null_mut();
+                }
+                Ok(Status::Ok)
+            })
+        })
+    }
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     c: Fmi2Component,
-    _state: Fmi2FmuState,
-    _size: *mut usize,
+    state: Fmi2FmuState,
+    size: *mut usize,
 ) -> Fmi2Status {
     let f = Function::SerializedFmuStateSize;
-    // SAFETY: only the component is touched.
-    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+    // SAFETY: the out-pointer is checked in `slice_mut`, the FMU state against the list.
+    unsafe {
+        with_component(c, f, |comp| {
+            let states = &comp.fmu_states;
+            comp.instance.call(f, |_| {
+                let out = slice_mut(size, 1, "size")?;
+                out[0] = states.get(state)?.serialized_size();
+                Ok(Status::Ok)
+            })
+        })
+    }
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: Fmi2Component,
-    _state: Fmi2FmuState,
-    _bytes: *mut Fmi2Byte,
-    _size: usize,
+    state: Fmi2FmuState,
+    bytes: *mut Fmi2Byte,
+    size: usize,
 ) -> Fmi2Status {
     let f = Function::SerializeFmuState;
-    // SAFETY: only the component is touched.
-    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+    // SAFETY: the buffer is checked in `slice_mut`, the FMU state against the list.
+    unsafe {
+        with_component(c, f, |comp| {
+            let states = &comp.fmu_states;
+            let fingerprint = comp.fingerprint;
+            comp.instance.call(f, |_| {
+                let snapshot = states.get(state)?;
+                let out = slice_mut(bytes as *mut u8, size, "serializedState")?;
+                snapshot.serialize_into(fingerprint, out)?;
+                Ok(Status::Ok)
+            })
+        })
+    }
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: Fmi2Component,
-    _bytes: *const Fmi2Byte,
-    _size: usize,
-    _state: *mut Fmi2FmuState,
+    bytes: *const Fmi2Byte,
+    size: usize,
+    state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
     let f = Function::DeSerializeFmuState;
-    // SAFETY: only the component is touched.
-    unsafe { with_instance(c, f, |inst| inst.unsupported(f, NO_FMU_STATE)) }
+    // SAFETY: both pointers are checked in `slice`/`slice_mut`, an existing FMU state in
+    // `FmuStates`.
+    unsafe {
+        with_component(c, f, |comp| {
+            let states = &mut comp.fmu_states;
+            let fingerprint = comp.fingerprint;
+            comp.instance.call(f, |inst| {
+                let out = &mut slice_mut(state, 1, "FMUstate")?[0];
+                if !out.is_null() {
+                    states.get(*out)?;
+                }
+                let input = slice(bytes as *const u8, size, "serializedState")?;
+                let snapshot = Snapshot::deserialize(input, fingerprint, inst.value_count())?;
+                states.store(out, snapshot)?;
+                Ok(Status::Ok)
+            })
+        })
+    }
 }
 
 #[unsafe(no_mangle)]

@@ -2,6 +2,7 @@
 //! with its access rules, lazy output evaluation, and logging. The `extern "C"` shell in
 //! `ffi.rs` turns C pointers into slices and calls these methods.
 
+use super::fmu_state::Snapshot;
 use super::model::{Log, Model};
 use super::variables::{VarType, Variable};
 
@@ -166,9 +167,9 @@ impl Function {
             | Function::GetRealStatus
             | Function::GetIntegerStatus
             | Function::GetBooleanStatus
-            | Function::GetStringStatus => {
-                STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | STEP_CANCELED | TERMINATED
-            }
+            // Not in StepCanceled: the FMI 2.0 CS table has no fmi2Get*Status there (as the
+            // FMU SDK's MASK_fmi2GetStatus, which implements that table).
+            | Function::GetStringStatus => STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED,
         }
     }
 }
@@ -612,6 +613,79 @@ impl Instance {
                 "unknown value reference {vr}: the model has no {type_name} variables"
             )),
         })
+    }
+
+    /// A copy of everything that makes this instance what it is now (`fmi2GetFMUstate`; the
+    /// caller checks the state machine through [`Instance::call`]).
+    pub fn snapshot(&self) -> Snapshot {
+        let mut model_state = Vec::new();
+        if !self.config_stale {
+            self.model.save_state(&mut model_state);
+        }
+        Snapshot {
+            state: self.state,
+            start_time: self.start_time,
+            time: self.time,
+            last_successful_time: self.last_successful_time,
+            config_stale: self.config_stale,
+            outputs_stale: self.outputs_stale,
+            values: self.values.clone(),
+            model_state,
+        }
+    }
+
+    /// Puts the instance back where `snapshot` was taken (`fmi2SetFMUstate`). The model is
+    /// configured again from the snapshot's parameters (if it was configured then) and its
+    /// internal state restored. If that fails, the caller's [`Instance::call`] logs the reason
+    /// and the instance is in the Error state (restore another FMU state or reset it).
+    pub fn restore(&mut self, snapshot: &Snapshot) -> Result<Status, String> {
+        if snapshot.values.len() != self.values.len() {
+            return Err(format!(
+                "the FMU state has {} values, this instance has {}",
+                snapshot.values.len(),
+                self.values.len()
+            ));
+        }
+        let mut status = Status::Ok;
+        if !snapshot.config_stale {
+            let mut log = ModelLog {
+                sink: self.sink.as_mut(),
+                logging_on: self.logging_on,
+                events_on: self.categories_on[0],
+                warned: false,
+            };
+            let configured = self.model.configure(&snapshot.values, &mut log);
+            if log.warned {
+                status = Status::Warning;
+            }
+            let restored = configured
+                .map_err(|e| format!("the FMU state's parameters are invalid: {e}"))
+                .and_then(|()| {
+                    self.model
+                        .restore_state(&snapshot.model_state)
+                        .map_err(|e| format!("cannot restore the model state: {e}"))
+                });
+            if let Err(e) = restored {
+                // The model holds no consistent state now: configure it at the next chance.
+                self.config_stale = true;
+                return Err(e);
+            }
+        }
+        self.state = snapshot.state;
+        self.start_time = snapshot.start_time;
+        self.time = snapshot.time;
+        self.last_successful_time = snapshot.last_successful_time;
+        self.config_stale = snapshot.config_stale;
+        self.outputs_stale = snapshot.outputs_stale;
+        self.values.copy_from_slice(&snapshot.values);
+        let message = format!("FMU state restored (t = {})", self.time);
+        self.log_info(&message);
+        Ok(status)
+    }
+
+    /// The number of values in the value store (for checking deserialized FMU states).
+    pub fn value_count(&self) -> usize {
+        self.values.len()
     }
 
     /// A function the model does not support (its capability flag is false).

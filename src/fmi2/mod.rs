@@ -2,6 +2,7 @@
 //! [`Model`] trait and their [`VariableTable`]; nothing here is about sliding modes.
 
 pub mod ffi;
+pub mod fmu_state;
 pub mod instance;
 pub mod model;
 pub mod uri;
