@@ -182,13 +182,14 @@ impl Snapshot {
                 r.bytes.len() - r.pos
             ));
         }
+        // The model state is the model's business (it may hold NaN as "not yet known");
+        // times and variable values are always finite in a live instance.
         let all_finite = [start_time, time, last_successful_time]
             .iter()
             .chain(&values)
-            .chain(&model_state)
             .all(|v| v.is_finite());
         if !all_finite {
-            return Err("serialized FMU state contains a value that is not finite".into());
+            return Err("serialized FMU state contains a time or value that is not finite".into());
         }
         Ok(Snapshot {
             state,

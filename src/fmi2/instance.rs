@@ -231,6 +231,8 @@ pub struct Instance {
     outputs_stale: bool,
     /// The last step's end, for `fmi2LastSuccessfulTime`.
     last_successful_time: f64,
+    /// Scratch copy of `values` (allocated once): restores them if a calculation fails.
+    previous: Vec<f64>,
 }
 
 /// Collects a model's messages during one call and forwards them to the sink.
@@ -263,6 +265,7 @@ impl Instance {
         logging_on: bool,
     ) -> Instance {
         let values = model.variables().start_values();
+        let previous = values.clone();
         Instance {
             name: name.to_string(),
             model,
@@ -276,6 +279,7 @@ impl Instance {
             config_stale: true,
             outputs_stale: true,
             last_successful_time: 0.0,
+            previous,
         }
     }
 
@@ -426,7 +430,23 @@ impl Instance {
             self.outputs_stale = true;
         }
         if self.outputs_stale {
+            // Keep the last consistent values: a model that produced a non-finite output is
+            // an error, and getters in the Error state must not hand out that NaN.
+            self.previous.copy_from_slice(&self.values);
             self.model.calculate(self.time, &mut self.values);
+            if let Some(vr) = self.values.iter().position(|v| !v.is_finite()) {
+                let value = self.values[vr];
+                self.values.copy_from_slice(&self.previous);
+                let name = self
+                    .model
+                    .variables()
+                    .get(vr as u32)
+                    .map_or("?", |v| v.name.as_str());
+                return Err(format!(
+                    "{name} (vr {vr}) became {value} at t = {}: the model left its valid range",
+                    self.time
+                ));
+            }
             self.outputs_stale = false;
         }
         Ok(status)
@@ -958,6 +978,34 @@ mod tests {
         assert_eq!(i.do_step(0.0, 0.0), Status::Error);
         let (mut i, _) = initialized();
         assert_eq!(i.do_step(0.0, f64::NAN), Status::Error);
+    }
+
+    #[test]
+    fn a_non_finite_output_is_an_error_and_never_returned() {
+        let (mut i, log) = instance();
+        assert_eq!(i.set_real(&[0], &[1e300]), Status::Ok);
+        i.setup_experiment(None, 0.0, None);
+        i.enter_initialization_mode();
+        assert_eq!(i.exit_initialization_mode(), Status::Ok);
+        assert_eq!(i.set_real(&[1], &[1e300]), Status::Ok);
+        let mut y = [0.0];
+        assert_eq!(i.get_real(&[2], &mut y), Status::Error);
+        assert!(
+            log.0
+                .lock()
+                .unwrap()
+                .last()
+                .unwrap()
+                .contains("y (vr 2) became inf"),
+            "{:?}",
+            log.0.lock().unwrap().last()
+        );
+        assert_eq!(
+            i.get_real(&[2], &mut y),
+            Status::Ok,
+            "getters work in Error"
+        );
+        assert!(y[0].is_finite());
     }
 
     #[test]
