@@ -188,6 +188,8 @@ fn run(cli: Cli) -> Result<(), String> {
             if output.is_some() && designs.len() != 1 {
                 return Err("--output needs --design".into());
             }
+            let closed_loop = designs.len() == 2;
+            let mut written = Vec::new();
             for path in designs {
                 let design = DesignFile::load(&path).map_err(|e| e.to_string())?;
                 let out = output.clone().unwrap_or_else(|| {
@@ -201,6 +203,31 @@ fn run(cli: Cli) -> Result<(), String> {
                     exported.variables,
                     exported.guid
                 );
+                written.push((design, exported));
+            }
+            if closed_loop {
+                // The shipped pair, wired for SSP hosts (fmpy simulate_ssp, libcosim).
+                let out = PathBuf::from("target/fmu/ClosedLoop.ssp");
+                let models: Vec<_> = written
+                    .iter()
+                    .map(|(d, _)| fsmc::models::build_model(d))
+                    .collect::<Result<_, _>>()?;
+                let components: Vec<_> = written
+                    .iter()
+                    .zip(&models)
+                    .map(|((_, e), m)| fsmc::export::ssp::SspComponent {
+                        name: &e.model_identifier,
+                        fmu: &e.path,
+                        table: m.variables(),
+                    })
+                    .collect();
+                let experiment = written[0]
+                    .0
+                    .experiment
+                    .as_ref()
+                    .map_or((0.0, 10.0), |e| (e.start, e.stop));
+                fsmc::export::ssp::export_ssp("ClosedLoop", &components, experiment, &out)?;
+                println!("wrote {} (FSMC + Plant, connected by name)", out.display());
             }
             Ok(())
         }

@@ -1,6 +1,7 @@
 //! The exporter: design file → `.fmu` (modelDescription.xml, binary, resources, documentation).
 
 pub mod model_description;
+pub mod ssp;
 
 use crate::fmi2::VariableTable;
 use crate::models::{DESIGN_RESOURCE, DesignFile, Kind, build_model, guid};
