@@ -34,5 +34,34 @@ cargo run --release --quiet -- export
 step "cargo test --release"
 cargo test --release
 
+# ---- BEGIN conformance (issue 3) ------------------------------------------------------------
+# Hosts added by issue 3 in an existing venv (the venv step above only runs on a fresh one).
+if ! "$venv/bin/python" -c "import libcosimpy, fmu_manipulation_toolbox" 2>/dev/null; then
+  step "installing the FMI hosts of tests/python/requirements.txt"
+  "$venv/bin/pip" install -q -r tests/python/requirements.txt
+fi
+# The C-level checks under valgrind: the state-machine table (every function in every state,
+# NULL arguments) and the FMU-state tests (foreign/freed pointers, corrupted buffers).
+if ! command -v valgrind >/dev/null; then
+  step "installing valgrind"
+  if [ "$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq valgrind; else sudo apt-get update -qq && sudo apt-get install -y -qq valgrind; fi
+fi
+if command -v valgrind >/dev/null; then
+  for t in conformance_states conformance_fmu_state; do
+    bin=$(cargo test --release --no-run --test "$t" --message-format=json 2>/dev/null \
+      | T="$t" python3 -c 'import json, os, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["name"] == os.environ["T"]:
+        print(m["executable"])')
+    step "valgrind $t"
+    valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite --show-possibly-lost=no -q \
+      "$bin" --test-threads=1
+  done
+else
+  echo "valgrind is not available: C-level checks not run under it" >&2
+fi
+# ---- END conformance (issue 3) --------------------------------------------------------------
+
 step "pytest (fmpy)"
 "$venv/bin/python" -m pytest tests/python -q

@@ -29,13 +29,20 @@ pub struct Fixture {
     pub inputs: Vec<u32>,
 }
 
+/// The repository root (this file is also compiled into `fuzz/`, one level down).
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    if dir.join("fmu").is_dir() {
+        dir
+    } else {
+        dir.parent().map(Path::to_path_buf).unwrap_or(dir)
+    }
 }
 
 /// A fresh directory under cargo's per-test temporary directory.
 pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!(
+    let base = option_env!("CARGO_TARGET_TMPDIR").map_or_else(std::env::temp_dir, PathBuf::from);
+    let dir = base.join(format!(
         "{name}-{}-{:?}",
         std::process::id(),
         std::thread::current().id()
