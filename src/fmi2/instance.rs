@@ -2,6 +2,7 @@
 //! with its access rules, lazy output evaluation, and logging. The `extern "C"` shell in
 //! `ffi.rs` turns C pointers into slices and calls these methods.
 
+use super::fmu_state::Snapshot;
 use super::model::{Log, Model};
 use super::variables::{VarType, Variable};
 
@@ -166,9 +167,9 @@ impl Function {
             | Function::GetRealStatus
             | Function::GetIntegerStatus
             | Function::GetBooleanStatus
-            | Function::GetStringStatus => {
-                STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | STEP_CANCELED | TERMINATED
-            }
+            // Not in StepCanceled: the FMI 2.0 CS table has no fmi2Get*Status there (as the
+            // FMU SDK's MASK_fmi2GetStatus, which implements that table).
+            | Function::GetStringStatus => STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED,
         }
     }
 }
@@ -230,6 +231,8 @@ pub struct Instance {
     outputs_stale: bool,
     /// The last step's end, for `fmi2LastSuccessfulTime`.
     last_successful_time: f64,
+    /// Scratch copy of `values` (allocated once): restores them if a calculation fails.
+    previous: Vec<f64>,
 }
 
 /// Collects a model's messages during one call and forwards them to the sink.
@@ -262,6 +265,7 @@ impl Instance {
         logging_on: bool,
     ) -> Instance {
         let values = model.variables().start_values();
+        let previous = values.clone();
         Instance {
             name: name.to_string(),
             model,
@@ -275,6 +279,7 @@ impl Instance {
             config_stale: true,
             outputs_stale: true,
             last_successful_time: 0.0,
+            previous,
         }
     }
 
@@ -425,7 +430,23 @@ impl Instance {
             self.outputs_stale = true;
         }
         if self.outputs_stale {
+            // Keep the last consistent values: a model that produced a non-finite output is
+            // an error, and getters in the Error state must not hand out that NaN.
+            self.previous.copy_from_slice(&self.values);
             self.model.calculate(self.time, &mut self.values);
+            if let Some(vr) = self.values.iter().position(|v| !v.is_finite()) {
+                let value = self.values[vr];
+                self.values.copy_from_slice(&self.previous);
+                let name = self
+                    .model
+                    .variables()
+                    .get(vr as u32)
+                    .map_or("?", |v| v.name.as_str());
+                return Err(format!(
+                    "{name} (vr {vr}) became {value} at t = {}: the model left its valid range",
+                    self.time
+                ));
+            }
             self.outputs_stale = false;
         }
         Ok(status)
@@ -612,6 +633,79 @@ impl Instance {
                 "unknown value reference {vr}: the model has no {type_name} variables"
             )),
         })
+    }
+
+    /// A copy of everything that makes this instance what it is now (`fmi2GetFMUstate`; the
+    /// caller checks the state machine through [`Instance::call`]).
+    pub fn snapshot(&self) -> Snapshot {
+        let mut model_state = Vec::new();
+        if !self.config_stale {
+            self.model.save_state(&mut model_state);
+        }
+        Snapshot {
+            state: self.state,
+            start_time: self.start_time,
+            time: self.time,
+            last_successful_time: self.last_successful_time,
+            config_stale: self.config_stale,
+            outputs_stale: self.outputs_stale,
+            values: self.values.clone(),
+            model_state,
+        }
+    }
+
+    /// Puts the instance back where `snapshot` was taken (`fmi2SetFMUstate`). The model is
+    /// configured again from the snapshot's parameters (if it was configured then) and its
+    /// internal state restored. If that fails, the caller's [`Instance::call`] logs the reason
+    /// and the instance is in the Error state (restore another FMU state or reset it).
+    pub fn restore(&mut self, snapshot: &Snapshot) -> Result<Status, String> {
+        if snapshot.values.len() != self.values.len() {
+            return Err(format!(
+                "the FMU state has {} values, this instance has {}",
+                snapshot.values.len(),
+                self.values.len()
+            ));
+        }
+        let mut status = Status::Ok;
+        if !snapshot.config_stale {
+            let mut log = ModelLog {
+                sink: self.sink.as_mut(),
+                logging_on: self.logging_on,
+                events_on: self.categories_on[0],
+                warned: false,
+            };
+            let configured = self.model.configure(&snapshot.values, &mut log);
+            if log.warned {
+                status = Status::Warning;
+            }
+            let restored = configured
+                .map_err(|e| format!("the FMU state's parameters are invalid: {e}"))
+                .and_then(|()| {
+                    self.model
+                        .restore_state(&snapshot.model_state)
+                        .map_err(|e| format!("cannot restore the model state: {e}"))
+                });
+            if let Err(e) = restored {
+                // The model holds no consistent state now: configure it at the next chance.
+                self.config_stale = true;
+                return Err(e);
+            }
+        }
+        self.state = snapshot.state;
+        self.start_time = snapshot.start_time;
+        self.time = snapshot.time;
+        self.last_successful_time = snapshot.last_successful_time;
+        self.config_stale = snapshot.config_stale;
+        self.outputs_stale = snapshot.outputs_stale;
+        self.values.copy_from_slice(&snapshot.values);
+        let message = format!("FMU state restored (t = {})", self.time);
+        self.log_info(&message);
+        Ok(status)
+    }
+
+    /// The number of values in the value store (for checking deserialized FMU states).
+    pub fn value_count(&self) -> usize {
+        self.values.len()
     }
 
     /// A function the model does not support (its capability flag is false).
@@ -884,6 +978,34 @@ mod tests {
         assert_eq!(i.do_step(0.0, 0.0), Status::Error);
         let (mut i, _) = initialized();
         assert_eq!(i.do_step(0.0, f64::NAN), Status::Error);
+    }
+
+    #[test]
+    fn a_non_finite_output_is_an_error_and_never_returned() {
+        let (mut i, log) = instance();
+        assert_eq!(i.set_real(&[0], &[1e300]), Status::Ok);
+        i.setup_experiment(None, 0.0, None);
+        i.enter_initialization_mode();
+        assert_eq!(i.exit_initialization_mode(), Status::Ok);
+        assert_eq!(i.set_real(&[1], &[1e300]), Status::Ok);
+        let mut y = [0.0];
+        assert_eq!(i.get_real(&[2], &mut y), Status::Error);
+        assert!(
+            log.0
+                .lock()
+                .unwrap()
+                .last()
+                .unwrap()
+                .contains("y (vr 2) became inf"),
+            "{:?}",
+            log.0.lock().unwrap().last()
+        );
+        assert_eq!(
+            i.get_real(&[2], &mut y),
+            Status::Ok,
+            "getters work in Error"
+        );
+        assert!(y[0].is_finite());
     }
 
     #[test]
