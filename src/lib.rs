@@ -5,6 +5,7 @@
 //! adapters that give the FMI layer a variable table), [`export`] (design file → `.fmu`)
 //! and [`master`] (a co-simulation master that loads any FMI 2.0 CS FMU).
 
+pub mod capi;
 pub mod control;
 pub mod experiments;
 pub mod export;
