@@ -6,7 +6,7 @@
 
 use super::instance::{Function, Instance, LOG_CATEGORIES, LogSink, Status, StatusKind};
 use super::uri::resource_dir;
-use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 pub type Fmi2Component = *mut c_void;
@@ -19,12 +19,15 @@ pub type Fmi2Boolean = c_int;
 pub type Fmi2Char = c_char;
 pub type Fmi2String = *const Fmi2Char;
 pub type Fmi2Byte = c_char;
-/// `fmi2Status` (a C enum: int-sized).
-pub type Fmi2Status = c_int;
+// The standard declares the next three as C enums without negative enumerators. GCC and
+// Clang give such an enum the type `unsigned int` (bindgen reads fmi2FunctionTypes.h that way,
+// see tests/abi), so they are `c_uint` here: the signatures are then exactly the official ones.
+/// `fmi2Status`: 0 = OK, 1 = Warning, 2 = Discard, 3 = Error, 4 = Fatal, 5 = Pending.
+pub type Fmi2Status = c_uint;
 /// `fmi2Type`: 0 = ModelExchange, 1 = CoSimulation.
-pub type Fmi2Type = c_int;
-/// `fmi2StatusKind`
-pub type Fmi2StatusKind = c_int;
+pub type Fmi2Type = c_uint;
+/// `fmi2StatusKind`: 0 = DoStepStatus, 1 = PendingStatus, 2 = LastSuccessfulTime, 3 = Terminated.
+pub type Fmi2StatusKind = c_uint;
 
 pub const FMI2_TRUE: Fmi2Boolean = 1;
 pub const FMI2_FALSE: Fmi2Boolean = 0;

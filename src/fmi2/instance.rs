@@ -193,11 +193,11 @@ pub enum StatusKind {
     PendingStatus,
     LastSuccessfulTime,
     Terminated,
-    Unknown(i32),
+    Unknown(u32),
 }
 
 impl StatusKind {
-    pub fn from_c(kind: i32) -> StatusKind {
+    pub fn from_c(kind: u32) -> StatusKind {
         match kind {
             0 => StatusKind::DoStepStatus,
             1 => StatusKind::PendingStatus,
