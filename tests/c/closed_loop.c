@@ -1,0 +1,244 @@
+/*
+ * closed_loop.c: the direct embedded API (fsmc_*) controlling the paper's plant, written in C.
+ *
+ *   closed_loop [master.csv]
+ *
+ * The plant is the same integration as the plant FMU (LinearPlant::advance in
+ * src/control/plant.rs: classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|))
+ * substeps, d(t) at the stage times, same order of floating-point operations), and the loop is
+ * the master's Jacobi scheme: at t_k the controller sees x(t_k), the plant then runs over
+ * [t_k, t_k + h] with u(t_k). So with the CSV written by
+ *   fsmc cosim FSMC.fmu Plant.fmu --stop 10 --step 0.001 --out master.csv --no-plot
+ * every recorded value must agree to 1e-12 (in practice they are bit-identical).
+ *
+ * Asserts: every fsmc_* status; |x| < 0.05 from t = 6 s on; a bad design is reported with a
+ * message; the CSV agrees. Exit status 0 on success.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fsmc.h"
+
+#define N 2
+#define H 0.001
+#define STEPS 10000
+#define TOL 1e-12
+
+/* The plant: dx/dt = A x + B (u + d(t)), d(t) = AMP sin(FREQ t + PHASE) = cos 2t. */
+static const double A[N][N] = {{2.0, 0.0}, {1.0, 0.0}};
+static const double B[N] = {1.0, 0.0};
+static const double X0[N] = {1.0, 1.0};
+static const double AMP = 1.0, FREQ = 2.0, PHASE = 1.5707963267948966;
+static const double INTERNAL_STEP = 1e-4;
+
+static int failures = 0;
+
+#define CHECK(cond, ...)                                                                     \
+    do {                                                                                     \
+        if (!(cond)) {                                                                       \
+            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);                             \
+            fprintf(stderr, __VA_ARGS__);                                                    \
+            fprintf(stderr, "\n");                                                           \
+            failures++;                                                                      \
+        }                                                                                    \
+    } while (0)
+
+static double disturbance(double t) { return AMP == 0.0 ? 0.0 : AMP * sin(FREQ * t + PHASE); }
+
+/* out = A x + B input, summed like nalgebra's gemv then axpy. */
+static void rate(const double x[N], double input, double out[N]) {
+    int i, j;
+    for (i = 0; i < N; i++) {
+        out[i] = A[i][0] * x[0];
+        for (j = 1; j < N; j++) out[i] = A[i][j] * x[j] + out[i];
+        out[i] = input * B[i] + out[i];
+    }
+}
+
+static void rk4(double x[N], double t, double dt, double u) {
+    double k1[N], k2[N], k3[N], k4[N], tmp[N];
+    int i;
+    rate(x, u + 0.0 + disturbance(t), k1);
+    for (i = 0; i < N; i++) tmp[i] = 0.5 * dt * k1[i] + x[i];
+    rate(tmp, u + 0.0 + disturbance(t + 0.5 * dt), k2);
+    for (i = 0; i < N; i++) tmp[i] = 0.5 * dt * k2[i] + x[i];
+    rate(tmp, u + 0.0 + disturbance(t + 0.5 * dt), k3);
+    for (i = 0; i < N; i++) tmp[i] = dt * k3[i] + x[i];
+    rate(tmp, u + 0.0 + disturbance(t + dt), k4);
+    for (i = 0; i < N; i++) x[i] = dt / 6.0 * k1[i] + x[i];
+    for (i = 0; i < N; i++) x[i] = dt / 3.0 * k2[i] + x[i];
+    for (i = 0; i < N; i++) x[i] = dt / 3.0 * k3[i] + x[i];
+    for (i = 0; i < N; i++) x[i] = dt / 6.0 * k4[i] + x[i];
+}
+
+static unsigned long substeps(double h) {
+    double dt = INTERNAL_STEP, a_norm = 0.0, m;
+    int i, j;
+    for (i = 0; i < N; i++) {
+        double row = 0.0;
+        for (j = 0; j < N; j++) row += fabs(A[i][j]);
+        a_norm = fmax(a_norm, row);
+    }
+    if (a_norm > 0.0) dt = fmin(dt, 0.1 / a_norm);
+    if (AMP != 0.0 && FREQ != 0.0) dt = fmin(dt, 0.1 / fabs(FREQ));
+    m = ceil(h / dt);
+    return m < 1.0 ? 1UL : (unsigned long)m;
+}
+
+static void advance(double x[N], double t, double h, double u) {
+    unsigned long m = substeps(h), k;
+    double dt = h / (double)m;
+    for (k = 0; k < m; k++) rk4(x, t + (double)k * dt, dt, u);
+}
+
+/* The master's CSV: the header names the columns; returns the index of `name` or -1. */
+enum { COL_TIME, COL_U, COL_OMEGA, COL_SIGMA, COL_DHAT, COL_X1, COL_X2, NCOLS };
+static const char *const COLUMN_NAMES[NCOLS] = {
+    "\"time\"", "\"FSMC.u\"", "\"FSMC.omega\"", "\"FSMC.sigma_hat\"",
+    "\"FSMC.d_hat\"", "\"Plant.x[1]\"", "\"Plant.x[2]\""};
+
+static int parse_header(char *line, int where[NCOLS]) {
+    int col = 0, c;
+    char *field = strtok(line, ",\r\n");
+    for (c = 0; c < NCOLS; c++) where[c] = -1;
+    for (; field != NULL; field = strtok(NULL, ",\r\n"), col++)
+        for (c = 0; c < NCOLS; c++)
+            if (strcmp(field, COLUMN_NAMES[c]) == 0) where[c] = col;
+    for (c = 0; c < NCOLS; c++)
+        if (where[c] < 0) {
+            fprintf(stderr, "master CSV has no column %s\n", COLUMN_NAMES[c]);
+            return 0;
+        }
+    return 1;
+}
+
+static int parse_row(const char *line, const int where[NCOLS], double out[NCOLS]) {
+    double values[32];
+    int n = 0, c;
+    const char *p = line;
+    char *end;
+    while (n < 32) {
+        values[n++] = strtod(p, &end);
+        if (end == p) return 0;
+        if (*end != ',') break;
+        p = end + 1;
+    }
+    for (c = 0; c < NCOLS; c++) {
+        if (where[c] >= n) return 0;
+        out[c] = values[where[c]];
+    }
+    return 1;
+}
+
+static void bad_design_is_reported(void) {
+    const double a[4] = {2.0, 0.0, 1.0, 0.0}, b[2] = {1.0, 0.0}, c_zero_cb[2] = {0.0, 1.0};
+    FsmcDesign d = {2, a, b, c_zero_cb, 2.0, 2.0, 16.08, 100.0, 1.2, 0.5, 0.0};
+    FsmcController *ctrl = (FsmcController *)&d; /* must be overwritten with NULL */
+    FsmcStatus st = fsmc_create(&d, H, &ctrl);
+    CHECK(st == FSMC_INVALID_DESIGN, "CB = 0 design: status %d", (int)st);
+    CHECK(ctrl == NULL, "CB = 0 design: controller not NULL");
+    CHECK(strstr(fsmc_last_error(), "C*B") != NULL, "message: %s", fsmc_last_error());
+    printf("bad design reported: %s\n", fsmc_last_error());
+    st = fsmc_create(NULL, H, &ctrl);
+    CHECK(st == FSMC_INVALID_ARGUMENT, "NULL design: status %d", (int)st);
+    d.c = b; /* a valid C = [1, 0] has its zero at 0: not minimum phase */
+    st = fsmc_create(&d, H, &ctrl);
+    CHECK(st == FSMC_INVALID_DESIGN, "non-minimum-phase: status %d", (int)st);
+    fsmc_free(NULL);
+}
+
+int main(int argc, char **argv) {
+    const double a[N * N] = {2.0, 0.0, 1.0, 0.0}, b[N] = {1.0, 0.0}, c[N] = {1.0, 1.0};
+    const FsmcDesign design = {N, a, b, c, 2.0, 2.0, 16.08, 100.0, 1.2, 0.5, 0.0};
+    FsmcController *ctrl = NULL;
+    FsmcSignals s;
+    FsmcStatus st;
+    double x[N], worst = 0.0, max_norm_after_6 = 0.0;
+    int where[NCOLS], k, compared = 0;
+    char line[4096];
+    FILE *csv = NULL;
+
+    printf("fsmc %s\n", fsmc_version());
+    bad_design_is_reported();
+
+    if (argc > 1) {
+        csv = fopen(argv[1], "r");
+        CHECK(csv != NULL, "cannot open %s", argv[1]);
+        if (csv != NULL && (fgets(line, sizeof line, csv) == NULL || !parse_header(line, where))) {
+            CHECK(0, "bad CSV header in %s", argv[1]);
+            fclose(csv);
+            csv = NULL;
+        }
+    }
+
+    st = fsmc_create(&design, H, &ctrl);
+    CHECK(st == FSMC_OK, "fsmc_create: %d %s", (int)st, fsmc_last_error());
+    if (st != FSMC_OK && st != FSMC_WARNING) return 1;
+    CHECK(fsmc_order(ctrl) == N, "order %lu", (unsigned long)fsmc_order(ctrl));
+
+    memcpy(x, X0, sizeof x);
+    for (k = 0; k <= STEPS; k++) {
+        double t = 0.0 + (double)k * H, norm;
+        st = fsmc_step(ctrl, x, NULL, N, &s);
+        if (st != FSMC_OK) {
+            CHECK(0, "fsmc_step at t = %g: %d %s", t, (int)st, fsmc_message(ctrl));
+            break;
+        }
+        norm = sqrt(x[0] * x[0] + x[1] * x[1]);
+        if (t >= 6.0 - 1e-9 && norm > max_norm_after_6) max_norm_after_6 = norm;
+        if (csv != NULL) {
+            double row[NCOLS], diffs[6];
+            int i;
+            if (fgets(line, sizeof line, csv) == NULL || !parse_row(line, where, row)) {
+                CHECK(0, "master CSV ends or is malformed at row %d", k);
+                fclose(csv);
+                csv = NULL;
+            } else {
+                diffs[0] = fabs(row[COL_TIME] - t);
+                diffs[1] = fabs(row[COL_U] - s.u);
+                diffs[2] = fabs(row[COL_OMEGA] - s.omega);
+                diffs[3] = fabs(row[COL_SIGMA] - s.sigma_hat);
+                diffs[4] = fabs(row[COL_DHAT] - s.d_hat);
+                diffs[5] = fabs(row[COL_X1] - x[0]) + fabs(row[COL_X2] - x[1]);
+                for (i = 0; i < 6; i++) {
+                    if (diffs[i] > worst) worst = diffs[i];
+                    if (!(diffs[i] <= TOL)) {
+                        CHECK(0, "t = %.3f: column %d differs from the master by %.3e", t, i,
+                              diffs[i]);
+                        break;
+                    }
+                }
+                compared++;
+            }
+        }
+        if (k == STEPS) break;
+        advance(x, t, H, s.u);
+    }
+    if (csv != NULL) fclose(csv);
+
+    CHECK(max_norm_after_6 < 0.05, "|x| reaches %g after t = 6 s", max_norm_after_6);
+    printf("closed loop 10 s at 1 ms: |x(10)| = %.3e, max |x| after 6 s = %.4f\n",
+           sqrt(x[0] * x[0] + x[1] * x[1]), max_norm_after_6);
+    if (argc > 1)
+        printf("compared %d rows with the master: largest difference %.3e (tolerance %.0e)\n",
+               compared, worst, TOL);
+    CHECK(argc <= 1 || compared == STEPS + 1, "compared %d rows, expected %d", compared,
+          STEPS + 1);
+
+    st = fsmc_reset(ctrl);
+    CHECK(st == FSMC_OK, "fsmc_reset: %d", (int)st);
+    st = fsmc_signals(ctrl, &s);
+    CHECK(st == FSMC_OK && s.u == 0.0, "after reset u = %g", s.u);
+    st = fsmc_step(ctrl, x, NULL, N + 1, &s);
+    CHECK(st == FSMC_INVALID_ARGUMENT, "wrong n: status %d", (int)st);
+    fsmc_free(ctrl);
+
+    if (failures != 0) {
+        fprintf(stderr, "closed_loop: %d failure(s)\n", failures);
+        return 1;
+    }
+    printf("closed_loop: OK\n");
+    return 0;
+}
