@@ -36,3 +36,19 @@ cargo test --release
 
 step "pytest (fmpy)"
 "$venv/bin/python" -m pytest tests/python -q
+
+# ---- C ABI (issue 4): header, C programs under valgrind, ABI proof -------------------------
+# include/fsmc.h is checked against a fresh cbindgen run by `cargo test` (tests/header.rs).
+step "C ABI: header, C programs under valgrind, ABI proof"
+capi_missing=()
+command -v valgrind >/dev/null || capi_missing+=(valgrind)
+command -v unzip >/dev/null || capi_missing+=(unzip)
+# fmi-sys (tests/abi) runs bindgen, which needs libclang.
+ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || ls /usr/lib/*/libclang*.so* >/dev/null 2>&1 || capi_missing+=(libclang-dev)
+if [ ${#capi_missing[@]} -gt 0 ]; then
+  step "installing ${capi_missing[*]}"
+  if [ "$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq "${capi_missing[@]}"; else sudo apt-get update -qq && sudo apt-get install -y -qq "${capi_missing[@]}"; fi
+fi
+bash tests/c/run.sh
+cargo test --release --manifest-path tests/abi/Cargo.toml
+# ---- end of C ABI -----------------------------------------------------------------------------

@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Builds and runs the C programs of tests/c under valgrind (0 errors, 0 bytes definitely lost).
+# Needs: target/release/libfsmc.so and target/release/fsmc (cargo build --release), the FMUs
+# in target/fmu (cargo run --release -- export), cc, valgrind, unzip. Called by tests/run.sh.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+root=$(pwd)
+target="${CARGO_TARGET_DIR:-$root/target}"
+lib="$target/release"
+fmu="$root/target/fmu"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+CFLAGS=(-std=c99 -Wall -Wextra -Werror -pedantic -O2 -g -I "$root/include")
+VALGRIND=(valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite)
+passed=0
+failed=0
+check() { # name command...
+  local name=$1
+  shift
+  if "$@"; then
+    echo "ok: $name"
+    passed=$((passed + 1))
+  else
+    echo "FAILED: $name"
+    failed=$((failed + 1))
+  fi
+}
+
+# The reference trajectory: the project's master co-simulating the two FMUs.
+"$lib/fsmc" cosim "$fmu/FSMC.fmu" "$fmu/Plant.fmu" --stop 10 --step 0.001 \
+  --out "$work/master.csv" --no-plot >/dev/null
+unzip -q "$fmu/FSMC.fmu" -d "$work/FSMC"
+unzip -q "$fmu/Plant.fmu" -d "$work/Plant"
+
+link=(-L "$lib" -lfsmc -Wl,-rpath,"$lib" -lm)
+cc "${CFLAGS[@]}" tests/c/closed_loop.c -o "$work/closed_loop" "${link[@]}"
+cc "${CFLAGS[@]}" tests/c/readme_example.c -o "$work/readme_example" "${link[@]}"
+cc "${CFLAGS[@]}" tests/c/fmi_host.c -o "$work/fmi_host" -ldl -lm
+# The exact flags of the issue, without -pedantic, too.
+cc -std=c99 -Wall -Wextra -Werror -I include -fsyntax-only tests/c/closed_loop.c tests/c/fmi_host.c
+
+check "closed_loop (direct API, C plant, = master to 1e-12) under valgrind" \
+  "${VALGRIND[@]}" "$work/closed_loop" "$work/master.csv"
+check "fmi_host (dlopen FSMC.so + Plant.so, = master to 1e-12) under valgrind" \
+  "${VALGRIND[@]}" "$work/fmi_host" "$work/FSMC" "$work/Plant" "$work/master.csv"
+check "readme_example under valgrind" "${VALGRIND[@]}" "$work/readme_example"
+
+echo "C: $passed passed, $failed failed"
+[ "$failed" = 0 ]
