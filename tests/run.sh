@@ -50,5 +50,6 @@ if [ ${#capi_missing[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq "${capi_missing[@]}"; else sudo apt-get update -qq && sudo apt-get install -y -qq "${capi_missing[@]}"; fi
 fi
 bash tests/c/run.sh
-cargo test --release --manifest-path tests/abi/Cargo.toml
+# Same target directory as the main build: fsmc and its dependencies are not compiled twice.
+CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}" cargo test --release --manifest-path tests/abi/Cargo.toml
 # ---- end of C ABI -----------------------------------------------------------------------------
