@@ -50,6 +50,8 @@ if [ ${#capi_missing[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq "${capi_missing[@]}"; else sudo apt-get update -qq && sudo apt-get install -y -qq "${capi_missing[@]}"; fi
 fi
 bash tests/c/run.sh
-# Same target directory as the main build: fsmc and its dependencies are not compiled twice.
-CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}" cargo test --release --manifest-path tests/abi/Cargo.toml
+# A target directory of its own: tests/abi has its own Cargo.lock, and two lock files in one
+# target directory make rustc see two builds of the same crate (nalgebra) in one graph.
+# Debug profile: the proof is the compilation, and a debug build of the dependencies is quicker.
+CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --manifest-path tests/abi/Cargo.toml
 # ---- end of C ABI -----------------------------------------------------------------------------
