@@ -3,7 +3,8 @@
 //! Layers, each readable alone: [`control`] (the maths), [`fmi2`] (a generic FMI 2.0 CS
 //! implementation that knows nothing about sliding modes), [`models`] (the FSMC and plant
 //! adapters that give the FMI layer a variable table), [`export`] (design file → `.fmu`)
-//! and [`master`] (a co-simulation master that loads any FMI 2.0 CS FMU).
+//! and [`master`] (a co-simulation master that loads any FMI 2.0 CS FMU). [`capi`] is the
+//! direct C API (`fsmc_*`, declared with the `fmi2*` functions in `include/fsmc.h`).
 
 pub mod capi;
 pub mod control;
