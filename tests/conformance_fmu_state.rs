@@ -24,7 +24,7 @@ fn get_state(inst: &Inst) -> Fmi2FmuState {
     s
 }
 
-fn set_state(inst: &Inst, s: Fmi2FmuState) -> i32 {
+fn set_state(inst: &Inst, s: Fmi2FmuState) -> u32 {
     // SAFETY: live instance; the pointer is validated by the FMU.
     unsafe { fmi2SetFMUstate(inst.c, s) }
 }

@@ -15,7 +15,7 @@ fn initialized(fx: &Fixture) -> Inst {
     i
 }
 
-fn assert_error(inst: &Inst, status: i32, needles: &[&str]) {
+fn assert_error(inst: &Inst, status: u32, needles: &[&str]) {
     let log = inst.last_log();
     assert_eq!(status, ERROR, "{log}");
     for n in needles {
@@ -33,7 +33,7 @@ fn null_arrays_with_positive_length() {
     let vr = [fx.vr("x[1]")];
     let v = [0.0];
     let k = [0];
-    type Call<'a> = (&'a str, Box<dyn Fn(&Inst) -> i32 + 'a>);
+    type Call<'a> = (&'a str, Box<dyn Fn(&Inst) -> u32 + 'a>);
     // SAFETY (in each closure): the FMU must refuse the NULL arrays before reading them.
     let calls: Vec<Call> = vec![
         (

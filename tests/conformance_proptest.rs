@@ -42,7 +42,7 @@ fn op() -> impl Strategy<Value = Op> {
         1 => (0u8..4).prop_map(Op::FreeFmuState),
         1 => (0u8..4, 0u16..200, any::<u8>()).prop_map(|(i, at, x)| Op::Reserialize(i, at, x)),
         1 => any::<bool>().prop_map(Op::SetDebugLogging),
-        1 => (0i32..5).prop_map(Op::Status),
+        1 => (0u32..5).prop_map(Op::Status),
         1 => (0u8..4).prop_map(Op::Unsupported),
         1 => (0u8..6).prop_map(Op::NullArray),
     ]

@@ -199,13 +199,13 @@ impl ProbeKeep for Inst {
 }
 
 /// Calls `f` with valid arguments; the status (None for the void functions).
-fn call(fx: &Fixture, st: &mut InState, f: &str) -> Option<i32> {
+fn call(fx: &Fixture, st: &mut InState, f: &str) -> Option<u32> {
     let c = st.inst.c;
     let x1 = fx.vr("x[1]");
     let u = fx.vr("u");
     let mut real = [0.0f64; 1];
     let mut int = [0i32; 1];
-    let mut status_out = 0i32;
+    let mut status_out = 0u32;
     let no_vr: [u32; 0] = [];
     // SAFETY: every pointer is valid for the call as the standard requires.
     unsafe {
@@ -315,7 +315,7 @@ fn call(fx: &Fixture, st: &mut InState, f: &str) -> Option<i32> {
 }
 
 /// What a legal call returns, and the state it leaves (None: state unchanged).
-fn legal_outcome(f: &str, from: S) -> (i32, Option<S>) {
+fn legal_outcome(f: &str, from: S) -> (u32, Option<S>) {
     match f {
         "fmi2SetupExperiment" | "fmi2SetDebugLogging" => (OK, None),
         "fmi2EnterInitializationMode" => (OK, Some(S::Init)),
@@ -444,7 +444,7 @@ fn null_component() {
             fmi2GetRealOutputDerivatives(n, vr.as_ptr(), 1, int.as_ptr(), real.as_mut_ptr()),
             fmi2DoStep(n, 0.0, 1e-3, 1),
             fmi2CancelStep(n),
-            fmi2GetStatus(n, 0, &mut int[0]),
+            fmi2GetStatus(n, 0, &mut 0u32),
             fmi2GetRealStatus(n, 2, &mut real[0]),
             fmi2GetIntegerStatus(n, 0, &mut int[0]),
             fmi2GetBooleanStatus(n, 3, &mut int[0]),

@@ -65,3 +65,22 @@ fi
 
 step "pytest (fmpy)"
 "$venv/bin/python" -m pytest tests/python -q
+
+# ---- C ABI (issue 4): header, C programs under valgrind, ABI proof -------------------------
+# include/fsmc.h is checked against a fresh cbindgen run by `cargo test` (tests/header.rs).
+step "C ABI: header, C programs under valgrind, ABI proof"
+capi_missing=()
+command -v valgrind >/dev/null || capi_missing+=(valgrind)
+command -v unzip >/dev/null || capi_missing+=(unzip)
+# fmi-sys (tests/abi) runs bindgen, which needs libclang.
+ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || ls /usr/lib/*/libclang*.so* >/dev/null 2>&1 || capi_missing+=(libclang-dev)
+if [ ${#capi_missing[@]} -gt 0 ]; then
+  step "installing ${capi_missing[*]}"
+  if [ "$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq "${capi_missing[@]}"; else sudo apt-get update -qq && sudo apt-get install -y -qq "${capi_missing[@]}"; fi
+fi
+bash tests/c/run.sh
+# A target directory of its own: tests/abi has its own Cargo.lock, and two lock files in one
+# target directory make rustc see two builds of the same crate (nalgebra) in one graph.
+# Debug profile: the proof is the compilation, and a debug build of the dependencies is quicker.
+CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --manifest-path tests/abi/Cargo.toml
+# ---- end of C ABI -----------------------------------------------------------------------------

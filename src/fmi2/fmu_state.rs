@@ -24,7 +24,7 @@
 use super::instance::State;
 
 pub const MAGIC: &[u8; 8] = b"FSMCFMUS";
-pub const FORMAT_VERSION: u32 = 1;
+pub(crate) const FORMAT_VERSION: u32 = 1;
 
 /// Everything needed to put an instance back where it was.
 #[derive(Clone, Debug, PartialEq)]

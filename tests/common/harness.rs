@@ -25,7 +25,7 @@ pub enum Op {
     /// slot, byte to corrupt, xor mask (0 = leave intact)
     Reserialize(u8, u16, u8),
     SetDebugLogging(bool),
-    Status(i32),
+    Status(u32),
     Unsupported(u8),
     NullArray(u8),
 }
@@ -94,7 +94,7 @@ pub fn check_sequence(fx: &Fixture, ops: &[Op]) -> Result<usize, String> {
     for (k, op) in ops.iter().enumerate() {
         let before = sh;
         // (function class for the table, status)
-        let (class, status): (&str, i32) = unsafe {
+        let (class, status): (&str, u32) = unsafe {
             // SAFETY: every pointer passed is valid for the call or deliberately NULL with the
             // FMU required to check it.
             match *op {

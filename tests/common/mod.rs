@@ -12,10 +12,10 @@ use std::ffi::{CStr, CString, c_char, c_void};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-pub const OK: i32 = 0;
-pub const WARNING: i32 = 1;
-pub const DISCARD: i32 = 2;
-pub const ERROR: i32 = 3;
+pub const OK: u32 = 0;
+pub const WARNING: u32 = 1;
+pub const DISCARD: u32 = 2;
+pub const ERROR: u32 = 3;
 
 /// One of the shipped designs (`fmu/<id>.toml`) laid out as an unzipped FMU's `resources/`.
 pub struct Fixture {
@@ -114,7 +114,7 @@ pub type Log = Mutex<Vec<String>>;
 unsafe extern "C" fn logger(
     env: *mut c_void,
     name: *const c_char,
-    status: i32,
+    status: u32,
     category: *const c_char,
     message: *const c_char,
 ) {
@@ -143,12 +143,12 @@ unsafe extern "C" fn logger(
 
 pub fn callbacks(env: *mut c_void) -> Fmi2CallbackFunctions {
     type Variadic =
-        unsafe extern "C" fn(*mut c_void, *const c_char, i32, *const c_char, *const c_char, ...);
+        unsafe extern "C" fn(*mut c_void, *const c_char, u32, *const c_char, *const c_char, ...);
     Fmi2CallbackFunctions {
         // SAFETY: see `logger`: same calling convention for the fixed arguments on x86-64/aarch64.
         logger: Some(unsafe {
             std::mem::transmute::<
-                unsafe extern "C" fn(*mut c_void, *const c_char, i32, *const c_char, *const c_char),
+                unsafe extern "C" fn(*mut c_void, *const c_char, u32, *const c_char, *const c_char),
                 Variadic,
             >(logger)
         }),
@@ -214,15 +214,15 @@ impl Inst {
         self.log.lock().unwrap().clear();
     }
 
-    pub fn setup(&mut self, t0: f64) -> i32 {
+    pub fn setup(&mut self, t0: f64) -> u32 {
         // SAFETY: live instance.
         unsafe { fmi2SetupExperiment(self.c, FMI2_FALSE, 0.0, t0, FMI2_FALSE, 0.0) }
     }
-    pub fn enter(&mut self) -> i32 {
+    pub fn enter(&mut self) -> u32 {
         // SAFETY: live instance.
         unsafe { fmi2EnterInitializationMode(self.c) }
     }
-    pub fn exit(&mut self) -> i32 {
+    pub fn exit(&mut self) -> u32 {
         // SAFETY: live instance.
         unsafe { fmi2ExitInitializationMode(self.c) }
     }
@@ -232,12 +232,12 @@ impl Inst {
         assert_eq!(self.enter(), OK, "{}", self.log_text());
         assert_eq!(self.exit(), OK, "{}", self.log_text());
     }
-    pub fn set(&mut self, vrs: &[u32], values: &[f64]) -> i32 {
+    pub fn set(&mut self, vrs: &[u32], values: &[f64]) -> u32 {
         assert_eq!(vrs.len(), values.len());
         // SAFETY: live instance, arrays of the given length.
         unsafe { fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
-    pub fn get(&mut self, vrs: &[u32], out: &mut [f64]) -> i32 {
+    pub fn get(&mut self, vrs: &[u32], out: &mut [f64]) -> u32 {
         assert_eq!(vrs.len(), out.len());
         // SAFETY: live instance, arrays of the given length.
         unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
@@ -247,15 +247,15 @@ impl Inst {
         assert_eq!(self.get(vrs, &mut out), OK, "{}", self.log_text());
         out
     }
-    pub fn step(&mut self, t: f64, h: f64) -> i32 {
+    pub fn step(&mut self, t: f64, h: f64) -> u32 {
         // SAFETY: live instance.
         unsafe { fmi2DoStep(self.c, t, h, FMI2_TRUE) }
     }
-    pub fn reset(&mut self) -> i32 {
+    pub fn reset(&mut self) -> u32 {
         // SAFETY: live instance.
         unsafe { fmi2Reset(self.c) }
     }
-    pub fn terminate(&mut self) -> i32 {
+    pub fn terminate(&mut self) -> u32 {
         // SAFETY: live instance.
         unsafe { fmi2Terminate(self.c) }
     }
