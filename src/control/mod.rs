@@ -2,8 +2,10 @@
 
 pub mod design;
 pub mod fsmc;
+pub mod laws;
 pub mod plant;
 
 pub use design::{Design, DesignError, Gains, SampleWarning};
 pub use fsmc::{Fsmc, Signals};
+pub use laws::{Baseline, BaselineGains, Controller, Law};
 pub use plant::{LinearPlant, PlantError, Sinusoid};
