@@ -1,6 +1,7 @@
 //! The FSMC controller behind the FMI layer: its variable table and the [`Model`] adapter.
 
-use crate::control::{Design, Fsmc, Gains};
+use crate::control::{BaselineGains, Controller, Design, Gains, Law};
+use crate::fmi2::variables::EnumerationType;
 use crate::fmi2::{Log, Model, Variable, VariableTable};
 use nalgebra::{DMatrix, DVector, RowDVector};
 
@@ -19,6 +20,29 @@ pub struct FsmcLayout {
     pub c: u32,
     /// lambda, gamma, delta, beta, rho, epsilon, u0 in that order.
     pub gains: u32,
+    /// The `law` enumeration parameter.
+    pub law: u32,
+    /// k, delta_c, phi, sta_L in that order.
+    pub baseline: u32,
+}
+
+const BASELINE_DESCRIPTIONS: [&str; 4] = [
+    "smc, boundary_layer, super_twisting: linear gain on s = C x",
+    "smc, boundary_layer: switching gain",
+    "boundary_layer: width of the boundary layer, sat(s/phi)",
+    "super_twisting: perturbation derivative bound L; k1 = 1.5 sqrt(L), k2 = 1.1 L",
+];
+
+/// The `<TypeDefinitions>` entry of the `law` parameter.
+pub fn law_enumeration() -> EnumerationType {
+    EnumerationType {
+        name: "Law".into(),
+        description: "the control law the controller runs".into(),
+        items: Law::ALL
+            .iter()
+            .map(|l| (l.name().to_string(), l.value(), l.description().to_string()))
+            .collect(),
+    }
 }
 
 const GAIN_NAMES: [(&str, &str); 7] = [
@@ -34,31 +58,49 @@ const GAIN_NAMES: [(&str, &str); 7] = [
     ("u0", "initial value of the integrator state u"),
 ];
 
-/// Builds the table for a design; start values are the design's.
+/// Builds the table for a design with the FSMC as the default law and the default baseline
+/// gains; start values are the design's.
 pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
+    variable_table_with(design, Law::Fsmc, &BaselineGains::DEFAULT)
+}
+
+/// Builds the table for a design, a default law and baseline gains.
+///
+/// `u` is declared as depending on every input (`x`, `x_ref`): under the FSMC it is the
+/// integrator state and does not, but `law` is a parameter a host may set to a static law,
+/// under which `u` is computed from `x` at the same sample. The model structure must hold
+/// for every parameter value, so it declares the worst case (a dependency that is declared
+/// but absent is allowed; one that is present but undeclared is not).
+pub fn variable_table_with(
+    design: &Design,
+    law: Law,
+    baseline: &BaselineGains,
+) -> (VariableTable, FsmcLayout) {
     let n = design.order();
     let mut t = VariableTable::new();
-    let u = t.push(Variable::output(
-        "u",
-        "control to the plant: the integrator state, held over the sample (no direct feedthrough)",
-        vec![],
-    ));
     // The inputs come right after the four outputs; their value references are known now.
     let x_start = 4;
     let inputs: Vec<u32> = (x_start..x_start + 2 * n as u32).collect();
+    let u = t.push(Variable::output(
+        "u",
+        "control to the plant, held over the sample. fsmc: the integrator state (no direct \
+         feedthrough); smc, boundary_layer, super_twisting: computed from x at this sample",
+        inputs.clone(),
+    ));
     let omega = t.push(Variable::output(
         "omega",
-        "switching signal omega = du/dt at this sample",
+        "fsmc: switching signal omega = du/dt at this sample; other laws: (u_k - u_{k-1})/Ts, \
+         0 at the first sample",
         inputs.clone(),
     ));
     let sigma_hat = t.push(Variable::output(
         "sigma_hat",
-        "estimated sliding variable",
+        "the law's sliding variable: fsmc: estimated sigma_hat; other laws: s = C (x - x_ref)",
         inputs.clone(),
     ));
     let d_hat = t.push(Variable::output(
         "d_hat",
-        "estimated matched disturbance",
+        "fsmc: estimated matched disturbance; other laws: 0 (no estimator)",
         inputs,
     ));
     let x = t.push(Variable::input("x[1]", 0.0, "measured plant state 1"));
@@ -118,6 +160,17 @@ pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
     for ((name, description), value) in GAIN_NAMES.iter().zip(values) {
         t.push(Variable::parameter(*name, value, *description));
     }
+    let enumeration = t.declare_enumeration(law_enumeration());
+    let law_vr = t.push(Variable::enumeration_parameter(
+        "law",
+        enumeration,
+        law.value(),
+        "control law: fsmc = 1, smc = 2, boundary_layer = 3, super_twisting = 4 (fmi2SetInteger)",
+    ));
+    let baseline_vr = t.len() as u32;
+    for ((name, value), description) in baseline.named().into_iter().zip(BASELINE_DESCRIPTIONS) {
+        t.push(Variable::parameter(name, value, description));
+    }
     let layout = FsmcLayout {
         n,
         u,
@@ -130,6 +183,8 @@ pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
         b,
         c,
         gains,
+        law: law_vr,
+        baseline: baseline_vr,
     };
     (t, layout)
 }
@@ -138,14 +193,19 @@ pub struct FsmcModel {
     table: VariableTable,
     layout: FsmcLayout,
     /// Built from the parameters at initialization.
-    running: Option<(Design, Fsmc)>,
+    running: Option<(Design, Controller)>,
     /// The step size last checked against the estimator's stability limit.
     checked_step: f64,
 }
 
 impl FsmcModel {
     pub fn new(design: &Design) -> FsmcModel {
-        let (table, layout) = variable_table(design);
+        Self::with_law(design, Law::Fsmc, &BaselineGains::DEFAULT)
+    }
+
+    /// A model whose `law` and baseline gains start at the given values.
+    pub fn with_law(design: &Design, law: Law, baseline: &BaselineGains) -> FsmcModel {
+        let (table, layout) = variable_table_with(design, law, baseline);
         FsmcModel {
             table,
             layout,
@@ -175,6 +235,32 @@ impl FsmcModel {
         };
         Design::new(a, b, c, gains, at(l.gains, 6)).map_err(|e| e.to_string())
     }
+
+    fn law_from(&self, values: &[f64]) -> Result<(Law, BaselineGains), String> {
+        let l = &self.layout;
+        let raw = values[l.law as usize];
+        let law = Law::from_value(raw as i32)
+            .filter(|_| raw.fract() == 0.0)
+            .ok_or_else(|| {
+                format!(
+                    "law = {raw}: expected one of {}",
+                    Law::ALL
+                        .iter()
+                        .map(|l| format!("{} = {}", l.name(), l.value()))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })?;
+        let at = |k: usize| values[l.baseline as usize + k];
+        let gains = BaselineGains {
+            k: at(0),
+            delta_c: at(1),
+            phi: at(2),
+            sta_l: at(3),
+        };
+        gains.validate()?;
+        Ok((law, gains))
+    }
 }
 
 impl Model for FsmcModel {
@@ -184,8 +270,9 @@ impl Model for FsmcModel {
 
     fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String> {
         let design = self.design_from(values)?;
+        let (law, baseline) = self.law_from(values)?;
         log.info(&format!(
-            "FSMC design: CB = {}, estimator bandwidth {} rad/s, zeros {:?}",
+            "law {law}; design: CB = {}, estimator bandwidth {} rad/s, zeros {:?}",
             design.cb(),
             design.estimator_bandwidth(),
             design
@@ -194,7 +281,7 @@ impl Model for FsmcModel {
                 .map(|z| (z.re, z.im))
                 .collect::<Vec<_>>()
         ));
-        let controller = Fsmc::new(&design);
+        let controller = Controller::new(&design, law, baseline);
         self.running = Some((design, controller));
         self.checked_step = f64::NAN;
         Ok(())
@@ -228,13 +315,13 @@ impl Model for FsmcModel {
                 Err("the controller is not configured".into())
             };
         };
-        let [u, z_hat, started, checked_step] = state else {
+        let [a, b, c, d, checked_step] = state else {
             return Err(format!(
-                "FSMC state has {} numbers, expected 4",
+                "FSMC state has {} numbers, expected 5",
                 state.len()
             ));
         };
-        controller.set_state([*u, *z_hat, *started]);
+        controller.set_state([*a, *b, *c, *d]);
         self.checked_step = *checked_step;
         Ok(())
     }
@@ -249,7 +336,8 @@ impl Model for FsmcModel {
         let Some((design, controller)) = &mut self.running else {
             return Err("the controller is not configured".into());
         };
-        if h != self.checked_step {
+        // The estimator's sample-period limit concerns the FSMC only.
+        if controller.law() == Law::Fsmc && h != self.checked_step {
             match design.check_sample_period(h) {
                 Err(e) => return Err(e.to_string()),
                 Ok(Some(warning)) => log.warning(&warning.to_string()),
