@@ -15,7 +15,9 @@ pub struct Participant<'a> {
     pub name: String,
     /// The loaded FMU.
     pub fmu: &'a Fmu,
-    /// Real variables set by name after fmi2SetupExperiment, before initialization.
+    /// Variables set by name after fmi2SetupExperiment, before initialization: Real ones with
+    /// fmi2SetReal, Integer and Enumeration ones with fmi2SetInteger (the value must then be
+    /// an integer in the `i32` range).
     pub parameters: Vec<(String, f64)>,
 }
 
@@ -226,6 +228,8 @@ pub fn parse_connection_between(
 struct Recorded {
     vrs: Vec<u32>,
     values: Vec<f64>,
+    /// Indices (into `vrs`) of the outputs that feed some input.
+    connected: Vec<usize>,
 }
 
 /// The connected inputs of one participant.
@@ -286,6 +290,7 @@ pub fn run_jacobi(
         recorded.push(Recorded {
             values: vec![0.0; vrs.len()],
             vrs,
+            connected: Vec::new(),
         });
     }
     let mut inputs: Vec<Inputs> = (0..participants.len()).map(|_| Inputs::default()).collect();
@@ -325,6 +330,9 @@ pub fn run_jacobi(
         }
         destination.vrs.push(input_vr);
         destination.sources.push((i, position));
+        if !recorded[i].connected.contains(&position) {
+            recorded[i].connected.push(position);
+        }
     }
 
     let mut instances: Vec<Instance<'_>> = Vec::with_capacity(participants.len());
@@ -346,14 +354,31 @@ pub fn run_jacobi(
                     message: "no such variable in the model description".into(),
                 });
             };
-            if variable.kind != VariableKind::Real {
-                return Err(MasterError::Variable {
-                    origin: origin(),
-                    variable: name.clone(),
-                    message: format!("is {:?}, only Real parameters can be set", variable.kind),
-                });
+            match variable.kind {
+                VariableKind::Real => instance.set_real(&[variable.value_reference], &[*value])?,
+                VariableKind::Integer | VariableKind::Enumeration => {
+                    if value.fract() != 0.0 || value.abs() > i32::MAX as f64 {
+                        return Err(MasterError::Variable {
+                            origin: origin(),
+                            variable: name.clone(),
+                            message: format!(
+                                "is {:?}: {value} is not an integer in the 32-bit range",
+                                variable.kind
+                            ),
+                        });
+                    }
+                    instance.set_integer(&[variable.value_reference], &[*value as i32])?
+                }
+                kind => {
+                    return Err(MasterError::Variable {
+                        origin: origin(),
+                        variable: name.clone(),
+                        message: format!(
+                            "is {kind:?}; only Real, Integer and Enumeration parameters can be set"
+                        ),
+                    });
+                }
             }
-            instance.set_real(&[variable.value_reference], &[*value])?;
         }
         instance.enter_initialization_mode()?;
         instance.exit_initialization_mode()?;
@@ -366,6 +391,8 @@ pub fn run_jacobi(
         rows: Vec::with_capacity(steps as usize + 1),
     };
     let mut input_values = Vec::new();
+    let mut previous = Vec::new();
+    let mut changed = vec![false; participants.len()];
     for k in 0..=steps {
         let t = start + k as f64 * step;
         for (instance, outputs) in instances.iter_mut().zip(&mut recorded) {
@@ -384,11 +411,48 @@ pub fn run_jacobi(
             );
             instance.set_real(&destination.vrs, &input_values)?;
         }
-        // Record after the inputs of t_k are set: outputs with direct feedthrough then belong
-        // to the state at t_k rather than to the previous step's inputs.
+        // Read again after the inputs of t_k are set: outputs with direct feedthrough then
+        // belong to the inputs of t_k. If a connected output changed by that (feedthrough, e.g.
+        // a static control law's u(x_k)), pass the new values on and read again, at most once
+        // per participant (enough for any chain of feedthrough without an algebraic loop), so
+        // that what a participant holds over the step is what is recorded.
+        for pass in 0..participants.len() {
+            changed.iter_mut().for_each(|c| *c = false);
+            for ((instance, outputs), changed) in
+                instances.iter_mut().zip(&mut recorded).zip(&mut changed)
+            {
+                previous.clear();
+                previous.extend_from_slice(&outputs.values);
+                instance.get_real(&outputs.vrs, &mut outputs.values)?;
+                *changed = outputs
+                    .connected
+                    .iter()
+                    .any(|&at| previous[at].to_bits() != outputs.values[at].to_bits());
+            }
+            if pass + 1 == participants.len() {
+                break;
+            }
+            let mut again = false;
+            for (instance, destination) in instances.iter_mut().zip(&inputs) {
+                if !destination.sources.iter().any(|&(i, _)| changed[i]) {
+                    continue;
+                }
+                input_values.clear();
+                input_values.extend(
+                    destination
+                        .sources
+                        .iter()
+                        .map(|&(i, at)| recorded[i].values[at]),
+                );
+                instance.set_real(&destination.vrs, &input_values)?;
+                again = true;
+            }
+            if !again {
+                break;
+            }
+        }
         let mut row = Vec::with_capacity(trajectory.names.len());
-        for (instance, outputs) in instances.iter_mut().zip(&mut recorded) {
-            instance.get_real(&outputs.vrs, &mut outputs.values)?;
+        for outputs in &recorded {
             row.extend_from_slice(&outputs.values);
         }
         trajectory.time.push(t);

@@ -204,6 +204,13 @@ pub(crate) struct Functions {
     pub get_real: unsafe extern "C" fn(Component, *const ValueReference, usize, *mut f64) -> Status,
     pub set_real:
         unsafe extern "C" fn(Component, *const ValueReference, usize, *const f64) -> Status,
+    /// Optional here (a missing one is an error only when it is called), so that FMUs with
+    /// Real variables only still load even if they leave them out.
+    pub get_integer:
+        Option<unsafe extern "C" fn(Component, *const ValueReference, usize, *mut c_int) -> Status>,
+    pub set_integer: Option<
+        unsafe extern "C" fn(Component, *const ValueReference, usize, *const c_int) -> Status,
+    >,
     pub do_step: unsafe extern "C" fn(Component, f64, f64, Boolean) -> Status,
 }
 
@@ -235,6 +242,8 @@ impl Functions {
                 reset: get(library, "fmi2Reset")?,
                 get_real: get(library, "fmi2GetReal")?,
                 set_real: get(library, "fmi2SetReal")?,
+                get_integer: get(library, "fmi2GetInteger").ok(),
+                set_integer: get(library, "fmi2SetInteger").ok(),
                 do_step: get(library, "fmi2DoStep")?,
             })
         }

@@ -307,6 +307,14 @@ impl Instance<'_> {
         self.check("fmi2ExitInitializationMode", status, String::new)
     }
 
+    fn missing(&self, function: &str) -> MasterError {
+        MasterError::Variable {
+            origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
+            variable: function.to_string(),
+            message: format!("the FMU's library does not export {function}"),
+        }
+    }
+
     fn check_lengths(&self, function: &str, vrs: usize, values: usize) -> Result<(), MasterError> {
         if vrs == values {
             Ok(())
@@ -350,6 +358,46 @@ impl Instance<'_> {
             )
         };
         self.check("fmi2GetReal", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2SetInteger` (also for Enumeration variables)
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
+        self.check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
+        let function = self
+            .fmu
+            .functions
+            .set_integer
+            .ok_or_else(|| self.missing("fmi2SetInteger"))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; fmi2Integer is
+        // a C int, which is i32 on the supported targets.
+        let status =
+            unsafe { function(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetInteger", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2GetInteger` (also for Enumeration variables)
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
+        self.check_lengths("fmi2GetInteger", vrs.len(), values.len())?;
+        let function = self
+            .fmu
+            .functions
+            .get_integer
+            .ok_or_else(|| self.missing("fmi2GetInteger"))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
+        // only `vrs.len()` values.
+        let status = unsafe {
+            function(
+                self.component(),
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetInteger", status, || {
             format!(" for value references {vrs:?}")
         })
     }

@@ -8,11 +8,14 @@
 //!   dropping it calls `fmi2FreeInstance`.
 //! * [`run_jacobi`] runs the loop. For every participant: `fmi2Instantiate` (Co-Simulation,
 //!   its own resource URI, not visible, logging off), `fmi2SetupExperiment` (no tolerance, no
-//!   stop time), `fmi2SetReal` of its parameters, `fmi2EnterInitializationMode`,
+//!   stop time), `fmi2SetReal` / `fmi2SetInteger` of its parameters (by type), `fmi2EnterInitializationMode`,
 //!   `fmi2ExitInitializationMode`. Then for k = 0..=N, N = round((stop−start)/step),
 //!   t_k = start + k·step: read all Real outputs; set every connected input to the value
-//!   read; read the outputs again as one row of the [`Trajectory`] (so outputs with direct
-//!   feedthrough belong to the inputs of t_k); stop if k = N; `fmi2DoStep(t_k, step)` for
+//!   read; read the outputs again (so outputs with direct feedthrough belong to the inputs
+//!   of t_k); while a connected output changed by that (direct feedthrough, e.g. a static
+//!   control law `u(x_k)`), set the inputs it feeds again and read again, at most as many
+//!   reads as there are participants; record the last read as one row of the
+//!   [`Trajectory`] (without feedthrough: exactly the classic Jacobi scheme); stop if k = N; `fmi2DoStep(t_k, step)` for
 //!   every participant in order. Finally `fmi2Terminate` for each.
 //!
 //! Status handling: fmi2OK and fmi2Warning pass (the message stays in the instance's log);
