@@ -142,10 +142,7 @@ pub fn write_outputs(
             .collect();
         let panels: Vec<Panel> = columns
             .iter()
-            .map(|(name, values)| Panel {
-                title: name,
-                series: vec![(name.as_str(), values.as_slice())],
-            })
+            .map(|(name, values)| Panel::new(name, vec![(name.as_str(), values.as_slice())]))
             .collect();
         time_panels(svg, "co-simulation", &trajectory.time, &panels)?;
     }
@@ -216,26 +213,17 @@ pub fn paper_example(
         "FSMC on the paper's plant: x0 = (1, 1), d = cos 2t, h = 1 ms",
         t,
         &[
-            Panel {
-                title: "plant state",
-                series: vec![("x[1]", &x1), ("x[2]", &x2), ("z = Cx", &surface)],
-            },
-            Panel {
-                title: "control u (to the plant)",
-                series: vec![("u", &u)],
-            },
-            Panel {
-                title: "switching signal omega = du/dt",
-                series: vec![("omega", &omega)],
-            },
-            Panel {
-                title: "estimated sliding variable",
-                series: vec![("sigma_hat", &sigma)],
-            },
-            Panel {
-                title: "disturbance and estimate",
-                series: vec![("d", &d), ("d_hat", &d_hat), ("d - d_hat", &error)],
-            },
+            Panel::new(
+                "plant state",
+                vec![("x[1]", &x1), ("x[2]", &x2), ("z = Cx", &surface)],
+            ),
+            Panel::new("control u (to the plant)", vec![("u", &u)]),
+            Panel::new("switching signal omega = du/dt", vec![("omega", &omega)]),
+            Panel::new("estimated sliding variable", vec![("sigma_hat", &sigma)]),
+            Panel::new(
+                "disturbance and estimate",
+                vec![("d", &d), ("d_hat", &d_hat), ("d - d_hat", &error)],
+            ),
         ],
     )?;
     Ok(PaperSummary {

@@ -7,6 +7,44 @@ use std::path::Path;
 pub struct Panel<'a> {
     pub title: &'a str,
     pub series: Vec<(&'a str, &'a [f64])>,
+    /// Show only `from ≤ t ≤ to` (a zoom); `None`: the whole run.
+    pub range: Option<(f64, f64)>,
+    /// Logarithmic y axis of `|value|` (values ≤ 1e-12 are drawn at 1e-12).
+    pub log_abs: bool,
+}
+
+impl<'a> Panel<'a> {
+    pub fn new(title: &'a str, series: Vec<(&'a str, &'a [f64])>) -> Panel<'a> {
+        Panel {
+            title,
+            series,
+            range: None,
+            log_abs: false,
+        }
+    }
+
+    pub fn zoom(mut self, from: f64, to: f64) -> Self {
+        self.range = Some((from, to));
+        self
+    }
+
+    pub fn log_abs(mut self) -> Self {
+        self.log_abs = true;
+        self
+    }
+}
+
+/// A phase-plane panel: named `(x, y)` curves and straight reference lines.
+pub struct XyPanel<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    /// `(name, x, y)`; an empty name is drawn without a legend entry.
+    pub curves: Vec<(String, &'a [f64], &'a [f64])>,
+    /// `(name, from, to)` reference segments, e.g. the sliding surface.
+    pub lines: Vec<(String, (f64, f64), (f64, f64))>,
+    /// Draw every `stride`-th point only (large grids).
+    pub stride: usize,
 }
 
 const COLORS: [RGBColor; 6] = [
@@ -19,7 +57,12 @@ const COLORS: [RGBColor; 6] = [
 ];
 
 /// Stacked panels sharing the time axis, written as SVG.
-pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel]) -> Result<(), String> {
+pub fn time_panels<'a>(
+    path: &Path,
+    title: &str,
+    time: &[f64],
+    panels: &[Panel<'a>],
+) -> Result<(), String> {
     let height = 40 + 220 * panels.len() as u32;
     let root = SVGBackend::new(path, (900, height)).into_drawing_area();
     let err = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
@@ -33,8 +76,25 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel]) -> 
         time.last().copied().unwrap_or(1.0),
     );
     for (area, panel) in areas.iter().zip(panels) {
-        let (mut lo, mut hi) = panel
-            .series
+        let (from, to) = panel.range.unwrap_or((t0, t1));
+        let first = time.partition_point(|&t| t < from);
+        let end = time.partition_point(|&t| t <= to).max(first);
+        let t = &time[first..end];
+        let shown = |v: &'a [f64]| -> Vec<f64> {
+            v[first..end.min(v.len())]
+                .iter()
+                .map(|v| {
+                    if panel.log_abs {
+                        v.abs().max(1e-12)
+                    } else {
+                        *v
+                    }
+                })
+                .collect()
+        };
+        let series: Vec<(&str, Vec<f64>)> =
+            panel.series.iter().map(|(n, v)| (*n, shown(v))).collect();
+        let (mut lo, mut hi) = series
             .iter()
             .flat_map(|(_, v)| v.iter().copied())
             .filter(|v| v.is_finite())
@@ -42,39 +102,181 @@ pub fn time_panels(path: &Path, title: &str, time: &[f64], panels: &[Panel]) -> 
                 (lo.min(v), hi.max(v))
             });
         if !(lo.is_finite() && hi.is_finite()) {
-            (lo, hi) = (-1.0, 1.0);
+            (lo, hi) = if panel.log_abs {
+                (1e-12, 1.0)
+            } else {
+                (-1.0, 1.0)
+            };
         }
-        let pad = ((hi - lo) * 0.05).max(1e-12);
+        let caption = if panel.range.is_some() {
+            format!("{} (zoom {from} s to {to} s)", panel.title)
+        } else {
+            panel.title.to_string()
+        };
+        let mut builder = ChartBuilder::on(area);
+        builder
+            .caption(caption, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(60);
+        if panel.log_abs {
+            let hi = if hi <= lo { lo * 10.0 } else { hi * 1.5 };
+            let mut chart = builder
+                .build_cartesian_2d(from..to, (lo..hi).log_scale())
+                .map_err(|e| err(&e))?;
+            chart
+                .configure_mesh()
+                .x_desc("t [s]")
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .light_line_style(WHITE.mix(0.0))
+                .draw()
+                .map_err(|e| err(&e))?;
+            for (i, (name, values)) in series.iter().enumerate() {
+                let color = COLORS[i % COLORS.len()];
+                chart
+                    .draw_series(LineSeries::new(
+                        t.iter().copied().zip(values.iter().copied()),
+                        color.stroke_width(1),
+                    ))
+                    .map_err(|e| err(&e))?
+                    .label(format!("|{name}|"))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| err(&e))?;
+        } else {
+            let pad = ((hi - lo) * 0.05).max(1e-12);
+            let mut chart = builder
+                .build_cartesian_2d(from..to, (lo - pad)..(hi + pad))
+                .map_err(|e| err(&e))?;
+            chart
+                .configure_mesh()
+                .x_desc("t [s]")
+                .light_line_style(WHITE.mix(0.0))
+                .draw()
+                .map_err(|e| err(&e))?;
+            for (i, (name, values)) in series.iter().enumerate() {
+                let color = COLORS[i % COLORS.len()];
+                chart
+                    .draw_series(LineSeries::new(
+                        t.iter().copied().zip(values.iter().copied()),
+                        color.stroke_width(1),
+                    ))
+                    .map_err(|e| err(&e))?
+                    .label(*name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| err(&e))?;
+        }
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// Phase-plane panels in a grid of `columns` columns, written as SVG.
+pub fn xy_panels(
+    path: &Path,
+    title: &str,
+    panels: &[XyPanel],
+    columns: usize,
+) -> Result<(), String> {
+    let columns = columns.max(1);
+    let rows = panels.len().div_ceil(columns).max(1);
+    let root =
+        SVGBackend::new(path, (520 * columns as u32, 40 + 480 * rows as u32)).into_drawing_area();
+    let err = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 22))
+        .map_err(|e| err(&e))?;
+    let areas = root.split_evenly((rows, columns));
+    for (area, panel) in areas.iter().zip(panels) {
+        let points = panel
+            .curves
+            .iter()
+            .flat_map(|(_, x, y)| x.iter().zip(y.iter()))
+            .map(|(x, y)| (*x, *y))
+            .chain(panel.lines.iter().flat_map(|(_, a, b)| [*a, *b]))
+            .filter(|(x, y)| x.is_finite() && y.is_finite());
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for (x, y) in points {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+        if !(x0.is_finite() && y0.is_finite()) {
+            (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+        }
+        let (px, py) = (((x1 - x0) * 0.05).max(1e-12), ((y1 - y0) * 0.05).max(1e-12));
         let mut chart = ChartBuilder::on(area)
             .caption(panel.title, ("sans-serif", 16))
             .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
-            .x_desc("t [s]")
+            .x_desc(panel.x_label)
+            .y_desc(panel.y_label)
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(|e| err(&e))?;
-        for (i, (name, values)) in panel.series.iter().enumerate() {
+        let stride = panel.stride.max(1);
+        let mut legend = false;
+        for (i, (name, x, y)) in panel.curves.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    time.iter().copied().zip(values.iter().copied()),
-                    color.stroke_width(1),
-                ))
-                .map_err(|e| err(&e))?
-                .label(*name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+            let n = x.len().min(y.len());
+            let curve = (0..n)
+                .step_by(stride)
+                .chain((n > 0 && (n - 1) % stride != 0).then_some(n - 1))
+                .map(|k| (x[k], y[k]));
+            let drawn = chart
+                .draw_series(LineSeries::new(curve, color.stroke_width(1)))
+                .map_err(|e| err(&e))?;
+            if !name.is_empty() {
+                legend = true;
+                drawn
+                    .label(name.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+            }
+            if n > 0 {
+                chart
+                    .draw_series([Circle::new((x[0], y[0]), 2, color.filled())])
+                    .map_err(|e| err(&e))?;
+            }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(&e))?;
+        for (name, a, b) in &panel.lines {
+            let drawn = chart
+                .draw_series(LineSeries::new([*a, *b], BLACK.stroke_width(1)))
+                .map_err(|e| err(&e))?;
+            if !name.is_empty() {
+                legend = true;
+                drawn
+                    .label(name.as_str())
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
+            }
+        }
+        if legend {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| err(&e))?;
+        }
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
