@@ -13,6 +13,8 @@ pub mod master;
 pub mod metrics;
 pub mod models;
 pub mod plot;
+pub mod regression;
+pub mod report;
 
 /// The factory the FMU binary's `fmi2Instantiate` uses: the one place the generic FMI layer
 /// meets this project's models.

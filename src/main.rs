@@ -1,6 +1,7 @@
 //! The command line: every command is a call into the library.
 
 use clap::{Parser, Subcommand};
+use fsmc::control::Law;
 use fsmc::experiments::{CosimRequest, cosim, paper_example, write_outputs};
 use fsmc::export::{export_fmu, find_library};
 use fsmc::models::DesignFile;
@@ -55,6 +56,51 @@ enum Command {
         /// Do not write the SVG figure beside the CSV.
         #[arg(long)]
         no_plot: bool,
+        /// A stored trajectory (CSV as this command writes it) to compare the run with: every
+        /// column of it at every time point of it must satisfy
+        /// |run - reference| <= atol + rtol*|reference|; the first deviation is reported and
+        /// the command fails.
+        #[arg(long)]
+        reference: Option<PathBuf>,
+        /// Relative tolerance of --reference.
+        #[arg(long, default_value_t = 1e-6, requires = "reference")]
+        rtol: f64,
+        /// Absolute tolerance of --reference.
+        #[arg(long, default_value_t = 1e-9, requires = "reference")]
+        atol: f64,
+    },
+    /// The paper's claims as numbers: every law of the controller FMU for d = 0, cos 2t and
+    /// 0.9 sin 628t at each step, and a grid of starts on [-2, 2]^2 (FSMC, d = cos 2t,
+    /// h = 1 ms), through the project's master, in parallel. Writes report.md (the metrics
+    /// table) and SVG figures.
+    Report {
+        /// The controller FMU (with the `law` enumeration), default target/fmu/FSMC.fmu
+        /// (exported from fmu/FSMC.toml if missing).
+        #[arg(long)]
+        controller: Option<PathBuf>,
+        /// The plant FMU, default target/fmu/Plant.fmu (exported if missing).
+        #[arg(long)]
+        plant: Option<PathBuf>,
+        #[arg(long, default_value = "target/report")]
+        out_dir: PathBuf,
+        /// Communication steps of the law comparison.
+        #[arg(long, value_delimiter = ',', default_value = "0.001,0.01")]
+        steps: Vec<f64>,
+        /// Laws to compare (fsmc, smc, boundary_layer, super_twisting).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "fsmc,smc,boundary_layer,super_twisting"
+        )]
+        laws: Vec<String>,
+        #[arg(long, default_value_t = 10.0)]
+        stop: f64,
+        /// n for the n x n grid of starts (0: none).
+        #[arg(long, default_value_t = 9)]
+        grid: usize,
+        /// The FMU binary for exporting missing default FMUs.
+        #[arg(long)]
+        library: Option<PathBuf>,
     },
     /// Export FMUs. Without --design: every design in fmu/ to target/fmu/<id>.fmu.
     Export {
@@ -135,6 +181,9 @@ fn run(cli: Cli) -> Result<(), String> {
             parameters,
             out,
             no_plot,
+            reference,
+            rtol,
+            atol,
         } => {
             let fmus = if fmus.is_empty() {
                 vec![
@@ -166,6 +215,89 @@ fn run(cli: Cli) -> Result<(), String> {
                 } else {
                     format!(" and {}", svg.display())
                 }
+            );
+            if let Some(reference) = reference {
+                let stored = fsmc::regression::read_csv(&reference)?;
+                let c = fsmc::regression::compare(&trajectory, &stored, rtol, atol)?;
+                match (&c.first, &c.worst) {
+                    (Some(first), Some(worst)) => {
+                        return Err(format!(
+                            "the run deviates from {} (rtol {rtol}, atol {atol}) at {} of {} points x {} columns; first: {first}; largest relative to the tolerance: {worst}",
+                            reference.display(),
+                            c.failures,
+                            c.points,
+                            c.columns
+                        ));
+                    }
+                    _ => println!(
+                        "matches {} within rtol {rtol}, atol {atol} ({} points x {} columns)",
+                        reference.display(),
+                        c.points,
+                        c.columns
+                    ),
+                }
+            }
+            Ok(())
+        }
+        Command::Report {
+            controller,
+            plant,
+            out_dir,
+            steps,
+            laws,
+            stop,
+            grid,
+            library,
+        } => {
+            let laws = laws
+                .iter()
+                .map(|name| {
+                    Law::from_name(name.trim()).ok_or_else(|| {
+                        format!("--laws: unknown law {name:?} (fsmc, smc, boundary_layer, super_twisting)")
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut paths = Vec::new();
+            for (given, name) in [(controller, "FSMC"), (plant, "Plant")] {
+                let path = match given {
+                    Some(p) => p,
+                    None => {
+                        let p = PathBuf::from(format!("target/fmu/{name}.fmu"));
+                        if !p.exists() {
+                            let library = match &library {
+                                Some(l) => l.clone(),
+                                None => find_library()?,
+                            };
+                            let design =
+                                DesignFile::load(&PathBuf::from(format!("fmu/{name}.toml")))
+                                    .map_err(|e| e.to_string())?;
+                            export_fmu(&design, &library, &p)?;
+                            println!("exported {}", p.display());
+                        }
+                        p
+                    }
+                };
+                paths.push(path);
+            }
+            let plant = paths.pop().expect("two paths");
+            let controller = paths.pop().expect("two paths");
+            let request = fsmc::report::ReportRequest {
+                steps,
+                laws,
+                stop,
+                grid,
+                ..fsmc::report::ReportRequest::full(controller, plant, out_dir)
+            };
+            let started = std::time::Instant::now();
+            let report = fsmc::report::run_report(&request)?;
+            println!("{}", fsmc::report::metrics_table(&report.cases));
+            println!(
+                "{} runs in {:.1} s; wrote {} and {} figures in {}",
+                report.cases.len() + report.grid.len(),
+                started.elapsed().as_secs_f64(),
+                report.table.display(),
+                report.figures.len(),
+                request.out_dir.display()
             );
             Ok(())
         }
