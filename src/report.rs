@@ -501,7 +501,7 @@ fn write_figures(report: &Report, request: &ReportRequest) -> Result<Vec<PathBuf
     let surface_line = |lo: f64, hi: f64| -> Vec<(String, (f64, f64), (f64, f64))> {
         match surface {
             Some((c1, c2)) if c2 != 0.0 => vec![(
-                "surface C x = 0".into(),
+                "z = C x = 0".into(),
                 (lo, -c1 * lo / c2),
                 (hi, -c1 * hi / c2),
             )],
