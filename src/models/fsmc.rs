@@ -356,3 +356,62 @@ fn inputs<'a>(values: &'a [f64], l: &FsmcLayout) -> (&'a [f64], &'a [f64]) {
     let x_ref = &values[l.x_ref as usize..l.x_ref as usize + l.n];
     (x, x_ref)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Quiet;
+    impl Log for Quiet {
+        fn warning(&mut self, _: &str) {}
+        fn info(&mut self, _: &str) {}
+    }
+
+    #[test]
+    fn law_parameter_selects_the_law_and_its_state_round_trips() {
+        let design = Design::paper_example();
+        let mut model = FsmcModel::new(&design);
+        let l = *model.layout();
+        let mut values = model.variables().start_values();
+        assert_eq!(values[l.law as usize], 1.0);
+        assert_eq!(
+            &values[l.baseline as usize..l.baseline as usize + 4],
+            &[2.0, 1.5, 0.05, 5.0]
+        );
+        values[l.law as usize] = 7.0;
+        assert!(
+            model
+                .configure(&values, &mut Quiet)
+                .unwrap_err()
+                .contains("law = 7")
+        );
+        values[l.law as usize] = 4.0;
+        values[l.baseline as usize + 2] = -1.0;
+        assert!(
+            model
+                .configure(&values, &mut Quiet)
+                .unwrap_err()
+                .starts_with("phi")
+        );
+        values[l.baseline as usize + 2] = 0.05;
+        model.configure(&values, &mut Quiet).unwrap();
+        values[l.x as usize] = 0.3;
+        values[l.x as usize + 1] = -0.1;
+        model.calculate(0.0, &mut values);
+        let u0 = values[l.u as usize];
+        // Super-twisting: u = -CA x - k s - k1 sqrt(s) (w = 0), computed from x directly.
+        let s: f64 = 0.3 - 0.1;
+        assert!((u0 - (-0.9 - 2.0 * s - 1.5 * 5f64.sqrt() * s.sqrt())).abs() < 1e-12);
+        // A step at h = 0.5 s is accepted (the estimator limit is the FSMC's only).
+        let mut saved = Vec::new();
+        model.save_state(&mut saved);
+        assert_eq!(saved.len(), 5);
+        model.do_step(0.0, 0.5, &values, &mut Quiet).unwrap();
+        model.calculate(0.5, &mut values);
+        assert!((values[l.u as usize] - (u0 - 0.5 * 5.5)).abs() < 1e-12);
+        model.restore_state(&saved).unwrap();
+        model.calculate(0.0, &mut values);
+        assert_eq!(values[l.u as usize], u0);
+        assert_eq!(values[l.d_hat as usize], 0.0);
+    }
+}
