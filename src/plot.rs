@@ -34,6 +34,9 @@ impl<'a> Panel<'a> {
     }
 }
 
+/// A named straight segment `(name, from, to)`.
+pub type Segment = (String, (f64, f64), (f64, f64));
+
 /// A phase-plane panel: named `(x, y)` curves and straight reference lines.
 pub struct XyPanel<'a> {
     pub title: &'a str,
@@ -42,7 +45,7 @@ pub struct XyPanel<'a> {
     /// `(name, x, y)`; an empty name is drawn without a legend entry.
     pub curves: Vec<(String, &'a [f64], &'a [f64])>,
     /// `(name, from, to)` reference segments, e.g. the sliding surface.
-    pub lines: Vec<(String, (f64, f64), (f64, f64))>,
+    pub lines: Vec<Segment>,
     /// Draw every `stride`-th point only (large grids).
     pub stride: usize,
 }

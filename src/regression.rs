@@ -183,12 +183,13 @@ pub fn compare(
         }
         for (name, (&index, &expected)) in reference.names.iter().zip(columns.iter().zip(row)) {
             let value = run.rows[k][index];
-            let error = (value - expected).abs();
-            let allowed = atol + rtol * expected.abs();
-            let bad = !(error <= allowed) || value.is_nan() != expected.is_nan();
-            if value.is_nan() && expected.is_nan() {
+            if value == expected || (value.is_nan() && expected.is_nan()) {
                 continue;
             }
+            let error = (value - expected).abs();
+            let allowed = atol + rtol * expected.abs();
+            // NaN on one side only gives a NaN error: a deviation too.
+            let bad = error.is_nan() || error > allowed;
             if bad {
                 comparison.failures += 1;
                 let deviation = Deviation {

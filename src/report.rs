@@ -11,7 +11,7 @@
 use crate::control::Law;
 use crate::master::{Fmu, Options, Participant, Trajectory, connect_by_name, run_jacobi};
 use crate::metrics::{self, LoopMetrics, LoopSignals};
-use crate::plot::{Panel, XyPanel, time_panels, xy_panels};
+use crate::plot::{Panel, Segment, XyPanel, time_panels, xy_panels};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -498,7 +498,7 @@ fn write_figures(report: &Report, request: &ReportRequest) -> Result<Vec<PathBuf
     let mut figures = Vec::new();
     let fine = request.steps.iter().copied().fold(f64::INFINITY, f64::min);
     let surface = surface_row(&request.controller);
-    let surface_line = |lo: f64, hi: f64| -> Vec<(String, (f64, f64), (f64, f64))> {
+    let surface_line = |lo: f64, hi: f64| -> Vec<Segment> {
         match surface {
             Some((c1, c2)) if c2 != 0.0 => vec![(
                 "z = C x = 0".into(),
