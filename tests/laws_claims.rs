@@ -6,11 +6,13 @@
 //!   within 10 % of δ = 16.08 (measured 15.4 and 16.1);
 //! * robustness: from all 80 starts of the 9×9 grid on [−2, 2]² (origin left out), d = cos 2t,
 //!   h = 1 ms, the FSMC brings |x| below 0.05 and keeps it there;
-//! * the reduced report (one step, 3×3 grid) writes its table and figures.
+//! * the reduced report (one step, 3×3 grid) writes its table and figures;
+//! * the master sets Enumeration parameters with fmi2SetInteger and refuses non-integers.
 
 mod laws_support;
 
 use fsmc::control::Law;
+use fsmc::master::{Fmu, Options, Participant, connect_by_name, run_jacobi};
 use fsmc::metrics::{self, WINDOW};
 use fsmc::report::{Case, ReportRequest, grid_starts, run_cases, run_report};
 use laws_support::{COS_2T, fmus, run};
@@ -109,4 +111,45 @@ fn reduced_report_writes_table_and_figures() {
         assert!(table.contains(name), "{name} not linked from the table");
     }
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn master_sets_the_law_with_set_integer() {
+    let (controller, plant) = fmus();
+    let (c, p) = (Fmu::load(controller).unwrap(), Fmu::load(plant).unwrap());
+    let run = |law: f64| {
+        let participants = [
+            Participant {
+                name: "FSMC".into(),
+                fmu: &c,
+                parameters: vec![("law".into(), law)],
+            },
+            Participant {
+                name: "Plant".into(),
+                fmu: &p,
+                parameters: vec![],
+            },
+        ];
+        run_jacobi(
+            &participants,
+            &connect_by_name(&participants),
+            Options {
+                start: 0.0,
+                stop: 0.01,
+                step: 1e-3,
+                progress: None,
+            },
+        )
+    };
+    // smc at t = 0, x = (1, 1): s = 2, u = -(3 + 2*2 + 1.5) = -8.5, recorded and applied.
+    let smc = run(2.0).unwrap();
+    assert_eq!(smc.column("FSMC.u").unwrap()[0], -8.5);
+    assert_eq!(run(1.0).unwrap().column("FSMC.u").unwrap()[0], 0.0);
+    let error = run(2.5).unwrap_err().to_string();
+    assert!(
+        error.contains("law") && error.contains("not an integer"),
+        "{error}"
+    );
+    let error = run(9.0).unwrap_err().to_string();
+    assert!(error.contains("fmi2SetInteger"), "{error}");
 }

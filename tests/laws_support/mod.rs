@@ -16,14 +16,11 @@ pub fn fmus() -> &'static (PathBuf, PathBuf) {
     FMUS.get_or_init(|| {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
         let library = find_library().expect("libfsmc.so (cargo build --release first)");
-        let dir = std::env::temp_dir().join(format!(
-            "fsmc-laws-{}-{}",
-            std::process::id(),
-            std::thread::current()
-                .name()
-                .unwrap_or("t")
-                .replace("::", "-")
-        ));
+        // One directory per test binary (its name carries cargo's hash), reused by later runs
+        // of it: the export writes a temporary file and renames it into place.
+        let exe = std::env::current_exe().unwrap();
+        let stem = exe.file_stem().unwrap().to_string_lossy().into_owned();
+        let dir = std::env::temp_dir().join(format!("fsmc-{stem}"));
         std::fs::create_dir_all(&dir).unwrap();
         let export = |name: &str| {
             let design = DesignFile::load(&root.join(format!("fmu/{name}.toml"))).unwrap();
