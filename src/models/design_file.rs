@@ -1,7 +1,7 @@
 //! The TOML design files of `fmu/` (and of users), and their checks. The exporter writes the
 //! normalised file to `resources/design.toml`; the FMU binary reads it back at instantiation.
 
-use crate::control::{Design, Gains, LinearPlant, Sinusoid};
+use crate::control::{BaselineGains, Design, Gains, Law, LinearPlant, Sinusoid};
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -74,6 +74,19 @@ pub struct ControllerSection {
     pub epsilon: f64,
     #[serde(default)]
     pub u0: f64,
+    /// The default of the FMU's `law` parameter: "fsmc" (default), "smc", "boundary_layer"
+    /// or "super_twisting".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub law: Option<String>,
+    /// Baseline gains (defaults: k = 2, delta_c = 1.5, phi = 0.05, sta_L = 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delta_c: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phi: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sta_L: Option<f64>,
 }
 
 mod paper {
@@ -227,6 +240,34 @@ impl DesignFile {
         })
     }
 
+    /// The default law and the baseline gains (kind = "fsmc").
+    pub fn controller_law(&self) -> Result<(Law, BaselineGains), (String, String)> {
+        let Some(c) = self.controller.as_ref() else {
+            return Ok((Law::Fsmc, BaselineGains::DEFAULT));
+        };
+        let law = match &c.law {
+            None => Law::Fsmc,
+            Some(name) => Law::from_name(name).ok_or_else(|| {
+                (
+                    "controller.law".to_string(),
+                    format!("\"{name}\" is not a law (fsmc, smc, boundary_layer, super_twisting)"),
+                )
+            })?,
+        };
+        let d = BaselineGains::DEFAULT;
+        let gains = BaselineGains {
+            k: c.k.unwrap_or(d.k),
+            delta_c: c.delta_c.unwrap_or(d.delta_c),
+            phi: c.phi.unwrap_or(d.phi),
+            sta_l: c.sta_L.unwrap_or(d.sta_l),
+        };
+        gains.validate().map_err(|e| {
+            let name = e.split(' ').next().unwrap_or_default().to_string();
+            (format!("controller.{name}"), e)
+        })?;
+        Ok((law, gains))
+    }
+
     /// The plant (kind = "plant").
     pub fn linear_plant(&self) -> Result<LinearPlant, (String, String)> {
         let (a, b) = self.plant_matrices()?;
@@ -311,6 +352,7 @@ impl DesignFile {
         match self.kind {
             Kind::Fsmc => {
                 self.controller_design()?;
+                self.controller_law()?;
                 if self.disturbance.is_some() {
                     return Err((
                         "[disturbance]".into(),
@@ -365,6 +407,31 @@ C = [1.0, 1.0]
         assert_eq!(d.controller_design().unwrap(), Design::paper_example());
         // The normalised form round-trips.
         assert_eq!(DesignFile::parse(&d.to_toml(), "y").unwrap(), d);
+    }
+
+    #[test]
+    fn law_and_baseline_gains() {
+        let d = DesignFile::parse(FSMC, "x.toml").unwrap();
+        assert_eq!(
+            d.controller_law().unwrap(),
+            (Law::Fsmc, BaselineGains::DEFAULT)
+        );
+        assert!(!d.to_toml().contains("law"), "{}", d.to_toml());
+        let smc = FSMC.replace("C = [1.0, 1.0]", "C = [1.0, 1.0]\nlaw = \"smc\"\nphi = 0.1");
+        let d = DesignFile::parse(&smc, "x.toml").unwrap();
+        let (law, gains) = d.controller_law().unwrap();
+        assert_eq!((law, gains.phi, gains.k), (Law::Smc, 0.1, 2.0));
+        assert_eq!(DesignFile::parse(&d.to_toml(), "y").unwrap(), d);
+        let bad = FSMC.replace("C = [1.0, 1.0]", "C = [1.0, 1.0]\nlaw = \"pid\"");
+        assert_eq!(
+            DesignFile::parse(&bad, "x").unwrap_err().field,
+            "controller.law"
+        );
+        let bad = FSMC.replace("C = [1.0, 1.0]", "C = [1.0, 1.0]\nsta_L = 0.0");
+        assert_eq!(
+            DesignFile::parse(&bad, "x").unwrap_err().field,
+            "controller.sta_L"
+        );
     }
 
     #[test]

@@ -29,7 +29,8 @@ pub fn build_model(design: &DesignFile) -> Result<Box<dyn Model>, String> {
     match design.kind {
         Kind::Fsmc => {
             let d = design.controller_design().map_err(err)?;
-            Ok(Box::new(fsmc::FsmcModel::new(&d)))
+            let (law, gains) = design.controller_law().map_err(err)?;
+            Ok(Box::new(fsmc::FsmcModel::with_law(&d, law, &gains)))
         }
         Kind::Plant => {
             let p = design.linear_plant().map_err(err)?;
