@@ -188,6 +188,10 @@ typedef unsigned int Fmi2StatusKind;
 
 
 
+
+
+
+
 #define FMI2_TRUE 1
 
 #define FMI2_FALSE 0

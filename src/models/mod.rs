@@ -89,8 +89,9 @@ mod tests {
         let text = shipped("FSMC.toml");
         let dir = resources_with(&text);
         let model = create_model(&guid(&text), Some(&dir)).unwrap();
-        // 4 outputs, 2 + 2 inputs, 4 + 2 + 2 matrix entries, 7 gains.
-        assert_eq!(model.variables().len(), 23);
+        // 4 outputs, 2 + 2 inputs, 4 + 2 + 2 matrix entries, 7 FSMC gains, `law` and the
+        // 4 baseline-law gains.
+        assert_eq!(model.variables().len(), 28);
         assert!(model.variables().by_name("x_ref[2]").is_some());
         let e = create_model("{00000000-0000-0000-0000-000000000000}", Some(&dir))
             .err()
