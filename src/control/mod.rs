@@ -3,6 +3,7 @@
 pub mod design;
 pub mod fsmc;
 pub mod plant;
+pub mod remus;
 
 pub use design::{Design, DesignError, Gains, SampleWarning};
 pub use fsmc::{Fsmc, Signals};
