@@ -182,6 +182,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 None => vec![
                     PathBuf::from("fmu/FSMC.toml"),
                     PathBuf::from("fmu/Plant.toml"),
+                    PathBuf::from("fmu/RemusSteering.toml"),
+                    PathBuf::from("fmu/FSMC_Heading.toml"),
                 ],
             };
             if output.is_some() && designs.len() != 1 {

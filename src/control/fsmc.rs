@@ -45,6 +45,20 @@ pub struct Fsmc {
     z_hat: f64,
     /// `ẑ` is set to `Cξ` at the first sample, so that `e(0) = 0`.
     started: bool,
+    /// Actuator limits (±∞ when unlimited): see [`Fsmc::set_u_limits`].
+    u_min: f64,
+    u_max: f64,
+}
+
+/// `u_min < u_max`, neither NaN (infinite bounds mean no limit).
+pub fn check_limits(u_min: f64, u_max: f64) -> Result<(), String> {
+    if u_min < u_max {
+        Ok(())
+    } else {
+        Err(format!(
+            "the actuator limits u_min = {u_min}, u_max = {u_max} need u_min < u_max"
+        ))
+    }
 }
 
 /// Sign with `sgn(0) = 0` (unlike `f64::signum`).
@@ -91,7 +105,19 @@ impl Fsmc {
             u: design.u0(),
             z_hat: 0.0,
             started: false,
+            u_min: f64::NEG_INFINITY,
+            u_max: f64::INFINITY,
         }
+    }
+
+    /// Actuator limits: after each sample `u` is clamped to `[u_min, u_max]`, so the integrator
+    /// stops at a limit (no wind-up) and leaves it as soon as `ω` points back inside. The
+    /// estimator sees the clamped `u`, which is what the plant receives.
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+        check_limits(u_min, u_max)?;
+        self.u_min = u_min;
+        self.u_max = u_max;
+        Ok(())
     }
 
     /// Number of plant states the controller expects.
@@ -137,7 +163,7 @@ impl Fsmc {
     /// Returns the signals of this sample (with `u` as applied during it).
     pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
         let (signals, z_hat, z_hat_rate) = self.evaluate(x, x_ref);
-        self.u += ts * signals.omega;
+        self.u = (self.u + ts * signals.omega).clamp(self.u_min, self.u_max);
         self.z_hat = z_hat + ts * z_hat_rate;
         self.started = true;
         signals

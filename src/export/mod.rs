@@ -70,6 +70,7 @@ pub fn export_fmu(design: &DesignFile, library: &Path, out: &Path) -> Result<Exp
                 "Linear plant dx/dt = A x + B (u + d), {} states",
                 design.order()
             ),
+            Kind::Remus => "REMUS 100 AUV steering plant (sway, yaw rate, heading)".to_string(),
         });
     let experiment = design
         .experiment
@@ -166,6 +167,15 @@ fn documentation(info: &FmuInfo, design: &DesignFile, table: &VariableTable) -> 
             <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
             with classic RK4 on substeps no longer than <code>internal_step</code> (and short against the fastest \
             mode of A and the disturbance period), with <code>u</code> and <code>d_ext</code> held constant.</p>"
+        }
+        Kind::Remus => {
+            "<p>The horizontal-plane model of the REMUS 100 AUV (Prestero, MIT/WHOI 2001): sway velocity \
+            <code>x[1]</code> = v, yaw rate <code>x[2]</code> = r, heading <code>x[3]</code> = psi at constant surge \
+            speed <code>U</code>, with nonlinear cross-flow drag. The commanded rudder <code>rudder</code> is saturated \
+            at <code>rudder_limit</code> and followed at no more than <code>rate_limit</code>; \
+            <code>rudder_applied</code> is the angle acting on the vehicle. External sway force and yaw moment \
+            (constant + sinusoid) are disturbances. Each communication step is integrated with RK4 on substeps \
+            no longer than <code>internal_step</code>.</p>"
         }
     };
     format!(

@@ -14,6 +14,8 @@ pub enum Kind {
     Fsmc,
     /// The linear plant `ẋ = Ax + B(u + d)`.
     Plant,
+    /// The REMUS 100 steering (sway–yaw–heading) plant, `[remus]` section.
+    Remus,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,6 +27,8 @@ pub struct DesignFile {
     pub model_identifier: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
+    /// Required for `fsmc` and `plant`; absent for `remus`.
+    #[serde(default, skip_serializing_if = "PlantSection::is_empty")]
     pub plant: PlantSection,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller: Option<ControllerSection>,
@@ -32,6 +36,8 @@ pub struct DesignFile {
     pub disturbance: Option<DisturbanceSection>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub experiment: Option<ExperimentSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remus: Option<RemusSection>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -54,6 +60,83 @@ fn default_internal_step() -> f64 {
     1e-4
 }
 
+impl Default for PlantSection {
+    fn default() -> Self {
+        PlantSection {
+            A: Vec::new(),
+            B: Vec::new(),
+            x0: None,
+            internal_step: default_internal_step(),
+        }
+    }
+}
+
+impl PlantSection {
+    /// No `[plant]` section was given.
+    pub fn is_empty(&self) -> bool {
+        *self == PlantSection::default()
+    }
+}
+
+/// The REMUS 100 steering plant (`kind = "remus"`): Prestero's coefficients are built in, the
+/// section sets the operating point, the actuator and the disturbances. Angles in rad.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct RemusSection {
+    /// Surge speed, m/s.
+    #[serde(default = "remus_default::surge_speed")]
+    pub U: f64,
+    #[serde(default)]
+    pub v0: f64,
+    #[serde(default)]
+    pub r0: f64,
+    #[serde(default)]
+    pub psi0: f64,
+    #[serde(default = "remus_default::rudder_limit")]
+    pub rudder_limit: f64,
+    #[serde(default = "remus_default::rate_limit")]
+    pub rate_limit: f64,
+    #[serde(default = "remus_default::internal_step")]
+    pub internal_step: f64,
+    /// External sway force, N.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sway_force: Option<LoadSection>,
+    /// External yaw moment, N·m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw_moment: Option<LoadSection>,
+}
+
+/// `constant + amplitude · sin(frequency · t + phase)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSection {
+    #[serde(default)]
+    pub constant: f64,
+    #[serde(default)]
+    pub amplitude: f64,
+    #[serde(default)]
+    pub frequency: f64,
+    #[serde(default)]
+    pub phase: f64,
+}
+
+mod remus_default {
+    use crate::control::remus::SteeringParameters as P;
+    pub fn surge_speed() -> f64 {
+        P::DEFAULT.surge_speed
+    }
+    pub fn rudder_limit() -> f64 {
+        P::DEFAULT.rudder_limit
+    }
+    pub fn rate_limit() -> f64 {
+        P::DEFAULT.rate_limit
+    }
+    pub fn internal_step() -> f64 {
+        P::DEFAULT.internal_step
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
@@ -74,6 +157,11 @@ pub struct ControllerSection {
     pub epsilon: f64,
     #[serde(default)]
     pub u0: f64,
+    /// Actuator limits: `u` is clamped to `[u_min, u_max]` and not integrated beyond them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u_min: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u_max: Option<f64>,
 }
 
 mod paper {
@@ -178,6 +266,7 @@ impl DesignFile {
             .unwrap_or_else(|| match self.kind {
                 Kind::Fsmc => "FSMC".to_string(),
                 Kind::Plant => "Plant".to_string(),
+                Kind::Remus => "RemusSteering".to_string(),
             })
     }
 
@@ -225,6 +314,50 @@ impl DesignFile {
             };
             (field, e.to_string())
         })
+    }
+
+    /// The controller's actuator limits `(u_min, u_max)`, unlimited (±∞) where not given.
+    pub fn controller_limits(&self) -> Result<(f64, f64), (String, String)> {
+        let c = self.controller.as_ref();
+        let lo = c.and_then(|c| c.u_min).unwrap_or(f64::NEG_INFINITY);
+        let hi = c.and_then(|c| c.u_max).unwrap_or(f64::INFINITY);
+        crate::control::fsmc::check_limits(lo, hi).map_err(|e| ("controller.u_min".into(), e))?;
+        Ok((lo, hi))
+    }
+
+    /// The steering plant (kind = "remus").
+    pub fn remus_parameters(
+        &self,
+    ) -> Result<crate::control::remus::SteeringParameters, (String, String)> {
+        use crate::control::remus::{Load, SteeringParameters};
+        let r = self.remus.as_ref().ok_or_else(|| {
+            (
+                "[remus]".to_string(),
+                "missing: a remus design needs the [remus] section".to_string(),
+            )
+        })?;
+        let load = |l: &Option<LoadSection>| {
+            l.as_ref().map_or(Load::ZERO, |l| Load {
+                constant: l.constant,
+                sinusoid: Sinusoid {
+                    amplitude: l.amplitude,
+                    frequency: l.frequency,
+                    phase: l.phase,
+                },
+            })
+        };
+        let p = SteeringParameters {
+            surge_speed: r.U,
+            x0: [r.v0, r.r0, r.psi0],
+            rudder_limit: r.rudder_limit,
+            rate_limit: r.rate_limit,
+            sway_force: load(&r.sway_force),
+            yaw_moment: load(&r.yaw_moment),
+            internal_step: r.internal_step,
+            ..SteeringParameters::DEFAULT
+        };
+        p.check().map_err(|e| ("remus".to_string(), e))?;
+        Ok(p)
     }
 
     /// The plant (kind = "plant").
@@ -311,6 +444,7 @@ impl DesignFile {
         match self.kind {
             Kind::Fsmc => {
                 self.controller_design()?;
+                self.controller_limits()?;
                 if self.disturbance.is_some() {
                     return Err((
                         "[disturbance]".into(),
@@ -327,6 +461,24 @@ impl DesignFile {
                     ));
                 }
             }
+            Kind::Remus => {
+                self.remus_parameters()?;
+                for (present, section) in [
+                    (!self.plant.is_empty(), "[plant]"),
+                    (self.controller.is_some(), "[controller]"),
+                    (self.disturbance.is_some(), "[disturbance]"),
+                ] {
+                    if present {
+                        return Err((
+                            section.into(),
+                            "does not belong to a remus design (use [remus])".into(),
+                        ));
+                    }
+                }
+            }
+        }
+        if self.kind != Kind::Remus && self.remus.is_some() {
+            return Err(("[remus]".into(), "belongs to a remus design only".into()));
         }
         if let Some(e) = &self.experiment {
             if !(e.step > 0.0 && e.step.is_finite() && e.stop > e.start && e.start.is_finite()) {

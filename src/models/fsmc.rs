@@ -19,7 +19,12 @@ pub struct FsmcLayout {
     pub c: u32,
     /// lambda, gamma, delta, beta, rho, epsilon, u0 in that order.
     pub gains: u32,
+    /// u_min, u_max
+    pub limits: u32,
 }
+
+/// The start value of `u_min`/`u_max` that stands for "no limit" (XML has no infinity).
+pub const NO_LIMIT: f64 = 1e300;
 
 const GAIN_NAMES: [(&str, &str); 7] = [
     ("lambda", "surface slope: sigma = dz/dt + lambda*z"),
@@ -36,6 +41,15 @@ const GAIN_NAMES: [(&str, &str); 7] = [
 
 /// Builds the table for a design; start values are the design's.
 pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
+    variable_table_with_limits(design, (-NO_LIMIT, NO_LIMIT))
+}
+
+/// As [`variable_table`], with the start values of the actuator limits `u_min`, `u_max`
+/// (infinite ones become ±[`NO_LIMIT`]).
+pub fn variable_table_with_limits(
+    design: &Design,
+    limits: (f64, f64),
+) -> (VariableTable, FsmcLayout) {
     let n = design.order();
     let mut t = VariableTable::new();
     let u = t.push(Variable::output(
@@ -118,6 +132,18 @@ pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
     for ((name, description), value) in GAIN_NAMES.iter().zip(values) {
         t.push(Variable::parameter(*name, value, *description));
     }
+    let limits_vr = t.len() as u32;
+    let finite = |v: f64| v.clamp(-NO_LIMIT, NO_LIMIT);
+    t.push(Variable::parameter(
+        "u_min",
+        finite(limits.0),
+        "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
+    ));
+    t.push(Variable::parameter(
+        "u_max",
+        finite(limits.1),
+        "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
+    ));
     let layout = FsmcLayout {
         n,
         u,
@@ -130,6 +156,7 @@ pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
         b,
         c,
         gains,
+        limits: limits_vr,
     };
     (t, layout)
 }
@@ -145,7 +172,12 @@ pub struct FsmcModel {
 
 impl FsmcModel {
     pub fn new(design: &Design) -> FsmcModel {
-        let (table, layout) = variable_table(design);
+        FsmcModel::with_limits(design, (f64::NEG_INFINITY, f64::INFINITY))
+    }
+
+    /// A model whose `u_min`, `u_max` parameters start at `limits`.
+    pub fn with_limits(design: &Design, limits: (f64, f64)) -> FsmcModel {
+        let (table, layout) = variable_table_with_limits(design, limits);
         FsmcModel {
             table,
             layout,
@@ -194,7 +226,9 @@ impl Model for FsmcModel {
                 .map(|z| (z.re, z.im))
                 .collect::<Vec<_>>()
         ));
-        let controller = Fsmc::new(&design);
+        let mut controller = Fsmc::new(&design);
+        let l = &self.layout;
+        controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
         self.running = Some((design, controller));
         self.checked_step = f64::NAN;
         Ok(())

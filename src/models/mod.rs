@@ -5,6 +5,7 @@
 pub mod design_file;
 pub mod fsmc;
 pub mod plant;
+pub mod remus;
 
 pub use design_file::{DesignFile, DesignFileError, Kind};
 
@@ -29,11 +30,16 @@ pub fn build_model(design: &DesignFile) -> Result<Box<dyn Model>, String> {
     match design.kind {
         Kind::Fsmc => {
             let d = design.controller_design().map_err(err)?;
-            Ok(Box::new(fsmc::FsmcModel::new(&d)))
+            let limits = design.controller_limits().map_err(err)?;
+            Ok(Box::new(fsmc::FsmcModel::with_limits(&d, limits)))
         }
         Kind::Plant => {
             let p = design.linear_plant().map_err(err)?;
             Ok(Box::new(plant::PlantModel::new(&p)))
+        }
+        Kind::Remus => {
+            let p = design.remus_parameters().map_err(err)?;
+            Ok(Box::new(remus::RemusModel::new(&p)))
         }
     }
 }
@@ -88,8 +94,8 @@ mod tests {
         let text = shipped("FSMC.toml");
         let dir = resources_with(&text);
         let model = create_model(&guid(&text), Some(&dir)).unwrap();
-        // 4 outputs, 2 + 2 inputs, 4 + 2 + 2 matrix entries, 7 gains.
-        assert_eq!(model.variables().len(), 23);
+        // 4 outputs, 2 + 2 inputs, 4 + 2 + 2 matrix entries, 7 gains, 2 actuator limits.
+        assert_eq!(model.variables().len(), 25);
         assert!(model.variables().by_name("x_ref[2]").is_some());
         let e = create_model("{00000000-0000-0000-0000-000000000000}", Some(&dir))
             .err()
