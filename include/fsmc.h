@@ -184,14 +184,6 @@ typedef char Fmi2Byte;
  */
 typedef unsigned int Fmi2StatusKind;
 
-
-
-
-
-
-
-
-
 #define FMI2_TRUE 1
 
 #define FMI2_FALSE 0

@@ -11,8 +11,10 @@ fn root() -> PathBuf {
 
 fn generate() -> String {
     let config = cbindgen::Config::from_file(root().join("cbindgen.toml")).expect("cbindgen.toml");
+    // Only the two C-facing modules: the rest of the crate is Rust API, not C interface.
     let bindings = cbindgen::Builder::new()
-        .with_crate(root())
+        .with_src(root().join("src/capi.rs"))
+        .with_src(root().join("src/fmi2/ffi.rs"))
         .with_config(config)
         .generate()
         .expect("cbindgen could not generate the header");

@@ -153,6 +153,9 @@ pub struct Baseline {
     gains: BaselineGains,
     /// Super-twisting integral state.
     w: f64,
+    /// Actuator limits on `u` (±∞: none).
+    u_min: f64,
+    u_max: f64,
     /// `u` of the previous sample and the period after it, for `omega`.
     u_prev: f64,
     ts_prev: f64,
@@ -179,10 +182,20 @@ impl Baseline {
             cb: design.cb(),
             gains,
             w: 0.0,
+            u_min: f64::NEG_INFINITY,
+            u_max: f64::INFINITY,
             u_prev: 0.0,
             ts_prev: 0.0,
             started: false,
         }
+    }
+
+    /// Actuator limits: `u` is clamped to `[u_min, u_max]`.
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+        crate::control::fsmc::check_limits(u_min, u_max)?;
+        self.u_min = u_min;
+        self.u_max = u_max;
+        Ok(())
     }
 
     pub fn law(&self) -> Law {
@@ -230,7 +243,8 @@ impl Baseline {
                 (-cax - g.k * s - g.k1() * s.abs().sqrt() * sgn(s) + self.w) / self.cb
             }
             Law::Fsmc => unreachable!("checked in Baseline::new"),
-        };
+        }
+        .clamp(self.u_min, self.u_max);
         let omega = if self.started && self.ts_prev > 0.0 {
             (u - self.u_prev) / self.ts_prev
         } else {
@@ -316,6 +330,15 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.set_state([state[0], state[1], state[2]]),
             Controller::Baseline(c) => c.set_state(state),
+        }
+    }
+
+    /// Actuator limits on `u`. The FSMC stops integrating at a limit (no wind-up); the static
+    /// laws clamp their output.
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+        match self {
+            Controller::Fsmc(c) => c.set_u_limits(u_min, u_max),
+            Controller::Baseline(c) => c.set_u_limits(u_min, u_max),
         }
     }
 

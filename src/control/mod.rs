@@ -4,6 +4,7 @@ pub mod design;
 pub mod fsmc;
 pub mod laws;
 pub mod plant;
+pub mod remus;
 
 pub use design::{Design, DesignError, Gains, SampleWarning};
 pub use fsmc::{Fsmc, Signals};

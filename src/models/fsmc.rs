@@ -20,6 +20,8 @@ pub struct FsmcLayout {
     pub c: u32,
     /// lambda, gamma, delta, beta, rho, epsilon, u0 in that order.
     pub gains: u32,
+    /// u_min, u_max
+    pub limits: u32,
     /// The `law` enumeration parameter.
     pub law: u32,
     /// k, delta_c, phi, sta_L in that order.
@@ -45,6 +47,9 @@ pub fn law_enumeration() -> EnumerationType {
     }
 }
 
+/// The start value of `u_min`/`u_max` that stands for "no limit" (XML has no infinity).
+pub const NO_LIMIT: f64 = 1e300;
+
 const GAIN_NAMES: [(&str, &str); 7] = [
     ("lambda", "surface slope: sigma = dz/dt + lambda*z"),
     ("gamma", "linear reaching gain on sigma_hat"),
@@ -61,10 +66,16 @@ const GAIN_NAMES: [(&str, &str); 7] = [
 /// Builds the table for a design with the FSMC as the default law and the default baseline
 /// gains; start values are the design's.
 pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
-    variable_table_with(design, Law::Fsmc, &BaselineGains::DEFAULT)
+    variable_table_with(
+        design,
+        Law::Fsmc,
+        &BaselineGains::DEFAULT,
+        (f64::NEG_INFINITY, f64::INFINITY),
+    )
 }
 
-/// Builds the table for a design, a default law and baseline gains.
+/// Builds the table for a design, a default law, baseline gains and the start values of the
+/// actuator limits `u_min`, `u_max` (infinite ones become ±[`NO_LIMIT`]).
 ///
 /// `u` is declared as depending on every input (`x`, `x_ref`): under the FSMC it is the
 /// integrator state and does not, but `law` is a parameter a host may set to a static law,
@@ -75,6 +86,7 @@ pub fn variable_table_with(
     design: &Design,
     law: Law,
     baseline: &BaselineGains,
+    limits: (f64, f64),
 ) -> (VariableTable, FsmcLayout) {
     let n = design.order();
     let mut t = VariableTable::new();
@@ -171,6 +183,18 @@ pub fn variable_table_with(
     for ((name, value), description) in baseline.named().into_iter().zip(BASELINE_DESCRIPTIONS) {
         t.push(Variable::parameter(name, value, description));
     }
+    let limits_vr = t.len() as u32;
+    let finite = |v: f64| v.clamp(-NO_LIMIT, NO_LIMIT);
+    t.push(Variable::parameter(
+        "u_min",
+        finite(limits.0),
+        "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
+    ));
+    t.push(Variable::parameter(
+        "u_max",
+        finite(limits.1),
+        "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
+    ));
     let layout = FsmcLayout {
         n,
         u,
@@ -185,6 +209,7 @@ pub fn variable_table_with(
         gains,
         law: law_vr,
         baseline: baseline_vr,
+        limits: limits_vr,
     };
     (t, layout)
 }
@@ -200,12 +225,22 @@ pub struct FsmcModel {
 
 impl FsmcModel {
     pub fn new(design: &Design) -> FsmcModel {
-        Self::with_law(design, Law::Fsmc, &BaselineGains::DEFAULT)
+        Self::with_options(
+            design,
+            Law::Fsmc,
+            &BaselineGains::DEFAULT,
+            (f64::NEG_INFINITY, f64::INFINITY),
+        )
     }
 
-    /// A model whose `law` and baseline gains start at the given values.
-    pub fn with_law(design: &Design, law: Law, baseline: &BaselineGains) -> FsmcModel {
-        let (table, layout) = variable_table_with(design, law, baseline);
+    /// A model whose law, baseline gains and actuator limits start at the given values.
+    pub fn with_options(
+        design: &Design,
+        law: Law,
+        baseline: &BaselineGains,
+        limits: (f64, f64),
+    ) -> FsmcModel {
+        let (table, layout) = variable_table_with(design, law, baseline, limits);
         FsmcModel {
             table,
             layout,
@@ -281,7 +316,9 @@ impl Model for FsmcModel {
                 .map(|z| (z.re, z.im))
                 .collect::<Vec<_>>()
         ));
-        let controller = Controller::new(&design, law, baseline);
+        let mut controller = Controller::new(&design, law, baseline);
+        let l = &self.layout;
+        controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
         self.running = Some((design, controller));
         self.checked_step = f64::NAN;
         Ok(())

@@ -5,6 +5,7 @@
 pub mod design_file;
 pub mod fsmc;
 pub mod plant;
+pub mod remus;
 
 pub use design_file::{DesignFile, DesignFileError, Kind};
 
@@ -30,11 +31,18 @@ pub fn build_model(design: &DesignFile) -> Result<Box<dyn Model>, String> {
         Kind::Fsmc => {
             let d = design.controller_design().map_err(err)?;
             let (law, gains) = design.controller_law().map_err(err)?;
-            Ok(Box::new(fsmc::FsmcModel::with_law(&d, law, &gains)))
+            let limits = design.controller_limits().map_err(err)?;
+            Ok(Box::new(fsmc::FsmcModel::with_options(
+                &d, law, &gains, limits,
+            )))
         }
         Kind::Plant => {
             let p = design.linear_plant().map_err(err)?;
             Ok(Box::new(plant::PlantModel::new(&p)))
+        }
+        Kind::Remus => {
+            let p = design.remus_parameters().map_err(err)?;
+            Ok(Box::new(remus::RemusModel::new(&p)))
         }
     }
 }
@@ -89,9 +97,9 @@ mod tests {
         let text = shipped("FSMC.toml");
         let dir = resources_with(&text);
         let model = create_model(&guid(&text), Some(&dir)).unwrap();
-        // 4 outputs, 2 + 2 inputs, 4 + 2 + 2 matrix entries, 7 FSMC gains, `law` and the
-        // 4 baseline-law gains.
-        assert_eq!(model.variables().len(), 28);
+        // 4 outputs, 2 + 2 inputs, 4 + 2 + 2 matrix entries, 7 FSMC gains, `law`, the
+        // 4 baseline-law gains and the 2 actuator limits.
+        assert_eq!(model.variables().len(), 30);
         assert!(model.variables().by_name("x_ref[2]").is_some());
         let e = create_model("{00000000-0000-0000-0000-000000000000}", Some(&dir))
             .err()
