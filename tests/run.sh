@@ -7,21 +7,36 @@ root=$(pwd)
 
 step() { printf '\n==> %s\n' "$*"; }
 
-# Tools from Debian's packages (binutils for nm/readelf).
+# Everything printed also goes to a log, so that the last line can sum up the whole run.
+log=$(mktemp)
+exec > >(tee "$log") 2>&1
+
+# Tools from Debian's packages: binutils (nm, readelf), gcc (C tests), valgrind (C-level
+# checks), unzip (C host test), libclang-dev (bindgen in fmi-sys, for the dev-only crates
+# under tests/; the main build does not need it).
 missing=()
 command -v nm >/dev/null || missing+=(binutils)
 command -v cc >/dev/null || missing+=(gcc)
+command -v valgrind >/dev/null || missing+=(valgrind)
+command -v unzip >/dev/null || missing+=(unzip)
+ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || ls /usr/lib/*/libclang*.so* >/dev/null 2>&1 || missing+=(libclang-dev)
 if [ ${#missing[@]} -gt 0 ]; then
   step "installing ${missing[*]}"
-  if [ "$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq "${missing[@]}"; else sudo apt-get update -qq && sudo apt-get install -y -qq "${missing[@]}"; fi
+  sudo=""
+  [ "$(id -u)" = 0 ] || sudo=sudo
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}"
 fi
 
-# Python environment with the FMI hosts used by the tests.
+# Python environment with the FMI hosts used by the tests (tests/python/requirements.txt).
 venv="$root/.venv"
-if ! "$venv/bin/python" -c "import fmpy, pytest, numpy" 2>/dev/null; then
+if [ ! -x "$venv/bin/python" ]; then
   step "creating $venv"
   python3 -m venv "$venv"
   "$venv/bin/pip" install -q --upgrade pip
+fi
+if ! "$venv/bin/python" -c "import fmpy, pytest, numpy, libcosimpy, fmu_manipulation_toolbox" 2>/dev/null; then
+  step "installing tests/python/requirements.txt"
   "$venv/bin/pip" install -q -r tests/python/requirements.txt
 fi
 
@@ -35,17 +50,8 @@ step "cargo test --release"
 cargo test --release
 
 # ---- BEGIN conformance (issue 3) ------------------------------------------------------------
-# Hosts added by issue 3 in an existing venv (the venv step above only runs on a fresh one).
-if ! "$venv/bin/python" -c "import libcosimpy, fmu_manipulation_toolbox" 2>/dev/null; then
-  step "installing the FMI hosts of tests/python/requirements.txt"
-  "$venv/bin/pip" install -q -r tests/python/requirements.txt
-fi
 # The C-level checks under valgrind: the state-machine table (every function in every state,
 # NULL arguments) and the FMU-state tests (foreign/freed pointers, corrupted buffers).
-if ! command -v valgrind >/dev/null; then
-  step "installing valgrind"
-  if [ "$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq valgrind; else sudo apt-get update -qq && sudo apt-get install -y -qq valgrind; fi
-fi
 if command -v valgrind >/dev/null; then
   for t in conformance_states conformance_fmu_state; do
     bin=$(cargo test --release --no-run --test "$t" --message-format=json 2>/dev/null \
@@ -69,18 +75,14 @@ step "pytest (fmpy)"
 # ---- C ABI (issue 4): header, C programs under valgrind, ABI proof -------------------------
 # include/fsmc.h is checked against a fresh cbindgen run by `cargo test` (tests/header.rs).
 step "C ABI: header, C programs under valgrind, ABI proof"
-capi_missing=()
-command -v valgrind >/dev/null || capi_missing+=(valgrind)
-command -v unzip >/dev/null || capi_missing+=(unzip)
-# fmi-sys (tests/abi) runs bindgen, which needs libclang.
-ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || ls /usr/lib/*/libclang*.so* >/dev/null 2>&1 || capi_missing+=(libclang-dev)
-if [ ${#capi_missing[@]} -gt 0 ]; then
-  step "installing ${capi_missing[*]}"
-  if [ "$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq "${capi_missing[@]}"; else sudo apt-get update -qq && sudo apt-get install -y -qq "${capi_missing[@]}"; fi
-fi
 bash tests/c/run.sh
 # A target directory of its own: tests/abi has its own Cargo.lock, and two lock files in one
 # target directory make rustc see two builds of the same crate (nalgebra) in one graph.
 # Debug profile: the proof is the compilation, and a debug build of the dependencies is quicker.
 CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --manifest-path tests/abi/Cargo.toml
 # ---- end of C ABI -----------------------------------------------------------------------------
+
+# The closing line: every "N passed" the runners printed, added up (set -e stopped the run
+# already at the first failure).
+total=$(grep -oE '(^|[ ;.:,])[0-9]+ passed' "$log" | grep -oE '[0-9]+' | awk '{ s += $1 } END { print s + 0 }')
+printf '\ntests/run.sh: %s passed, 0 failed\n' "$total"

@@ -158,9 +158,14 @@ fn documentation(info: &FmuInfo, design: &DesignFile, table: &VariableTable) -> 
             estimated sliding variable <code>sigma_hat = (CA + lambda C)(x - x_ref) + CB (u + d_hat)</code>.</p>\
             <p>The controller samples once per communication step: the step size is its sample period. \
             Connect the plant's <code>x[i]</code> to <code>x[i]</code> and <code>u</code> to the plant's input. \
-            <code>u</code> is a state (no direct feedthrough from <code>x</code>); <code>omega</code>, \
-            <code>sigma_hat</code> and <code>d_hat</code> depend on the inputs of the same step. \
-            The parameters are checked at fmi2ExitInitializationMode (CB != 0, minimum phase, controllable, \
+            Under <code>law = fsmc</code> (1, the default) <code>u</code> is the integrator state: it does not \
+            change with <code>x</code> within a step, while <code>omega</code>, <code>sigma_hat</code> and \
+            <code>d_hat</code> depend on the inputs of the same step. The baseline laws <code>smc</code> (2), \
+            <code>boundary_layer</code> (3) and <code>super_twisting</code> (4), chosen with fmi2SetInteger \
+            before initialization, compute <code>u</code> from <code>x</code> at the same sample, so the \
+            ModelStructure declares <code>u</code> as depending on <code>x</code> and <code>x_ref</code> for \
+            every law. <code>u_min</code>/<code>u_max</code> limit <code>u</code> (the FSMC stops integrating \
+            at a limit). The parameters are checked at fmi2ExitInitializationMode (CB != 0, minimum phase, controllable, \
             positive gains) and the step size at each new value (Ts*(beta + |CB| rho/epsilon) &lt; 2).</p>"
         }
         Kind::Plant => {
