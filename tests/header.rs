@@ -2,7 +2,7 @@
 //! This test regenerates it and fails if the checked-in file is stale; with `FSMC_BLESS=1`
 //! it writes the file instead. It also compiles the header alone as strict C99.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 fn root() -> PathBuf {
@@ -87,23 +87,24 @@ int use_everything(void) {
 
 #[test]
 fn readme_example_is_the_checked_file() {
-    // docs/use-from-c.md shows tests/c/readme_example.c verbatim (that file is compiled and run
-    // by tests/c/run.sh).
-    let doc = std::fs::read_to_string(root().join("docs/use-from-c.md")).unwrap();
+    // README.md and docs/use-from-c.md show tests/c/readme_example.c verbatim (that file is
+    // compiled and run by tests/c/run.sh).
     let example = std::fs::read_to_string(root().join("tests/c/readme_example.c")).unwrap();
-    let block = doc
-        .split("```c\n")
-        .nth(1)
-        .and_then(|rest| rest.split("```").next())
-        .expect("docs/use-from-c.md has a ```c block");
-    assert_eq!(
-        block, example,
-        "the first ```c block of docs/use-from-c.md must be tests/c/readme_example.c verbatim"
-    );
+    for doc in ["README.md", "docs/use-from-c.md"] {
+        let text = std::fs::read_to_string(root().join(doc)).unwrap();
+        let block = text
+            .split("```c\n")
+            .nth(1)
+            .and_then(|rest| rest.split("```").next())
+            .unwrap_or_else(|| panic!("{doc} has no ```c block"));
+        assert_eq!(
+            block, example,
+            "the first ```c block of {doc} must be tests/c/readme_example.c verbatim"
+        );
+    }
     let lines = example.lines().count();
     assert!(
         lines <= 20,
         "the example has {lines} lines, the README promises at most 20"
     );
-    let _ = Path::new("");
 }
