@@ -487,40 +487,36 @@ impl DesignFile {
                 self.controller_design()?;
                 self.controller_law()?;
                 self.controller_limits()?;
-                if self.disturbance.is_some() {
-                    return Err((
-                        "[disturbance]".into(),
-                        "belongs to a plant design, not an fsmc one".into(),
-                    ));
-                }
             }
             Kind::Plant => {
                 self.linear_plant()?;
-                if self.controller.is_some() {
-                    return Err((
-                        "[controller]".into(),
-                        "belongs to an fsmc design, not a plant one".into(),
-                    ));
-                }
             }
             Kind::Remus => {
                 self.remus_parameters()?;
-                for (present, section) in [
-                    (!self.plant.is_empty(), "[plant]"),
-                    (self.controller.is_some(), "[controller]"),
-                    (self.disturbance.is_some(), "[disturbance]"),
-                ] {
-                    if present {
-                        return Err((
-                            section.into(),
-                            "does not belong to a remus design (use [remus])".into(),
-                        ));
-                    }
-                }
             }
         }
-        if self.kind != Kind::Remus && self.remus.is_some() {
-            return Err(("[remus]".into(), "belongs to a remus design only".into()));
+        // Which sections each kind reads; any other one is a mistake worth reporting.
+        let kind = format!("{:?}", self.kind).to_lowercase();
+        for (present, section, kinds) in [
+            (
+                !self.plant.is_empty(),
+                "[plant]",
+                &[Kind::Fsmc, Kind::Plant][..],
+            ),
+            (self.controller.is_some(), "[controller]", &[Kind::Fsmc][..]),
+            (
+                self.disturbance.is_some(),
+                "[disturbance]",
+                &[Kind::Plant][..],
+            ),
+            (self.remus.is_some(), "[remus]", &[Kind::Remus][..]),
+        ] {
+            if present && !kinds.contains(&self.kind) {
+                return Err((
+                    section.into(),
+                    format!("does not belong to a {kind} design"),
+                ));
+            }
         }
         if let Some(e) = &self.experiment {
             if !(e.step > 0.0 && e.step.is_finite() && e.stop > e.start && e.start.is_finite()) {
