@@ -71,8 +71,10 @@ enum Command {
     },
     /// The paper's claims as numbers: every law of the controller FMU for d = 0, cos 2t and
     /// 0.9 sin 628t at each step, and a grid of starts on [-2, 2]^2 (FSMC, d = cos 2t,
-    /// h = 1 ms), through the project's master, in parallel. Writes report.md (the metrics
-    /// table) and SVG figures.
+    /// h = 1 ms), through the project's master, in parallel; and the AUV section: the heading
+    /// autopilot FSMC_Heading.fmu on RemusSteering.fmu, fsmc against smc, from a 20 deg heading
+    /// error, h = 10 ms, 60 s, with and without disturbances. Writes report.md (the metrics
+    /// tables) and SVG figures.
     Report {
         /// The controller FMU (with the `law` enumeration), default target/fmu/FSMC.fmu
         /// (exported from fmu/FSMC.toml if missing).
@@ -101,6 +103,10 @@ enum Command {
         /// The FMU binary for exporting missing default FMUs.
         #[arg(long)]
         library: Option<PathBuf>,
+        /// Leave out the AUV section (target/fmu/FSMC_Heading.fmu on
+        /// target/fmu/RemusSteering.fmu, both exported if missing).
+        #[arg(long)]
+        no_auv: bool,
     },
     /// Export FMUs. Without --design: every design in fmu/ to target/fmu/<id>.fmu.
     Export {
@@ -250,6 +256,7 @@ fn run(cli: Cli) -> Result<(), String> {
             stop,
             grid,
             library,
+            no_auv,
         } => {
             let laws = laws
                 .iter()
@@ -260,7 +267,12 @@ fn run(cli: Cli) -> Result<(), String> {
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             let mut paths = Vec::new();
-            for (given, name) in [(controller, "FSMC"), (plant, "Plant")] {
+            let given = [controller, plant, None, None];
+            for (given, name) in
+                given
+                    .into_iter()
+                    .zip(["FSMC", "Plant", "FSMC_Heading", "RemusSteering"])
+            {
                 let path = match given {
                     Some(p) => p,
                     None => {
@@ -281,24 +293,30 @@ fn run(cli: Cli) -> Result<(), String> {
                 };
                 paths.push(path);
             }
-            let plant = paths.pop().expect("two paths");
-            let controller = paths.pop().expect("two paths");
+            let auv_plant = paths.pop().expect("four paths");
+            let auv_controller = paths.pop().expect("four paths");
+            let plant = paths.pop().expect("four paths");
+            let controller = paths.pop().expect("four paths");
             let request = fsmc::report::ReportRequest {
                 steps,
                 laws,
                 stop,
                 grid,
+                auv: (!no_auv).then(|| fsmc::report::AuvRequest::new(auv_controller, auv_plant)),
                 ..fsmc::report::ReportRequest::full(controller, plant, out_dir)
             };
             let started = std::time::Instant::now();
             let report = fsmc::report::run_report(&request)?;
             println!("{}", fsmc::report::metrics_table(&report.cases));
+            if let Some(auv) = &request.auv {
+                println!("{}", fsmc::report::auv_table(&report.auv, auv));
+            }
             println!(
                 "{} runs in {:.1} s; wrote {} and {} figures in {}",
-                report.cases.len() + report.grid.len(),
+                report.cases.len() + report.grid.len() + report.auv.len(),
                 started.elapsed().as_secs_f64(),
                 report.table.display(),
-                report.figures.len(),
+                report.figures.len() + report.auv_figures.len(),
                 request.out_dir.display()
             );
             Ok(())
