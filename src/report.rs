@@ -734,9 +734,12 @@ pub struct AuvRequest {
 /// The classic SMC's linear gain on the AUV: `ṡ = −k s` with `k = 1` is the FSMC's own `λ = 1`
 /// (z decays in 1 s), so both laws reach the surface on the same time scale.
 pub const AUV_SMC_K: f64 = 1.0;
-/// The classic SMC's switching gain on the AUV: the FSMC's `δ = 0.3`, the same margin against
-/// the perturbation of ṡ (the disturbances of docs/auv.md move ṡ by about 0.1 rad/s²).
-pub const AUV_SMC_DELTA_C: f64 = 0.3;
+/// The classic SMC's switching gain on the AUV. It must exceed the disturbances' share of ṡ,
+/// `|C M⁻¹ (Y_ext, N_ext)| = 0.139 ± 0.067 rad/s²` (docs/auv.md): with δc ≤ 0.1 the heading
+/// is lost by 4–13° under them; with δc ≥ 0.3 the 40°/s servo cannot follow the jumps of
+/// `2δc/CB` and the loop ends in a relay limit cycle of ±0.55–0.8° heading. δc = 0.2 is the one
+/// value of the sweep in `tests/auv_report.rs` that converges (< 0.5°) in both cases.
+pub const AUV_SMC_DELTA_C: f64 = 0.2;
 
 impl AuvRequest {
     /// 20° heading error, h = 10 ms, 60 s, window 20–60 s, cutoff 20 Hz (Nyquist 50 Hz).
@@ -771,9 +774,24 @@ pub const AUV_DISTURBANCES: [(&str, f64); 6] = [
 pub struct AuvCase {
     pub law: Law,
     pub disturbed: bool,
+    /// The plant's `rate_limit` (rad/s) if not its default 40°/s: [`IDEAL_SERVO`] lifts it.
+    pub rate_limit: Option<f64>,
 }
 
+/// A rudder rate limit that never acts (1000 rad/s: one 10 ms step could cross the ±30° range
+/// 19 times): the servo then follows the command within a step.
+pub const IDEAL_SERVO: f64 = 1e3;
+
 impl AuvCase {
+    /// The servo column of the tables.
+    pub fn servo(&self) -> String {
+        match self.rate_limit {
+            None => "40°/s".into(),
+            Some(r) if r >= IDEAL_SERVO => "no rate limit".into(),
+            Some(r) => format!("{:.0}°/s", r / DEG),
+        }
+    }
+
     pub fn label(&self) -> &'static str {
         if self.disturbed {
             "sway 5 + 2 sin 0.5t N, yaw 1 + 0.5 sin t N·m"
@@ -871,6 +889,9 @@ pub fn run_auv_case(
     if case.disturbed {
         plant_parameters.extend(AUV_DISTURBANCES.iter().map(|(n, v)| (n.to_string(), *v)));
     }
+    if let Some(r) = case.rate_limit {
+        plant_parameters.push(("rate_limit".to_string(), r));
+    }
     let participants = [
         Participant {
             name: "FSMC_Heading".into(),
@@ -916,7 +937,10 @@ pub fn run_auv_case(
         rudder_rate,
         command_rate: column("FSMC_Heading.omega")?,
     };
-    Ok((signals, plant_rate_limit(&plant)))
+    Ok((
+        signals,
+        case.rate_limit.or_else(|| plant_rate_limit(&plant)),
+    ))
 }
 
 /// The metrics of one AUV run (see [`AuvMetrics`]).
@@ -970,12 +994,21 @@ pub fn auv_metrics(
     }
 }
 
-/// The four AUV cases: fsmc and smc, without and with the disturbances.
+/// The AUV cases, without and with the disturbances: fsmc and smc with the plant's 40°/s
+/// servo, and smc with the rate limit lifted (what the SMC commands when nothing slows it).
 pub fn auv_cases() -> Vec<AuvCase> {
     let mut cases = Vec::new();
     for disturbed in [false, true] {
-        for law in [Law::Fsmc, Law::Smc] {
-            cases.push(AuvCase { law, disturbed });
+        for (law, rate_limit) in [
+            (Law::Fsmc, None),
+            (Law::Smc, None),
+            (Law::Smc, Some(IDEAL_SERVO)),
+        ] {
+            cases.push(AuvCase {
+                law,
+                disturbed,
+                rate_limit,
+            });
         }
     }
     cases
@@ -1003,17 +1036,18 @@ pub fn run_auv(request: &AuvRequest, cases: &[AuvCase]) -> Result<Vec<AuvResult>
 pub fn auv_table(results: &[AuvResult], request: &AuvRequest) -> String {
     let (from, to) = request.window;
     let mut s = format!(
-        "| disturbances | law | \\|ψ error\\| < 0.5° from [s] | max \\|ψ error\\| {from}–{to} s [°] | max \\|rudder\\| [°] | max \\|u\\| [°] | TV(rudder)/s [°/s] | TV(u)/s [°/s] | HF RMS(rudder) > {c} Hz [°] | HF RMS(u) > {c} Hz [°] | max \\|Δrudder\\|/Ts [°/s] | max \\|Δu\\|/Ts [°/s] | rate-limited steps |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| disturbances | law | servo | \\|ψ error\\| < 0.5° from [s] | max \\|ψ error\\| {from}–{to} s [°] | max \\|rudder\\| [°] | max \\|u\\| [°] | TV(rudder)/s [°/s] | TV(u)/s [°/s] | HF RMS(rudder) > {c} Hz [°] | HF RMS(u) > {c} Hz [°] | max \\|Δrudder\\|/Ts [°/s] | max \\|Δu\\|/Ts [°/s] | rate-limited steps |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         c = request.hf_cutoff
     );
     for r in results {
         let m = &r.metrics;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.2} | {:.2} | {:.1} % |",
+            "| {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.2} | {:.2} | {:.1} % |",
             r.case.label(),
             r.case.law,
+            r.case.servo(),
             time_or_dash(m.settle_05deg),
             m.heading_residual,
             m.max_rudder,
@@ -1060,21 +1094,38 @@ fn auv_markdown(results: &[AuvResult], request: &AuvRequest, figures: &[PathBuf]
     let _ = writeln!(s, "{}", auv_table(results, request));
     let _ = writeln!(
         s,
-        "TV/s of the SMC over that of the FSMC:\n\n| disturbances | applied rudder | commanded u |\n|---|---|---|"
+        "TV/s of the SMC over that of the FSMC (40°/s servo for the FSMC):\n\n\
+         | disturbances | smc, 40°/s servo: applied rudder | smc, 40°/s servo: commanded u | smc, no rate limit: rudder |\n\
+         |---|---|---|---|"
     );
-    for fsmc in results.iter().filter(|r| r.case.law == Law::Fsmc) {
-        if let Some(smc) = results
-            .iter()
-            .find(|r| r.case.law == Law::Smc && r.case.disturbed == fsmc.case.disturbed)
-        {
-            let _ = writeln!(
-                s,
-                "| {} | {:.1} | {:.0} |",
-                fsmc.case.label(),
-                smc.metrics.tv_rudder / fsmc.metrics.tv_rudder,
-                smc.metrics.tv_command / fsmc.metrics.tv_command,
-            );
-        }
+    let find = |law, disturbed, rate_limit| {
+        results.iter().find(|r| {
+            r.case.law == law && r.case.disturbed == disturbed && r.case.rate_limit == rate_limit
+        })
+    };
+    for fsmc in results
+        .iter()
+        .filter(|r| r.case.law == Law::Fsmc && r.case.rate_limit.is_none())
+    {
+        let d = fsmc.case.disturbed;
+        let ratio = |smc: Option<&AuvResult>, applied: bool| {
+            smc.map_or("–".to_string(), |smc| {
+                let (a, b) = if applied {
+                    (smc.metrics.tv_rudder, fsmc.metrics.tv_rudder)
+                } else {
+                    (smc.metrics.tv_command, fsmc.metrics.tv_command)
+                };
+                format!("{:.1}", a / b)
+            })
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            fsmc.case.label(),
+            ratio(find(Law::Smc, d, None), true),
+            ratio(find(Law::Smc, d, None), false),
+            ratio(find(Law::Smc, d, Some(IDEAL_SERVO)), true),
+        );
     }
     let _ = writeln!(s);
     for f in figures {
@@ -1096,21 +1147,26 @@ fn auv_figures(
     let mut figures = Vec::new();
     let to_deg = |v: &[f64]| -> Vec<f64> { v.iter().map(|v| v / DEG).collect() };
     for disturbed in [false, true] {
-        let pick = |law| {
-            results
-                .iter()
-                .find(|r| r.case.law == law && r.case.disturbed == disturbed)
+        let pick = |law, rate_limit| {
+            results.iter().find(|r| {
+                r.case.law == law
+                    && r.case.disturbed == disturbed
+                    && r.case.rate_limit == rate_limit
+            })
         };
-        let (Some(f), Some(c)) = (pick(Law::Fsmc), pick(Law::Smc)) else {
+        let (Some(f), Some(c)) = (pick(Law::Fsmc, None), pick(Law::Smc, None)) else {
             continue;
         };
+        let ideal = pick(Law::Smc, Some(IDEAL_SERVO));
+        let i_rud = ideal.map(|i| to_deg(&i.signals.rudder));
+        let i_psi = ideal.map(|i| to_deg(&i.signals.heading));
         let (fs, cs) = (&f.signals, &c.signals);
         let (f_psi, c_psi) = (to_deg(&fs.heading), to_deg(&cs.heading));
         let (f_rud, c_rud) = (to_deg(&fs.rudder), to_deg(&cs.rudder));
         let (f_cmd, c_cmd) = (to_deg(&fs.rudder_command), to_deg(&cs.rudder_command));
         let (f_rate, c_rate) = (to_deg(&fs.rudder_rate), to_deg(&cs.rudder_rate));
         let (z0, z1) = (30.0, 30.5);
-        let panels = vec![
+        let mut panels = vec![
             Panel::new(
                 "heading error [deg]",
                 vec![("fsmc", f_psi.as_slice()), ("smc", c_psi.as_slice())],
@@ -1155,6 +1211,25 @@ fn auv_figures(
             )
             .zoom(z0, z1),
         ];
+        if let (Some(rudder), Some(psi)) = (&i_rud, &i_psi) {
+            panels.push(
+                Panel::new(
+                    "smc without servo rate limit: rudder [deg]",
+                    vec![("rudder", rudder.as_slice())],
+                )
+                .zoom(z0, z1),
+            );
+            panels.push(
+                Panel::new(
+                    "heading error [deg]",
+                    vec![
+                        ("fsmc", f_psi.as_slice()),
+                        ("smc, no rate limit", psi.as_slice()),
+                    ],
+                )
+                .zoom(10.0, 60.0),
+            );
+        }
         let key = if disturbed { "disturbed" } else { "calm" };
         let path = dir.join(format!("auv_{key}.svg"));
         time_panels(
