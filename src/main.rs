@@ -5,7 +5,7 @@ use fsmc::control::Law;
 use fsmc::experiments::{CosimRequest, cosim, paper_example, write_outputs};
 use fsmc::export::{export_fmu, find_library};
 use fsmc::models::DesignFile;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -130,6 +130,16 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn print_exported(e: &fsmc::export::Exported) {
+    println!(
+        "wrote {} (modelIdentifier {}, {} variables, GUID {})",
+        e.path.display(),
+        e.model_identifier,
+        e.variables,
+        e.guid
+    );
 }
 
 /// `--library`, else the binary beside this executable.
@@ -327,59 +337,29 @@ fn run(cli: Cli) -> Result<(), String> {
             library,
         } => {
             let library = library_or_default(library)?;
-            let designs = match design {
-                Some(d) => vec![d],
-                None => vec![
-                    PathBuf::from("fmu/FSMC.toml"),
-                    PathBuf::from("fmu/Plant.toml"),
-                    PathBuf::from("fmu/RemusSteering.toml"),
-                    PathBuf::from("fmu/FSMC_Heading.toml"),
-                ],
-            };
-            if output.is_some() && designs.len() != 1 {
-                return Err("--output needs --design".into());
-            }
-            let closed_loop = designs.len() == 2;
-            let mut written = Vec::new();
-            for path in designs {
-                let design = DesignFile::load(&path).map_err(|e| e.to_string())?;
-                let out = output.clone().unwrap_or_else(|| {
-                    PathBuf::from(format!("target/fmu/{}.fmu", design.model_identifier()))
-                });
-                let exported = export_fmu(&design, &library, &out)?;
+            let Some(design) = design else {
+                if output.is_some() {
+                    return Err("--output needs --design".into());
+                }
+                let shipped = fsmc::export::export_shipped(
+                    &library,
+                    Path::new("fmu"),
+                    Path::new("target/fmu"),
+                )?;
+                for e in &shipped.fmus {
+                    print_exported(e);
+                }
                 println!(
-                    "wrote {} (modelIdentifier {}, {} variables, GUID {})",
-                    exported.path.display(),
-                    exported.model_identifier,
-                    exported.variables,
-                    exported.guid
+                    "wrote {} (FSMC + Plant, connected by name)",
+                    shipped.ssp.display()
                 );
-                written.push((design, exported));
-            }
-            if closed_loop {
-                // The shipped pair, wired for SSP hosts (fmpy simulate_ssp, libcosim).
-                let out = PathBuf::from("target/fmu/ClosedLoop.ssp");
-                let models: Vec<_> = written
-                    .iter()
-                    .map(|(d, _)| fsmc::models::build_model(d))
-                    .collect::<Result<_, _>>()?;
-                let components: Vec<_> = written
-                    .iter()
-                    .zip(&models)
-                    .map(|((_, e), m)| fsmc::export::ssp::SspComponent {
-                        name: &e.model_identifier,
-                        fmu: &e.path,
-                        table: m.variables(),
-                    })
-                    .collect();
-                let experiment = written[0]
-                    .0
-                    .experiment
-                    .as_ref()
-                    .map_or((0.0, 10.0), |e| (e.start, e.stop));
-                fsmc::export::ssp::export_ssp("ClosedLoop", &components, experiment, &out)?;
-                println!("wrote {} (FSMC + Plant, connected by name)", out.display());
-            }
+                return Ok(());
+            };
+            let design_file = DesignFile::load(&design).map_err(|e| e.to_string())?;
+            let out = output.unwrap_or_else(|| {
+                PathBuf::from(format!("target/fmu/{}.fmu", design_file.model_identifier()))
+            });
+            print_exported(&export_fmu(&design_file, &library, &out)?);
             Ok(())
         }
     }

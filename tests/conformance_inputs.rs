@@ -282,8 +282,9 @@ fn instantiate_refuses_missing_or_malformed_resources() {
     let bad = temp_dir("bad-design");
     let text = "kind = \"fsmc\"\n[plant\nA = 1\n";
     std::fs::write(bad.join("design.toml"), text).unwrap();
-    let guid = fsmc::models::guid(text);
-    let log = Inst::with(&guid, Some(&file_uri(&bad)), "bad")
+    // No GUID can match: the file does not parse.
+    let guid = "{00000000-0000-0000-0000-000000000000}";
+    let log = Inst::with(guid, Some(&file_uri(&bad)), "bad")
         .err()
         .expect("NULL");
     assert!(
@@ -296,10 +297,14 @@ fn instantiate_refuses_missing_or_malformed_resources() {
     assert!(text.contains("C = [0.0, 1.0]"), "{text}");
     let dir = temp_dir("invalid-design");
     std::fs::write(dir.join("design.toml"), &text).unwrap();
-    let guid = fsmc::models::guid(&text);
-    let log = Inst::with(&guid, Some(&file_uri(&dir)), "invalid")
-        .err()
-        .expect("NULL");
+    // The design fails its checks before any GUID is compared.
+    let log = Inst::with(
+        "{00000000-0000-0000-0000-000000000000}",
+        Some(&file_uri(&dir)),
+        "invalid",
+    )
+    .err()
+    .expect("NULL");
     assert!(
         log.contains("fmi2Instantiate") && log.contains("C*B"),
         "{log}"

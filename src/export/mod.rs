@@ -23,6 +23,62 @@ pub struct Exported {
     pub variables: usize,
 }
 
+/// The designs in `fmu/` that `export` ships, by file stem (= modelIdentifier).
+pub const SHIPPED: [&str; 4] = ["FSMC", "Plant", "RemusSteering", "FSMC_Heading"];
+
+/// Exports every shipped design from `design_dir` into `out_dir` as `<id>.fmu`, and the
+/// FSMC + Plant closed loop as `ClosedLoop.ssp` (wired by name, for SSP hosts).
+pub fn export_shipped(
+    library: &Path,
+    design_dir: &Path,
+    out_dir: &Path,
+) -> Result<Shipped, String> {
+    let mut written = Vec::new();
+    for name in SHIPPED {
+        let design = DesignFile::load(&design_dir.join(format!("{name}.toml")))
+            .map_err(|e| e.to_string())?;
+        let out = out_dir.join(format!("{}.fmu", design.model_identifier()));
+        let exported = export_fmu(&design, library, &out)?;
+        written.push((design, exported));
+    }
+    let pair: Vec<&(DesignFile, Exported)> = written
+        .iter()
+        .filter(|(_, e)| e.model_identifier == "FSMC" || e.model_identifier == "Plant")
+        .collect();
+    let models = pair
+        .iter()
+        .map(|(d, _)| build_model(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let components: Vec<_> = pair
+        .iter()
+        .zip(&models)
+        .map(|((_, e), m)| ssp::SspComponent {
+            name: &e.model_identifier,
+            fmu: &e.path,
+            table: m.variables(),
+        })
+        .collect();
+    let experiment = pair[0]
+        .0
+        .experiment
+        .as_ref()
+        .map_or((0.0, 10.0), |e| (e.start, e.stop));
+    let ssp_path = out_dir.join("ClosedLoop.ssp");
+    ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
+    Ok(Shipped {
+        fmus: written.into_iter().map(|(_, e)| e).collect(),
+        ssp: ssp_path,
+    })
+}
+
+/// What [`export_shipped`] wrote.
+#[derive(Debug, Clone)]
+pub struct Shipped {
+    pub fmus: Vec<Exported>,
+    /// `ClosedLoop.ssp`: FSMC and Plant connected by name.
+    pub ssp: PathBuf,
+}
+
 /// Finds the FMU binary: `$FSMC_LIBRARY`, else `libfsmc.so` beside the running executable
 /// (or one level up, where test binaries in `deps/` find it).
 pub fn find_library() -> Result<PathBuf, String> {
@@ -57,7 +113,7 @@ pub fn export_fmu(design: &DesignFile, library: &Path, out: &Path) -> Result<Exp
     let model = build_model(design)?;
     let table = model.variables();
     let design_toml = design.to_toml();
-    let guid = guid(&design_toml);
+    let guid = guid(&design_toml, table);
     let id = design.model_identifier();
     let description = design
         .description

@@ -9,7 +9,7 @@ pub mod remus;
 
 pub use design_file::{DesignFile, DesignFileError, Kind};
 
-use crate::fmi2::Model;
+use crate::fmi2::{Model, VariableTable};
 use std::path::Path;
 
 /// Where the design sits inside an FMU.
@@ -18,10 +18,27 @@ pub const DESIGN_RESOURCE: &str = "design.toml";
 /// The GUID of an FMU: a name-based UUID of the crate version and the exact bytes of its
 /// `resources/design.toml`, so a modelDescription.xml and a design (or a binary of another
 /// version) that do not belong together are refused at instantiation.
-pub fn guid(design_toml: &str) -> String {
+pub fn guid(design_toml: &str, table: &VariableTable) -> String {
     let namespace = uuid::Uuid::NAMESPACE_URL;
-    let name = format!("fsmc-fmu/{}/{}", env!("CARGO_PKG_VERSION"), design_toml);
+    let mut name = format!("fsmc-fmu/{}/{}\n", env!("CARGO_PKG_VERSION"), design_toml);
+    // The variable layout the binary will run: a binary whose table differs from the one the
+    // modelDescription.xml was written from must not accept that XML's value references.
+    for (vr, v) in table.iter() {
+        name.push_str(&format!(
+            "{vr} {} {:?} {} {}\n",
+            v.name,
+            v.ty,
+            v.causality.as_str(),
+            v.variability.as_str()
+        ));
+    }
     format!("{{{}}}", uuid::Uuid::new_v5(&namespace, name.as_bytes()))
+}
+
+/// The GUID an FMU exported from this design text gets (parses and builds the model).
+pub fn design_guid(design_toml: &str) -> Result<String, String> {
+    let design = DesignFile::parse(design_toml, DESIGN_RESOURCE).map_err(|e| e.to_string())?;
+    Ok(guid(design_toml, build_model(&design)?.variables()))
 }
 
 /// The model a checked design file describes.
@@ -58,16 +75,17 @@ pub fn create_model(
     let path = dir.join(DESIGN_RESOURCE);
     let text = std::fs::read_to_string(&path)
         .map_err(|e| format!("cannot read the design {}: {e}", path.display()))?;
-    let expected = guid(&text);
+    let design =
+        DesignFile::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
+    let model = build_model(&design)?;
+    let expected = guid(&text, model.variables());
     if guid_from_host != expected {
         return Err(format!(
-            "GUID mismatch: the host passed {guid_from_host}, but {} gives {expected} (modelDescription.xml and resources do not belong together)",
+            "GUID mismatch: the host passed {guid_from_host}, but {} and this binary give {expected} (modelDescription.xml, resources and binary do not belong together)",
             path.display()
         ));
     }
-    let design =
-        DesignFile::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
-    build_model(&design)
+    Ok(model)
 }
 
 #[cfg(test)]
@@ -96,7 +114,7 @@ mod tests {
     fn instantiates_with_the_matching_guid_only() {
         let text = shipped("FSMC.toml");
         let dir = resources_with(&text);
-        let model = create_model(&guid(&text), Some(&dir)).unwrap();
+        let model = create_model(&design_guid(&text).unwrap(), Some(&dir)).unwrap();
         // 4 outputs, 2 + 2 inputs, 4 + 2 + 2 matrix entries, 7 FSMC gains, `law`, the
         // 4 baseline-law gains and the 2 actuator limits.
         assert_eq!(model.variables().len(), 30);
@@ -109,7 +127,7 @@ mod tests {
         let edited = text.replace("delta = 16.08", "delta = 20.0");
         assert_ne!(edited, text);
         std::fs::write(dir.join(DESIGN_RESOURCE), &edited).unwrap();
-        assert!(create_model(&guid(&text), Some(&dir)).is_err());
+        assert!(create_model(&design_guid(&text).unwrap(), Some(&dir)).is_err());
         std::fs::remove_dir_all(dir).unwrap();
     }
 
@@ -123,15 +141,20 @@ mod tests {
         assert!(e.contains("cannot read the design"), "{e}");
         let broken = "kind = \"fsmc\"\n[plant]\nA = [[1.0]]\n";
         let dir = resources_with(broken);
-        let e = create_model(&guid(broken), Some(&dir)).err().unwrap();
+        let e = create_model("{x}", Some(&dir)).err().unwrap();
         assert!(e.contains("design.toml") && e.contains("B"), "{e}");
         std::fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]
     fn guid_is_stable_and_content_addressed() {
-        assert_eq!(guid("a"), guid("a"));
-        assert_ne!(guid("a"), guid("b"));
-        assert!(guid("a").starts_with('{') && guid("a").len() == 38);
+        let t = VariableTable::new();
+        assert_eq!(guid("a", &t), guid("a", &t));
+        assert_ne!(guid("a", &t), guid("b", &t));
+        assert!(guid("a", &t).starts_with('{') && guid("a", &t).len() == 38);
+        // The same design with another variable layout (another binary) gets another GUID.
+        let mut other = VariableTable::new();
+        other.push(crate::fmi2::Variable::input("x", 0.0, ""));
+        assert_ne!(guid("a", &t), guid("a", &other));
     }
 }

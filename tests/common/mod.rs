@@ -6,7 +6,7 @@
 pub mod harness;
 
 use fsmc::fmi2::ffi::*;
-use fsmc::models::{DesignFile, build_model, guid};
+use fsmc::models::{DesignFile, build_model};
 use std::collections::HashMap;
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::path::{Path, PathBuf};
@@ -80,7 +80,7 @@ impl Fixture {
         }
         Fixture {
             id: id.to_string(),
-            guid: guid(&text),
+            guid: fsmc::models::design_guid(&text).expect("a shipped design"),
             uri: file_uri(&resources),
             resources,
             vr,
