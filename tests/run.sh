@@ -83,4 +83,6 @@ bash tests/c/run.sh
 # target directory make rustc see two builds of the same crate (nalgebra) in one graph.
 # Debug profile: the proof is the compilation, and a debug build of the dependencies is quicker.
 CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --manifest-path tests/abi/Cargo.toml
+# rust-fmi hosts FSMC.fmu + Plant.fmu (its fmi-sys needs libclang too); target/abi shares bindgen.
+FSMC_CLI="${CARGO_TARGET_DIR:-$root/target}/release/fsmc" CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --manifest-path tests/rust_fmi_host/Cargo.toml
 # ---- end of C ABI -----------------------------------------------------------------------------
