@@ -95,7 +95,7 @@ fn write_ssd(
                                     ("type", "application/x-fmu-sharedlibrary"),
                                     ("source", source.as_str()),
                                 ])
-                                .write_inner_content(|w| connectors(w, c.table))?;
+                                .write_inner_content(|w| connectors(w, c, connections))?;
                         }
                         Ok(())
                     })?;
@@ -125,12 +125,30 @@ fn write_ssd(
     Ok(xml)
 }
 
-fn connectors<W: io::Write>(w: &mut Writer<W>, table: &VariableTable) -> io::Result<()> {
+/// The connectors of one component: every output, and the inputs that a connection feeds.
+///
+/// An input connected to nothing is left out on purpose (SSP does not require a connector for
+/// every FMU variable; the FMU keeps its start value in every host). fmpy 0.3 mis-wires a
+/// declared but unconnected input: `get_connections` in `fmpy/ssp/ssd.py` (lines 688-710 in
+/// 0.3.32) looks up the connection of every input connector with a `for ... break` loop that
+/// has no "not found" branch, so the input gets the `start_p` left over from the previous
+/// input, i.e. the source of another connection (Plant.d_ext would receive FSMC.u), or an
+/// `UnboundLocalError` when no input came before it.
+fn connectors<W: io::Write>(
+    w: &mut Writer<W>,
+    component: &SspComponent,
+    connections: &[SspConnection],
+) -> io::Result<()> {
+    let connected = |input: &str| {
+        connections
+            .iter()
+            .any(|(_, _, ee, ec)| ee == component.name && ec == input)
+    };
     w.create_element("ssd:Connectors")
         .write_inner_content(|w| {
-            for (_, v) in table.iter() {
+            for (_, v) in component.table.iter() {
                 let kind = match v.causality {
-                    Causality::Input => "input",
+                    Causality::Input if connected(&v.name) => "input",
                     Causality::Output => "output",
                     _ => continue,
                 };
@@ -187,6 +205,7 @@ mod tests {
         ctrl.push(Variable::parameter("k", 1.0, ""));
         let mut plant = VariableTable::new();
         plant.push(Variable::input("u", 0.0, ""));
+        plant.push(Variable::input("d_ext", 0.0, ""));
         plant.push(Variable::output("x[1]", "", vec![]));
         let p = Path::new("unused.fmu");
         let comps = [
@@ -216,6 +235,12 @@ mod tests {
             "{xml}"
         );
         assert!(!xml.contains(r#"name="k""#), "parameters are no connectors");
+        // An unconnected input is no connector (fmpy 0.3 would wire it to another source).
+        assert!(!xml.contains(r#"name="d_ext""#), "{xml}");
+        assert!(
+            xml.contains(r#"<ssd:Connector name="u" kind="input">"#),
+            "{xml}"
+        );
         assert!(xml.contains(r#"<ssd:Connection startElement="Plant" startConnector="x[1]" endElement="FSMC" endConnector="x[1]"/>"#), "{xml}");
         assert!(
             xml.contains(r#"<ssd:DefaultExperiment startTime="0" stopTime="10"/>"#),

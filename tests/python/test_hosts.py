@@ -173,28 +173,78 @@ def test_fmpy_simulate_ssp_loads_and_wires_the_ssp(fmu_dir):
     assert np.all(np.isfinite(r["FSMC.u"]))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "fmpy 0.3 simulate_ssp also writes FSMC.u into Plant.d_ext (the columns are identical), "
-    "although SystemStructure.ssd connects FSMC.u only to Plant.u; libcosim runs the same .ssp "
-    "correctly (test_libcosim_loads_the_ssp)"))
 def test_fmpy_simulate_ssp_closed_loop(fmu_dir):
     from fmpy.ssp.simulation import simulate_ssp
 
-    # fmpy's SSP master starts every connector at 0.0 (fmpy/ssp/simulation.py) instead of the
-    # outputs after initialization, so it is compared where 0 is the consistent initial value:
-    # plant x0 = (0, 0) (u0 = 0 already). It then records, at the start time of each step, the
-    # values after that step: its row k is the Jacobi loop's row k + 1.
+    # fmpy's SSP master starts every connector at 0.0 (fmpy/ssp/simulation.py, line 180 in
+    # 0.3.32) instead of the outputs after initialization, so it is compared where 0 is the
+    # consistent initial value: plant x0 = (0, 0) (u0 = 0 already).
     zero = types.SimpleNamespace(parameters=[
         types.SimpleNamespace(name="Plant.x0[1]", value=0.0),
         types.SimpleNamespace(name="Plant.x0[2]", value=0.0)])
     r = simulate_ssp(str(fmu_dir / "ClosedLoop.ssp"), stop_time=STOP, step_size=STEP, parameter_set=zero)
-    assert np.all(r["Plant.d_ext"] == 0.0), "Plant.d_ext is connected to nothing"
+    # SystemStructure.ssd declares no connector for the unconnected input Plant.d_ext (see
+    # test_fmpy_simulate_ssp_wires_a_declared_unconnected_input), so fmpy never sets it.
+    assert "Plant.d_ext" not in r.dtype.names
     ref = closed_loop(fmu_dir / "FSMC.fmu", fmu_dir / "Plant.fmu", stop=STOP, step=STEP,
                       plant_parameters={"x0[1]": 0.0, "x0[2]": 0.0})
     n = int(round(STOP / STEP))
-    for name in ["Plant.x[1]", "Plant.x[2]", "FSMC.u", "FSMC.d_hat"]:
-        # t accumulates as t += h in simulate_ssp, k*h in the loop: rounding only.
+    # Coupling order of simulate_ssp (simulation.py, do_step and the loop): each FMU in turn
+    # sets its inputs (the connector values of t_k), steps from t_k, and its outputs are read
+    # right after its own step, before the connections pass the new values on; the row is
+    # recorded with the start time t_k of the step. So row k holds the states of t_{k+1}: the
+    # Jacobi loop's row k + 1. t accumulates as t += h there and is k*h in the loop, which moves
+    # the disturbance sin(2 t + pi/2) in the last bits only.
+    t = r["time"][:n]
+    np.testing.assert_allclose(t, ref["time"][:n], rtol=0, atol=1e-9)
+    for name in ["Plant.x[1]", "Plant.x[2]", "Plant.d", "FSMC.u"]:
+        # States and Plant.d (its feedthrough is d_ext only, which nothing sets): to rounding.
+        # Plant.d would contain FSMC.u if fmpy fed FSMC.u into d_ext.
         np.testing.assert_allclose(r[name][:n], ref[name][1:n + 1], rtol=0, atol=1e-9, err_msg=name)
+    # FSMC.d_hat, sigma_hat and omega have direct feedthrough from x: simulate_ssp reads them
+    # after FSMC's step but before x of t_{k+1} arrives (they belong to x_k), the loop after
+    # setting x_{k+1}. The difference is bounded by one step's change of x and vanishes where
+    # the loop has settled.
+    for name in ["FSMC.d_hat", "FSMC.sigma_hat"]:
+        diff = np.abs(r[name][:n] - ref[name][1:n + 1])
+        assert diff.max() < 0.5, name  # 0.10 in this run
+        assert diff[t > 6.0].max() < 0.01, name  # 0.0034
+    # (FSMC.omega, the switching term's rate, jumps with the sign of sigma_hat and is not
+    # compared.)
+    # The closed loop converges under fmpy's SSP master too. (simulate_ssp makes 10001 steps
+    # here: t += h stays below the stop time after 10000 of them.)
+    for name in ["Plant.x[1]", "Plant.x[2]"]:
+        assert np.abs(r[name][:n][t >= 6.0]).max() < 0.05, name
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "fmpy 0.3 bug, fmpy/ssp/ssd.py get_connections (lines 688-710 in 0.3.32): for every input "
+    "connector it searches the system's connections with a for/break loop without a not-found "
+    "branch, then appends (connectors[start_p], connectors[end_p]) anyway, so an input that no "
+    "connection reaches is wired to the start_p left over from the previous input (here FSMC.u "
+    "-> Plant.d_ext), or raises UnboundLocalError if no input came before it. Our SSD therefore "
+    "declares connectors for connected inputs only"))
+def test_fmpy_simulate_ssp_wires_a_declared_unconnected_input(fmu_dir, tmp_path):
+    import zipfile
+    from fmpy.ssp.simulation import simulate_ssp
+
+    # The shipped SSP with a connector added for Plant.d_ext, which no connection reaches.
+    src = fmu_dir / "ClosedLoop.ssp"
+    dst = tmp_path / "Unconnected.ssp"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "SystemStructure.ssd":
+                ssd = data.decode()
+                # Right after Plant's connector u, in the FMU's order (u, then d_ext).
+                u = ssd.index('<ssd:Connector name="u" kind="input">', ssd.index('<ssd:Component name="Plant"'))
+                end = ssd.index("</ssd:Connector>", u) + len("</ssd:Connector>")
+                ssd = ssd[:end] + '<ssd:Connector name="d_ext" kind="input"><ssc:Real/></ssd:Connector>' + ssd[end:]
+                data = ssd.encode()
+            zout.writestr(item, data)
+    r = simulate_ssp(str(dst), stop_time=0.1, step_size=STEP)
+    assert np.any(r["FSMC.u"] != 0.0)
+    assert np.all(r["Plant.d_ext"] == 0.0), "Plant.d_ext is connected to nothing"
 
 
 # ---------------------------------------------------------------------------------------------
