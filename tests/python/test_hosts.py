@@ -21,6 +21,16 @@ def fmpy_run(fmu_dir):
     return closed_loop(fmu_dir / "FSMC.fmu", fmu_dir / "Plant.fmu", stop=STOP, step=STEP)
 
 
+@pytest.fixture(scope="module")
+def ssp_path(fmu_dir):
+    path = fmu_dir / "ClosedLoop.ssp"
+    # A stale one from an earlier export would test an old SystemStructure.ssd.
+    assert path.exists() and path.stat().st_mtime >= (fmu_dir / "Plant.fmu").stat().st_mtime - 60, (
+        f"{path} is missing or older than the FMUs: `fsmc export` writes it only when it exports "
+        "exactly two designs (src/main.rs)")
+    return path
+
+
 def vrs(path):
     return {v.name: v.valueReference for v in read_model_description(str(path)).modelVariables}
 
@@ -100,13 +110,13 @@ def test_libcosim_closed_loop_agrees_with_the_fmpy_loop(fmu_dir, fmpy_run):
 
 
 @needs_libcosim
-def test_libcosim_loads_the_ssp(fmu_dir, fmpy_run, tmp_path):
+def test_libcosim_loads_the_ssp(fmu_dir, ssp_path, fmpy_run, tmp_path):
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
 
     _quiet_libcosim()
-    ex = CosimExecution.from_ssp_file(ssp_path=str(fmu_dir / "ClosedLoop.ssp"), step_size=int(round(STEP * 1e9)))
+    ex = CosimExecution.from_ssp_file(ssp_path=str(ssp_path), step_size=int(round(STEP * 1e9)))
     assert ex.num_slaves() == 2
     pi = ex.slave_index_from_instance_name("Plant")
     pv = vrs(fmu_dir / "Plant.fmu")
@@ -162,10 +172,10 @@ def test_fmpy_simulate_controller_alone_with_an_input_file(fmu_dir, tmp_path):
     assert np.all(np.isfinite(result["u"]))
 
 
-def test_fmpy_simulate_ssp_loads_and_wires_the_ssp(fmu_dir):
+def test_fmpy_simulate_ssp_loads_and_wires_the_ssp(ssp_path):
     from fmpy.ssp.simulation import simulate_ssp
 
-    r = simulate_ssp(str(fmu_dir / "ClosedLoop.ssp"), stop_time=0.1, step_size=STEP)
+    r = simulate_ssp(str(ssp_path), stop_time=0.1, step_size=STEP)
     # The connections of SystemStructure.ssd arrive: the recorded connector values match.
     np.testing.assert_array_equal(r["Plant.u"], r["FSMC.u"])
     np.testing.assert_array_equal(r["FSMC.x[1]"], r["Plant.x[1]"])
@@ -173,7 +183,7 @@ def test_fmpy_simulate_ssp_loads_and_wires_the_ssp(fmu_dir):
     assert np.all(np.isfinite(r["FSMC.u"]))
 
 
-def test_fmpy_simulate_ssp_closed_loop(fmu_dir):
+def test_fmpy_simulate_ssp_closed_loop(fmu_dir, ssp_path):
     from fmpy.ssp.simulation import simulate_ssp
 
     # fmpy's SSP master starts every connector at 0.0 (fmpy/ssp/simulation.py, line 180 in
@@ -182,7 +192,7 @@ def test_fmpy_simulate_ssp_closed_loop(fmu_dir):
     zero = types.SimpleNamespace(parameters=[
         types.SimpleNamespace(name="Plant.x0[1]", value=0.0),
         types.SimpleNamespace(name="Plant.x0[2]", value=0.0)])
-    r = simulate_ssp(str(fmu_dir / "ClosedLoop.ssp"), stop_time=STOP, step_size=STEP, parameter_set=zero)
+    r = simulate_ssp(str(ssp_path), stop_time=STOP, step_size=STEP, parameter_set=zero)
     # SystemStructure.ssd declares no connector for the unconnected input Plant.d_ext (see
     # test_fmpy_simulate_ssp_wires_a_declared_unconnected_input), so fmpy never sets it.
     assert "Plant.d_ext" not in r.dtype.names
@@ -224,12 +234,12 @@ def test_fmpy_simulate_ssp_closed_loop(fmu_dir):
     "connection reaches is wired to the start_p left over from the previous input (here FSMC.u "
     "-> Plant.d_ext), or raises UnboundLocalError if no input came before it. Our SSD therefore "
     "declares connectors for connected inputs only"))
-def test_fmpy_simulate_ssp_wires_a_declared_unconnected_input(fmu_dir, tmp_path):
+def test_fmpy_simulate_ssp_wires_a_declared_unconnected_input(ssp_path, tmp_path):
     import zipfile
     from fmpy.ssp.simulation import simulate_ssp
 
     # The shipped SSP with a connector added for Plant.d_ext, which no connection reaches.
-    src = fmu_dir / "ClosedLoop.ssp"
+    src = ssp_path
     dst = tmp_path / "Unconnected.ssp"
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
         for item in zin.infolist():
