@@ -20,6 +20,17 @@ pub struct Signals {
     pub d_hat: f64,
 }
 
+/// One evaluation of the law at a controller state ([`Fsmc::evaluate`]): the signals and
+/// what advancing the state needs. Baseline laws use only `signals`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Evaluation {
+    pub signals: Signals,
+    /// The estimator state `ẑ` the evaluation used (`Cξ` at the first sample).
+    pub z_hat: f64,
+    /// `ẑ̇` at this sample.
+    pub z_hat_rate: f64,
+}
+
 /// Controller state and the row vectors precomputed from the design, so that a sample
 /// is a handful of dot products and no allocation.
 #[derive(Clone, Debug)]
@@ -156,21 +167,35 @@ impl Fsmc {
 
     /// The signals at the current sample for measurement `x`, without advancing.
     pub fn signals(&self, x: &[f64], x_ref: &[f64]) -> Signals {
-        self.evaluate(x, x_ref).0
+        self.evaluate(x, x_ref).signals
     }
 
     /// One sample: computes the signals for measurement `x` and advances `u` and `ẑ` by `ts`.
     /// Returns the signals of this sample (with `u` as applied during it).
     pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
-        let (signals, z_hat, z_hat_rate) = self.evaluate(x, x_ref);
+        let evaluation = self.evaluate(x, x_ref);
+        self.advance(&evaluation, ts)
+    }
+
+    /// Advances `u` and `ẑ` by `ts` with an evaluation of the current state
+    /// ([`Fsmc::evaluate`], not advanced since): `step(x, x_ref, ts)` is
+    /// `advance(&evaluate(x, x_ref), ts)`. Returns the evaluation's signals.
+    #[inline]
+    pub fn advance(&mut self, evaluation: &Evaluation, ts: f64) -> Signals {
+        let Evaluation {
+            signals,
+            z_hat,
+            z_hat_rate,
+        } = *evaluation;
         self.u = (self.u + ts * signals.omega).clamp(self.u_min, self.u_max);
         self.z_hat = z_hat + ts * z_hat_rate;
         self.started = true;
         signals
     }
 
-    /// Signals, the estimator state used, and `ẑ̇`.
-    fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> (Signals, f64, f64) {
+    /// The law at the current state for measurement `x`: signals, the estimator state used,
+    /// and `ẑ̇` (what [`Fsmc::advance`] needs). Does not change the controller.
+    pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         debug_assert_eq!(x.len(), self.c.len());
         debug_assert_eq!(x_ref.len(), self.c.len());
         let z = dot_error(&self.c, x, x_ref);
@@ -185,8 +210,8 @@ impl Fsmc {
             - self.delta * sgn(sigma_hat))
             / self.cb;
         let z_hat_rate = dot_error(&self.ca, x, x_ref) + self.beta * e + self.cb * (self.u + v);
-        (
-            Signals {
+        Evaluation {
+            signals: Signals {
                 u: self.u,
                 omega,
                 sigma_hat,
@@ -194,6 +219,6 @@ impl Fsmc {
             },
             z_hat,
             z_hat_rate,
-        )
+        }
     }
 }

@@ -17,7 +17,7 @@
 //! * `d_hat`: the FSMC's estimate `d̂`; 0 for the others (they have no estimator).
 
 use super::design::Design;
-use super::fsmc::{Fsmc, Signals, sgn};
+use super::fsmc::{Evaluation, Fsmc, Signals, sgn};
 use std::fmt;
 
 /// Which law a controller runs; the discriminant is the FMI enumeration value.
@@ -261,6 +261,15 @@ impl Baseline {
     /// One sample: the signals for `x`, then `w ← w − Ts k₂ sgn s`.
     pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
         let signals = self.signals(x, x_ref);
+        self.advance(&signals, ts)
+    }
+
+    /// Advances the state by `ts` with the signals of the current state
+    /// ([`Baseline::signals`], not advanced since): `step(x, x_ref, ts)` is
+    /// `advance(&signals(x, x_ref), ts)`. Returns `signals`.
+    #[inline]
+    pub fn advance(&mut self, signals: &Signals, ts: f64) -> Signals {
+        let signals = *signals;
         if self.law == Law::SuperTwisting {
             self.w -= ts * self.gains.k2() * sgn(signals.sigma_hat);
         }
@@ -304,6 +313,29 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.step(x, x_ref, ts),
             Controller::Baseline(c) => c.step(x, x_ref, ts),
+        }
+    }
+
+    /// The law at the current state for `x`, without advancing: `signals(x, x_ref)` is
+    /// `evaluate(x, x_ref).signals`. Keep it to [`Controller::advance`] the state later
+    /// without evaluating the law again.
+    pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
+        match self {
+            Controller::Fsmc(c) => c.evaluate(x, x_ref),
+            Controller::Baseline(c) => Evaluation {
+                signals: c.signals(x, x_ref),
+                ..Evaluation::default()
+            },
+        }
+    }
+
+    /// Advances the state by `ts` with an evaluation of the current state (made by
+    /// [`Controller::evaluate`] on this controller, not advanced since):
+    /// `step(x, x_ref, ts)` is `advance(&evaluate(x, x_ref), ts)`, bit for bit.
+    pub fn advance(&mut self, evaluation: &Evaluation, ts: f64) -> Signals {
+        match self {
+            Controller::Fsmc(c) => c.advance(evaluation, ts),
+            Controller::Baseline(c) => c.advance(&evaluation.signals, ts),
         }
     }
 

@@ -4,7 +4,7 @@
 
 use super::fmu_state::Snapshot;
 use super::model::{Log, Model};
-use super::variables::{VarType, Variable};
+use super::variables::{VarType, Variable, VariableTable};
 
 /// `fmi2Status`
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -209,6 +209,86 @@ impl StatusKind {
     }
 }
 
+/// Which `fmi2Get*`/`fmi2Set*` family a call belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Real,
+    Integer,
+}
+
+impl Kind {
+    /// The FMI type name, as [`VarType::access_name`] gives it.
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+        }
+    }
+
+    /// The [`Access`] flag of variables accessed through this family.
+    fn flag(self) -> u8 {
+        match self {
+            Kind::Real => Access::REAL,
+            Kind::Integer => Access::INTEGER,
+        }
+    }
+}
+
+/// What the access rules need to know of one variable, precomputed from the variable table
+/// at instantiation so that `fmi2Get*`/`fmi2Set*` do one bounds check and a flag test per
+/// value reference. The error messages still come from the [`Variable`] (on the cold path).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Access {
+    flags: u8,
+    /// Index into [`VariableTable::enumerations`] if `flags` has [`Access::ENUMERATION`].
+    enumeration: u32,
+}
+
+impl Access {
+    /// `fmi2GetReal`/`fmi2SetReal` (type Real).
+    const REAL: u8 = 1 << 0;
+    /// `fmi2GetInteger`/`fmi2SetInteger` (type Integer or Enumeration).
+    const INTEGER: u8 = 1 << 1;
+    /// [`Variable::settable_before_init`]
+    const SET_BEFORE_INIT: u8 = 1 << 2;
+    /// [`Variable::settable_after_init`]
+    const SET_AFTER_INIT: u8 = 1 << 3;
+    /// [`Variable::is_parameter`]
+    const PARAMETER: u8 = 1 << 4;
+    /// An enumeration: a value set must be one of its items.
+    const ENUMERATION: u8 = 1 << 5;
+
+    fn of(v: &Variable) -> Access {
+        // The same rule as `typed_variable`: the family is the type's access name.
+        let mut flags = [Kind::Real, Kind::Integer]
+            .into_iter()
+            .filter(|kind| v.ty.access_name() == kind.name())
+            .fold(0, |flags, kind| flags | kind.flag());
+        if v.settable_before_init() {
+            flags |= Access::SET_BEFORE_INIT;
+        }
+        if v.settable_after_init() {
+            flags |= Access::SET_AFTER_INIT;
+        }
+        if v.is_parameter() {
+            flags |= Access::PARAMETER;
+        }
+        let mut enumeration = 0;
+        if let VarType::Enumeration(e) = v.ty {
+            flags |= Access::ENUMERATION;
+            enumeration = e as u32;
+        }
+        Access { flags, enumeration }
+    }
+
+    /// One entry per value reference of `table`.
+    fn table(table: &VariableTable) -> Box<[Access]> {
+        (0..table.len() as u32)
+            .map(|vr| Access::of(table.get(vr).expect("vr < len")))
+            .collect()
+    }
+}
+
 const LENGTH_MISMATCH: &str = "value reference and value arrays differ in length";
 
 /// The relative tolerance for comparing a communication point with the FMU's time.
@@ -233,6 +313,8 @@ pub struct Instance {
     last_successful_time: f64,
     /// Scratch copy of `values` (allocated once): restores them if a calculation fails.
     previous: Vec<f64>,
+    /// The access rules of each value reference (index), from the model's variable table.
+    access: Box<[Access]>,
 }
 
 /// Collects a model's messages during one call and forwards them to the sink.
@@ -266,6 +348,7 @@ impl Instance {
     ) -> Instance {
         let values = model.variables().start_values();
         let previous = values.clone();
+        let access = Access::table(model.variables());
         Instance {
             name: name.to_string(),
             model,
@@ -280,6 +363,7 @@ impl Instance {
             outputs_stale: true,
             last_successful_time: 0.0,
             previous,
+            access,
         }
     }
 
@@ -498,14 +582,34 @@ impl Instance {
         Ok(v)
     }
 
+    /// The access flags of `vr` if it is a variable of `kind`; otherwise the error
+    /// [`Instance::typed_variable`] gives.
+    #[inline]
+    fn access_of(&self, vr: u32, kind: Kind) -> Result<Access, String> {
+        match self.access.get(vr as usize) {
+            Some(&a) if a.flags & kind.flag() != 0 => Ok(a),
+            _ => Err(self.access_error(vr, kind)),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn access_error(&self, vr: u32, kind: Kind) -> String {
+        match self.typed_variable(vr, kind.name()) {
+            Err(message) => message,
+            // The table is built from the same variables: not reached.
+            Ok(v) => format!("{} (vr {vr}): inconsistent access table", v.name),
+        }
+    }
+
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         let len = out.len();
-        self.get_values(Function::GetReal, "Real", vrs, len, |k, v| out[k] = v)
+        self.get_values(Function::GetReal, Kind::Real, vrs, len, |k, v| out[k] = v)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
         let len = out.len();
-        self.get_values(Function::GetInteger, "Integer", vrs, len, |k, v| {
+        self.get_values(Function::GetInteger, Kind::Integer, vrs, len, |k, v| {
             out[k] = v as i32
         })
     }
@@ -513,7 +617,7 @@ impl Instance {
     fn get_values(
         &mut self,
         function: Function,
-        access: &str,
+        kind: Kind,
         vrs: &[u32],
         len: usize,
         mut write: impl FnMut(usize, f64),
@@ -523,7 +627,7 @@ impl Instance {
                 return Err("value reference and value arrays differ in length".into());
             }
             for &vr in vrs {
-                inst.typed_variable(vr, access)?;
+                inst.access_of(vr, kind)?;
             }
             // In Error/Terminated the last consistent values are returned as they are.
             let status = if matches!(inst.state, State::InitializationMode | State::StepComplete) {
@@ -542,74 +646,45 @@ impl Instance {
         if vrs.len() != values.len() {
             return self.call(Function::SetReal, |_| Err(LENGTH_MISMATCH.into()));
         }
-        self.set_values(Function::SetReal, "Real", vrs, |k| values[k])
+        self.set_values(Function::SetReal, Kind::Real, vrs, |k| values[k])
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         if vrs.len() != values.len() {
             return self.call(Function::SetInteger, |_| Err(LENGTH_MISMATCH.into()));
         }
-        self.set_values(Function::SetInteger, "Integer", vrs, |k| values[k] as f64)
+        self.set_values(Function::SetInteger, Kind::Integer, vrs, |k| {
+            values[k] as f64
+        })
     }
 
     fn set_values(
         &mut self,
         function: Function,
-        access: &str,
+        kind: Kind,
         vrs: &[u32],
         value_at: impl Fn(usize) -> f64,
     ) -> Status {
         self.call(function, |inst| {
             let initialized = inst.state == State::StepComplete;
+            let settable = if initialized {
+                Access::SET_AFTER_INIT
+            } else {
+                Access::SET_BEFORE_INIT
+            };
             // Check everything first so that a rejected call changes nothing.
             for (k, &vr) in vrs.iter().enumerate() {
                 let value = value_at(k);
-                let v = inst.typed_variable(vr, access)?;
-                let allowed = if initialized {
-                    v.settable_after_init()
-                } else {
-                    v.settable_before_init()
-                };
-                if !allowed {
-                    return Err(format!(
-                        "{} (vr {vr}) is a {} {} variable and cannot be set in state {}",
-                        v.name,
-                        v.variability.as_str(),
-                        v.causality.as_str(),
-                        inst.state.name()
-                    ));
+                let a = inst.access_of(vr, kind)?;
+                if a.flags & settable == 0 || !value.is_finite() {
+                    return Err(inst.set_error(vr, value, initialized));
                 }
-                if !value.is_finite() {
-                    return Err(format!("{} (vr {vr}): value {value} is not finite", v.name));
-                }
-                if let VarType::Enumeration(e) = v.ty {
-                    let enumeration = &inst.model.variables().enumerations()[e];
-                    if !enumeration
-                        .items
-                        .iter()
-                        .any(|(_, item, _)| *item as f64 == value)
-                    {
-                        let items: Vec<String> = enumeration
-                            .items
-                            .iter()
-                            .map(|(name, item, _)| format!("{name} = {item}"))
-                            .collect();
-                        return Err(format!(
-                            "{} (vr {vr}): {value} is not an item of {} ({})",
-                            v.name,
-                            enumeration.name,
-                            items.join(", ")
-                        ));
-                    }
+                if a.flags & Access::ENUMERATION != 0 {
+                    inst.check_item(vr, a.enumeration as usize, value)?;
                 }
             }
             for (k, &vr) in vrs.iter().enumerate() {
-                if inst
-                    .model
-                    .variables()
-                    .get(vr)
-                    .is_some_and(Variable::is_parameter)
-                {
+                if inst.access[vr as usize].flags & Access::PARAMETER != 0 {
                     inst.config_stale = true;
                 }
                 inst.values[vr as usize] = value_at(k);
@@ -617,6 +692,58 @@ impl Instance {
             inst.outputs_stale = true;
             Ok(Status::Ok)
         })
+    }
+
+    /// Why `value` cannot be set at the known, correctly typed `vr`: not settable in this
+    /// state, or not finite (checked in that order).
+    #[cold]
+    #[inline(never)]
+    fn set_error(&self, vr: u32, value: f64, initialized: bool) -> String {
+        let Some(v) = self.model.variables().get(vr) else {
+            return format!("unknown value reference {vr}");
+        };
+        let allowed = if initialized {
+            v.settable_after_init()
+        } else {
+            v.settable_before_init()
+        };
+        if !allowed {
+            return format!(
+                "{} (vr {vr}) is a {} {} variable and cannot be set in state {}",
+                v.name,
+                v.variability.as_str(),
+                v.causality.as_str(),
+                self.state.name()
+            );
+        }
+        format!("{} (vr {vr}): value {value} is not finite", v.name)
+    }
+
+    /// `value` must be an item of enumeration `e` (the type of `vr`).
+    fn check_item(&self, vr: u32, e: usize, value: f64) -> Result<(), String> {
+        let enumeration = &self.model.variables().enumerations()[e];
+        if enumeration
+            .items
+            .iter()
+            .any(|(_, item, _)| *item as f64 == value)
+        {
+            return Ok(());
+        }
+        let name = self
+            .model
+            .variables()
+            .get(vr)
+            .map_or("?", |v| v.name.as_str());
+        let items: Vec<String> = enumeration
+            .items
+            .iter()
+            .map(|(name, item, _)| format!("{name} = {item}"))
+            .collect();
+        Err(format!(
+            "{name} (vr {vr}): {value} is not an item of {} ({})",
+            enumeration.name,
+            items.join(", ")
+        ))
     }
 
     /// Get/Set for types this layer has no variables of: an empty request succeeds, any value

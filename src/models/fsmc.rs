@@ -1,9 +1,11 @@
 //! The FSMC controller behind the FMI layer: its variable table and the [`Model`] adapter.
 
+use crate::control::fsmc::Evaluation;
 use crate::control::{BaselineGains, Controller, Design, Gains, Law};
 use crate::fmi2::variables::EnumerationType;
 use crate::fmi2::{Log, Model, Variable, VariableTable};
 use nalgebra::{DMatrix, DVector, RowDVector};
+use std::cell::RefCell;
 
 /// Where each variable sits in the value store (value reference of the first element).
 #[derive(Clone, Copy, Debug)]
@@ -221,6 +223,42 @@ pub struct FsmcModel {
     running: Option<(Design, Controller)>,
     /// The step size last checked against the estimator's stability limit.
     checked_step: f64,
+    /// The law's last evaluation (by `calculate`) at the controller's current state, with the
+    /// inputs it used. `do_step` reuses it when the inputs are bit for bit the same, so
+    /// that a set-step-get sample with unchanged inputs (or set-get-step) evaluates the
+    /// law once, not twice.
+    cache: RefCell<EvaluationCache>,
+}
+
+/// See [`FsmcModel::cache`].
+#[derive(Default)]
+struct EvaluationCache {
+    /// `Some` only while the controller state has not changed since the evaluation.
+    evaluation: Option<Evaluation>,
+    /// `x` then `x_ref` of that evaluation (allocated at `configure`).
+    inputs: Vec<f64>,
+}
+
+impl EvaluationCache {
+    fn matches(&self, x: &[f64], x_ref: &[f64]) -> Option<Evaluation> {
+        let (cx, cr) = self.inputs.split_at(x.len().min(self.inputs.len()));
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        self.evaluation.filter(|_| same(cx, x) && same(cr, x_ref))
+    }
+
+    fn store(&mut self, x: &[f64], x_ref: &[f64], evaluation: Evaluation) {
+        if self.inputs.len() != x.len() + x_ref.len() {
+            // Only if `configure` did not size it (never on the normal path).
+            self.evaluation = None;
+            return;
+        }
+        let (cx, cr) = self.inputs.split_at_mut(x.len());
+        cx.copy_from_slice(x);
+        cr.copy_from_slice(x_ref);
+        self.evaluation = Some(evaluation);
+    }
 }
 
 impl FsmcModel {
@@ -246,6 +284,7 @@ impl FsmcModel {
             layout,
             running: None,
             checked_step: f64::NAN,
+            cache: RefCell::new(EvaluationCache::default()),
         }
     }
 
@@ -321,6 +360,10 @@ impl Model for FsmcModel {
         controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
         self.running = Some((design, controller));
         self.checked_step = f64::NAN;
+        let cache = self.cache.get_mut();
+        cache.evaluation = None;
+        cache.inputs.clear();
+        cache.inputs.resize(2 * l.n, 0.0);
         Ok(())
     }
 
@@ -330,7 +373,17 @@ impl Model for FsmcModel {
         };
         let l = &self.layout;
         let (x, x_ref) = inputs(values, l);
-        let s = controller.signals(x, x_ref);
+        let mut cache = self.cache.borrow_mut();
+        let evaluation = match cache.matches(x, x_ref) {
+            Some(evaluation) => evaluation,
+            None => {
+                let evaluation = controller.evaluate(x, x_ref);
+                cache.store(x, x_ref, evaluation);
+                evaluation
+            }
+        };
+        drop(cache);
+        let s = evaluation.signals;
         values[l.u as usize] = s.u;
         values[l.omega as usize] = s.omega;
         values[l.sigma_hat as usize] = s.sigma_hat;
@@ -360,6 +413,7 @@ impl Model for FsmcModel {
         };
         controller.set_state([*a, *b, *c, *d]);
         self.checked_step = *checked_step;
+        self.cache.get_mut().evaluation = None;
         Ok(())
     }
 
@@ -383,7 +437,15 @@ impl Model for FsmcModel {
             self.checked_step = h;
         }
         let (x, x_ref) = inputs(values, &self.layout);
-        controller.step(x, x_ref, h);
+        let cache = self.cache.get_mut();
+        // The evaluation `calculate` made at this state for these inputs, or a new one:
+        // either way `advance(evaluate(..))` is `step(..)`, bit for bit.
+        let evaluation = cache
+            .matches(x, x_ref)
+            .unwrap_or_else(|| controller.evaluate(x, x_ref));
+        controller.advance(&evaluation, h);
+        // The state has moved on: no evaluation is current.
+        cache.evaluation = None;
         Ok(())
     }
 }
