@@ -518,7 +518,15 @@ impl Instance {
             // an error, and getters in the Error state must not hand out that NaN.
             self.previous.copy_from_slice(&self.values);
             self.model.calculate(self.time, &mut self.values);
-            if let Some(vr) = self.values.iter().position(|v| !v.is_finite()) {
+            // A branch-free scan first (it vectorizes); the position only on failure.
+            let any_bad = self
+                .values
+                .iter()
+                .fold(false, |bad, v| bad | !v.is_finite());
+            if let Some(vr) = any_bad
+                .then(|| self.values.iter().position(|v| !v.is_finite()))
+                .flatten()
+            {
                 let value = self.values[vr];
                 self.values.copy_from_slice(&self.previous);
                 let name = self

@@ -466,6 +466,49 @@ mod tests {
         fn info(&mut self, _: &str) {}
     }
 
+    /// `calculate` then `do_step` with the same inputs reuses the evaluation; the states and
+    /// outputs are bit for bit those of evaluating afresh (inputs changed in between).
+    #[test]
+    fn reused_evaluation_is_bit_identical() {
+        let design = Design::paper_example();
+        for law in Law::ALL {
+            let mut cached =
+                FsmcModel::with_options(&design, law, &BaselineGains::DEFAULT, (-3.0, 3.0));
+            let mut fresh =
+                FsmcModel::with_options(&design, law, &BaselineGains::DEFAULT, (-3.0, 3.0));
+            let l = *cached.layout();
+            let mut a = cached.variables().start_values();
+            let mut b = a.clone();
+            cached.configure(&a, &mut Quiet).unwrap();
+            fresh.configure(&b, &mut Quiet).unwrap();
+            for k in 0..200 {
+                let x = [0.3 * (k as f64 * 0.05).cos(), -0.2 + 1e-3 * k as f64];
+                a[l.x as usize..l.x as usize + 2].copy_from_slice(&x);
+                b[l.x as usize..l.x as usize + 2].copy_from_slice(&x);
+                // Cached: set-get-step (the step reuses get's evaluation) and, every other
+                // sample, set-step-get with the same inputs as the sample before.
+                cached.calculate(0.0, &mut a);
+                cached.do_step(0.0, 1e-3, &a, &mut Quiet).unwrap();
+                cached.calculate(0.0, &mut a);
+                // Fresh: perturb the inputs so no evaluation can be reused, then restore them.
+                b[l.x as usize] = f64::MAX;
+                fresh.calculate(0.0, &mut b);
+                b[l.x as usize] = x[0];
+                fresh.do_step(0.0, 1e-3, &b, &mut Quiet).unwrap();
+                b[l.x_ref as usize] = 1.0;
+                fresh.calculate(0.0, &mut b);
+                b[l.x_ref as usize] = 0.0;
+                fresh.calculate(0.0, &mut b);
+                let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "{law} at sample {k}");
+                let (mut sa, mut sb) = (Vec::new(), Vec::new());
+                cached.save_state(&mut sa);
+                fresh.save_state(&mut sb);
+                assert_eq!(bits(&sa), bits(&sb), "{law} state at sample {k}");
+            }
+        }
+    }
+
     #[test]
     fn law_parameter_selects_the_law_and_its_state_round_trips() {
         let design = Design::paper_example();
