@@ -276,37 +276,26 @@ fn run(cli: Cli) -> Result<(), String> {
                     })
                 })
                 .collect::<Result<Vec<_>, _>>()?;
-            let mut paths = Vec::new();
-            let given = [controller, plant, None, None];
-            for (given, name) in
-                given
-                    .into_iter()
-                    .zip(["FSMC", "Plant", "FSMC_Heading", "RemusSteering"])
-            {
-                let path = match given {
-                    Some(p) => p,
-                    None => {
-                        let p = PathBuf::from(format!("target/fmu/{name}.fmu"));
-                        if !p.exists() {
-                            let library = match &library {
-                                Some(l) => l.clone(),
-                                None => find_library()?,
-                            };
-                            let design =
-                                DesignFile::load(&PathBuf::from(format!("fmu/{name}.toml")))
-                                    .map_err(|e| e.to_string())?;
-                            export_fmu(&design, &library, &p)?;
-                            println!("exported {}", p.display());
-                        }
-                        p
-                    }
-                };
-                paths.push(path);
-            }
-            let auv_plant = paths.pop().expect("four paths");
-            let auv_controller = paths.pop().expect("four paths");
-            let plant = paths.pop().expect("four paths");
-            let controller = paths.pop().expect("four paths");
+            // The user's FMUs where given, else the shipped ones (exported if missing).
+            let fmu = |given: Option<PathBuf>, name: &str| -> Result<PathBuf, String> {
+                if let Some(p) = given {
+                    return Ok(p);
+                }
+                let (p, exported) = fsmc::export::ensure_shipped(
+                    name,
+                    library.as_deref(),
+                    Path::new("fmu"),
+                    Path::new("target/fmu"),
+                )?;
+                if exported {
+                    println!("exported {}", p.display());
+                }
+                Ok(p)
+            };
+            let controller = fmu(controller, "FSMC")?;
+            let plant = fmu(plant, "Plant")?;
+            let auv_controller = fmu(None, "FSMC_Heading")?;
+            let auv_plant = fmu(None, "RemusSteering")?;
             let request = fsmc::report::ReportRequest {
                 steps,
                 laws,

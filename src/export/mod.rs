@@ -79,6 +79,28 @@ pub struct Shipped {
     pub ssp: PathBuf,
 }
 
+/// `<fmu_dir>/<name>.fmu` for a shipped design, exported from `<design_dir>/<name>.toml` first
+/// if it does not exist yet. Returns the path and whether it was exported now.
+pub fn ensure_shipped(
+    name: &str,
+    library: Option<&Path>,
+    design_dir: &Path,
+    fmu_dir: &Path,
+) -> Result<(PathBuf, bool), String> {
+    let path = fmu_dir.join(format!("{name}.fmu"));
+    if path.exists() {
+        return Ok((path, false));
+    }
+    let library = match library {
+        Some(l) => l.to_path_buf(),
+        None => find_library()?,
+    };
+    let design =
+        DesignFile::load(&design_dir.join(format!("{name}.toml"))).map_err(|e| e.to_string())?;
+    export_fmu(&design, &library, &path)?;
+    Ok((path, true))
+}
+
 /// Finds the FMU binary: `$FSMC_LIBRARY`, else `libfsmc.so` beside the running executable
 /// (or one level up, where test binaries in `deps/` find it).
 pub fn find_library() -> Result<PathBuf, String> {
