@@ -134,23 +134,7 @@ pub fn time_panels<'a>(
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
                 .map_err(|e| err(&e))?;
-            for (i, (name, values)) in series.iter().enumerate() {
-                let color = COLORS[i % COLORS.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        t.iter().copied().zip(values.iter().copied()),
-                        color.stroke_width(1),
-                    ))
-                    .map_err(|e| err(&e))?
-                    .label(format!("|{name}|"))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| err(&e))?;
+            draw_lines(&mut chart, t, &series, |name| format!("|{name}|")).map_err(|e| err(&e))?;
         } else {
             let pad = ((hi - lo) * 0.05).max(1e-12);
             let mut chart = builder
@@ -162,27 +146,42 @@ pub fn time_panels<'a>(
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
                 .map_err(|e| err(&e))?;
-            for (i, (name, values)) in series.iter().enumerate() {
-                let color = COLORS[i % COLORS.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        t.iter().copied().zip(values.iter().copied()),
-                        color.stroke_width(1),
-                    ))
-                    .map_err(|e| err(&e))?
-                    .label(*name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| err(&e))?;
+            draw_lines(&mut chart, t, &series, str::to_string).map_err(|e| err(&e))?;
         }
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+/// The named series of one panel against time, with a legend.
+fn draw_lines<'a, Y>(
+    chart: &mut ChartContext<
+        'a,
+        SVGBackend<'a>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, Y>,
+    >,
+    t: &[f64],
+    series: &[(&str, Vec<f64>)],
+    label: impl Fn(&str) -> String,
+) -> Result<(), DrawingAreaErrorKind<std::io::Error>>
+where
+    Y: Ranged<ValueType = f64>,
+{
+    for (i, (name, values)) in series.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                t.iter().copied().zip(values.iter().copied()),
+                color.stroke_width(1),
+            ))?
+            .label(label(name))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
 }
 
 /// Phase-plane panels in a grid of `columns` columns, written as SVG.
