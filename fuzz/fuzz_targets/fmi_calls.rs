@@ -29,7 +29,7 @@ enum RawOp {
     FreeFmuState(u8),
     Reserialize(u8, u16, u8),
     SetDebugLogging(bool),
-    Status(i32),
+    Status(u32),
     Unsupported(u8),
     NullArray(u8),
 }
