@@ -24,12 +24,11 @@
 //! `smc_gain_sweep` (ignored) prints the sweep over k and δc behind the gain choice.
 
 use fsmc::control::Law;
-use fsmc::export::{export_fmu, find_library};
-use fsmc::models::DesignFile;
+
+mod laws_support;
 use fsmc::report::{
     AUV_SMC_DELTA_C, AuvCase, AuvRequest, AuvResult, IDEAL_SERVO, auv_cases, run_auv,
 };
-use std::path::PathBuf;
 use std::sync::OnceLock;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -44,23 +43,10 @@ const MEAN_CW: f64 = 0.1385;
 
 /// The shipped AUV FMUs, exported once per test binary.
 fn request() -> AuvRequest {
-    static FMUS: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
-    let (controller, plant) = FMUS.get_or_init(|| {
-        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-        let library = find_library().expect("libfsmc.so (cargo build --release first)");
-        let exe = std::env::current_exe().unwrap();
-        let stem = exe.file_stem().unwrap().to_string_lossy().into_owned();
-        let dir = std::env::temp_dir().join(format!("fsmc-{stem}"));
-        std::fs::create_dir_all(&dir).unwrap();
-        let export = |name: &str| {
-            let design = DesignFile::load(&root.join(format!("fmu/{name}.toml"))).unwrap();
-            export_fmu(&design, &library, &dir.join(format!("{name}.fmu")))
-                .unwrap()
-                .path
-        };
-        (export("FSMC_Heading"), export("RemusSteering"))
-    });
-    AuvRequest::new(controller.clone(), plant.clone())
+    AuvRequest::new(
+        laws_support::shipped_fmu("FSMC_Heading"),
+        laws_support::shipped_fmu("RemusSteering"),
+    )
 }
 
 fn results() -> &'static [AuvResult] {

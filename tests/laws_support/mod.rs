@@ -3,33 +3,39 @@
 #![allow(dead_code)]
 
 use fsmc::control::Law;
-use fsmc::export::{export_fmu, find_library};
-use fsmc::models::DesignFile;
+use fsmc::export::{Shipped, export_shipped, find_library};
 use fsmc::report::{Case, Disturbance, Signals};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-/// `(controller, plant)` FMU paths, exported from `fmu/*.toml` with the freshly built
-/// `libfsmc.so`.
-pub fn fmus() -> &'static (PathBuf, PathBuf) {
-    static FMUS: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
-    FMUS.get_or_init(|| {
+/// The shipped FMUs (`fmu/*.toml`), exported once per test binary with the freshly built
+/// `libfsmc.so` into a directory of its own (its name carries cargo's hash), reused by later
+/// runs of it: the export writes a temporary file and renames it into place.
+pub fn shipped() -> &'static Shipped {
+    static SHIPPED: OnceLock<Shipped> = OnceLock::new();
+    SHIPPED.get_or_init(|| {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
         let library = find_library().expect("libfsmc.so (cargo build --release first)");
-        // One directory per test binary (its name carries cargo's hash), reused by later runs
-        // of it: the export writes a temporary file and renames it into place.
         let exe = std::env::current_exe().unwrap();
         let stem = exe.file_stem().unwrap().to_string_lossy().into_owned();
         let dir = std::env::temp_dir().join(format!("fsmc-{stem}"));
         std::fs::create_dir_all(&dir).unwrap();
-        let export = |name: &str| {
-            let design = DesignFile::load(&root.join(format!("fmu/{name}.toml"))).unwrap();
-            export_fmu(&design, &library, &dir.join(format!("{name}.fmu")))
-                .unwrap()
-                .path
-        };
-        (export("FSMC"), export("Plant"))
+        export_shipped(&library, &root.join("fmu"), &dir).expect("export the shipped FMUs")
     })
+}
+
+/// The path of one shipped FMU by modelIdentifier.
+pub fn shipped_fmu(id: &str) -> PathBuf {
+    let e = shipped().fmus.iter().find(|e| e.model_identifier == id);
+    e.unwrap_or_else(|| panic!("{id} is not shipped"))
+        .path
+        .clone()
+}
+
+/// `(controller, plant)`: FSMC.fmu and Plant.fmu.
+pub fn fmus() -> &'static (PathBuf, PathBuf) {
+    static FMUS: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
+    FMUS.get_or_init(|| (shipped_fmu("FSMC"), shipped_fmu("Plant")))
 }
 
 pub const COS_2T: Disturbance = fsmc::report::DISTURBANCES[1];
