@@ -59,6 +59,8 @@ def _binary(fmu, tmp):
 
 
 def test_every_fmi2_function_is_exported(all_fmus):
+    # The list above is the standard's: 25 common + 9 Co-Simulation functions, no duplicates.
+    assert len(set(FMI2_FUNCTIONS)) == 34
     for fmu in all_fmus:
         with tempfile.TemporaryDirectory() as tmp:
             so = _binary(fmu, tmp)
@@ -66,7 +68,6 @@ def test_every_fmi2_function_is_exported(all_fmus):
             exported = {line.split()[-1] for line in out.splitlines() if line.strip()}
             missing = [f for f in FMI2_FUNCTIONS if f not in exported]
             assert not missing, f"{fmu.name}: missing {missing}"
-            assert len(FMI2_FUNCTIONS) == 34
 
 
 def test_binary_depends_only_on_libc_and_libgcc(all_fmus):
