@@ -1,7 +1,7 @@
 /*
  * closed_loop.c: the direct embedded API (fsmc_*) controlling the paper's plant, written in C.
  *
- *   closed_loop [master.csv]
+ *   closed_loop [master.csv PLANT_DIR]
  *
  * The plant is the same integration as the plant FMU (LinearPlant::advance in
  * src/control/plant.rs: classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|))
@@ -9,10 +9,12 @@
  * the master's Jacobi scheme: at t_k the controller sees x(t_k), the plant then runs over
  * [t_k, t_k + h] with u(t_k). So with the CSV written by
  *   fsmc cosim FSMC.fmu Plant.fmu --stop 10 --step 0.001 --out master.csv --no-plot
- * every recorded value must agree to 1e-12 (in practice they are bit-identical).
+ * and PLANT_DIR the unzipped Plant.fmu, every recorded value must agree to 1e-12 (in practice
+ * they are bit-identical). internal_step is read from PLANT_DIR/modelDescription.xml (its start
+ * value), and the plant's other parameters there must equal the ones written here.
  *
  * Asserts: every fsmc_* status; |x| < 0.05 from t = 6 s on; a bad design is reported with a
- * message; the CSV agrees. Exit status 0 on success.
+ * message; the FMU's plant is this one; the CSV agrees. Exit status 0 on success.
  */
 #include <math.h>
 #include <stdio.h>
@@ -31,7 +33,9 @@ static const double A[N][N] = {{2.0, 0.0}, {1.0, 0.0}};
 static const double B[N] = {1.0, 0.0};
 static const double X0[N] = {1.0, 1.0};
 static const double AMP = 1.0, FREQ = 2.0, PHASE = 1.5707963267948966;
-static const double INTERNAL_STEP = 1e-4;
+/* The upper bound of the RK4 substep: fmu/Plant.toml's value when run alone, else Plant.fmu's
+ * (read_plant). */
+static double internal_step = 1e-4;
 
 static int failures = 0;
 
@@ -44,6 +48,82 @@ static int failures = 0;
             failures++;                                                                      \
         }                                                                                    \
     } while (0)
+
+static char *read_file(const char *path) {
+    FILE *f = fopen(path, "rb");
+    char *text;
+    long size;
+    if (f == NULL) return NULL;
+    if (fseek(f, 0, SEEK_END) != 0 || (size = ftell(f)) < 0 || fseek(f, 0, SEEK_SET) != 0) {
+        fclose(f);
+        return NULL;
+    }
+    text = malloc((size_t)size + 1);
+    if (text != NULL && fread(text, 1, (size_t)size, f) != (size_t)size) {
+        free(text);
+        text = NULL;
+    }
+    if (text != NULL) text[size] = '\0';
+    fclose(f);
+    return text;
+}
+
+/* The start value of the ScalarVariable `name` in a modelDescription.xml; 0 if there is none. */
+static int start_value(const char *xml, const char *name, double *out) {
+    char key[128];
+    const char *p, *end, *s;
+    char *stop;
+    snprintf(key, sizeof key, "<ScalarVariable name=\"%s\"", name);
+    p = strstr(xml, key);
+    if (p == NULL) return 0;
+    end = strstr(p, "</ScalarVariable>");
+    s = strstr(p, " start=\"");
+    if (end == NULL || s == NULL || s > end) return 0;
+    s += strlen(" start=\"");
+    *out = strtod(s, &stop);
+    return stop != s && *stop == '"';
+}
+
+static void expect_parameter(const char *xml, const char *name, double mine) {
+    double v;
+    if (!start_value(xml, name, &v))
+        CHECK(0, "Plant.fmu has no parameter %s", name);
+    else
+        CHECK(v == mine, "Plant.fmu has %s = %.17g, this program's plant %.17g", name, v, mine);
+}
+
+/* Takes internal_step from the unzipped Plant.fmu in `dir` and checks that its plant is this
+ * program's (A, B, x0, disturbance; N states). Returns 0 if the FMU cannot be used. */
+static int read_plant(const char *dir) {
+    char path[4096], name[32];
+    char *xml;
+    double v;
+    int i, j, ok;
+    snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
+    xml = read_file(path);
+    CHECK(xml != NULL, "cannot read %s", path);
+    if (xml == NULL) return 0;
+    ok = start_value(xml, "internal_step", &v) && isfinite(v) && v > 0.0;
+    CHECK(ok, "%s: no positive internal_step", path);
+    if (ok) internal_step = v;
+    for (i = 0; i < N; i++) {
+        for (j = 0; j < N; j++) {
+            snprintf(name, sizeof name, "A[%d,%d]", i + 1, j + 1);
+            expect_parameter(xml, name, A[i][j]);
+        }
+        snprintf(name, sizeof name, "B[%d]", i + 1);
+        expect_parameter(xml, name, B[i]);
+        snprintf(name, sizeof name, "x0[%d]", i + 1);
+        expect_parameter(xml, name, X0[i]);
+    }
+    snprintf(name, sizeof name, "x0[%d]", N + 1);
+    CHECK(!start_value(xml, name, &v), "Plant.fmu has more than %d states", N);
+    expect_parameter(xml, "d_amplitude", AMP);
+    expect_parameter(xml, "d_frequency", FREQ);
+    expect_parameter(xml, "d_phase", PHASE);
+    free(xml);
+    return ok;
+}
 
 static double disturbance(double t) { return AMP == 0.0 ? 0.0 : AMP * sin(FREQ * t + PHASE); }
 
@@ -74,7 +154,7 @@ static void rk4(double x[N], double t, double dt, double u) {
 }
 
 static unsigned long substeps(double h) {
-    double dt = INTERNAL_STEP, a_norm = 0.0, m;
+    double dt = internal_step, a_norm = 0.0, m;
     int i, j;
     for (i = 0; i < N; i++) {
         double row = 0.0;
@@ -162,6 +242,13 @@ int main(int argc, char **argv) {
 
     printf("fsmc %s\n", fsmc_version());
     bad_design_is_reported();
+
+    if (argc == 2 || argc > 3) {
+        fprintf(stderr, "usage: closed_loop [master.csv PLANT_DIR]\n");
+        return 2;
+    }
+    if (argc > 2 && !read_plant(argv[2])) return 1;
+    printf("plant internal_step = %g (%s)\n", internal_step, argc > 2 ? argv[2] : "built in");
 
     if (argc > 1) {
         csv = fopen(argv[1], "r");

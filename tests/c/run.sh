@@ -41,7 +41,7 @@ cc "${CFLAGS[@]}" tests/c/fmi_host.c -o "$work/fmi_host" -ldl -lm
 cc -std=c99 -Wall -Wextra -Werror -I include -fsyntax-only tests/c/closed_loop.c tests/c/fmi_host.c
 
 check "closed_loop (direct API, C plant, = master to 1e-12) under valgrind" \
-  "${VALGRIND[@]}" "$work/closed_loop" "$work/master.csv"
+  "${VALGRIND[@]}" "$work/closed_loop" "$work/master.csv" "$work/Plant"
 check "fmi_host (dlopen FSMC.so + Plant.so, = master to 1e-12) under valgrind" \
   "${VALGRIND[@]}" "$work/fmi_host" "$work/FSMC" "$work/Plant" "$work/master.csv"
 check "readme_example under valgrind" "${VALGRIND[@]}" "$work/readme_example"
