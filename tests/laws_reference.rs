@@ -6,8 +6,10 @@
 //! 1. the sampled-data closed loop (the law evaluated at each communication point, `u` held
 //!    over the step, the plant integrated by RK4 at 1e-5 s, `w` by Euler per sample) written
 //!    as one monolithic loop: the co-simulation of the two FMUs through the project's master
-//!    must agree with it to 1e-9 in `x` and `u` at every point (measured: ≤ 6e-12; the FMUs'
-//!    plant integrates with RK4 at 1e-4 s, that and rounding are the only differences);
+//!    must agree with it to 1e-9 in `x` and `u` at every point (measured: ≤ 4.2e-11, and
+//!    ≤ 6e-12 with a 1e-4 internal step; the FMUs' plant integrates with RK4 on the shipped
+//!    `internal_step`, 1 ms, that and rounding are the only differences, and
+//!    tests/plant_accuracy.rs bounds the plant's part by 1e-9);
 //! 2. the continuous-time closed loop (the law applied continuously, RK4 at 1e-5 s, `w` a
 //!    state): the sampled run at h = 1 ms stays within 4e-3 of it in `x` (measured: ≤ 2.6e-3)
 //!    and the distance shrinks at least 5-fold from h = 10 ms to 1 ms (measured: 10-fold, first

@@ -56,8 +56,10 @@ pub struct PlantSection {
     pub internal_step: f64,
 }
 
+/// 1 ms, the shipped Plant's value: `LinearPlant::substeps` shortens the substep further for
+/// a fast `A` or disturbance (tests/plant_accuracy.rs).
 fn default_internal_step() -> f64 {
-    1e-4
+    1e-3
 }
 
 impl Default for PlantSection {

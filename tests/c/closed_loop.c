@@ -35,7 +35,7 @@ static const double X0[N] = {1.0, 1.0};
 static const double AMP = 1.0, FREQ = 2.0, PHASE = 1.5707963267948966;
 /* The upper bound of the RK4 substep: fmu/Plant.toml's value when run alone, else Plant.fmu's
  * (read_plant). */
-static double internal_step = 1e-4;
+static double internal_step = 1e-3;
 
 static int failures = 0;
 
