@@ -7,8 +7,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fsmc::control::{Design, Fsmc, LinearPlant, Sinusoid};
-use nalgebra::DVector;
+use fsmc::control::{Design, Fsmc};
 
 const TS: f64 = 1e-3;
 
@@ -29,8 +28,9 @@ fn control_law(c: &mut Criterion) {
 
 /// (2) `fmi2SetReal(x) + fmi2DoStep + fmi2GetReal(u, omega, sigma_hat, d_hat)` on the FSMC
 /// library dlopen'ed from the exported FMU, through raw function pointers.
-/// (3) the plant FMU's `fmi2DoStep` at 1 ms (default internal step 1e-4: 10 RK4 substeps),
-/// beside the bare `LinearPlant::advance` it wraps. With u = 0 the unstable plant's state
+/// (3) the plant FMU's `fmi2DoStep` at 1 ms (the shipped `fmu/Plant.toml`; its internal step
+/// sets the number of RK4 substeps), beside the bare `LinearPlant::advance` it wraps, built
+/// from the same design file. With u = 0 the unstable plant's state
 /// overflows after a few hundred simulated seconds; RK4 has no data-dependent branch and
 /// SSE arithmetic on inf/NaN runs at full speed, so the cost per step is unaffected.
 fn fmi_abi(c: &mut Criterion) {
@@ -78,19 +78,15 @@ fn fmi_abi(c: &mut Criterion) {
     });
     drop(plant);
 
-    let mut bare = LinearPlant::new(
-        fsmc::control::design::paper_a(),
-        fsmc::control::design::paper_b(),
-        DVector::from_column_slice(&[1.0, 1.0]),
-        Sinusoid {
-            amplitude: 1.0,
-            frequency: 2.0,
-            phase: std::f64::consts::FRAC_PI_2,
-        },
-        1e-4,
-    )
-    .expect("the paper's plant");
-    assert_eq!(bare.substeps(TS), 10);
+    let mut bare = fsmc::models::DesignFile::load(&common::design_dir().join("Plant.toml"))
+        .expect("Plant.toml")
+        .linear_plant()
+        .expect("the paper's plant");
+    println!(
+        "plant: internal_step = {:e}, {} RK4 substeps per 1 ms step",
+        bare.internal_step(),
+        bare.substeps(TS)
+    );
     let mut t = 0.0;
     group.bench_function("plant_advance_1ms_bare", |b| {
         b.iter(|| {
