@@ -204,6 +204,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// The component behind `c`, if `c` is one of ours.
+#[inline(always)]
 unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
     if c.is_null() || (c as usize) % std::mem::align_of::<Component>() != 0 {
         return None;
@@ -215,6 +216,7 @@ unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
 }
 
 /// The common prologue: a valid component, panics caught and turned into fmi2Error.
+#[inline(always)]
 unsafe fn with_instance(
     c: Fmi2Component,
     function: Function,
@@ -226,14 +228,21 @@ unsafe fn with_instance(
     };
     match catch_unwind(AssertUnwindSafe(|| body(&mut comp.instance))) {
         Ok(status) => status as Fmi2Status,
-        Err(payload) => {
-            let message = panic_message(payload.as_ref());
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                comp.instance.poison(function, &message)
-            }));
-            Status::Error as Fmi2Status
-        }
+        Err(payload) => after_panic(&mut comp.instance, function, payload),
     }
+}
+
+/// A panic inside `function`: logged, and the instance is unusable until reset.
+#[cold]
+#[inline(never)]
+fn after_panic(
+    instance: &mut Instance,
+    function: Function,
+    payload: Box<dyn std::any::Any + Send>,
+) -> Fmi2Status {
+    let message = panic_message(payload.as_ref());
+    let _ = catch_unwind(AssertUnwindSafe(|| instance.poison(function, &message)));
+    Status::Error as Fmi2Status
 }
 
 /// Like [`with_instance`], with the whole component (for the FMU-state functions).
@@ -251,36 +260,52 @@ unsafe fn with_component(
     // below uses it again.
     match catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *comp_ptr }))) {
         Ok(status) => status as Fmi2Status,
-        Err(payload) => {
-            let message = panic_message(payload.as_ref());
-            // SAFETY: as above; the closure has ended.
-            let comp = unsafe { &mut *comp_ptr };
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                comp.instance.poison(function, &message)
-            }));
-            Status::Error as Fmi2Status
+        // SAFETY: as above; the closure has ended.
+        Err(payload) => after_panic(unsafe { &mut (*comp_ptr).instance }, function, payload),
+    }
+}
+
+/// What is wrong with a C array the host passed.
+#[derive(Clone, Copy, Debug)]
+enum ArrayFault {
+    Null,
+    Misaligned,
+    TooLong,
+}
+
+impl ArrayFault {
+    #[cold]
+    #[inline(never)]
+    fn message(self, what: &str, len: usize) -> String {
+        match self {
+            ArrayFault::Null => format!("{what} is NULL but its length is {len}"),
+            ArrayFault::Misaligned => format!("{what} is not aligned"),
+            ArrayFault::TooLong => format!("{what}: length {len} is too large"),
         }
     }
 }
 
-/// A C array as a slice: NULL is only accepted for length 0.
+/// A C array as a slice: NULL is only accepted for length 0. Inlined, with the message
+/// out of line: this runs twice in every fmi2GetReal/fmi2SetReal.
+#[inline(always)]
 unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> Result<&'a [T], String> {
     if len == 0 {
         return Ok(&[]);
     }
-    if ptr.is_null() {
-        return Err(format!("{what} is NULL but its length is {len}"));
-    }
-    if (ptr as usize) % std::mem::align_of::<T>() != 0 {
-        return Err(format!("{what} is not aligned"));
-    }
-    if len > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(format!("{what}: length {len} is too large"));
-    }
-    // SAFETY: non-NULL, aligned, size in range; the host promises `len` valid elements.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
+    let fault = if ptr.is_null() {
+        ArrayFault::Null
+    } else if (ptr as usize) % std::mem::align_of::<T>() != 0 {
+        ArrayFault::Misaligned
+    } else if len > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+        ArrayFault::TooLong
+    } else {
+        // SAFETY: non-NULL, aligned, size in range; the host promises `len` valid elements.
+        return Ok(unsafe { std::slice::from_raw_parts(ptr, len) });
+    };
+    Err(fault.message(what, len))
 }
 
+#[inline(always)]
 unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize, what: &str) -> Result<&'a mut [T], String> {
     // SAFETY: same checks as `slice`; the host promises the memory is writable.
     unsafe { slice(ptr as *const T, len, what) }

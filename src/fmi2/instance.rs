@@ -4,7 +4,7 @@
 
 use super::fmu_state::Snapshot;
 use super::model::{Log, Model};
-use super::variables::{VarType, Variable, VariableTable};
+use super::variables::{Causality, VarType, Variable, VariableTable};
 
 /// `fmi2Status`
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -311,8 +311,13 @@ pub struct Instance {
     outputs_stale: bool,
     /// The last step's end, for `fmi2LastSuccessfulTime`.
     last_successful_time: f64,
-    /// Scratch copy of `values` (allocated once): restores them if a calculation fails.
-    previous: Vec<f64>,
+    /// The value references [`Model::calculate`] writes (outputs, locals, calculated
+    /// parameters), ascending: only these are saved, checked and restored around a
+    /// calculation. Parameters and inputs are checked when they are set.
+    calculated: Box<[u32]>,
+    /// The values of `calculated` before the last calculation (allocated once): they are
+    /// put back if the calculation produced a non-finite value.
+    previous: Box<[f64]>,
     /// The access rules of each value reference (index), from the model's variable table.
     access: Box<[Access]>,
 }
@@ -347,8 +352,14 @@ impl Instance {
         logging_on: bool,
     ) -> Instance {
         let values = model.variables().start_values();
-        let previous = values.clone();
         let access = Access::table(model.variables());
+        let calculated: Box<[u32]> = model
+            .variables()
+            .iter()
+            .filter(|(_, v)| !matches!(v.causality, Causality::Parameter | Causality::Input))
+            .map(|(vr, _)| vr)
+            .collect();
+        let previous = vec![0.0; calculated.len()].into_boxed_slice();
         Instance {
             name: name.to_string(),
             model,
@@ -362,6 +373,7 @@ impl Instance {
             config_stale: true,
             outputs_stale: true,
             last_successful_time: 0.0,
+            calculated,
             previous,
             access,
         }
@@ -495,53 +507,82 @@ impl Instance {
     }
 
     /// Configures the model if parameters changed and recalculates outputs if stale.
+    #[inline]
     fn refresh(&mut self) -> CallResult {
         let mut status = Status::Ok;
         if self.config_stale {
-            let mut log = ModelLog {
-                sink: self.sink.as_mut(),
-                logging_on: self.logging_on,
-                events_on: self.categories_on[0],
-                warned: false,
-            };
-            self.model
-                .configure(&self.values, &mut log)
-                .map_err(|e| format!("invalid parameters: {e}"))?;
-            if log.warned {
-                status = Status::Warning;
-            }
-            self.config_stale = false;
-            self.outputs_stale = true;
+            status = self.configure_model()?;
         }
         if self.outputs_stale {
-            // Keep the last consistent values: a model that produced a non-finite output is
-            // an error, and getters in the Error state must not hand out that NaN.
-            self.previous.copy_from_slice(&self.values);
-            self.model.calculate(self.time, &mut self.values);
-            // A branch-free scan first (it vectorizes); the position only on failure.
-            let any_bad = self
-                .values
-                .iter()
-                .fold(false, |bad, v| bad | !v.is_finite());
-            if let Some(vr) = any_bad
-                .then(|| self.values.iter().position(|v| !v.is_finite()))
-                .flatten()
-            {
-                let value = self.values[vr];
-                self.values.copy_from_slice(&self.previous);
-                let name = self
-                    .model
-                    .variables()
-                    .get(vr as u32)
-                    .map_or("?", |v| v.name.as_str());
-                return Err(format!(
-                    "{name} (vr {vr}) became {value} at t = {}: the model left its valid range",
-                    self.time
-                ));
-            }
-            self.outputs_stale = false;
+            self.recalculate()?;
         }
         Ok(status)
+    }
+
+    /// Builds the model from the parameters in the value store.
+    fn configure_model(&mut self) -> CallResult {
+        let mut log = ModelLog {
+            sink: self.sink.as_mut(),
+            logging_on: self.logging_on,
+            events_on: self.categories_on[0],
+            warned: false,
+        };
+        self.model
+            .configure(&self.values, &mut log)
+            .map_err(|e| format!("invalid parameters: {e}"))?;
+        let status = if log.warned {
+            Status::Warning
+        } else {
+            Status::Ok
+        };
+        self.config_stale = false;
+        self.outputs_stale = true;
+        Ok(status)
+    }
+
+    /// Calculates the outputs. A model that produced a non-finite value has left its valid
+    /// range: that is an error, and the last consistent values are kept, because getters in
+    /// the Error state must not hand out that NaN.
+    fn recalculate(&mut self) -> Result<(), String> {
+        for (saved, &vr) in self.previous.iter_mut().zip(&self.calculated) {
+            *saved = self.values[vr as usize];
+        }
+        self.model.calculate(self.time, &mut self.values);
+        // A branch-free scan first; the position only on failure.
+        let any_bad = self.calculated.iter().fold(false, |bad, &vr| {
+            bad | !self.values[vr as usize].is_finite()
+        });
+        if any_bad {
+            return Err(self.reject_calculation());
+        }
+        self.outputs_stale = false;
+        Ok(())
+    }
+
+    /// Puts the calculated values back as they were and says which one was not finite.
+    #[cold]
+    #[inline(never)]
+    fn reject_calculation(&mut self) -> String {
+        let bad = self
+            .calculated
+            .iter()
+            .map(|&vr| (vr, self.values[vr as usize]))
+            .find(|(_, value)| !value.is_finite());
+        for (&saved, &vr) in self.previous.iter().zip(&self.calculated) {
+            self.values[vr as usize] = saved;
+        }
+        let Some((vr, value)) = bad else {
+            return "inconsistent non-finite check".into();
+        };
+        let name = self
+            .model
+            .variables()
+            .get(vr)
+            .map_or("?", |v| v.name.as_str());
+        format!(
+            "{name} (vr {vr}) became {value} at t = {}: the model left its valid range",
+            self.time
+        )
     }
 
     pub fn terminate(&mut self) -> Status {
@@ -630,9 +671,45 @@ impl Instance {
         len: usize,
         mut write: impl FnMut(usize, f64),
     ) -> Status {
+        // The call of every host loop, a valid request in a state where outputs are
+        // calculated, goes straight through; everything else takes the checked path, which
+        // says what is wrong. Both give the same result for a valid request.
+        if self.state as u16 & (INIT | STEP_COMPLETE) != 0
+            && vrs.len() == len
+            && vrs.iter().all(|&vr| self.has_flags(vr, kind.flag()))
+        {
+            let status = match self.refresh() {
+                Ok(status) => status,
+                Err(message) => return self.fail(function, &message),
+            };
+            for (k, &vr) in vrs.iter().enumerate() {
+                write(k, self.values[vr as usize]);
+            }
+            return status;
+        }
+        self.get_values_checked(function, kind, vrs, len, write)
+    }
+
+    /// `vr` is a variable with all of `flags`.
+    #[inline(always)]
+    fn has_flags(&self, vr: u32, flags: u8) -> bool {
+        self.access
+            .get(vr as usize)
+            .is_some_and(|a| a.flags & flags == flags)
+    }
+
+    #[inline(never)]
+    fn get_values_checked(
+        &mut self,
+        function: Function,
+        kind: Kind,
+        vrs: &[u32],
+        len: usize,
+        mut write: impl FnMut(usize, f64),
+    ) -> Status {
         self.call(function, |inst| {
             if vrs.len() != len {
-                return Err("value reference and value arrays differ in length".into());
+                return Err(LENGTH_MISMATCH.into());
             }
             for &vr in vrs {
                 inst.access_of(vr, kind)?;
@@ -667,6 +744,47 @@ impl Instance {
     }
 
     fn set_values(
+        &mut self,
+        function: Function,
+        kind: Kind,
+        vrs: &[u32],
+        value_at: impl Fn(usize) -> f64,
+    ) -> Status {
+        // As in `get_values`: finite values for settable, non-enumeration variables of this
+        // kind go straight in; anything else takes the checked path.
+        if self.state as u16 & (INSTANTIATED | INIT | STEP_COMPLETE) != 0 {
+            let settable = if self.state == State::StepComplete {
+                Access::SET_AFTER_INIT
+            } else {
+                Access::SET_BEFORE_INIT
+            };
+            let required = kind.flag() | settable;
+            let valid = vrs.iter().enumerate().all(|(k, &vr)| {
+                self.access.get(vr as usize).is_some_and(|a| {
+                    a.flags & (required | Access::ENUMERATION) == required
+                        && value_at(k).is_finite()
+                })
+            });
+            if valid {
+                let (mut parameters, mut changed) = (false, false);
+                for (k, &vr) in vrs.iter().enumerate() {
+                    let value = value_at(k);
+                    parameters |= self.access[vr as usize].flags & Access::PARAMETER != 0;
+                    changed |= self.values[vr as usize].to_bits() != value.to_bits();
+                    self.values[vr as usize] = value;
+                }
+                self.config_stale |= parameters;
+                // A host that sets the inputs it set before (held inputs) keeps the outputs
+                // calculated for them.
+                self.outputs_stale |= changed;
+                return Status::Ok;
+            }
+        }
+        self.set_values_checked(function, kind, vrs, value_at)
+    }
+
+    #[inline(never)]
+    fn set_values_checked(
         &mut self,
         function: Function,
         kind: Kind,
@@ -872,7 +990,10 @@ impl Instance {
                 events_on: inst.categories_on[0],
                 warned: false,
             };
-            inst.model.do_step(t, h, &inst.values, &mut log)?;
+            // Outputs not stale: the last calculation was at this state with these inputs.
+            let calculated = !inst.outputs_stale;
+            inst.model
+                .do_step(t, h, &inst.values, calculated, &mut log)?;
             let status = if log.warned {
                 Status::Warning
             } else {
@@ -957,6 +1078,7 @@ mod tests {
             _t: f64,
             h: f64,
             values: &[f64],
+            _calculated: bool,
             _log: &mut dyn Log,
         ) -> Result<(), String> {
             self.s += h * values[1];

@@ -33,12 +33,16 @@ pub trait Model: Send {
     fn restore_state(&mut self, state: &[f64]) -> Result<(), String>;
 
     /// Advances the internal state from `time` to `time + h` with the inputs in `values`.
+    /// `calculated` is true when the last [`Model::calculate`] ran at this state with
+    /// exactly these `values` (the outputs the host just read belong to them): a model may
+    /// then reuse what it computed there instead of computing it again.
     /// Must not allocate on the normal path.
     fn do_step(
         &mut self,
         time: f64,
         h: f64,
         values: &[f64],
+        calculated: bool,
         log: &mut dyn Log,
     ) -> Result<(), String>;
 }

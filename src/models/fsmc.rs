@@ -5,7 +5,7 @@ use crate::control::{BaselineGains, Controller, Design, Gains, Law};
 use crate::fmi2::variables::EnumerationType;
 use crate::fmi2::{Log, Model, Variable, VariableTable};
 use nalgebra::{DMatrix, DVector, RowDVector};
-use std::cell::RefCell;
+use std::cell::Cell;
 
 /// Where each variable sits in the value store (value reference of the first element).
 #[derive(Clone, Copy, Debug)]
@@ -223,42 +223,11 @@ pub struct FsmcModel {
     running: Option<(Design, Controller)>,
     /// The step size last checked against the estimator's stability limit.
     checked_step: f64,
-    /// The law's last evaluation (by `calculate`) at the controller's current state, with the
-    /// inputs it used. `do_step` reuses it when the inputs are bit for bit the same, so
-    /// that a set-step-get sample with unchanged inputs (or set-get-step) evaluates the
-    /// law once, not twice.
-    cache: RefCell<EvaluationCache>,
-}
-
-/// See [`FsmcModel::cache`].
-#[derive(Default)]
-struct EvaluationCache {
-    /// `Some` only while the controller state has not changed since the evaluation.
-    evaluation: Option<Evaluation>,
-    /// `x` then `x_ref` of that evaluation (allocated at `configure`).
-    inputs: Vec<f64>,
-}
-
-impl EvaluationCache {
-    fn matches(&self, x: &[f64], x_ref: &[f64]) -> Option<Evaluation> {
-        let (cx, cr) = self.inputs.split_at(x.len().min(self.inputs.len()));
-        let same = |a: &[f64], b: &[f64]| {
-            a.len() == b.len() && a.iter().zip(b).all(|(a, b)| a.to_bits() == b.to_bits())
-        };
-        self.evaluation.filter(|_| same(cx, x) && same(cr, x_ref))
-    }
-
-    fn store(&mut self, x: &[f64], x_ref: &[f64], evaluation: Evaluation) {
-        if self.inputs.len() != x.len() + x_ref.len() {
-            // Only if `configure` did not size it (never on the normal path).
-            self.evaluation = None;
-            return;
-        }
-        let (cx, cr) = self.inputs.split_at_mut(x.len());
-        cx.copy_from_slice(x);
-        cr.copy_from_slice(x_ref);
-        self.evaluation = Some(evaluation);
-    }
+    /// The law's evaluation by the last `calculate`. `do_step` reuses it when the FMI layer
+    /// says that calculation is current (the host read the outputs of these inputs), so
+    /// that a sample (set, get, step or set, step, get with held inputs) evaluates the law
+    /// once, not twice. Any change of the controller's state clears it.
+    last_evaluation: Cell<Option<Evaluation>>,
 }
 
 impl FsmcModel {
@@ -284,7 +253,7 @@ impl FsmcModel {
             layout,
             running: None,
             checked_step: f64::NAN,
-            cache: RefCell::new(EvaluationCache::default()),
+            last_evaluation: Cell::new(None),
         }
     }
 
@@ -360,10 +329,7 @@ impl Model for FsmcModel {
         controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
         self.running = Some((design, controller));
         self.checked_step = f64::NAN;
-        let cache = self.cache.get_mut();
-        cache.evaluation = None;
-        cache.inputs.clear();
-        cache.inputs.resize(2 * l.n, 0.0);
+        self.last_evaluation.set(None);
         Ok(())
     }
 
@@ -373,16 +339,8 @@ impl Model for FsmcModel {
         };
         let l = &self.layout;
         let (x, x_ref) = inputs(values, l);
-        let mut cache = self.cache.borrow_mut();
-        let evaluation = match cache.matches(x, x_ref) {
-            Some(evaluation) => evaluation,
-            None => {
-                let evaluation = controller.evaluate(x, x_ref);
-                cache.store(x, x_ref, evaluation);
-                evaluation
-            }
-        };
-        drop(cache);
+        let evaluation = controller.evaluate(x, x_ref);
+        self.last_evaluation.set(Some(evaluation));
         let s = evaluation.signals;
         values[l.u as usize] = s.u;
         values[l.omega as usize] = s.omega;
@@ -413,7 +371,7 @@ impl Model for FsmcModel {
         };
         controller.set_state([*a, *b, *c, *d]);
         self.checked_step = *checked_step;
-        self.cache.get_mut().evaluation = None;
+        self.last_evaluation.set(None);
         Ok(())
     }
 
@@ -422,6 +380,7 @@ impl Model for FsmcModel {
         _time: f64,
         h: f64,
         values: &[f64],
+        calculated: bool,
         log: &mut dyn Log,
     ) -> Result<(), String> {
         let Some((design, controller)) = &mut self.running else {
@@ -436,16 +395,17 @@ impl Model for FsmcModel {
             }
             self.checked_step = h;
         }
-        let (x, x_ref) = inputs(values, &self.layout);
-        let cache = self.cache.get_mut();
         // The evaluation `calculate` made at this state for these inputs, or a new one:
         // either way `advance(evaluate(..))` is `step(..)`, bit for bit.
-        let evaluation = cache
-            .matches(x, x_ref)
-            .unwrap_or_else(|| controller.evaluate(x, x_ref));
+        let evaluation = match (calculated, self.last_evaluation.take()) {
+            (true, Some(evaluation)) => evaluation,
+            _ => {
+                let (x, x_ref) = inputs(values, &self.layout);
+                controller.evaluate(x, x_ref)
+            }
+        };
+        // `take` cleared the stored one: the state moves on.
         controller.advance(&evaluation, h);
-        // The state has moved on: no evaluation is current.
-        cache.evaluation = None;
         Ok(())
     }
 }
@@ -466,8 +426,8 @@ mod tests {
         fn info(&mut self, _: &str) {}
     }
 
-    /// `calculate` then `do_step` with the same inputs reuses the evaluation; the states and
-    /// outputs are bit for bit those of evaluating afresh (inputs changed in between).
+    /// `calculate` then `do_step` told the calculation is current reuses the evaluation; the
+    /// states and outputs are bit for bit those of evaluating afresh.
     #[test]
     fn reused_evaluation_is_bit_identical() {
         let design = Design::paper_example();
@@ -485,16 +445,17 @@ mod tests {
                 let x = [0.3 * (k as f64 * 0.05).cos(), -0.2 + 1e-3 * k as f64];
                 a[l.x as usize..l.x as usize + 2].copy_from_slice(&x);
                 b[l.x as usize..l.x as usize + 2].copy_from_slice(&x);
-                // Cached: set-get-step (the step reuses get's evaluation) and, every other
-                // sample, set-step-get with the same inputs as the sample before.
+                // Cached: calculate, then a step told that calculation is current (it reuses
+                // the evaluation), then calculate at the new state.
                 cached.calculate(0.0, &mut a);
-                cached.do_step(0.0, 1e-3, &a, &mut Quiet).unwrap();
+                cached.do_step(0.0, 1e-3, &a, true, &mut Quiet).unwrap();
                 cached.calculate(0.0, &mut a);
-                // Fresh: perturb the inputs so no evaluation can be reused, then restore them.
+                // Fresh: the last calculation is at other inputs (a reuse would show) and the
+                // step is told so.
                 b[l.x as usize] = f64::MAX;
                 fresh.calculate(0.0, &mut b);
                 b[l.x as usize] = x[0];
-                fresh.do_step(0.0, 1e-3, &b, &mut Quiet).unwrap();
+                fresh.do_step(0.0, 1e-3, &b, false, &mut Quiet).unwrap();
                 b[l.x_ref as usize] = 1.0;
                 fresh.calculate(0.0, &mut b);
                 b[l.x_ref as usize] = 0.0;
@@ -548,7 +509,7 @@ mod tests {
         let mut saved = Vec::new();
         model.save_state(&mut saved);
         assert_eq!(saved.len(), 5);
-        model.do_step(0.0, 0.5, &values, &mut Quiet).unwrap();
+        model.do_step(0.0, 0.5, &values, true, &mut Quiet).unwrap();
         model.calculate(0.5, &mut values);
         assert!((values[l.u as usize] - (u0 - 0.5 * 5.5)).abs() < 1e-12);
         model.restore_state(&saved).unwrap();

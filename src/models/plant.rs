@@ -186,6 +186,7 @@ impl Model for PlantModel {
         time: f64,
         h: f64,
         values: &[f64],
+        _calculated: bool,
         _log: &mut dyn Log,
     ) -> Result<(), String> {
         let Some(plant) = &mut self.plant else {

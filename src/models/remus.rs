@@ -235,6 +235,7 @@ impl Model for RemusModel {
         time: f64,
         h: f64,
         values: &[f64],
+        _calculated: bool,
         _log: &mut dyn Log,
     ) -> Result<(), String> {
         let Some(plant) = &mut self.plant else {
