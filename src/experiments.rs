@@ -136,7 +136,7 @@ pub fn write_outputs(
         .map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
     if let Some(svg) = plot {
         let columns: Vec<(String, Vec<f64>)> = trajectory
-            .names
+            .names()
             .iter()
             .map(|n| (n.clone(), trajectory.column(n).unwrap_or_default()))
             .collect();
@@ -144,7 +144,7 @@ pub fn write_outputs(
             .iter()
             .map(|(name, values)| Panel::new(name, vec![(name.as_str(), values.as_slice())]))
             .collect();
-        time_panels(svg, "co-simulation", &trajectory.time, &panels)?;
+        time_panels(svg, "co-simulation", trajectory.time(), &panels)?;
     }
     Ok(())
 }
@@ -201,7 +201,7 @@ pub fn paper_example(
     );
     let (x1, x2) = (column("Plant.x[1]")?, column("Plant.x[2]")?);
     let (d, d_hat) = (column("Plant.d")?, column("FSMC.d_hat")?);
-    let t = &run.time;
+    let t = run.time();
     let norm = metrics::norm_per_sample(&[&x1, &x2]);
     let csv = out_dir.join("paper_example.csv");
     let svg = out_dir.join("paper_example.svg");

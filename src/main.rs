@@ -225,8 +225,8 @@ fn run(cli: Cli) -> Result<(), String> {
             write_outputs(&trajectory, &out, (!no_plot).then_some(svg.as_path()))?;
             println!(
                 "{} steps, {} columns: wrote {}{}",
-                trajectory.time.len().saturating_sub(1),
-                trajectory.names.len() + 1,
+                trajectory.len().saturating_sub(1),
+                trajectory.names().len() + 1,
                 out.display(),
                 if no_plot {
                     String::new()

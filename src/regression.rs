@@ -74,11 +74,7 @@ pub fn parse_csv(text: &str, source: &str) -> Result<Trajectory, String> {
         return Err(format!("{source}: the first column must be \"time\""));
     }
     names.remove(0);
-    let mut trajectory = Trajectory {
-        names,
-        time: Vec::new(),
-        rows: Vec::new(),
-    };
+    let mut trajectory = Trajectory::new(names);
     for (number, line) in lines {
         let values = line
             .trim_end_matches('\r')
@@ -86,16 +82,15 @@ pub fn parse_csv(text: &str, source: &str) -> Result<Trajectory, String> {
             .map(|v| v.trim().parse::<f64>())
             .collect::<Result<Vec<f64>, _>>()
             .map_err(|e| format!("{source}:{}: {e}", number + 1))?;
-        if values.len() != trajectory.names.len() + 1 {
+        if values.len() != trajectory.names().len() + 1 {
             return Err(format!(
                 "{source}:{}: {} values, expected {}",
                 number + 1,
                 values.len(),
-                trajectory.names.len() + 1
+                trajectory.names().len() + 1
             ));
         }
-        trajectory.time.push(values[0]);
-        trajectory.rows.push(values[1..].to_vec());
+        trajectory.push_row(values[0], &values[1..]);
     }
     Ok(trajectory)
 }
@@ -149,40 +144,41 @@ pub fn compare(
         return Err(format!("rtol = {rtol} and atol = {atol} must be >= 0"));
     }
     let mut columns = Vec::new();
-    for name in &reference.names {
+    for name in reference.names() {
         let index = run
-            .names
+            .names()
             .iter()
             .position(|n| n == name)
             .ok_or_else(|| format!("the run has no column {name:?} of the reference"))?;
         columns.push(index);
     }
-    let scale = run
-        .time
+    let run_time = run.time();
+    let scale = run_time
         .windows(2)
         .map(|w| w[1] - w[0])
         .fold(0.0, f64::max)
         .max(f64::MIN_POSITIVE);
     let mut comparison = Comparison {
         columns: columns.len(),
-        points: reference.time.len(),
+        points: reference.len(),
         first: None,
         worst: None,
         failures: 0,
     };
     let mut worst_ratio = 0.0;
     let mut k = 0;
-    for (t, row) in reference.time.iter().zip(&reference.rows) {
-        while k < run.time.len() && run.time[k] < t - 1e-9 * scale {
+    for (t, row) in reference.time().iter().zip(reference.rows()) {
+        while k < run_time.len() && run_time[k] < t - 1e-9 * scale {
             k += 1;
         }
-        if k == run.time.len() || (run.time[k] - t).abs() > 1e-9 * scale {
+        if k == run_time.len() || (run_time[k] - t).abs() > 1e-9 * scale {
             return Err(format!(
                 "the reference has the time point {t}, which the run does not have (another step size or stop time?)"
             ));
         }
-        for (name, (&index, &expected)) in reference.names.iter().zip(columns.iter().zip(row)) {
-            let value = run.rows[k][index];
+        let run_row = run.row(k);
+        for (name, (&index, &expected)) in reference.names().iter().zip(columns.iter().zip(row)) {
+            let value = run_row[index];
             if value == expected || (value.is_nan() && expected.is_nan()) {
                 continue;
             }
@@ -221,11 +217,11 @@ mod tests {
     use super::*;
 
     fn trajectory(names: &[&str], time: &[f64], rows: &[&[f64]]) -> Trajectory {
-        Trajectory {
-            names: names.iter().map(|s| s.to_string()).collect(),
-            time: time.to_vec(),
-            rows: rows.iter().map(|r| r.to_vec()).collect(),
+        let mut trajectory = Trajectory::new(names.iter().map(|s| s.to_string()).collect());
+        for (&t, row) in time.iter().zip(rows) {
+            trajectory.push_row(t, row);
         }
+        trajectory
     }
 
     #[test]

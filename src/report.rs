@@ -134,7 +134,7 @@ impl Signals {
             return Err("the plant has no outputs x[1], x[2], ...".into());
         }
         Ok(Signals {
-            time: run.time.clone(),
+            time: run.time().to_vec(),
             states,
             u: column("Controller.u")?,
             omega: column("Controller.omega")?,
@@ -925,11 +925,12 @@ pub fn run_auv_case(
     };
     let rudder = column("RemusSteering.rudder_applied")?;
     let mut rudder_rate = vec![0.0; rudder.len()];
+    let time = run.time();
     for k in 1..rudder.len() {
-        rudder_rate[k] = (rudder[k] - rudder[k - 1]) / (run.time[k] - run.time[k - 1]);
+        rudder_rate[k] = (rudder[k] - rudder[k - 1]) / (time[k] - time[k - 1]);
     }
     let signals = AuvSignals {
-        time: run.time.clone(),
+        time: time.to_vec(),
         heading: column("RemusSteering.x[3]")?,
         yaw_rate: column("RemusSteering.x[2]")?,
         rudder_command: column("FSMC_Heading.u")?,

@@ -295,7 +295,7 @@ pub fn closed_loop(fsmc: &Fmu, plant: &Fmu, x0: Option<[f64; 2]>) -> [f64; 2] {
         },
     )
     .expect("closed loop");
-    assert_eq!(run.rows.len(), 10_001);
+    assert_eq!(run.len(), 10_001);
     let x1 = run.column("Plant.x[1]").unwrap();
     let x2 = run.column("Plant.x[2]").unwrap();
     [*x1.last().unwrap(), *x2.last().unwrap()]

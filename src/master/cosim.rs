@@ -42,18 +42,84 @@ pub struct Options {
     pub progress: Option<Box<dyn FnMut(f64)>>,
 }
 
-/// The Real outputs of all participants at every communication point.
+/// The Real outputs of all participants at every communication point: one row of
+/// `names().len()` values per time point, stored row-major in one flat buffer (one allocation
+/// for a whole run when the number of rows is known, see [`Trajectory::with_capacity`]).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Trajectory {
     /// "Participant.variable" of every column, participant order then modelDescription order.
-    pub names: Vec<String>,
-    /// The communication points t_k = start + k·step.
-    pub time: Vec<f64>,
-    /// One row per time point, one value per name.
-    pub rows: Vec<Vec<f64>>,
+    names: Vec<String>,
+    /// The time points, one per row (for a run: t_k = start + k·step).
+    time: Vec<f64>,
+    /// Row k is `values[k·names.len()..(k + 1)·names.len()]`.
+    values: Vec<f64>,
 }
 
 impl Trajectory {
+    /// An empty trajectory with these columns.
+    pub fn new(names: Vec<String>) -> Self {
+        Self::with_capacity(names, 0)
+    }
+
+    /// An empty trajectory with these columns and room for `rows` rows.
+    pub fn with_capacity(names: Vec<String>, rows: usize) -> Self {
+        Trajectory {
+            values: Vec::with_capacity(rows.saturating_mul(names.len())),
+            time: Vec::with_capacity(rows),
+            names,
+        }
+    }
+
+    /// The column names, without "time".
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The time point of every row.
+    pub fn time(&self) -> &[f64] {
+        &self.time
+    }
+
+    /// The number of rows (time points).
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    /// Whether there is no row.
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+
+    /// Row `k`: one value per name. Panics if `k >= len()`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        assert!(
+            k < self.len(),
+            "row {k} of a trajectory of {} rows",
+            self.len()
+        );
+        let width = self.names.len();
+        &self.values[k * width..(k + 1) * width]
+    }
+
+    /// The rows in time order.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = &[f64]> + DoubleEndedIterator + '_ {
+        // Not `chunks_exact`: a trajectory without columns still has rows.
+        (0..self.len()).map(|k| self.row(k))
+    }
+
+    /// Appends the row of time `t`. Panics unless `row` has one value per name.
+    pub fn push_row(&mut self, t: f64, row: &[f64]) {
+        assert_eq!(
+            row.len(),
+            self.names.len(),
+            "a row of {} values for {} columns",
+            row.len(),
+            self.names.len()
+        );
+        self.time.push(t);
+        self.values.extend_from_slice(row);
+    }
+
     /// Writes `"time","A.x",...` then one line per row, values in Rust's shortest round-trip
     /// formatting.
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
@@ -65,7 +131,7 @@ impl Trajectory {
             let _ = write!(line, ",\"{}\"", name.replace('"', "\"\""));
         }
         writeln!(out, "{line}")?;
-        for (t, row) in self.time.iter().zip(&self.rows) {
+        for (t, row) in self.time.iter().zip(self.rows()) {
             line.clear();
             let _ = write!(line, "{t}");
             for value in row {
@@ -82,7 +148,15 @@ impl Trajectory {
             return Some(self.time.clone());
         }
         let index = self.names.iter().position(|n| n == name)?;
-        Some(self.rows.iter().map(|row| row[index]).collect())
+        let width = self.names.len();
+        Some(
+            self.values
+                .iter()
+                .skip(index)
+                .step_by(width)
+                .copied()
+                .collect(),
+        )
     }
 }
 
@@ -385,11 +459,8 @@ pub fn run_jacobi(
         instances.push(instance);
     }
 
-    let mut trajectory = Trajectory {
-        names,
-        time: Vec::with_capacity(steps as usize + 1),
-        rows: Vec::with_capacity(steps as usize + 1),
-    };
+    let mut row = Vec::with_capacity(names.len());
+    let mut trajectory = Trajectory::with_capacity(names, steps as usize + 1);
     let mut input_values = Vec::new();
     let mut previous = Vec::new();
     let mut changed = vec![false; participants.len()];
@@ -451,12 +522,11 @@ pub fn run_jacobi(
                 break;
             }
         }
-        let mut row = Vec::with_capacity(trajectory.names.len());
+        row.clear();
         for outputs in &recorded {
             row.extend_from_slice(&outputs.values);
         }
-        trajectory.time.push(t);
-        trajectory.rows.push(row);
+        trajectory.push_row(t, &row);
         if let Some(progress) = progress.as_mut() {
             progress(if steps == 0 {
                 1.0

@@ -125,11 +125,10 @@ fn a_variable_name_may_contain_dots_and_equals() {
 
 #[test]
 fn trajectory_csv_and_columns() {
-    let trajectory = Trajectory {
-        names: vec!["FSMC.u".into(), "Plant.x[1]".into()],
-        time: vec![0.0, 0.1, 0.2],
-        rows: vec![vec![1.0, -0.5], vec![0.1 + 0.2, 1e-7], vec![f64::NAN, 1e21]],
-    };
+    let mut trajectory = Trajectory::new(vec!["FSMC.u".into(), "Plant.x[1]".into()]);
+    trajectory.push_row(0.0, &[1.0, -0.5]);
+    trajectory.push_row(0.1, &[0.1 + 0.2, 1e-7]);
+    trajectory.push_row(0.2, &[f64::NAN, 1e21]);
     let dir = TempDir::new("fsmc-csv-test-").unwrap();
     let path = dir.path().join("out.csv");
     trajectory.write_csv(&path).unwrap();
@@ -144,6 +143,32 @@ fn trajectory_csv_and_columns() {
     assert_eq!(trajectory.column("time").unwrap(), [0.0, 0.1, 0.2]);
     assert_eq!(trajectory.column("Plant.x[1]").unwrap(), [-0.5, 1e-7, 1e21]);
     assert!(trajectory.column("nope").is_none());
+}
+
+#[test]
+fn trajectory_rows_are_flat_and_checked() {
+    let mut trajectory = Trajectory::with_capacity(vec!["a".into(), "b".into(), "c".into()], 2);
+    assert!(trajectory.is_empty());
+    trajectory.push_row(0.0, &[1.0, 2.0, 3.0]);
+    trajectory.push_row(0.5, &[4.0, 5.0, 6.0]);
+    assert_eq!((trajectory.len(), trajectory.is_empty()), (2, false));
+    assert_eq!(trajectory.names(), ["a", "b", "c"]);
+    assert_eq!(trajectory.time(), [0.0, 0.5]);
+    assert_eq!(trajectory.row(1), [4.0, 5.0, 6.0]);
+    let rows: Vec<&[f64]> = trajectory.rows().collect();
+    assert_eq!(rows, [&[1.0, 2.0, 3.0][..], &[4.0, 5.0, 6.0][..]]);
+    assert_eq!(trajectory.rows().next_back(), Some(&[4.0, 5.0, 6.0][..]));
+    assert_eq!(trajectory.column("c").unwrap(), [3.0, 6.0]);
+    let short = std::panic::catch_unwind(move || trajectory.clone().push_row(1.0, &[7.0]));
+    assert!(short.is_err(), "a row of the wrong length is refused");
+
+    // Without columns there are still rows (time points).
+    let mut bare = Trajectory::new(Vec::new());
+    bare.push_row(0.0, &[]);
+    bare.push_row(1.0, &[]);
+    assert_eq!(bare.len(), 2);
+    assert_eq!(bare.rows().count(), 2);
+    assert!(bare.row(1).is_empty());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -374,20 +399,20 @@ fn end_to_end_jacobi_with_a_c_model() {
         },
     )
     .unwrap();
-    assert_eq!(trajectory.names, ["A.y", "A.time", "B.u", "B.time"]);
-    assert_eq!(trajectory.time.len(), 101);
+    assert_eq!(trajectory.names(), ["A.y", "A.time", "B.u", "B.time"]);
+    assert_eq!(trajectory.len(), 101);
     assert_eq!(fractions.borrow().len(), 101);
     assert_eq!(fractions.borrow().last(), Some(&1.0));
 
     // The Jacobi recurrence: both read the other's value from the previous point.
     let (mut xa, mut xb) = (xa0, xb0);
     for k in 0..=100 {
-        assert_eq!(trajectory.time[k], start + k as f64 * step);
-        let row = &trajectory.rows[k];
+        assert_eq!(trajectory.time()[k], start + k as f64 * step);
+        let row = trajectory.row(k);
         assert_eq!(row[0], xa, "A.y at k={k}");
         assert_eq!(row[2], xb, "B.u at k={k}");
-        assert!((row[1] - trajectory.time[k]).abs() < 1e-12);
-        assert!((row[3] - trajectory.time[k]).abs() < 1e-12);
+        assert!((row[1] - trajectory.time()[k]).abs() < 1e-12);
+        assert!((row[3] - trajectory.time()[k]).abs() < 1e-12);
         (xa, xb) = (aa * xa + ba * xb, ab * xb + bb * xa);
     }
 
