@@ -37,4 +37,6 @@ pub use cosim::{
 };
 pub use error::MasterError;
 pub use fmu::{Fmu, Instance};
-pub use model_description::{DefaultExperiment, ModelDescription, ScalarVariable, VariableKind};
+pub use model_description::{
+    DefaultExperiment, EnumerationItem, ModelDescription, ScalarVariable, SimpleType, VariableKind,
+};

@@ -1,11 +1,13 @@
 //! Parsing of an FMI 2.0 `modelDescription.xml`: the parts a Co-Simulation master needs.
 //!
-//! Unknown elements (unit and type definitions, model structure, vendor annotations, ...) are
-//! skipped. Every error names the source and the 1-based line of the offending markup.
+//! Unknown elements (unit definitions, model structure, vendor annotations, ...) are skipped;
+//! of `<TypeDefinitions>` the type names, kinds and enumeration items are kept. Every error
+//! names the source and the 1-based line of the offending markup.
 
 use quick_xml::XmlVersion;
 use quick_xml::events::{BytesStart, Event};
 use std::collections::HashSet;
+use std::fmt::Write as _;
 
 use super::MasterError;
 
@@ -52,8 +54,55 @@ pub struct ScalarVariable {
     pub kind: VariableKind,
     /// The `start` attribute of the type element, unparsed.
     pub start: Option<String>,
+    /// The `declaredType` attribute of the type element: the name of a [`SimpleType`] in
+    /// `<TypeDefinitions>` (required for an Enumeration).
+    pub declared_type: Option<String>,
     /// The `description` attribute.
     pub description: Option<String>,
+}
+
+/// One `<Item>` of an enumeration type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnumerationItem {
+    /// `name`, e.g. `smc`.
+    pub name: String,
+    /// `value`: what fmi2SetInteger/fmi2GetInteger pass for this item.
+    pub value: i32,
+    /// `description`
+    pub description: Option<String>,
+}
+
+/// One `<SimpleType>` of `<TypeDefinitions>`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimpleType {
+    /// `name`, unique among the type definitions, e.g. `Law`.
+    pub name: String,
+    /// `description`
+    pub description: Option<String>,
+    /// The type element (`<Real>`, `<Integer>`, ..., `<Enumeration>`).
+    pub kind: VariableKind,
+    /// The `<Item>`s of an Enumeration in document order (empty for the other kinds).
+    pub items: Vec<EnumerationItem>,
+}
+
+impl SimpleType {
+    /// The item with this exact name.
+    pub fn item(&self, name: &str) -> Option<&EnumerationItem> {
+        self.items.iter().find(|i| i.name == name)
+    }
+
+    /// The items as `fsmc = 1, smc = 2` (for messages), or `no items`.
+    pub fn items_list(&self) -> String {
+        if self.items.is_empty() {
+            return "no items".into();
+        }
+        let mut list = String::new();
+        for (k, item) in self.items.iter().enumerate() {
+            let separator = if k == 0 { "" } else { ", " };
+            let _ = write!(list, "{separator}{} = {}", item.name, item.value);
+        }
+        list
+    }
 }
 
 /// `<DefaultExperiment>`.
@@ -82,6 +131,8 @@ pub struct ModelDescription {
     pub model_identifier: String,
     /// `canHandleVariableCommunicationStepSize` of `<CoSimulation>`.
     pub can_handle_variable_step: bool,
+    /// `<TypeDefinitions>` in document order.
+    pub type_definitions: Vec<SimpleType>,
     /// All scalar variables in document order.
     pub variables: Vec<ScalarVariable>,
     /// `<DefaultExperiment>`, if present.
@@ -97,6 +148,16 @@ impl ModelDescription {
     /// The variable with this exact name.
     pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
         self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The type definition of this name.
+    pub fn simple_type(&self, name: &str) -> Option<&SimpleType> {
+        self.type_definitions.iter().find(|t| t.name == name)
+    }
+
+    /// The type definition a variable declares (`declaredType`), if it has one and it exists.
+    pub fn declared_type(&self, variable: &ScalarVariable) -> Option<&SimpleType> {
+        self.simple_type(variable.declared_type.as_deref()?)
     }
 
     /// Variables with causality `output`, in document order.
@@ -134,7 +195,17 @@ struct PendingVariable {
     causality: String,
     variability: String,
     description: Option<String>,
-    kind: Option<(VariableKind, Option<String>)>,
+    /// The type element: kind, `start`, `declaredType`.
+    kind: Option<(VariableKind, Option<String>, Option<String>)>,
+}
+
+/// A `<SimpleType>` whose end tag has not been seen yet.
+struct PendingType {
+    line: usize,
+    name: String,
+    description: Option<String>,
+    kind: Option<VariableKind>,
+    items: Vec<EnumerationItem>,
 }
 
 struct Parser<'a> {
@@ -257,6 +328,8 @@ impl<'a> Parser<'a> {
         let mut variables: Vec<ScalarVariable> = Vec::new();
         let mut names = HashSet::new();
         let mut pending: Option<PendingVariable> = None;
+        let mut type_definitions: Vec<SimpleType> = Vec::new();
+        let mut pending_type: Option<PendingType> = None;
         let mut seen_root_end = false;
 
         loop {
@@ -283,6 +356,14 @@ impl<'a> Parser<'a> {
                             .take()
                             .expect("pending variable is set at its start tag");
                         self.finish_variable(variable, &mut variables, &mut names)?;
+                    }
+                    if name == "SimpleType"
+                        && stack.last().map(String::as_str) == Some("TypeDefinitions")
+                    {
+                        let simple_type = pending_type
+                            .take()
+                            .expect("pending type is set at its start tag");
+                        self.finish_type(simple_type, &mut type_definitions)?;
                     }
                     if stack.is_empty() {
                         seen_root_end = true;
@@ -362,7 +443,51 @@ impl<'a> Parser<'a> {
                                 ),
                             ));
                         }
-                        variable.kind = Some((kind, element.get("start").map(str::to_string)));
+                        variable.kind = Some((
+                            kind,
+                            element.get("start").map(str::to_string),
+                            element.get("declaredType").map(str::to_string),
+                        ));
+                    }
+                }
+                (Some("TypeDefinitions"), "SimpleType") => {
+                    let simple_type = PendingType {
+                        line: element.line,
+                        name: self.required(&element, "name")?.to_string(),
+                        description: element.get("description").map(str::to_string),
+                        kind: None,
+                        items: Vec::new(),
+                    };
+                    if is_empty {
+                        self.finish_type(simple_type, &mut type_definitions)?;
+                    } else {
+                        pending_type = Some(simple_type);
+                    }
+                }
+                (Some("SimpleType"), type_name) => {
+                    if let (Some(kind), Some(simple_type)) =
+                        (VariableKind::from_element(type_name), pending_type.as_mut())
+                    {
+                        if simple_type.kind.is_some() {
+                            return Err(self.error(
+                                element.line,
+                                format!(
+                                    "type {:?} has a second type element <{type_name}>",
+                                    simple_type.name
+                                ),
+                            ));
+                        }
+                        simple_type.kind = Some(kind);
+                    }
+                }
+                (Some("Enumeration"), "Item") => {
+                    // Only the items of a type definition: <SimpleType><Enumeration><Item>
+                    // (pending_type is set only inside <TypeDefinitions><SimpleType>).
+                    let in_simple_type =
+                        stack.iter().rev().nth(1).map(String::as_str) == Some("SimpleType");
+                    if let (true, Some(simple_type)) = (in_simple_type, pending_type.as_mut()) {
+                        let item = self.item(&element, simple_type)?;
+                        simple_type.items.push(item);
                     }
                 }
                 _ => {}
@@ -395,6 +520,7 @@ impl<'a> Parser<'a> {
             guid: attribute("guid"),
             model_identifier,
             can_handle_variable_step,
+            type_definitions,
             variables,
             default_experiment,
         })
@@ -423,13 +549,75 @@ impl<'a> Parser<'a> {
         })
     }
 
+    /// One `<Item name=".." value=".."/>` of the enumeration `simple_type`.
+    fn item(
+        &self,
+        element: &Element,
+        simple_type: &PendingType,
+    ) -> Result<EnumerationItem, MasterError> {
+        let name = self.required(element, "name")?.to_string();
+        let value_text = self.required(element, "value")?;
+        let value = value_text.trim().parse::<i32>().map_err(|_| {
+            self.error(
+                element.line,
+                format!(
+                    "item {name:?} of type {:?}: value={value_text:?} is not a 32-bit integer",
+                    simple_type.name
+                ),
+            )
+        })?;
+        if simple_type.items.iter().any(|i| i.name == name) {
+            return Err(self.error(
+                element.line,
+                format!(
+                    "item name {name:?} is used twice in type {:?}",
+                    simple_type.name
+                ),
+            ));
+        }
+        Ok(EnumerationItem {
+            name,
+            value,
+            description: element.get("description").map(str::to_string),
+        })
+    }
+
+    fn finish_type(
+        &self,
+        simple_type: PendingType,
+        type_definitions: &mut Vec<SimpleType>,
+    ) -> Result<(), MasterError> {
+        let Some(kind) = simple_type.kind else {
+            return Err(self.error(
+                simple_type.line,
+                format!(
+                    "type {:?} has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)",
+                    simple_type.name
+                ),
+            ));
+        };
+        if type_definitions.iter().any(|t| t.name == simple_type.name) {
+            return Err(self.error(
+                simple_type.line,
+                format!("type name {:?} is used twice", simple_type.name),
+            ));
+        }
+        type_definitions.push(SimpleType {
+            name: simple_type.name,
+            description: simple_type.description,
+            kind,
+            items: simple_type.items,
+        });
+        Ok(())
+    }
+
     fn finish_variable(
         &self,
         variable: PendingVariable,
         variables: &mut Vec<ScalarVariable>,
         names: &mut HashSet<String>,
     ) -> Result<(), MasterError> {
-        let Some((kind, start)) = variable.kind else {
+        let Some((kind, start, declared_type)) = variable.kind else {
             return Err(self.error(
                 variable.line,
                 format!(
@@ -451,6 +639,7 @@ impl<'a> Parser<'a> {
             variability: variable.variability,
             kind,
             start,
+            declared_type,
             description: variable.description,
         });
         Ok(())
@@ -625,6 +814,104 @@ mod tests {
         ));
         assert_eq!(line, 4);
         assert!(message.contains("boolean"), "{message}");
+    }
+
+    const TYPES: &str = r#"<fmiModelDescription fmiVersion="2.0" modelName="C" guid="g">
+  <CoSimulation modelIdentifier="C"/>
+  <TypeDefinitions>
+    <SimpleType name="Law" description="the control law">
+      <Enumeration>
+        <Item name="fsmc" value="1" description="filtered"/>
+        <Item name="smc" value=" 2 "/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="Angle"><Real unit="rad"/></SimpleType>
+  </TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="law" valueReference="0" causality="parameter" variability="fixed">
+      <Enumeration declaredType="Law" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="psi" valueReference="1" causality="output">
+      <Real declaredType="Angle"/>
+    </ScalarVariable>
+    <ScalarVariable name="n" valueReference="2" causality="parameter"><Integer/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>
+"#;
+
+    #[test]
+    fn keeps_type_definitions_and_enumeration_items() {
+        let md = ModelDescription::parse(TYPES, "types.xml").unwrap();
+        assert_eq!(md.type_definitions.len(), 2);
+        let law = md.simple_type("Law").unwrap();
+        assert_eq!(law.kind, VariableKind::Enumeration);
+        assert_eq!(law.description.as_deref(), Some("the control law"));
+        assert_eq!(
+            law.items,
+            [
+                EnumerationItem {
+                    name: "fsmc".into(),
+                    value: 1,
+                    description: Some("filtered".into())
+                },
+                EnumerationItem {
+                    name: "smc".into(),
+                    value: 2,
+                    description: None
+                }
+            ]
+        );
+        assert_eq!(law.item("smc").map(|i| i.value), Some(2));
+        assert!(law.item("SMC").is_none());
+        assert_eq!(law.items_list(), "fsmc = 1, smc = 2");
+        let angle = md.simple_type("Angle").unwrap();
+        assert_eq!((angle.kind, angle.items.len()), (VariableKind::Real, 0));
+        assert_eq!(angle.items_list(), "no items");
+
+        let variable = md.variable("law").unwrap();
+        assert_eq!(variable.declared_type.as_deref(), Some("Law"));
+        assert_eq!(md.declared_type(variable), Some(law));
+        assert_eq!(md.declared_type(md.variable("psi").unwrap()), Some(angle));
+        let n = md.variable("n").unwrap();
+        assert_eq!(
+            (n.declared_type.as_deref(), md.declared_type(n)),
+            (None, None)
+        );
+        // The model without type definitions (GOOD) has none.
+        assert!(
+            ModelDescription::parse(GOOD, "test.xml")
+                .unwrap()
+                .type_definitions
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn type_definition_errors_name_the_line() {
+        let (line, message) = error_of(&TYPES.replace("value=\" 2 \"", "value=\"two\""));
+        assert_eq!(line, 7);
+        assert!(
+            message.contains("\"smc\"") && message.contains("Law") && message.contains("two"),
+            "{message}"
+        );
+        let (line, message) = error_of(&TYPES.replace("<Item name=\"smc\" ", "<Item "));
+        assert_eq!(line, 7);
+        assert!(message.contains("name"), "{message}");
+        let (line, message) = error_of(&TYPES.replace("name=\"smc\"", "name=\"fsmc\""));
+        assert_eq!(line, 7);
+        assert!(message.contains("twice"), "{message}");
+        let (line, message) = error_of(&TYPES.replace("name=\"Angle\"", "name=\"Law\""));
+        assert_eq!(line, 10);
+        assert!(message.contains("\"Law\" is used twice"), "{message}");
+        let (line, message) = error_of(&TYPES.replace("<Real unit=\"rad\"/>", ""));
+        assert_eq!(line, 10);
+        assert!(message.contains("no type element"), "{message}");
+        let (line, message) = error_of(&TYPES.replace("<Real unit=\"rad\"/>", "<Real/><Integer/>"));
+        assert_eq!(line, 10);
+        assert!(message.contains("second type element"), "{message}");
+        let (line, message) = error_of(&TYPES.replace(" name=\"Angle\"", ""));
+        assert_eq!(line, 10);
+        assert!(message.contains("name"), "{message}");
     }
 
     #[test]
