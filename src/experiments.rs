@@ -21,7 +21,7 @@ pub struct CosimRequest {
     pub step: Option<f64>,
     /// `Name.var=Name.var`; empty: outputs to inputs of the same name.
     pub connections: Vec<String>,
-    /// `Name.var=value`
+    /// `Name.var=value`: a number, or the name of an item for an Enumeration variable.
     pub parameters: Vec<String>,
     pub progress: bool,
 }
@@ -55,10 +55,6 @@ pub fn cosim(request: &CosimRequest) -> Result<Trajectory, String> {
         let (target, value) = spec
             .rsplit_once('=')
             .ok_or_else(|| format!("--param {spec}: expected Name.variable=value"))?;
-        let value: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| format!("--param {spec}: \"{value}\" is not a number"))?;
         let (who, variable) = target
             .split_once('.')
             .ok_or_else(|| format!("--param {spec}: expected Name.variable=value"))?;
@@ -66,7 +62,9 @@ pub fn cosim(request: &CosimRequest) -> Result<Trajectory, String> {
             .iter_mut()
             .find(|p| p.name == who)
             .ok_or_else(|| format!("--param {spec}: no participant named {who}"))?;
-        participant.parameters.push((variable.to_string(), value));
+        participant
+            .add_parameter(variable, value)
+            .map_err(|e| format!("--param {spec}: {e}"))?;
     }
     let connections = if request.connections.is_empty() {
         connect_by_name(&participants)

@@ -47,7 +47,8 @@ enum Command {
         /// connected to the input of the same name of another FMU.
         #[arg(long = "connect")]
         connections: Vec<String>,
-        /// A start value `Name.parameter=value` (repeatable).
+        /// A start value `Name.parameter=value` (repeatable): a number, or for an
+        /// Enumeration the name of one of its items (`FSMC.law=smc`).
         #[arg(long = "param")]
         parameters: Vec<String>,
         /// The CSV to write.

@@ -17,8 +17,72 @@ pub struct Participant<'a> {
     pub fmu: &'a Fmu,
     /// Variables set by name after fmi2SetupExperiment, before initialization: Real ones with
     /// fmi2SetReal, Integer and Enumeration ones with fmi2SetInteger (the value must then be
-    /// an integer in the `i32` range).
+    /// an integer in the `i32` range). [`Participant::add_parameter`] adds one given as text,
+    /// e.g. an enumeration item by name.
     pub parameters: Vec<(String, f64)>,
+}
+
+impl Participant<'_> {
+    /// The FMU file and the participant, for messages.
+    fn origin(&self) -> String {
+        format!("{} (participant {})", self.fmu.path().display(), self.name)
+    }
+
+    /// Adds a start value given as text, as on the command line: a number, or for an
+    /// Enumeration variable the name of an item of its declared type (`law=smc`); see
+    /// [`parameter_value`]. The error names the FMU file, the variable and, for an
+    /// enumeration, its items.
+    pub fn add_parameter(&mut self, variable: &str, text: &str) -> Result<(), MasterError> {
+        let value = parameter_value(self.fmu.description(), variable, text).map_err(|message| {
+            MasterError::Variable {
+                origin: self.origin(),
+                variable: variable.to_string(),
+                message,
+            }
+        })?;
+        self.parameters.push((variable.to_string(), value));
+        Ok(())
+    }
+}
+
+/// The number a start value given as text stands for. For an Enumeration variable whose
+/// declared type has an item of that name, the item's value; otherwise the text must be a
+/// number (an Enumeration still accepts its values as numbers; whether a value is allowed is
+/// for the FMU to say). The variable must exist.
+pub fn parameter_value(
+    description: &ModelDescription,
+    variable: &str,
+    text: &str,
+) -> Result<f64, String> {
+    let Some(found) = description.variable(variable) else {
+        return Err("no such variable in the model description".into());
+    };
+    let text = text.trim();
+    let simple_type = description.declared_type(found);
+    if found.kind == VariableKind::Enumeration
+        && let Some(item) = simple_type.and_then(|t| t.item(text))
+    {
+        return Ok(item.value.into());
+    }
+    if let Ok(number) = text.parse::<f64>() {
+        return Ok(number);
+    }
+    Err(
+        match (found.kind, simple_type, found.declared_type.as_deref()) {
+            (VariableKind::Enumeration, Some(simple_type), _) => format!(
+                "{text:?} is not an item of {} ({}), nor a number",
+                simple_type.name,
+                simple_type.items_list()
+            ),
+            (VariableKind::Enumeration, None, Some(declared)) => format!(
+                "{text:?} is not a number, and the declared type {declared:?} is not in the TypeDefinitions"
+            ),
+            (VariableKind::Enumeration, None, None) => {
+                format!("{text:?} is not a number, and the variable declares no type with items")
+            }
+            (kind, _, _) => format!("{text:?} is not a number (the variable is {kind:?})"),
+        },
+    )
 }
 
 /// Output `from` of one participant feeds input `to` (participant index, value reference).
@@ -414,13 +478,7 @@ pub fn run_jacobi(
         let mut instance = participant.fmu.instantiate(&participant.name, false)?;
         instance.setup_experiment(start, None)?;
         for (name, value) in &participant.parameters {
-            let origin = || {
-                format!(
-                    "{} (participant {})",
-                    participant.fmu.path().display(),
-                    participant.name
-                )
-            };
+            let origin = || participant.origin();
             let Some(variable) = participant.fmu.description().variable(name) else {
                 return Err(MasterError::Variable {
                     origin: origin(),

@@ -33,7 +33,7 @@ mod tests;
 
 pub use cosim::{
     Connection, Options, Participant, Trajectory, connect_by_name, connect_descriptions_by_name,
-    parse_connection, parse_connection_between, run_jacobi,
+    parameter_value, parse_connection, parse_connection_between, run_jacobi,
 };
 pub use error::MasterError;
 pub use fmu::{Fmu, Instance};

@@ -124,6 +124,66 @@ fn a_variable_name_may_contain_dots_and_equals() {
 }
 
 #[test]
+fn parameter_values_are_numbers_or_enumeration_items() {
+    let xml = r#"<fmiModelDescription fmiVersion="2.0" modelName="C" guid="g">
+  <CoSimulation modelIdentifier="C"/>
+  <TypeDefinitions>
+    <SimpleType name="Law"><Enumeration>
+      <Item name="fsmc" value="1"/><Item name="smc" value="2"/><Item name="inf" value="3"/>
+    </Enumeration></SimpleType>
+  </TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="law" valueReference="0" causality="parameter">
+      <Enumeration declaredType="Law"/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="1" causality="parameter"><Real/></ScalarVariable>
+    <ScalarVariable name="n" valueReference="2" causality="parameter"><Integer/></ScalarVariable>
+    <ScalarVariable name="untyped" valueReference="3" causality="parameter">
+      <Enumeration/></ScalarVariable>
+    <ScalarVariable name="foreign" valueReference="4" causality="parameter">
+      <Enumeration declaredType="Other"/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#;
+    let md = ModelDescription::parse(xml, "C.xml").unwrap();
+    let value = |variable: &str, text: &str| parameter_value(&md, variable, text);
+    // Items by name (surrounding blanks ignored), values as numbers.
+    assert_eq!(value("law", "smc"), Ok(2.0));
+    assert_eq!(value("law", " fsmc "), Ok(1.0));
+    assert_eq!(value("law", "2"), Ok(2.0));
+    // An item name wins over the number it might also parse as.
+    assert_eq!(value("law", "inf"), Ok(3.0));
+    // A number that is no item's value is passed on: the FMU decides.
+    assert_eq!(value("law", "7"), Ok(7.0));
+    assert_eq!(value("k", "1e-3"), Ok(1e-3));
+    assert_eq!(value("k", "inf"), Ok(f64::INFINITY));
+    assert_eq!(value("n", "3"), Ok(3.0));
+    // Errors: unknown item (with the items), item names on other kinds, unknown variables.
+    let unknown = value("law", "foo").unwrap_err();
+    assert_eq!(
+        unknown,
+        "\"foo\" is not an item of Law (fsmc = 1, smc = 2, inf = 3), nor a number"
+    );
+    assert_eq!(
+        value("law", "SMC").unwrap_err(),
+        "\"SMC\" is not an item of Law (fsmc = 1, smc = 2, inf = 3), nor a number"
+    );
+    assert_eq!(
+        value("k", "smc").unwrap_err(),
+        "\"smc\" is not a number (the variable is Real)"
+    );
+    assert!(value("n", "smc").unwrap_err().contains("Integer"));
+    assert!(
+        value("untyped", "smc")
+            .unwrap_err()
+            .contains("declares no type")
+    );
+    assert!(value("foreign", "smc").unwrap_err().contains("\"Other\""));
+    assert_eq!(
+        value("nope", "1").unwrap_err(),
+        "no such variable in the model description"
+    );
+}
+
+#[test]
 fn trajectory_csv_and_columns() {
     let mut trajectory = Trajectory::new(vec!["FSMC.u".into(), "Plant.x[1]".into()]);
     trajectory.push_row(0.0, &[1.0, -0.5]);
@@ -354,12 +414,34 @@ fn end_to_end_jacobi_with_a_c_model() {
 
     let (aa, ba, xa0) = (0.9, 0.1, 1.0);
     let (ab, bb, xb0) = (0.5, -0.3, -2.0);
+    // A's parameters as text, as on the command line; B's as numbers.
+    let mut participant_a = Participant {
+        name: "A".into(),
+        fmu: &a,
+        parameters: Vec::new(),
+    };
+    for (name, text) in [("a", "0.9"), ("b", " 0.1"), ("x0", "1")] {
+        participant_a.add_parameter(name, text).unwrap();
+    }
+    assert_eq!(
+        participant_a.parameters,
+        [("a".into(), aa), ("b".into(), ba), ("x0".into(), xa0)]
+    );
+    let refused = participant_a.add_parameter("a", "fast").unwrap_err();
+    assert_eq!(
+        refused.to_string(),
+        format!(
+            "{} (participant A): variable \"a\": \"fast\" is not a number (the variable is Real)",
+            fmu_a.display()
+        )
+    );
+    assert_eq!(
+        participant_a.parameters.len(),
+        3,
+        "nothing added on an error"
+    );
     let participants = [
-        Participant {
-            name: "A".into(),
-            fmu: &a,
-            parameters: vec![("a".into(), aa), ("b".into(), ba), ("x0".into(), xa0)],
-        },
+        participant_a,
         Participant {
             name: "B".into(),
             fmu: &b,

@@ -93,6 +93,27 @@ def _cosim(cli, fmu_dir, out, *extra):
         capture_output=True, text=True)
 
 
+def test_cosim_param_takes_law_item_names(cli, fmu_dir, tmp_path):
+    # An item of Law by name is the same run as its value; an unknown name is refused with the
+    # FMU file, the variable and the items, before anything is written.
+    runs = {}
+    for name, value in [("by_value", "FSMC.law=3"), ("by_name", "FSMC.law=boundary_layer"),
+                        ("default", "FSMC.law=fsmc")]:
+        out = tmp_path / f"{name}.csv"
+        r = _cosim(cli, fmu_dir, out, "--param", value)
+        assert r.returncode == 0, r.stderr
+        runs[name] = out.read_bytes()
+    assert runs["by_name"] == runs["by_value"]
+    assert runs["by_name"] != runs["default"]
+    bad = _cosim(cli, fmu_dir, tmp_path / "bad.csv", "--param", "FSMC.law=foo")
+    assert bad.returncode != 0
+    assert f"--param FSMC.law=foo: {fmu_dir / 'FSMC.fmu'}" in bad.stderr, bad.stderr
+    assert 'variable "law"' in bad.stderr, bad.stderr
+    assert ('"foo" is not an item of Law (fsmc = 1, smc = 2, boundary_layer = 3, '
+            'super_twisting = 4)') in bad.stderr, bad.stderr
+    assert not (tmp_path / "bad.csv").exists()
+
+
 def test_cosim_reference_passes_and_names_a_deviation(cli, fmu_dir, tmp_path):
     ref = tmp_path / "ref.csv"
     assert _cosim(cli, fmu_dir, ref, "--param", "FSMC.law=2").returncode == 0
