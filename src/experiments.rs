@@ -21,7 +21,7 @@ pub struct CosimRequest {
     pub step: Option<f64>,
     /// `Name.var=Name.var`; empty: outputs to inputs of the same name.
     pub connections: Vec<String>,
-    /// `Name.var=value`
+    /// `Name.var=value`: a number, or the name of an item for an Enumeration variable.
     pub parameters: Vec<String>,
     pub progress: bool,
 }
@@ -55,10 +55,6 @@ pub fn cosim(request: &CosimRequest) -> Result<Trajectory, String> {
         let (target, value) = spec
             .rsplit_once('=')
             .ok_or_else(|| format!("--param {spec}: expected Name.variable=value"))?;
-        let value: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| format!("--param {spec}: \"{value}\" is not a number"))?;
         let (who, variable) = target
             .split_once('.')
             .ok_or_else(|| format!("--param {spec}: expected Name.variable=value"))?;
@@ -66,7 +62,9 @@ pub fn cosim(request: &CosimRequest) -> Result<Trajectory, String> {
             .iter_mut()
             .find(|p| p.name == who)
             .ok_or_else(|| format!("--param {spec}: no participant named {who}"))?;
-        participant.parameters.push((variable.to_string(), value));
+        participant
+            .add_parameter(variable, value)
+            .map_err(|e| format!("--param {spec}: {e}"))?;
     }
     let connections = if request.connections.is_empty() {
         connect_by_name(&participants)
@@ -136,7 +134,7 @@ pub fn write_outputs(
         .map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
     if let Some(svg) = plot {
         let columns: Vec<(String, Vec<f64>)> = trajectory
-            .names
+            .names()
             .iter()
             .map(|n| (n.clone(), trajectory.column(n).unwrap_or_default()))
             .collect();
@@ -144,7 +142,7 @@ pub fn write_outputs(
             .iter()
             .map(|(name, values)| Panel::new(name, vec![(name.as_str(), values.as_slice())]))
             .collect();
-        time_panels(svg, "co-simulation", &trajectory.time, &panels)?;
+        time_panels(svg, "co-simulation", trajectory.time(), &panels)?;
     }
     Ok(())
 }
@@ -201,7 +199,7 @@ pub fn paper_example(
     );
     let (x1, x2) = (column("Plant.x[1]")?, column("Plant.x[2]")?);
     let (d, d_hat) = (column("Plant.d")?, column("FSMC.d_hat")?);
-    let t = &run.time;
+    let t = run.time();
     let norm = metrics::norm_per_sample(&[&x1, &x2]);
     let csv = out_dir.join("paper_example.csv");
     let svg = out_dir.join("paper_example.svg");

@@ -47,7 +47,8 @@ enum Command {
         /// connected to the input of the same name of another FMU.
         #[arg(long = "connect")]
         connections: Vec<String>,
-        /// A start value `Name.parameter=value` (repeatable).
+        /// A start value `Name.parameter=value` (repeatable): a number, or for an
+        /// Enumeration the name of one of its items (`FSMC.law=smc`).
         #[arg(long = "param")]
         parameters: Vec<String>,
         /// The CSV to write.
@@ -225,8 +226,8 @@ fn run(cli: Cli) -> Result<(), String> {
             write_outputs(&trajectory, &out, (!no_plot).then_some(svg.as_path()))?;
             println!(
                 "{} steps, {} columns: wrote {}{}",
-                trajectory.time.len().saturating_sub(1),
-                trajectory.names.len() + 1,
+                trajectory.len().saturating_sub(1),
+                trajectory.names().len() + 1,
                 out.display(),
                 if no_plot {
                     String::new()
