@@ -258,7 +258,8 @@ impl Baseline {
         }
     }
 
-    /// One sample: the signals for `x`, then `w ← w − Ts k₂ sgn s`.
+    /// One sample: the signals for `x`, then `w ← w − Ts k₂ sgn s` unless `u` is at a limit
+    /// and the change would push it further out (conditional integration: no wind-up).
     pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
         let signals = self.signals(x, x_ref);
         self.advance(&signals, ts)
@@ -271,7 +272,15 @@ impl Baseline {
     pub fn advance(&mut self, signals: &Signals, ts: f64) -> Signals {
         let signals = *signals;
         if self.law == Law::SuperTwisting {
-            self.w -= ts * self.gains.k2() * sgn(signals.sigma_hat);
+            let dw = -ts * self.gains.k2() * sgn(signals.sigma_hat);
+            // `w` enters `u` as `w / CB`: at a limit, stop integrating towards the outside,
+            // so that `u` leaves the limit as soon as `s` changes sign.
+            let du = dw / self.cb;
+            let winds_up =
+                (signals.u >= self.u_max && du > 0.0) || (signals.u <= self.u_min && du < 0.0);
+            if !winds_up {
+                self.w += dw;
+            }
         }
         self.u_prev = signals.u;
         self.ts_prev = ts;
@@ -365,8 +374,8 @@ impl Controller {
         }
     }
 
-    /// Actuator limits on `u`. The FSMC stops integrating at a limit (no wind-up); the static
-    /// laws clamp their output.
+    /// Actuator limits on `u`. The FSMC's integrator and the super-twisting `w` stop at a
+    /// limit (no wind-up); the static laws clamp their output.
     pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
         match self {
             Controller::Fsmc(c) => c.set_u_limits(u_min, u_max),
@@ -438,5 +447,39 @@ mod tests {
         sta.step(&x, &zero, 0.01);
         sta.set_state(saved);
         assert_eq!(sta.signals(&x, &zero), second);
+    }
+
+    /// At a limit, `w` stops integrating towards the outside, and integrates again from the
+    /// moment `s` changes sign; unlimited, it integrates as before.
+    #[test]
+    fn super_twisting_does_not_wind_up_at_a_limit() {
+        // CB = 1, s = x1 + x2 = 0.2 > 0: u is driven down, w decreases by Ts k2 per sample.
+        let design = Design::paper_example();
+        let g = BaselineGains::DEFAULT;
+        let (x, zero, ts) = ([0.3, -0.1], [0.0; 2], 0.01);
+        let mut limited = Baseline::new(&design, Law::SuperTwisting, g);
+        limited.set_u_limits(-1.0, 1.0).unwrap();
+        let mut free = Baseline::new(&design, Law::SuperTwisting, g);
+        for _ in 0..500 {
+            assert_eq!(limited.step(&x, &zero, ts).u, -1.0);
+            free.step(&x, &zero, ts);
+        }
+        assert_eq!(limited.w(), 0.0, "w wound up at the lower limit");
+        assert!((free.w() - -500.0 * ts * g.k2()).abs() < 1e-9);
+        // s < 0 now pushes u up, back inside: w integrates again at once.
+        let back = [-0.05, 0.03];
+        let u = limited.step(&back, &zero, ts).u;
+        assert!(u > -1.0 && u <= 1.0, "u = {u}");
+        assert!((limited.w() - ts * g.k2()).abs() < 1e-15);
+        // Inside the limits the limited law is the free one.
+        let (mut a, mut b) = (
+            Baseline::new(&design, Law::SuperTwisting, g),
+            Baseline::new(&design, Law::SuperTwisting, g),
+        );
+        a.set_u_limits(-100.0, 100.0).unwrap();
+        let small = [0.01, -0.005];
+        for _ in 0..50 {
+            assert_eq!(a.step(&small, &zero, ts), b.step(&small, &zero, ts));
+        }
     }
 }
