@@ -59,6 +59,15 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
+/// The font size, at most `preferred` px, at which `text` fits in `width` px: plotters
+/// draws a title on one line and clips what does not fit. Sans-serif glyphs average
+/// below 0.6 em.
+fn fitted(text: &str, width: u32, preferred: u32) -> u32 {
+    let chars = text.chars().count().max(1) as f64;
+    let fits = (width as f64 * 0.95 / (0.6 * chars)).floor() as u32;
+    fits.clamp(9, preferred)
+}
+
 /// Stacked panels sharing the time axis, written as SVG.
 pub fn time_panels<'a>(
     path: &Path,
@@ -66,12 +75,12 @@ pub fn time_panels<'a>(
     time: &[f64],
     panels: &[Panel<'a>],
 ) -> Result<(), String> {
-    let height = 40 + 220 * panels.len() as u32;
-    let root = SVGBackend::new(path, (900, height)).into_drawing_area();
+    let (width, height) = (900, 40 + 220 * panels.len() as u32);
+    let root = SVGBackend::new(path, (width, height)).into_drawing_area();
     let err = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let root = root
-        .titled(title, ("sans-serif", 22))
+        .titled(title, ("sans-serif", fitted(title, width, 22)))
         .map_err(|e| err(&e))?;
     let areas = root.split_evenly((panels.len(), 1));
     let (t0, t1) = (
@@ -116,10 +125,13 @@ pub fn time_panels<'a>(
         } else {
             panel.title.to_string()
         };
+        let size = fitted(&caption, width, 16);
         let mut builder = ChartBuilder::on(area);
         builder
-            .caption(caption, ("sans-serif", 16))
+            .caption(caption, ("sans-serif", size))
             .margin(8)
+            // Room for the last tick label of the time axis, centred on the right edge.
+            .margin_right(24)
             .x_label_area_size(30)
             .y_label_area_size(60);
         if panel.log_abs {
@@ -193,12 +205,12 @@ pub fn xy_panels(
 ) -> Result<(), String> {
     let columns = columns.max(1);
     let rows = panels.len().div_ceil(columns).max(1);
-    let root =
-        SVGBackend::new(path, (520 * columns as u32, 40 + 480 * rows as u32)).into_drawing_area();
+    let width = 520 * columns as u32;
+    let root = SVGBackend::new(path, (width, 40 + 480 * rows as u32)).into_drawing_area();
     let err = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let root = root
-        .titled(title, ("sans-serif", 22))
+        .titled(title, ("sans-serif", fitted(title, width, 22)))
         .map_err(|e| err(&e))?;
     let areas = root.split_evenly((rows, columns));
     for (area, panel) in areas.iter().zip(panels) {
@@ -223,8 +235,10 @@ pub fn xy_panels(
         }
         let (px, py) = (((x1 - x0) * 0.05).max(1e-12), ((y1 - y0) * 0.05).max(1e-12));
         let mut chart = ChartBuilder::on(area)
-            .caption(panel.title, ("sans-serif", 16))
+            .caption(panel.title, ("sans-serif", fitted(panel.title, 520, 16)))
             .margin(8)
+            // Room for the last tick label of the time axis, centred on the right edge.
+            .margin_right(24)
             .x_label_area_size(35)
             .y_label_area_size(50)
             .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
@@ -282,4 +296,19 @@ pub fn xy_panels(
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fitted;
+
+    #[test]
+    fn long_titles_get_a_smaller_font_that_fits() {
+        assert_eq!(fitted("u(t)", 900, 16), 16);
+        let long = "FSMC against SMC, boundary layer and super-twisting: u(t) at h = 1 ms, d = cos 2t + 0.9 sin 628t";
+        let size = fitted(long, 520, 16);
+        assert!(size < 16);
+        assert!(0.6 * size as f64 * long.chars().count() as f64 <= 520.0);
+        assert_eq!(fitted(&"x".repeat(10_000), 520, 16), 9, "a floor, never 0");
+    }
 }
