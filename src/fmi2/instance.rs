@@ -425,6 +425,8 @@ impl Instance {
     }
 
     /// Logs and enters the Error state (Fatal stays Fatal).
+    #[cold]
+    #[inline(never)]
     pub fn fail(&mut self, function: Function, message: &str) -> Status {
         self.log_error(function, message);
         if self.state != State::Fatal {
@@ -507,7 +509,7 @@ impl Instance {
     }
 
     /// Configures the model if parameters changed and recalculates outputs if stale.
-    #[inline]
+    #[inline(always)]
     fn refresh(&mut self) -> CallResult {
         let mut status = Status::Ok;
         if self.config_stale {
@@ -520,6 +522,7 @@ impl Instance {
     }
 
     /// Builds the model from the parameters in the value store.
+    #[inline(never)]
     fn configure_model(&mut self) -> CallResult {
         let mut log = ModelLog {
             sink: self.sink.as_mut(),
@@ -543,6 +546,7 @@ impl Instance {
     /// Calculates the outputs. A model that produced a non-finite value has left its valid
     /// range: that is an error, and the last consistent values are kept, because getters in
     /// the Error state must not hand out that NaN.
+    #[inline]
     fn recalculate(&mut self) -> Result<(), String> {
         for (saved, &vr) in self.previous.iter_mut().zip(&self.calculated) {
             *saved = self.values[vr as usize];
@@ -729,18 +733,24 @@ impl Instance {
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         if vrs.len() != values.len() {
-            return self.call(Function::SetReal, |_| Err(LENGTH_MISMATCH.into()));
+            return self.length_mismatch(Function::SetReal);
         }
         self.set_values(Function::SetReal, Kind::Real, vrs, |k| values[k])
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         if vrs.len() != values.len() {
-            return self.call(Function::SetInteger, |_| Err(LENGTH_MISMATCH.into()));
+            return self.length_mismatch(Function::SetInteger);
         }
         self.set_values(Function::SetInteger, Kind::Integer, vrs, |k| {
             values[k] as f64
         })
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn length_mismatch(&mut self, function: Function) -> Status {
+        self.call(function, |_| Err(LENGTH_MISMATCH.into()))
     }
 
     fn set_values(
@@ -967,6 +977,40 @@ impl Instance {
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        // One test for the usual step (a NaN `t` fails the time comparison); a refused step
+        // takes the checked path, which says why.
+        let tolerance = TIME_TOLERANCE * self.time.abs().max(1.0);
+        if !(self.state == State::StepComplete
+            && h.is_finite()
+            && h > 0.0
+            && (t - self.time).abs() <= tolerance)
+        {
+            return self.refuse_step(t, h);
+        }
+        let mut log = ModelLog {
+            sink: self.sink.as_mut(),
+            logging_on: self.logging_on,
+            events_on: self.categories_on[0],
+            warned: false,
+        };
+        // Outputs not stale: the last calculation was at this state with these inputs.
+        let calculated = !self.outputs_stale;
+        let stepped = self.model.do_step(t, h, &self.values, calculated, &mut log);
+        let warned = log.warned;
+        if let Err(message) = stepped {
+            return self.fail(Function::DoStep, &message);
+        }
+        self.time = t + h;
+        self.last_successful_time = self.time;
+        self.outputs_stale = true;
+        if warned { Status::Warning } else { Status::Ok }
+    }
+
+    /// Why `fmi2DoStep(t, h)` cannot run: the state, then the step size, then the
+    /// communication point, as the standard lists them.
+    #[cold]
+    #[inline(never)]
+    fn refuse_step(&mut self, t: f64, h: f64) -> Status {
         self.call(Function::DoStep, |inst| {
             if !(h.is_finite() && h > 0.0) {
                 return Err(format!(
@@ -976,33 +1020,11 @@ impl Instance {
             if !t.is_finite() {
                 return Err(format!("communication point {t} is not finite"));
             }
-            let tolerance = TIME_TOLERANCE * inst.time.abs().max(1.0);
-            if (t - inst.time).abs() > tolerance {
-                return Err(format!(
-                    "communication point {t} does not match the FMU's time {} (difference {:e})",
-                    inst.time,
-                    t - inst.time
-                ));
-            }
-            let mut log = ModelLog {
-                sink: inst.sink.as_mut(),
-                logging_on: inst.logging_on,
-                events_on: inst.categories_on[0],
-                warned: false,
-            };
-            // Outputs not stale: the last calculation was at this state with these inputs.
-            let calculated = !inst.outputs_stale;
-            inst.model
-                .do_step(t, h, &inst.values, calculated, &mut log)?;
-            let status = if log.warned {
-                Status::Warning
-            } else {
-                Status::Ok
-            };
-            inst.time = t + h;
-            inst.last_successful_time = inst.time;
-            inst.outputs_stale = true;
-            Ok(status)
+            Err(format!(
+                "communication point {t} does not match the FMU's time {} (difference {:e})",
+                inst.time,
+                t - inst.time
+            ))
         })
     }
 
