@@ -208,6 +208,14 @@ struct PendingType {
     items: Vec<EnumerationItem>,
 }
 
+/// The root element's name.
+const ROOT: &str = "fmiModelDescription";
+
+/// The open elements are exactly `path`, outermost first.
+fn is_path(stack: &[String], path: &[&str]) -> bool {
+    stack.len() == path.len() && stack.iter().zip(path).all(|(open, p)| open == p)
+}
+
 struct Parser<'a> {
     xml: &'a str,
     source: &'a str,
@@ -349,20 +357,19 @@ impl<'a> Parser<'a> {
                     if stack.pop().as_deref() != Some(name.as_str()) {
                         return Err(self.error(line, format!("unexpected </{name}>")));
                     }
-                    if name == "ScalarVariable"
-                        && stack.last().map(String::as_str) == Some("ModelVariables")
-                    {
-                        let variable = pending
-                            .take()
-                            .expect("pending variable is set at its start tag");
+                    // Only at these exact paths was a pending variable or type opened (an
+                    // element of the same name deeper down, e.g. inside an annotation, is
+                    // skipped like any unknown element).
+                    if name == "ScalarVariable" && is_path(&stack, &[ROOT, "ModelVariables"]) {
+                        let Some(variable) = pending.take() else {
+                            return Err(self.error(line, "</ScalarVariable> without its start tag"));
+                        };
                         self.finish_variable(variable, &mut variables, &mut names)?;
                     }
-                    if name == "SimpleType"
-                        && stack.last().map(String::as_str) == Some("TypeDefinitions")
-                    {
-                        let simple_type = pending_type
-                            .take()
-                            .expect("pending type is set at its start tag");
+                    if name == "SimpleType" && is_path(&stack, &[ROOT, "TypeDefinitions"]) {
+                        let Some(simple_type) = pending_type.take() else {
+                            return Err(self.error(line, "</SimpleType> without its start tag"));
+                        };
                         self.finish_type(simple_type, &mut type_definitions)?;
                     }
                     if stack.is_empty() {
@@ -387,9 +394,12 @@ impl<'a> Parser<'a> {
                 ));
             }
             let open_name = (!is_empty).then(|| element.name.clone());
-            let parent = stack.last().map(String::as_str);
-            match (parent, element.name.as_str()) {
-                (None, "fmiModelDescription") => {
+            // The element is recognised by its full path from the root, not by its parent
+            // alone: a <ModelVariables> or <TypeDefinitions> nested anywhere else (inside a
+            // <ScalarVariable>, an <Enumeration>, ...) is an unknown element and skipped.
+            let path: Vec<&str> = stack.iter().map(String::as_str).collect();
+            match (path.as_slice(), element.name.as_str()) {
+                ([], "fmiModelDescription") => {
                     let version = self.required(&element, "fmiVersion")?;
                     if !version.starts_with("2.") {
                         return Err(self.error(
@@ -401,20 +411,20 @@ impl<'a> Parser<'a> {
                     self.required(&element, "guid")?;
                     root = Some(element);
                 }
-                (None, other) => {
+                ([], other) => {
                     return Err(self.error(
                         element.line,
                         format!("the root element is <{other}>, expected <fmiModelDescription>"),
                     ));
                 }
-                (Some("fmiModelDescription"), "CoSimulation") => {
+                ([ROOT], "CoSimulation") => {
                     model_identifier =
                         Some(self.required(&element, "modelIdentifier")?.to_string());
                     can_handle_variable_step = self
                         .boolean(&element, "canHandleVariableCommunicationStepSize")?
                         .unwrap_or(false);
                 }
-                (Some("fmiModelDescription"), "DefaultExperiment") => {
+                ([ROOT], "DefaultExperiment") => {
                     default_experiment = Some(DefaultExperiment {
                         start_time: self.real(&element, "startTime")?,
                         stop_time: self.real(&element, "stopTime")?,
@@ -422,7 +432,7 @@ impl<'a> Parser<'a> {
                         tolerance: self.real(&element, "tolerance")?,
                     });
                 }
-                (Some("ModelVariables"), "ScalarVariable") => {
+                ([ROOT, "ModelVariables"], "ScalarVariable") => {
                     let variable = self.start_variable(&element)?;
                     if is_empty {
                         self.finish_variable(variable, &mut variables, &mut names)?;
@@ -430,7 +440,7 @@ impl<'a> Parser<'a> {
                         pending = Some(variable);
                     }
                 }
-                (Some("ScalarVariable"), type_name) => {
+                ([ROOT, "ModelVariables", "ScalarVariable"], type_name) => {
                     if let (Some(kind), Some(variable)) =
                         (VariableKind::from_element(type_name), pending.as_mut())
                     {
@@ -450,7 +460,7 @@ impl<'a> Parser<'a> {
                         ));
                     }
                 }
-                (Some("TypeDefinitions"), "SimpleType") => {
+                ([ROOT, "TypeDefinitions"], "SimpleType") => {
                     let simple_type = PendingType {
                         line: element.line,
                         name: self.required(&element, "name")?.to_string(),
@@ -464,7 +474,7 @@ impl<'a> Parser<'a> {
                         pending_type = Some(simple_type);
                     }
                 }
-                (Some("SimpleType"), type_name) => {
+                ([ROOT, "TypeDefinitions", "SimpleType"], type_name) => {
                     if let (Some(kind), Some(simple_type)) =
                         (VariableKind::from_element(type_name), pending_type.as_mut())
                     {
@@ -480,12 +490,8 @@ impl<'a> Parser<'a> {
                         simple_type.kind = Some(kind);
                     }
                 }
-                (Some("Enumeration"), "Item") => {
-                    // Only the items of a type definition: <SimpleType><Enumeration><Item>
-                    // (pending_type is set only inside <TypeDefinitions><SimpleType>).
-                    let in_simple_type =
-                        stack.iter().rev().nth(1).map(String::as_str) == Some("SimpleType");
-                    if let (true, Some(simple_type)) = (in_simple_type, pending_type.as_mut()) {
+                ([ROOT, "TypeDefinitions", "SimpleType", "Enumeration"], "Item") => {
+                    if let Some(simple_type) = pending_type.as_mut() {
                         let item = self.item(&element, simple_type)?;
                         simple_type.items.push(item);
                     }
@@ -912,6 +918,43 @@ mod tests {
         let (line, message) = error_of(&TYPES.replace(" name=\"Angle\"", ""));
         assert_eq!(line, 10);
         assert!(message.contains("name"), "{message}");
+    }
+
+    /// Found by `cargo fuzz run model_description`: a <TypeDefinitions> or <ModelVariables>
+    /// nested inside the element it opens (not schema-valid) replaced the pending type or
+    /// variable, and the outer end tag then hit an `expect` and panicked.
+    #[test]
+    fn nested_type_definitions_and_model_variables_do_not_panic() {
+        let nested_types = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">
+<CoSimulation modelIdentifier="m"/>
+<TypeDefinitions><SimpleType name="Law"><Enumeration><Item name="a" value="1"/>
+<TypeDefinitions><SimpleType name="Inner"><Enumeration><Item name="b" value="2"/></Enumeration></SimpleType></TypeDefinitions>
+</Enumeration></SimpleType></TypeDefinitions>
+</fmiModelDescription>"#;
+        // The inner copy is at no position the schema defines: skipped like an unknown element.
+        let md = ModelDescription::parse(nested_types, "nested.xml").unwrap();
+        assert_eq!(md.type_definitions.len(), 1);
+        assert_eq!(md.simple_type("Law").unwrap().items_list(), "a = 1");
+        assert!(md.simple_type("Inner").is_none());
+
+        let nested_variables = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">
+<CoSimulation modelIdentifier="m"/>
+<ModelVariables>
+<ScalarVariable name="a" valueReference="0"><Real/>
+<ModelVariables><ScalarVariable name="b" valueReference="1"><Real/></ScalarVariable></ModelVariables>
+</ScalarVariable>
+</ModelVariables>
+</fmiModelDescription>"#;
+        let md = ModelDescription::parse(nested_variables, "nested.xml").unwrap();
+        let names: Vec<_> = md.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["a"]);
+        // Without its own type element the outer variable is an error, not a panic.
+        let (line, message) = error_of(&nested_variables.replace("<Real/>\n", "\n"));
+        assert_eq!(line, 4);
+        assert!(
+            message.contains("\"a\"") && message.contains("no type element"),
+            "{message}"
+        );
     }
 
     #[test]
