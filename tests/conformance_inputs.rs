@@ -197,6 +197,56 @@ fn step_size_and_communication_point() {
     }
 }
 
+/// `status` of `fmi2DoStep(t, h)` on `inst`, or a panic when it has not returned within 20 s
+/// (the stuck thread is left behind; the test process ends with the test run).
+fn step_within_20_s(inst: Inst, t: f64, h: f64) -> (Inst, u32) {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut inst = inst;
+        let status = inst.step(t, h);
+        let _ = tx.send((inst, status));
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(20))
+        .unwrap_or_else(|_| panic!("fmi2DoStep(h = {h:e}) did not return within 20 s"))
+}
+
+/// Found by `cargo fuzz run fmi_calls`: the Plant ran ceil(h / substep) RK4 substeps for any
+/// finite h (and any positive internal_step), so fmi2DoStep(h = 4.6e93) never returned. A step
+/// that needs more than `MAX_SUBSTEPS` substeps is now fmi2Error with the reason.
+#[test]
+fn a_step_needing_too_many_substeps_is_refused() {
+    let plant = Fixture::new("Plant");
+    let remus = Fixture::new("RemusSteering");
+    for (fx, h) in [
+        (&plant, 4.621208783527672e93),
+        (&plant, 1e12),
+        (&plant, f64::MAX),
+        (&remus, 1e93),
+        (&remus, 1e6),
+    ] {
+        let (inst, status) = step_within_20_s(initialized(fx), 0.0, h);
+        assert_error(&inst, status, &["fmi2DoStep", "substeps", "shorter"]);
+        // Nothing was integrated: after a reset the instance steps normally.
+        let mut inst = inst;
+        assert_eq!(inst.reset(), OK);
+        inst.init(0.0);
+        assert_eq!(inst.step(0.0, 1e-3), OK, "{}", inst.log_text());
+    }
+    // The substep length set through internal_step counts as well.
+    let mut inst = plant.instantiate("tiny internal step");
+    assert_eq!(inst.set(&[plant.vr("internal_step")], &[1e-300]), OK);
+    inst.init(0.0);
+    let (inst, status) = step_within_20_s(inst, 0.0, 1e-3);
+    assert_error(&inst, status, &["fmi2DoStep", "substeps"]);
+    // Long steps below the bound still run: 10 s at the 1 ms default is 10⁴ substeps, and
+    // 10⁴ s is 10⁷, just within (the unstable Plant's state then overflows, which the getters
+    // report as before).
+    for (fx, h) in [(&plant, 10.0), (&remus, 10.0), (&plant, 1e4)] {
+        let (inst, status) = step_within_20_s(initialized(fx), 0.0, h);
+        assert_eq!(status, OK, "h = {h}: {}", inst.log_text());
+    }
+}
+
 #[test]
 fn nan_and_inf_inputs_and_parameters() {
     for (id, names) in [

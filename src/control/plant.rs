@@ -171,9 +171,9 @@ impl LinearPlant {
         self.disturbance.at(t) + d_ext
     }
 
-    /// Number of RK4 substeps for a step of length `h`: at most `internal_step` long, and
-    /// short enough against the fastest mode (`|A|∞·dt ≤ 0.1`) and the disturbance period.
-    pub fn substeps(&self, h: f64) -> usize {
+    /// The longest RK4 substep: at most `internal_step`, and short enough against the fastest
+    /// mode (`|A|∞·dt ≤ 0.1`) and the disturbance period.
+    pub fn substep_length(&self) -> f64 {
         let mut dt = self.internal_step;
         if self.a_norm > 0.0 {
             dt = dt.min(0.1 / self.a_norm);
@@ -181,7 +181,13 @@ impl LinearPlant {
         if self.disturbance.amplitude != 0.0 && self.disturbance.frequency != 0.0 {
             dt = dt.min(0.1 / self.disturbance.frequency.abs());
         }
-        ((h / dt).ceil() as usize).max(1)
+        dt
+    }
+
+    /// Number of RK4 substeps for a step of length `h` (see [`Self::substep_length`]);
+    /// saturates at `usize::MAX`.
+    pub fn substeps(&self, h: f64) -> usize {
+        ((h / self.substep_length()).ceil() as usize).max(1)
     }
 
     /// Advances the state from `t` to `t + h` with `u` and `d_ext` held constant.

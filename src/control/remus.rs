@@ -312,9 +312,9 @@ impl SteeringPlant {
         [acc[0], acc[1], r]
     }
 
-    /// Number of RK4 substeps for a step of length `h`: at most `internal_step` long, and short
-    /// against the disturbance periods.
-    pub fn substeps(&self, h: f64) -> usize {
+    /// The longest RK4 substep: at most `internal_step`, and short against the disturbance
+    /// periods.
+    pub fn substep_length(&self) -> f64 {
         let mut dt = self.p.internal_step;
         for load in [self.p.sway_force, self.p.yaw_moment] {
             let s = load.sinusoid;
@@ -322,7 +322,13 @@ impl SteeringPlant {
                 dt = dt.min(0.1 / s.frequency.abs());
             }
         }
-        ((h / dt).ceil() as usize).max(1)
+        dt
+    }
+
+    /// Number of RK4 substeps for a step of length `h` (see [`Self::substep_length`]);
+    /// saturates at `usize::MAX`.
+    pub fn substeps(&self, h: f64) -> usize {
+        ((h / self.substep_length()).ceil() as usize).max(1)
     }
 
     /// Advances from `t` to `t + h` with the commanded rudder `command` held over the step.

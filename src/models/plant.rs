@@ -192,6 +192,7 @@ impl Model for PlantModel {
         let Some(plant) = &mut self.plant else {
             return Err("the plant is not configured".into());
         };
+        super::check_substeps(h, plant.substep_length())?;
         let l = &self.layout;
         plant.advance(time, h, values[l.u as usize], values[l.d_ext as usize]);
         Ok(())
