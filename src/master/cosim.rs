@@ -106,6 +106,39 @@ pub struct Options {
     pub progress: Option<Box<dyn FnMut(f64)>>,
 }
 
+/// The most memory a run's trajectory may take: a run that would need more is refused before
+/// it starts, with its size, instead of ending in an allocation failure (which aborts the
+/// process) or the out-of-memory killer hours later.
+pub const MAX_TRAJECTORY_BYTES: u64 = 4 << 30;
+
+/// An empty trajectory with room for `rows` rows of `names`, or why there is none.
+fn reserve_trajectory(names: Vec<String>, rows: u64) -> Result<Trajectory, MasterError> {
+    let columns = names.len() as u64 + 1;
+    let bytes = rows.saturating_mul(columns).saturating_mul(8);
+    let too_big = |what: &str| MasterError::Options {
+        message: format!(
+            "{rows} communication points of {columns} values (time and {} outputs) need {:.1} GiB, {what}: use a larger step or a shorter run",
+            names.len(),
+            bytes as f64 / (1u64 << 30) as f64
+        ),
+    };
+    if bytes > MAX_TRAJECTORY_BYTES {
+        return Err(too_big(&format!(
+            "more than the {} GiB a trajectory may take",
+            MAX_TRAJECTORY_BYTES >> 30
+        )));
+    }
+    let rows = rows as usize;
+    let mut trajectory = Trajectory::new(Vec::new());
+    trajectory
+        .values
+        .try_reserve_exact(rows * names.len())
+        .and_then(|()| trajectory.time.try_reserve_exact(rows))
+        .map_err(|_| too_big("which this machine cannot allocate"))?;
+    trajectory.names = names;
+    Ok(trajectory)
+}
+
 /// The Real outputs of all participants at every communication point: one row of
 /// `names().len()` values per time point, stored row-major in one flat buffer (one allocation
 /// for a whole run when the number of rows is known, see [`Trajectory::with_capacity`]).
@@ -518,7 +551,7 @@ pub fn run_jacobi(
     }
 
     let mut row = Vec::with_capacity(names.len());
-    let mut trajectory = Trajectory::with_capacity(names, steps as usize + 1);
+    let mut trajectory = reserve_trajectory(names, steps + 1)?;
     let mut input_values = Vec::new();
     let mut previous = Vec::new();
     let mut changed = vec![false; participants.len()];

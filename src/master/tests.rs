@@ -631,6 +631,28 @@ fn end_to_end_instance_calls_and_errors() {
     .unwrap_err();
     assert!(matches!(err, MasterError::Options { .. }), "{err}");
 
+    // A run whose trajectory would not fit in memory is refused with its size, not aborted
+    // by a failed allocation.
+    let err = run_jacobi(
+        &participants,
+        &[],
+        Options {
+            start: 0.0,
+            stop: 4e9,
+            step: 1.0,
+            progress: None,
+        },
+    )
+    .unwrap_err();
+    let message = err.to_string();
+    assert!(
+        matches!(err, MasterError::Options { .. })
+            && message.contains("4000000001 communication points")
+            && message.contains("GiB")
+            && message.contains("larger step"),
+        "{message}"
+    );
+
     // fmi2Instantiate returning NULL (wrong GUID): the error quotes the FMU's log.
     let bad_guid = make_fmu(
         dir.path(),
