@@ -675,23 +675,27 @@ impl Instance {
         len: usize,
         mut write: impl FnMut(usize, f64),
     ) -> Status {
-        // The call of every host loop, a valid request in a state where outputs are
-        // calculated, goes straight through; everything else takes the checked path, which
-        // says what is wrong. Both give the same result for a valid request.
-        if self.state as u16 & (INIT | STEP_COMPLETE) != 0
-            && vrs.len() == len
-            && vrs.iter().all(|&vr| self.has_flags(vr, kind.flag()))
+        // A valid request goes straight through; anything else is refused by
+        // `refuse_get`, which says what is wrong.
+        if self.state as u16 & function.allowed_states() == 0
+            || vrs.len() != len
+            || !vrs.iter().all(|&vr| self.has_flags(vr, kind.flag()))
         {
-            let status = match self.refresh() {
+            return self.refuse_get(function, kind, vrs, len);
+        }
+        // In Error/Terminated the last consistent values are returned as they are.
+        let status = if self.state as u16 & (INIT | STEP_COMPLETE) != 0 {
+            match self.refresh() {
                 Ok(status) => status,
                 Err(message) => return self.fail(function, &message),
-            };
-            for (k, &vr) in vrs.iter().enumerate() {
-                write(k, self.values[vr as usize]);
             }
-            return status;
+        } else {
+            Status::Ok
+        };
+        for (k, &vr) in vrs.iter().enumerate() {
+            write(k, self.values[vr as usize]);
         }
-        self.get_values_checked(function, kind, vrs, len, write)
+        status
     }
 
     /// `vr` is a variable with all of `flags`.
@@ -702,15 +706,11 @@ impl Instance {
             .is_some_and(|a| a.flags & flags == flags)
     }
 
+    /// Why a `fmi2Get*` request is refused, in the order of the checks: state, lengths,
+    /// each value reference.
+    #[cold]
     #[inline(never)]
-    fn get_values_checked(
-        &mut self,
-        function: Function,
-        kind: Kind,
-        vrs: &[u32],
-        len: usize,
-        mut write: impl FnMut(usize, f64),
-    ) -> Status {
+    fn refuse_get(&mut self, function: Function, kind: Kind, vrs: &[u32], len: usize) -> Status {
         self.call(function, |inst| {
             if vrs.len() != len {
                 return Err(LENGTH_MISMATCH.into());
@@ -718,16 +718,7 @@ impl Instance {
             for &vr in vrs {
                 inst.access_of(vr, kind)?;
             }
-            // In Error/Terminated the last consistent values are returned as they are.
-            let status = if matches!(inst.state, State::InitializationMode | State::StepComplete) {
-                inst.refresh()?
-            } else {
-                Status::Ok
-            };
-            for (k, &vr) in vrs.iter().enumerate() {
-                write(k, inst.values[vr as usize]);
-            }
-            Ok(status)
+            Err("inconsistent access checks".into())
         })
     }
 
@@ -760,41 +751,46 @@ impl Instance {
         vrs: &[u32],
         value_at: impl Fn(usize) -> f64,
     ) -> Status {
-        // As in `get_values`: finite values for settable, non-enumeration variables of this
-        // kind go straight in; anything else takes the checked path.
-        if self.state as u16 & (INSTANTIATED | INIT | STEP_COMPLETE) != 0 {
-            let settable = if self.state == State::StepComplete {
-                Access::SET_AFTER_INIT
-            } else {
-                Access::SET_BEFORE_INIT
-            };
-            let required = kind.flag() | settable;
-            let valid = vrs.iter().enumerate().all(|(k, &vr)| {
+        // As in `get_values`: a valid request goes straight in (checked whole first, so
+        // that a refused one changes nothing); `refuse_set` says what is wrong.
+        let settable = if self.state == State::StepComplete {
+            Access::SET_AFTER_INIT
+        } else {
+            Access::SET_BEFORE_INIT
+        };
+        let required = kind.flag() | settable;
+        let valid = self.state as u16 & function.allowed_states() != 0
+            && vrs.iter().enumerate().all(|(k, &vr)| {
+                let value = value_at(k);
                 self.access.get(vr as usize).is_some_and(|a| {
-                    a.flags & (required | Access::ENUMERATION) == required
-                        && value_at(k).is_finite()
+                    a.flags & required == required
+                        && value.is_finite()
+                        && (a.flags & Access::ENUMERATION == 0
+                            || self.is_item(a.enumeration as usize, value))
                 })
             });
-            if valid {
-                let (mut parameters, mut changed) = (false, false);
-                for (k, &vr) in vrs.iter().enumerate() {
-                    let value = value_at(k);
-                    parameters |= self.access[vr as usize].flags & Access::PARAMETER != 0;
-                    changed |= self.values[vr as usize].to_bits() != value.to_bits();
-                    self.values[vr as usize] = value;
-                }
-                self.config_stale |= parameters;
-                // A host that sets the inputs it set before (held inputs) keeps the outputs
-                // calculated for them.
-                self.outputs_stale |= changed;
-                return Status::Ok;
-            }
+        if !valid {
+            return self.refuse_set(function, kind, vrs, value_at);
         }
-        self.set_values_checked(function, kind, vrs, value_at)
+        let (mut parameters, mut changed) = (false, false);
+        for (k, &vr) in vrs.iter().enumerate() {
+            let value = value_at(k);
+            parameters |= self.access[vr as usize].flags & Access::PARAMETER != 0;
+            changed |= self.values[vr as usize].to_bits() != value.to_bits();
+            self.values[vr as usize] = value;
+        }
+        self.config_stale |= parameters;
+        // A host that sets the inputs it set before (held inputs) keeps the outputs
+        // calculated for them.
+        self.outputs_stale |= changed;
+        Status::Ok
     }
 
+    /// Why a `fmi2Set*` request is refused: the state, then the first value reference that
+    /// is unknown, of another type, not settable now, not finite, or not an item.
+    #[cold]
     #[inline(never)]
-    fn set_values_checked(
+    fn refuse_set(
         &mut self,
         function: Function,
         kind: Kind,
@@ -808,7 +804,6 @@ impl Instance {
             } else {
                 Access::SET_BEFORE_INIT
             };
-            // Check everything first so that a rejected call changes nothing.
             for (k, &vr) in vrs.iter().enumerate() {
                 let value = value_at(k);
                 let a = inst.access_of(vr, kind)?;
@@ -819,14 +814,7 @@ impl Instance {
                     inst.check_item(vr, a.enumeration as usize, value)?;
                 }
             }
-            for (k, &vr) in vrs.iter().enumerate() {
-                if inst.access[vr as usize].flags & Access::PARAMETER != 0 {
-                    inst.config_stale = true;
-                }
-                inst.values[vr as usize] = value_at(k);
-            }
-            inst.outputs_stale = true;
-            Ok(Status::Ok)
+            Err("inconsistent access checks".into())
         })
     }
 
@@ -855,16 +843,20 @@ impl Instance {
         format!("{} (vr {vr}): value {value} is not finite", v.name)
     }
 
-    /// `value` must be an item of enumeration `e` (the type of `vr`).
-    fn check_item(&self, vr: u32, e: usize, value: f64) -> Result<(), String> {
-        let enumeration = &self.model.variables().enumerations()[e];
-        if enumeration
+    /// `value` is an item of enumeration `e`.
+    fn is_item(&self, e: usize, value: f64) -> bool {
+        self.model.variables().enumerations()[e]
             .items
             .iter()
             .any(|(_, item, _)| *item as f64 == value)
-        {
+    }
+
+    /// `value` must be an item of enumeration `e` (the type of `vr`).
+    fn check_item(&self, vr: u32, e: usize, value: f64) -> Result<(), String> {
+        if self.is_item(e, value) {
             return Ok(());
         }
+        let enumeration = &self.model.variables().enumerations()[e];
         let name = self
             .model
             .variables()
