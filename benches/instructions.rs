@@ -73,7 +73,9 @@ fn run(case: &str, n_iter: u64, fmus: &common::ExportedFmus) {
             let mut plant = design.linear_plant().expect("the paper's plant");
             let mut t = 0.0;
             for _ in 0..n_iter {
-                plant.advance(t, TS, black_box(0.0), 0.0);
+                plant
+                    .advance(t, TS, black_box(0.0), 0.0)
+                    .expect("a step within MAX_SUBSTEPS");
                 t += TS;
             }
             black_box(plant.state());

@@ -99,7 +99,9 @@ fn sampled(
     for k in 0..steps {
         let x = plant.state().to_vec();
         let s = controller.step(&x, &x_ref, h);
-        plant.advance(k as f64 * h, h, s.u, 0.0);
+        plant
+            .advance(k as f64 * h, h, s.u, 0.0)
+            .expect("a step within MAX_SUBSTEPS");
         out.push(DVector::from_column_slice(plant.state()));
     }
     out
@@ -190,7 +192,9 @@ fn estimator_tracks_the_disturbance() {
         if t > 1.0 {
             worst = worst.max((s.d_hat - d.at(t)).abs());
         }
-        plant.advance(t, h, s.u, 0.0);
+        plant
+            .advance(t, h, s.u, 0.0)
+            .expect("a step within MAX_SUBSTEPS");
     }
     assert!(worst < 0.2, "max |d - d_hat| after 1 s = {worst}");
 }

@@ -106,7 +106,7 @@ fn compare(mut plant: LinearPlant, h: f64, stop: f64, k: &[f64]) -> Errors {
     let mut e = Errors {
         global: 0.0,
         local: 0.0,
-        substeps: plant.substeps(h),
+        substeps: plant.substeps(h).expect("a step within MAX_SUBSTEPS"),
         largest_x: x.amax(),
     };
     let steps = (stop / h).round() as usize;
@@ -114,7 +114,9 @@ fn compare(mut plant: LinearPlant, h: f64, stop: f64, k: &[f64]) -> Errors {
         let t = step as f64 * h;
         let (u, d_ext) = inputs(t, plant.state(), k);
         let one_step = exact.step(plant.state(), t, u + d_ext);
-        plant.advance(t, h, u, d_ext);
+        plant
+            .advance(t, h, u, d_ext)
+            .expect("a step within MAX_SUBSTEPS");
         let (u, d_ext) = inputs(t, x.as_slice(), k);
         x = exact.step(x.as_slice(), t, u + d_ext);
         let p = DVector::from_column_slice(plant.state());

@@ -140,7 +140,9 @@ fn controller_limits_clamp_u_and_stop_integrating() {
     let (mut at_limit, mut max_u) = (0, 0.0_f64);
     for k in 0..4000 {
         let s = ctrl.step(&plant.state(), &x_ref, h);
-        plant.advance(k as f64 * h, h, s.u);
+        plant
+            .advance(k as f64 * h, h, s.u)
+            .expect("a step within MAX_SUBSTEPS");
         max_u = max_u.max(ctrl.u().abs());
         if ctrl.u().abs() == limit {
             at_limit += 1;

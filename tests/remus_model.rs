@@ -147,7 +147,9 @@ fn small_perturbation_grows_like_the_linearisation() {
     let (a, _) = numerical_jacobian(&plant, [0.0; 3], 0.0);
     let h = 0.01;
     for k in 0..300 {
-        plant.advance(k as f64 * h, h, 0.0);
+        plant
+            .advance(k as f64 * h, h, 0.0)
+            .expect("a step within MAX_SUBSTEPS");
     }
     let x0 = Vector3::new(1e-6, 0.0, 0.0);
     let linear = (a * 3.0).exp() * x0;
@@ -173,7 +175,9 @@ fn open_loop_nonlinear_settles_into_a_turn() {
     let mut prev = plant.state();
     for k in 0..6000 {
         prev = plant.state();
-        plant.advance(k as f64 * h, h, 0.0);
+        plant
+            .advance(k as f64 * h, h, 0.0)
+            .expect("a step within MAX_SUBSTEPS");
     }
     let [v, r, _] = plant.state();
     // Steady: the rates no longer change, and the right-hand side of (v, r) vanishes.
@@ -194,7 +198,9 @@ fn rudder_saturation_and_rate_limit() {
     let h = 0.01;
     // Command 1 rad: the rudder ramps at 40°/s and stops at 30°.
     for k in 0..50 {
-        plant.advance(k as f64 * h, h, 1.0);
+        plant
+            .advance(k as f64 * h, h, 1.0)
+            .expect("a step within MAX_SUBSTEPS");
     }
     assert!(
         (plant.rudder() - 20.0 * DEG).abs() < 1e-12,
@@ -202,13 +208,19 @@ fn rudder_saturation_and_rate_limit() {
         plant.rudder() / DEG
     );
     for k in 50..100 {
-        plant.advance(k as f64 * h, h, 1.0);
+        plant
+            .advance(k as f64 * h, h, 1.0)
+            .expect("a step within MAX_SUBSTEPS");
     }
     assert!((plant.rudder() - 30.0 * DEG).abs() < 1e-12);
     // A command inside the limits is reached exactly; reversing is rate limited too.
-    plant.advance(1.0, h, 29.9 * DEG);
+    plant
+        .advance(1.0, h, 29.9 * DEG)
+        .expect("a step within MAX_SUBSTEPS");
     assert!((plant.rudder() - 29.9 * DEG).abs() < 1e-12);
-    plant.advance(1.01, h, -1.0);
+    plant
+        .advance(1.01, h, -1.0)
+        .expect("a step within MAX_SUBSTEPS");
     assert!((plant.rudder() - 29.5 * DEG).abs() < 1e-12);
 }
 
@@ -244,7 +256,9 @@ fn rk4_substeps_converge_to_a_fine_reference() {
         for k in 0..1000 {
             let t = k as f64 * h;
             let command = 0.4 * (0.8 * t).sin() * if t < 5.0 { 1.0 } else { -1.0 };
-            plant.advance(t, h, command);
+            plant
+                .advance(t, h, command)
+                .expect("a step within MAX_SUBSTEPS");
         }
         (plant.state(), plant.rudder())
     };

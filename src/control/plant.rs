@@ -56,6 +56,45 @@ impl std::fmt::Display for PlantError {
 
 impl std::error::Error for PlantError {}
 
+/// The most RK4 substeps one `advance` integrates (a REMUS step split at the rudder's arrival
+/// runs up to this many on each part). The count is `h` over the substep length, and an FMU
+/// host sets both `h` and, through `internal_step`, `A` and the disturbance, the substep
+/// length: unbounded, a step of h = 1e90 (found by `cargo fuzz run fmi_calls`) never
+/// returns. 10⁷ substeps of the shipped Plant take well under a second; a 10 s step at the
+/// 1 ms default needs 10⁴.
+pub const MAX_SUBSTEPS: usize = 10_000_000;
+
+/// A step of `h` seconds that needs more than [`MAX_SUBSTEPS`] substeps of `substep` seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TooManySubsteps {
+    pub h: f64,
+    pub substep: f64,
+}
+
+impl std::fmt::Display for TooManySubsteps {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (h, substep) = (self.h, self.substep);
+        write!(
+            f,
+            "communication step size {h:e} s needs {:e} RK4 substeps of {substep:e} s, more than the {MAX_SUBSTEPS:e} one fmi2DoStep integrates: use a shorter communication step (the substep is internal_step, shortened for a fast A or disturbance)",
+            (h / substep).ceil()
+        )
+    }
+}
+
+impl std::error::Error for TooManySubsteps {}
+
+/// The number of substeps of at most `substep` seconds in a step of `h` (at least 1), or
+/// [`TooManySubsteps`].
+pub fn count_substeps(h: f64, substep: f64) -> Result<usize, TooManySubsteps> {
+    let needed = (h / substep).ceil();
+    if needed <= MAX_SUBSTEPS as f64 {
+        Ok((needed as usize).max(1))
+    } else {
+        Err(TooManySubsteps { h, substep })
+    }
+}
+
 /// A linear plant with its state and the RK4 work vectors (allocated once). The step works
 /// on plain slices: for the small n of a plant, loops beat nalgebra's general gemv.
 #[derive(Clone, Debug)]
@@ -184,19 +223,20 @@ impl LinearPlant {
         dt
     }
 
-    /// Number of RK4 substeps for a step of length `h` (see [`Self::substep_length`]);
-    /// saturates at `usize::MAX`.
-    pub fn substeps(&self, h: f64) -> usize {
-        ((h / self.substep_length()).ceil() as usize).max(1)
+    /// Number of RK4 substeps for a step of length `h` (see [`Self::substep_length`]).
+    pub fn substeps(&self, h: f64) -> Result<usize, TooManySubsteps> {
+        count_substeps(h, self.substep_length())
     }
 
-    /// Advances the state from `t` to `t + h` with `u` and `d_ext` held constant.
-    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) {
-        let m = self.substeps(h);
+    /// Advances the state from `t` to `t + h` with `u` and `d_ext` held constant; a step
+    /// that needs more than [`MAX_SUBSTEPS`] substeps is refused and changes nothing.
+    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), TooManySubsteps> {
+        let m = self.substeps(h)?;
         let dt = h / m as f64;
         for k in 0..m {
             self.rk4(t + k as f64 * dt, dt, u, d_ext);
         }
+        Ok(())
     }
 
     fn rk4(&mut self, t: f64, dt: f64, u: f64, d_ext: f64) {
@@ -277,7 +317,9 @@ mod tests {
         let h = 1e-3;
         for k in 0..2000 {
             let u = (k as f64 * 0.37).sin();
-            plant.advance(k as f64 * h, h, u, 0.0);
+            plant
+                .advance(k as f64 * h, h, u, 0.0)
+                .expect("a step within MAX_SUBSTEPS");
             x = exact_step(&a, &b, &x, u, h);
             let err = (DVector::from_column_slice(plant.state()) - &x).amax();
             assert!(err < 1e-10 * x.amax().max(1.0), "step {k}: error {err:e}");
@@ -318,7 +360,9 @@ mod tests {
         let steps = 1000;
         let h = std::f64::consts::PI / steps as f64;
         for k in 0..steps {
-            plant.advance(k as f64 * h, h, 0.0, 0.0);
+            plant
+                .advance(k as f64 * h, h, 0.0, 0.0)
+                .expect("a step within MAX_SUBSTEPS");
         }
         assert!((plant.state()[0] - 2.0).abs() < 1e-10);
     }

@@ -15,7 +15,7 @@
 //! no more than `rate_limit` (rad/s). Within a communication step the applied rudder is an exact
 //! ramp towards the saturated command; the state is integrated with classic RK4 on substeps.
 
-use super::plant::Sinusoid;
+use super::plant::{Sinusoid, TooManySubsteps, count_substeps};
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// Rigid-body and hydrodynamic coefficients (SI units, body axes: x forward, y starboard,
@@ -325,32 +325,37 @@ impl SteeringPlant {
         dt
     }
 
-    /// Number of RK4 substeps for a step of length `h` (see [`Self::substep_length`]);
-    /// saturates at `usize::MAX`.
-    pub fn substeps(&self, h: f64) -> usize {
-        ((h / self.substep_length()).ceil() as usize).max(1)
+    /// Number of RK4 substeps for a step of length `h` (see [`Self::substep_length`]).
+    pub fn substeps(&self, h: f64) -> Result<usize, TooManySubsteps> {
+        count_substeps(h, self.substep_length())
     }
 
     /// Advances from `t` to `t + h` with the commanded rudder `command` held over the step.
     /// The step is split where the rate-limited rudder reaches the (saturated) command, so that
     /// the input is smooth on each RK4 substep.
-    pub fn advance(&mut self, t: f64, h: f64, command: f64) {
+    /// A step that needs more than [`MAX_SUBSTEPS`] substeps ([`super::plant::MAX_SUBSTEPS`]) is refused and changes nothing.
+    pub fn advance(&mut self, t: f64, h: f64, command: f64) -> Result<(), TooManySubsteps> {
+        // Each part of a split step is shorter than `h`: one count bounds both.
+        let substep = self.substep_length();
+        count_substeps(h, substep)?;
         let lim = self.p.rudder_limit;
         let target = command.clamp(-lim, lim);
         let rate = self.p.rate_limit;
         let reach = (target - self.rudder).abs() / rate;
         if reach > 0.0 && reach < h {
-            self.integrate(t, reach, target);
+            self.integrate(t, reach, target, substep);
             self.rudder = target;
-            self.integrate(t + reach, h - reach, target);
+            self.integrate(t + reach, h - reach, target, substep);
         } else {
-            self.integrate(t, h, target);
+            self.integrate(t, h, target, substep);
         }
+        Ok(())
     }
 
     /// RK4 over `[t, t + h]` with the rudder ramping from its value towards `target`.
-    fn integrate(&mut self, t: f64, h: f64, target: f64) {
-        let m = self.substeps(h);
+    fn integrate(&mut self, t: f64, h: f64, target: f64, substep: f64) {
+        // Within the bound `advance` checked for the whole step.
+        let m = ((h / substep).ceil() as usize).max(1);
         let dt = h / m as f64;
         let rate = self.p.rate_limit;
         for k in 0..m {

@@ -41,26 +41,6 @@ pub fn design_guid(design_toml: &str) -> Result<String, String> {
     Ok(guid(design_toml, build_model(&design)?.variables()))
 }
 
-/// The most RK4 substeps one `fmi2DoStep` of the Plant or REMUS FMU integrates (a REMUS
-/// step split at the rudder's arrival runs up to this many on each part). The count is
-/// `h` over the substep length, and the host sets both `h` and, through `internal_step`,
-/// `A` and the disturbance, the substep length: unbounded, a step of h = 1e90 (found by
-/// `cargo fuzz run fmi_calls`) never returns. 10⁷ substeps of the shipped Plant take well
-/// under a second; a 10 s step at the 1 ms default needs 10⁴.
-pub const MAX_SUBSTEPS: usize = 10_000_000;
-
-/// Refuses a communication step of `h` seconds that needs more than [`MAX_SUBSTEPS`] substeps
-/// of at most `substep` seconds.
-pub fn check_substeps(h: f64, substep: f64) -> Result<(), String> {
-    let needed = (h / substep).ceil();
-    if needed <= MAX_SUBSTEPS as f64 {
-        return Ok(());
-    }
-    Err(format!(
-        "communication step size {h:e} s needs {needed:e} RK4 substeps of {substep:e} s, more than the {MAX_SUBSTEPS:e} one fmi2DoStep integrates: use a shorter communication step (the substep is internal_step, shortened for a fast A or disturbance)"
-    ))
-}
-
 /// The model a checked design file describes.
 pub fn build_model(design: &DesignFile) -> Result<Box<dyn Model>, String> {
     let err = |(field, reason): (String, String)| format!("{field}: {reason}");

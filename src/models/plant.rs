@@ -192,9 +192,9 @@ impl Model for PlantModel {
         let Some(plant) = &mut self.plant else {
             return Err("the plant is not configured".into());
         };
-        super::check_substeps(h, plant.substep_length())?;
         let l = &self.layout;
-        plant.advance(time, h, values[l.u as usize], values[l.d_ext as usize]);
-        Ok(())
+        plant
+            .advance(time, h, values[l.u as usize], values[l.d_ext as usize])
+            .map_err(|e| e.to_string())
     }
 }

@@ -245,8 +245,6 @@ impl Model for RemusModel {
         if !command.is_finite() {
             return Err(format!("rudder = {command} is not a finite number"));
         }
-        super::check_substeps(h, plant.substep_length())?;
-        plant.advance(time, h, command);
-        Ok(())
+        plant.advance(time, h, command).map_err(|e| e.to_string())
     }
 }
