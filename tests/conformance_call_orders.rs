@@ -158,7 +158,7 @@ fn calculate_writes_only_calculated_variables() {
         let mut model = fsmc::models::build_model(&design).unwrap();
         let mut values = model.variables().start_values();
         model.configure(&values, &mut Quiet).unwrap();
-        let table = model.variables();
+        let table = model.variables().clone();
         let fixed: Vec<u32> = table
             .iter()
             .filter(|(_, v)| matches!(v.causality, Causality::Parameter | Causality::Input))

@@ -341,6 +341,7 @@ impl Controller {
     /// Advances the state by `ts` with an evaluation of the current state (made by
     /// [`Controller::evaluate`] on this controller, not advanced since):
     /// `step(x, x_ref, ts)` is `advance(&evaluate(x, x_ref), ts)`, bit for bit.
+    #[inline]
     pub fn advance(&mut self, evaluation: &Evaluation, ts: f64) -> Signals {
         match self {
             Controller::Fsmc(c) => c.advance(evaluation, ts),

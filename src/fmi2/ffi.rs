@@ -285,31 +285,71 @@ impl ArrayFault {
     }
 }
 
-/// A C array as a slice: NULL is only accepted for length 0. Inlined, with the message
-/// out of line: this runs twice in every fmi2GetReal/fmi2SetReal.
+/// A C array as a slice: NULL is only accepted for length 0. Inlined, and the fault is a
+/// small value (its message is built on the cold path): this runs twice in every
+/// fmi2GetReal/fmi2SetReal.
 #[inline(always)]
-unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> Result<&'a [T], String> {
+unsafe fn array<'a, T>(ptr: *const T, len: usize) -> Result<&'a [T], ArrayFault> {
     if len == 0 {
         return Ok(&[]);
     }
-    let fault = if ptr.is_null() {
-        ArrayFault::Null
+    if ptr.is_null() {
+        Err(ArrayFault::Null)
     } else if (ptr as usize) % std::mem::align_of::<T>() != 0 {
-        ArrayFault::Misaligned
+        Err(ArrayFault::Misaligned)
     } else if len > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        ArrayFault::TooLong
+        Err(ArrayFault::TooLong)
     } else {
         // SAFETY: non-NULL, aligned, size in range; the host promises `len` valid elements.
-        return Ok(unsafe { std::slice::from_raw_parts(ptr, len) });
-    };
-    Err(fault.message(what, len))
+        Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
+    }
 }
 
 #[inline(always)]
-unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize, what: &str) -> Result<&'a mut [T], String> {
-    // SAFETY: same checks as `slice`; the host promises the memory is writable.
-    unsafe { slice(ptr as *const T, len, what) }
+unsafe fn array_mut<'a, T>(ptr: *mut T, len: usize) -> Result<&'a mut [T], ArrayFault> {
+    // SAFETY: same checks as `array`; the host promises the memory is writable.
+    unsafe { array(ptr as *const T, len) }
         .map(|s| unsafe { std::slice::from_raw_parts_mut(s.as_ptr() as *mut T, s.len()) })
+}
+
+/// [`array`] with the fault as a message naming the argument (for the calls off the hot path).
+unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> Result<&'a [T], String> {
+    // SAFETY: forwarded contract of `array`.
+    unsafe { array(ptr, len) }.map_err(|fault| fault.message(what, len))
+}
+
+unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize, what: &str) -> Result<&'a mut [T], String> {
+    // SAFETY: forwarded contract of `array_mut`.
+    unsafe { array_mut(ptr, len) }.map_err(|fault| fault.message(what, len))
+}
+
+/// A Get/Set call whose array `what` (of length `nvr`) is unusable.
+#[cold]
+#[inline(never)]
+fn refuse_array(
+    inst: &mut Instance,
+    function: Function,
+    what: &str,
+    fault: ArrayFault,
+    nvr: usize,
+) -> Status {
+    let message = fault.message(what, nvr);
+    inst.call(function, |_| Err(message))
+}
+
+/// The `vr` and `value` arrays of a Get/Set call, each checked by `array`/`array_mut`, or
+/// the refusal of the call, from the first one that is unusable.
+macro_rules! get_set_arrays {
+    ($inst:expr, $f:expr, $vr:expr, $nvr:expr, $value:expr, $check_value:ident) => {{
+        let vr = match array($vr, $nvr) {
+            Ok(vr) => vr,
+            Err(fault) => return refuse_array($inst, $f, "vr", fault, $nvr),
+        };
+        match $check_value($value, $nvr) {
+            Ok(value) => (vr, value),
+            Err(fault) => return refuse_array($inst, $f, "value", fault, $nvr),
+        }
+    }};
 }
 
 unsafe fn c_str<'a>(ptr: Fmi2String, what: &str) -> Result<&'a str, String> {
@@ -514,13 +554,11 @@ pub unsafe extern "C" fn fmi2GetReal(
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
     let f = Function::GetReal;
-    // SAFETY: arrays are checked in `slice`/`slice_mut`.
+    // SAFETY: arrays are checked in `array`/`array_mut`.
     unsafe {
         with_instance(c, f, |inst| {
-            match (slice(vr, nvr, "vr"), slice_mut(value, nvr, "value")) {
-                (Ok(vr), Ok(value)) => inst.get_real(vr, value),
-                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
-            }
+            let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array_mut);
+            inst.get_real(vr, value)
         })
     }
 }
@@ -533,13 +571,11 @@ pub unsafe extern "C" fn fmi2SetReal(
     value: *const Fmi2Real,
 ) -> Fmi2Status {
     let f = Function::SetReal;
-    // SAFETY: arrays are checked in `slice`.
+    // SAFETY: arrays are checked in `array`.
     unsafe {
         with_instance(c, f, |inst| {
-            match (slice(vr, nvr, "vr"), slice(value, nvr, "value")) {
-                (Ok(vr), Ok(value)) => inst.set_real(vr, value),
-                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
-            }
+            let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array);
+            inst.set_real(vr, value)
         })
     }
 }
@@ -553,13 +589,11 @@ unsafe fn no_variables<T>(
     nvr: usize,
     value: *const T,
 ) -> Fmi2Status {
-    // SAFETY: arrays are checked in `slice`.
+    // SAFETY: arrays are checked in `array`.
     unsafe {
         with_instance(c, f, |inst| {
-            match (slice(vr, nvr, "vr"), slice(value, nvr, "value")) {
-                (Ok(vr), Ok(_)) => inst.no_variables_of_type(f, type_name, vr),
-                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
-            }
+            let (vr, _) = get_set_arrays!(inst, f, vr, nvr, value, array);
+            inst.no_variables_of_type(f, type_name, vr)
         })
     }
 }
@@ -572,13 +606,11 @@ pub unsafe extern "C" fn fmi2GetInteger(
     value: *mut Fmi2Integer,
 ) -> Fmi2Status {
     let f = Function::GetInteger;
-    // SAFETY: arrays are checked in `slice`/`slice_mut`.
+    // SAFETY: arrays are checked in `array`/`array_mut`.
     unsafe {
         with_instance(c, f, |inst| {
-            match (slice(vr, nvr, "vr"), slice_mut(value, nvr, "value")) {
-                (Ok(vr), Ok(value)) => inst.get_integer(vr, value),
-                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
-            }
+            let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array_mut);
+            inst.get_integer(vr, value)
         })
     }
 }
@@ -631,13 +663,11 @@ pub unsafe extern "C" fn fmi2SetInteger(
     value: *const Fmi2Integer,
 ) -> Fmi2Status {
     let f = Function::SetInteger;
-    // SAFETY: arrays are checked in `slice`.
+    // SAFETY: arrays are checked in `array`.
     unsafe {
         with_instance(c, f, |inst| {
-            match (slice(vr, nvr, "vr"), slice(value, nvr, "value")) {
-                (Ok(vr), Ok(value)) => inst.set_integer(vr, value),
-                (Err(e), _) | (_, Err(e)) => inst.call(f, |_| Err(e)),
-            }
+            let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array);
+            inst.set_integer(vr, value)
         })
     }
 }

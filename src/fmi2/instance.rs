@@ -5,6 +5,7 @@
 use super::fmu_state::Snapshot;
 use super::model::{Log, Model};
 use super::variables::{Causality, VarType, Variable, VariableTable};
+use std::ops::Range;
 
 /// `fmi2Status`
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -289,6 +290,46 @@ impl Access {
     }
 }
 
+/// Copies `block` to `saved` (same length) in blocks of four: a calculated block is a few
+/// values, which this copies in a few instructions, where `copy_from_slice` calls `memcpy`.
+#[inline(always)]
+fn save_block(saved: &mut [f64], block: &[f64]) {
+    let mut saved_quads = saved.chunks_exact_mut(4);
+    let mut quads = block.chunks_exact(4);
+    for (s, b) in (&mut saved_quads).zip(&mut quads) {
+        s.copy_from_slice(b);
+    }
+    for (s, b) in saved_quads
+        .into_remainder()
+        .iter_mut()
+        .zip(quads.remainder())
+    {
+        *s = *b;
+    }
+}
+
+/// Whether `block` holds a NaN or an infinity, without a branch per value.
+#[inline(always)]
+fn any_non_finite(block: &[f64]) -> bool {
+    let mut quads = block.chunks_exact(4);
+    let mut bad = false;
+    for q in &mut quads {
+        bad |= !(q[0].is_finite() & q[1].is_finite() & q[2].is_finite() & q[3].is_finite());
+    }
+    quads
+        .remainder()
+        .iter()
+        .fold(bad, |bad, value| bad | !value.is_finite())
+}
+
+/// From the first to the last of ascending value references (empty if there are none).
+fn span(mut vrs: impl Iterator<Item = usize>) -> Range<usize> {
+    match vrs.next() {
+        Some(first) => first..vrs.last().unwrap_or(first) + 1,
+        None => 0..0,
+    }
+}
+
 const LENGTH_MISMATCH: &str = "value reference and value arrays differ in length";
 
 /// The relative tolerance for comparing a communication point with the FMU's time.
@@ -311,10 +352,11 @@ pub struct Instance {
     outputs_stale: bool,
     /// The last step's end, for `fmi2LastSuccessfulTime`.
     last_successful_time: f64,
-    /// The value references [`Model::calculate`] writes (outputs, locals, calculated
-    /// parameters), ascending: only these are saved, checked and restored around a
-    /// calculation. Parameters and inputs are checked when they are set.
-    calculated: Box<[u32]>,
+    /// The span of value references from the first to the last that [`Model::calculate`]
+    /// writes (outputs, locals, calculated parameters): only this block is saved, checked
+    /// and restored around a calculation. Parameters and inputs inside it are harmless:
+    /// `calculate` leaves them alone, and they are finite (checked when set).
+    calculated: Range<usize>,
     /// The values of `calculated` before the last calculation (allocated once): they are
     /// put back if the calculation produced a non-finite value.
     previous: Box<[f64]>,
@@ -353,12 +395,13 @@ impl Instance {
     ) -> Instance {
         let values = model.variables().start_values();
         let access = Access::table(model.variables());
-        let calculated: Box<[u32]> = model
-            .variables()
-            .iter()
-            .filter(|(_, v)| !matches!(v.causality, Causality::Parameter | Causality::Input))
-            .map(|(vr, _)| vr)
-            .collect();
+        let calculated = span(
+            model
+                .variables()
+                .iter()
+                .filter(|(_, v)| !matches!(v.causality, Causality::Parameter | Causality::Input))
+                .map(|(vr, _)| vr as usize),
+        );
         let previous = vec![0.0; calculated.len()].into_boxed_slice();
         Instance {
             name: name.to_string(),
@@ -548,15 +591,10 @@ impl Instance {
     /// the Error state must not hand out that NaN.
     #[inline]
     fn recalculate(&mut self) -> Result<(), String> {
-        for (saved, &vr) in self.previous.iter_mut().zip(&self.calculated) {
-            *saved = self.values[vr as usize];
-        }
+        save_block(&mut self.previous, &self.values[self.calculated.clone()]);
         self.model.calculate(self.time, &mut self.values);
         // A branch-free scan first; the position only on failure.
-        let any_bad = self.calculated.iter().fold(false, |bad, &vr| {
-            bad | !self.values[vr as usize].is_finite()
-        });
-        if any_bad {
+        if any_non_finite(&self.values[self.calculated.clone()]) {
             return Err(self.reject_calculation());
         }
         self.outputs_stale = false;
@@ -569,12 +607,10 @@ impl Instance {
     fn reject_calculation(&mut self) -> String {
         let bad = self
             .calculated
-            .iter()
-            .map(|&vr| (vr, self.values[vr as usize]))
+            .clone()
+            .map(|vr| (vr as u32, self.values[vr]))
             .find(|(_, value)| !value.is_finite());
-        for (&saved, &vr) in self.previous.iter().zip(&self.calculated) {
-            self.values[vr as usize] = saved;
-        }
+        self.values[self.calculated.clone()].copy_from_slice(&self.previous);
         let Some((vr, value)) = bad else {
             return "inconsistent non-finite check".into();
         };
@@ -655,6 +691,7 @@ impl Instance {
         }
     }
 
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         let len = out.len();
         self.get_values(Function::GetReal, Kind::Real, vrs, len, |k, v| out[k] = v)
@@ -667,6 +704,7 @@ impl Instance {
         })
     }
 
+    #[inline(always)]
     fn get_values(
         &mut self,
         function: Function,
@@ -677,10 +715,7 @@ impl Instance {
     ) -> Status {
         // A valid request goes straight through; anything else is refused by
         // `refuse_get`, which says what is wrong.
-        if self.state as u16 & function.allowed_states() == 0
-            || vrs.len() != len
-            || !vrs.iter().all(|&vr| self.has_flags(vr, kind.flag()))
-        {
+        if self.state as u16 & function.allowed_states() == 0 || vrs.len() != len {
             return self.refuse_get(function, kind, vrs, len);
         }
         // In Error/Terminated the last consistent values are returned as they are.
@@ -692,18 +727,24 @@ impl Instance {
         } else {
             Status::Ok
         };
-        for (k, &vr) in vrs.iter().enumerate() {
-            write(k, self.values[vr as usize]);
+        // Each value reference is checked as it is copied (one pass); the output array's
+        // content is unspecified when the call fails.
+        let flag = kind.flag();
+        let values = &self.values[..self.access.len()];
+        let copied = vrs.iter().enumerate().all(|(k, &vr)| {
+            let readable = self
+                .access
+                .get(vr as usize)
+                .is_some_and(|a| a.flags & flag != 0);
+            if readable {
+                write(k, values[vr as usize]);
+            }
+            readable
+        });
+        if !copied {
+            return self.refuse_get(function, kind, vrs, len);
         }
         status
-    }
-
-    /// `vr` is a variable with all of `flags`.
-    #[inline(always)]
-    fn has_flags(&self, vr: u32, flags: u8) -> bool {
-        self.access
-            .get(vr as usize)
-            .is_some_and(|a| a.flags & flags == flags)
     }
 
     /// Why a `fmi2Get*` request is refused, in the order of the checks: state, lengths,
@@ -722,20 +763,19 @@ impl Instance {
         })
     }
 
+    #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         if vrs.len() != values.len() {
             return self.length_mismatch(Function::SetReal);
         }
-        self.set_values(Function::SetReal, Kind::Real, vrs, |k| values[k])
+        self.set_values(Function::SetReal, Kind::Real, vrs, values, |v| v)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         if vrs.len() != values.len() {
             return self.length_mismatch(Function::SetInteger);
         }
-        self.set_values(Function::SetInteger, Kind::Integer, vrs, |k| {
-            values[k] as f64
-        })
+        self.set_values(Function::SetInteger, Kind::Integer, vrs, values, f64::from)
     }
 
     #[cold]
@@ -744,12 +784,15 @@ impl Instance {
         self.call(function, |_| Err(LENGTH_MISMATCH.into()))
     }
 
-    fn set_values(
+    #[inline(always)]
+    /// `vrs` and `values` have the same length (checked by the caller).
+    fn set_values<T: Copy>(
         &mut self,
         function: Function,
         kind: Kind,
         vrs: &[u32],
-        value_at: impl Fn(usize) -> f64,
+        values: &[T],
+        to_f64: impl Fn(T) -> f64,
     ) -> Status {
         // As in `get_values`: a valid request goes straight in (checked whole first, so
         // that a refused one changes nothing); `refuse_set` says what is wrong.
@@ -760,24 +803,27 @@ impl Instance {
         };
         let required = kind.flag() | settable;
         let valid = self.state as u16 & function.allowed_states() != 0
-            && vrs.iter().enumerate().all(|(k, &vr)| {
-                let value = value_at(k);
+            && vrs.iter().zip(values).all(|(&vr, &value)| {
+                let value = to_f64(value);
                 self.access.get(vr as usize).is_some_and(|a| {
                     a.flags & required == required
                         && value.is_finite()
-                        && (a.flags & Access::ENUMERATION == 0
+                        // Only Integer variables are enumerations.
+                        && (kind == Kind::Real
+                            || a.flags & Access::ENUMERATION == 0
                             || self.is_item(a.enumeration as usize, value))
                 })
             });
         if !valid {
-            return self.refuse_set(function, kind, vrs, value_at);
+            return self.refuse_set(function, kind, vrs, |k| to_f64(values[k]));
         }
         let (mut parameters, mut changed) = (false, false);
-        for (k, &vr) in vrs.iter().enumerate() {
-            let value = value_at(k);
+        let store = &mut self.values[..self.access.len()];
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let value = to_f64(value);
             parameters |= self.access[vr as usize].flags & Access::PARAMETER != 0;
-            changed |= self.values[vr as usize].to_bits() != value.to_bits();
-            self.values[vr as usize] = value;
+            changed |= store[vr as usize].to_bits() != value.to_bits();
+            store[vr as usize] = value;
         }
         self.config_stale |= parameters;
         // A host that sets the inputs it set before (held inputs) keeps the outputs
@@ -968,13 +1014,15 @@ impl Instance {
         self.call(function, |_| Err(format!("not supported: {why}")))
     }
 
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         // One test for the usual step (a NaN `t` fails the time comparison); a refused step
         // takes the checked path, which says why.
         let tolerance = TIME_TOLERANCE * self.time.abs().max(1.0);
+        // `0 < h < ∞` is false for NaN too.
         if !(self.state == State::StepComplete
-            && h.is_finite()
             && h > 0.0
+            && h < f64::INFINITY
             && (t - self.time).abs() <= tolerance)
         {
             return self.refuse_step(t, h);
@@ -1076,7 +1124,7 @@ mod tests {
             self.s = 0.0;
             Ok(())
         }
-        fn calculate(&self, _time: f64, values: &mut [f64]) {
+        fn calculate(&mut self, _time: f64, values: &mut [f64]) {
             values[2] = self.k * values[1];
             values[3] = self.s;
         }

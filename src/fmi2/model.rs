@@ -22,8 +22,10 @@ pub trait Model: Send {
     fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String>;
 
     /// Writes every calculated output into `values` from the internal state, the inputs in
-    /// `values` and `time`. Must not allocate.
-    fn calculate(&self, time: f64, values: &mut [f64]);
+    /// `values` and `time`. It may keep what it computed for [`Model::do_step`] (see
+    /// `calculated` there) but must not change the model's state otherwise. Must not
+    /// allocate.
+    fn calculate(&mut self, time: f64, values: &mut [f64]);
 
     /// Appends the internal state (what `configure` does not rebuild from the parameters) to
     /// `out` as numbers, for FMU state snapshots and their serialization.

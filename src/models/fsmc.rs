@@ -5,7 +5,6 @@ use crate::control::{BaselineGains, Controller, Design, Gains, Law};
 use crate::fmi2::variables::EnumerationType;
 use crate::fmi2::{Log, Model, Variable, VariableTable};
 use nalgebra::{DMatrix, DVector, RowDVector};
-use std::cell::Cell;
 
 /// Where each variable sits in the value store (value reference of the first element).
 #[derive(Clone, Copy, Debug)]
@@ -227,7 +226,7 @@ pub struct FsmcModel {
     /// says that calculation is current (the host read the outputs of these inputs), so
     /// that a sample (set, get, step or set, step, get with held inputs) evaluates the law
     /// once, not twice. Any change of the controller's state clears it.
-    last_evaluation: Cell<Option<Evaluation>>,
+    last_evaluation: Option<Evaluation>,
 }
 
 impl FsmcModel {
@@ -253,7 +252,7 @@ impl FsmcModel {
             layout,
             running: None,
             checked_step: f64::NAN,
-            last_evaluation: Cell::new(None),
+            last_evaluation: None,
         }
     }
 
@@ -329,19 +328,20 @@ impl Model for FsmcModel {
         controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
         self.running = Some((design, controller));
         self.checked_step = f64::NAN;
-        self.last_evaluation.set(None);
+        self.last_evaluation = None;
         Ok(())
     }
 
-    fn calculate(&self, _time: f64, values: &mut [f64]) {
+    fn calculate(&mut self, _time: f64, values: &mut [f64]) {
         let Some((_, controller)) = &self.running else {
             return;
         };
         let l = &self.layout;
         let (x, x_ref) = inputs(values, l);
-        let evaluation = controller.evaluate(x, x_ref);
-        self.last_evaluation.set(Some(evaluation));
-        let s = evaluation.signals;
+        let s = self
+            .last_evaluation
+            .insert(controller.evaluate(x, x_ref))
+            .signals;
         values[l.u as usize] = s.u;
         values[l.omega as usize] = s.omega;
         values[l.sigma_hat as usize] = s.sigma_hat;
@@ -371,7 +371,7 @@ impl Model for FsmcModel {
         };
         controller.set_state([*a, *b, *c, *d]);
         self.checked_step = *checked_step;
-        self.last_evaluation.set(None);
+        self.last_evaluation = None;
         Ok(())
     }
 
@@ -397,15 +397,15 @@ impl Model for FsmcModel {
         }
         // The evaluation `calculate` made at this state for these inputs, or a new one:
         // either way `advance(evaluate(..))` is `step(..)`, bit for bit.
-        let evaluation = match (calculated, self.last_evaluation.take()) {
-            (true, Some(evaluation)) => evaluation,
+        match (calculated, &self.last_evaluation) {
+            (true, Some(evaluation)) => controller.advance(evaluation, h),
             _ => {
                 let (x, x_ref) = inputs(values, &self.layout);
-                controller.evaluate(x, x_ref)
+                controller.advance(&controller.evaluate(x, x_ref), h)
             }
         };
-        // `take` cleared the stored one: the state moves on.
-        controller.advance(&evaluation, h);
+        // The state moved on: the stored evaluation is not current any more.
+        self.last_evaluation = None;
         Ok(())
     }
 }

@@ -149,7 +149,7 @@ impl Model for PlantModel {
         Ok(())
     }
 
-    fn calculate(&self, time: f64, values: &mut [f64]) {
+    fn calculate(&mut self, time: f64, values: &mut [f64]) {
         let Some(plant) = &self.plant else { return };
         let l = &self.layout;
         values[l.x as usize..l.x as usize + l.n].copy_from_slice(plant.state());

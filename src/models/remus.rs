@@ -199,7 +199,7 @@ impl Model for RemusModel {
         Ok(())
     }
 
-    fn calculate(&self, _time: f64, values: &mut [f64]) {
+    fn calculate(&mut self, _time: f64, values: &mut [f64]) {
         let Some(plant) = &self.plant else { return };
         let l = &self.layout;
         values[l.x as usize..l.x as usize + 3].copy_from_slice(&plant.state());
