@@ -36,26 +36,11 @@ fn run(case: &str, n_iter: u64, fmus: &common::ExportedFmus) {
         "law2" => law(&Design::paper_example(), n_iter),
         "law6" => law(&common::design_n6(), n_iter),
         "abi2" => {
-            let ctrl = common::RawInstance::new(&fmus.fsmc, &[]);
-            let inputs = [ctrl.vr("x[1]"), ctrl.vr("x[2]")];
-            let outputs = [
-                ctrl.vr("u"),
-                ctrl.vr("omega"),
-                ctrl.vr("sigma_hat"),
-                ctrl.vr("d_hat"),
-            ];
+            let mut sample = common::FsmcSample::new(&fmus.fsmc, TS);
             let x = [0.3, 0.2];
-            let mut y = [0.0; 4];
-            let mut t = 0.0;
             for _ in 0..n_iter {
-                // SAFETY: a live component; arrays of the lengths passed.
-                unsafe {
-                    (ctrl.set_real)(ctrl.component, inputs.as_ptr(), 2, black_box(&x).as_ptr());
-                    (ctrl.do_step)(ctrl.component, t, TS, 1);
-                    (ctrl.get_real)(ctrl.component, outputs.as_ptr(), 4, y.as_mut_ptr());
-                }
-                black_box(&y);
-                t += TS;
+                black_box(sample.run(black_box(&x)));
+                black_box(&sample.y);
             }
         }
         "plant_abi" => {

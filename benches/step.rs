@@ -37,34 +37,22 @@ fn fmi_abi(c: &mut Criterion) {
     let fmus = common::export_fmus();
     let mut group = c.benchmark_group("fmi_abi");
 
-    let ctrl = common::RawInstance::new(&fmus.fsmc, &[]);
-    let inputs = [ctrl.vr("x[1]"), ctrl.vr("x[2]")];
-    let outputs = [
-        ctrl.vr("u"),
-        ctrl.vr("omega"),
-        ctrl.vr("sigma_hat"),
-        ctrl.vr("d_hat"),
-    ];
+    let mut sample = common::FsmcSample::new(&fmus.fsmc, TS);
     let x = [0.3, 0.2];
-    let mut y = [0.0; 4];
-    let mut t = 0.0;
     group.bench_function("fsmc_set_step_get_n2", |b| {
         b.iter(|| {
-            // SAFETY: a live component; arrays of the lengths passed.
-            unsafe {
-                let s1 =
-                    (ctrl.set_real)(ctrl.component, inputs.as_ptr(), 2, black_box(&x).as_ptr());
-                let s2 = (ctrl.do_step)(ctrl.component, t, TS, 1);
-                let s3 = (ctrl.get_real)(ctrl.component, outputs.as_ptr(), 4, y.as_mut_ptr());
-                debug_assert_eq!((s1, s2, s3), (0, 0, 0));
-                black_box(s1 | s2 | s3);
-            }
-            t += TS;
-            black_box(&y);
+            let status = sample.run(black_box(&x));
+            debug_assert_eq!(status, 0);
+            black_box(status);
+            black_box(&sample.y);
         })
     });
-    assert!(y.iter().all(|v| v.is_finite()), "the FSMC diverged: {y:?}");
-    drop(ctrl);
+    assert!(
+        sample.y.iter().all(|v| v.is_finite()),
+        "the FSMC diverged: {:?}",
+        sample.y
+    );
+    drop(sample);
 
     let plant = common::RawInstance::new(&fmus.plant, &[]);
     let mut t = 0.0;

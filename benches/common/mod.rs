@@ -309,3 +309,51 @@ pub fn grid() -> Vec<[f64; 2]> {
         .flat_map(|&a| points.iter().map(move |&b| [a, b]))
         .collect()
 }
+
+/// The sample of bench (2) as a host makes it every communication step:
+/// `fmi2SetReal(x[1], x[2])`, `fmi2DoStep(t, ts)`, `fmi2GetReal(u, omega, sigma_hat, d_hat)`,
+/// on the FSMC library dlopen'ed from the exported FMU.
+pub struct FsmcSample {
+    ctrl: RawInstance,
+    inputs: [u32; 2],
+    outputs: [u32; 4],
+    /// The outputs of the last sample.
+    pub y: [f64; 4],
+    t: f64,
+    ts: f64,
+}
+
+impl FsmcSample {
+    pub fn new(fsmc: &Path, ts: f64) -> FsmcSample {
+        let ctrl = RawInstance::new(fsmc, &[]);
+        let inputs = [ctrl.vr("x[1]"), ctrl.vr("x[2]")];
+        let outputs = [
+            ctrl.vr("u"),
+            ctrl.vr("omega"),
+            ctrl.vr("sigma_hat"),
+            ctrl.vr("d_hat"),
+        ];
+        FsmcSample {
+            ctrl,
+            inputs,
+            outputs,
+            y: [0.0; 4],
+            t: 0.0,
+            ts,
+        }
+    }
+
+    /// One sample at measurement `x`; the three statuses OR-ed (0 when all are fmi2OK).
+    #[inline(always)]
+    pub fn run(&mut self, x: &[f64; 2]) -> Fmi2Status {
+        let c = &self.ctrl;
+        // SAFETY: a live component; arrays of the lengths passed.
+        let status = unsafe {
+            (c.set_real)(c.component, self.inputs.as_ptr(), 2, x.as_ptr())
+                | (c.do_step)(c.component, self.t, self.ts, 1)
+                | (c.get_real)(c.component, self.outputs.as_ptr(), 4, self.y.as_mut_ptr())
+        };
+        self.t += self.ts;
+        status
+    }
+}

@@ -294,6 +294,14 @@ impl Access {
 /// values, which this copies in a few instructions, where `copy_from_slice` calls `memcpy`.
 #[inline(always)]
 fn save_block(saved: &mut [f64], block: &[f64]) {
+    if let (Ok(saved), Ok(block)) = (
+        <&mut [f64; 4]>::try_from(&mut *saved),
+        <&[f64; 4]>::try_from(block),
+    ) {
+        // The common block of four outputs, without a loop.
+        *saved = *block;
+        return;
+    }
     let mut saved_quads = saved.chunks_exact_mut(4);
     let mut quads = block.chunks_exact(4);
     for (s, b) in (&mut saved_quads).zip(&mut quads) {
@@ -311,10 +319,15 @@ fn save_block(saved: &mut [f64], block: &[f64]) {
 /// Whether `block` holds a NaN or an infinity, without a branch per value.
 #[inline(always)]
 fn any_non_finite(block: &[f64]) -> bool {
+    let finite4 =
+        |q: &[f64]| q[0].is_finite() & q[1].is_finite() & q[2].is_finite() & q[3].is_finite();
+    if block.len() == 4 {
+        return !finite4(block);
+    }
     let mut quads = block.chunks_exact(4);
     let mut bad = false;
     for q in &mut quads {
-        bad |= !(q[0].is_finite() & q[1].is_finite() & q[2].is_finite() & q[3].is_finite());
+        bad |= !finite4(q);
     }
     quads
         .remainder()
@@ -693,28 +706,25 @@ impl Instance {
 
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        let len = out.len();
-        self.get_values(Function::GetReal, Kind::Real, vrs, len, |k, v| out[k] = v)
+        self.get_values(Function::GetReal, Kind::Real, vrs, out, |v| v)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        let len = out.len();
-        self.get_values(Function::GetInteger, Kind::Integer, vrs, len, |k, v| {
-            out[k] = v as i32
-        })
+        self.get_values(Function::GetInteger, Kind::Integer, vrs, out, |v| v as i32)
     }
 
     #[inline(always)]
-    fn get_values(
+    fn get_values<T>(
         &mut self,
         function: Function,
         kind: Kind,
         vrs: &[u32],
-        len: usize,
-        mut write: impl FnMut(usize, f64),
+        out: &mut [T],
+        from_f64: impl Fn(f64) -> T,
     ) -> Status {
         // A valid request goes straight through; anything else is refused by
         // `refuse_get`, which says what is wrong.
+        let len = out.len();
         if self.state as u16 & function.allowed_states() == 0 || vrs.len() != len {
             return self.refuse_get(function, kind, vrs, len);
         }
@@ -731,13 +741,13 @@ impl Instance {
         // content is unspecified when the call fails.
         let flag = kind.flag();
         let values = &self.values[..self.access.len()];
-        let copied = vrs.iter().enumerate().all(|(k, &vr)| {
+        let copied = vrs.iter().zip(out).all(|(&vr, out)| {
             let readable = self
                 .access
                 .get(vr as usize)
                 .is_some_and(|a| a.flags & flag != 0);
             if readable {
-                write(k, values[vr as usize]);
+                *out = from_f64(values[vr as usize]);
             }
             readable
         });
@@ -1019,10 +1029,10 @@ impl Instance {
         // One test for the usual step (a NaN `t` fails the time comparison); a refused step
         // takes the checked path, which says why.
         let tolerance = TIME_TOLERANCE * self.time.abs().max(1.0);
-        // `0 < h < ∞` is false for NaN too.
+        // `0 < h ≤ MAX` is false for NaN and infinity.
         if !(self.state == State::StepComplete
             && h > 0.0
-            && h < f64::INFINITY
+            && h <= f64::MAX
             && (t - self.time).abs() <= tolerance)
         {
             return self.refuse_step(t, h);

@@ -196,6 +196,11 @@ pub fn variable_table_with(
         finite(limits.1),
         "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
     ));
+    // `calculate` writes the four outputs as one block and reads x, x_ref as another.
+    assert!(
+        [omega, sigma_hat, d_hat] == [u + 1, u + 2, u + 3] && x_ref == x + n as u32,
+        "FSMC variable layout"
+    );
     let layout = FsmcLayout {
         n,
         u,
@@ -342,10 +347,13 @@ impl Model for FsmcModel {
             .last_evaluation
             .insert(controller.evaluate(x, x_ref))
             .signals;
-        values[l.u as usize] = s.u;
-        values[l.omega as usize] = s.omega;
-        values[l.sigma_hat as usize] = s.sigma_hat;
-        values[l.d_hat as usize] = s.d_hat;
+        // u, omega, sigma_hat, d_hat are consecutive (asserted where the layout is made).
+        values[l.u as usize..l.u as usize + 4].copy_from_slice(&[
+            s.u,
+            s.omega,
+            s.sigma_hat,
+            s.d_hat,
+        ]);
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -386,13 +394,10 @@ impl Model for FsmcModel {
         let Some((design, controller)) = &mut self.running else {
             return Err("the controller is not configured".into());
         };
-        // The estimator's sample-period limit concerns the FSMC only.
+        // The estimator's sample-period limit concerns the FSMC only; checked once per step
+        // size.
         if controller.law() == Law::Fsmc && h != self.checked_step {
-            match design.check_sample_period(h) {
-                Err(e) => return Err(e.to_string()),
-                Ok(Some(warning)) => log.warning(&warning.to_string()),
-                Ok(None) => {}
-            }
+            check_sample_period(design, h, log)?;
             self.checked_step = h;
         }
         // The evaluation `calculate` made at this state for these inputs, or a new one:
@@ -410,10 +415,24 @@ impl Model for FsmcModel {
     }
 }
 
+/// `x` and `x_ref` from the value store (consecutive: asserted where the layout is made).
+#[inline]
 fn inputs<'a>(values: &'a [f64], l: &FsmcLayout) -> (&'a [f64], &'a [f64]) {
-    let x = &values[l.x as usize..l.x as usize + l.n];
-    let x_ref = &values[l.x_ref as usize..l.x_ref as usize + l.n];
-    (x, x_ref)
+    values[l.x as usize..l.x as usize + 2 * l.n].split_at(l.n)
+}
+
+/// A new step size against the estimator's limit: an error beyond it, a warning near it.
+#[cold]
+#[inline(never)]
+fn check_sample_period(design: &Design, h: f64, log: &mut dyn Log) -> Result<(), String> {
+    match design.check_sample_period(h) {
+        Err(e) => Err(e.to_string()),
+        Ok(Some(warning)) => {
+            log.warning(&warning.to_string());
+            Ok(())
+        }
+        Ok(None) => Ok(()),
+    }
 }
 
 #[cfg(test)]
