@@ -1,12 +1,11 @@
 //! The runs the command line offers, as library calls: a closed loop of FMU files, and the
 //! paper's example end to end (export, co-simulate, measure, plot).
 
-use crate::export::{Exported, export_fmu};
+use crate::export::{Exported, export_shipped};
 use crate::master::{
     Fmu, Options, Participant, Trajectory, connect_by_name, parse_connection, run_jacobi,
 };
 use crate::metrics;
-use crate::models::DesignFile;
 use crate::plot::{Panel, time_panels};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -53,7 +52,7 @@ pub fn cosim(request: &CosimRequest) -> Result<Trajectory, String> {
     }
     for spec in &request.parameters {
         let (target, value) = spec
-            .rsplit_once('=')
+            .split_once('=')
             .ok_or_else(|| format!("--param {spec}: expected Name.variable=value"))?;
         let (who, variable) = target
             .split_once('.')
@@ -158,9 +157,11 @@ pub struct PaperSummary {
     pub csv: PathBuf,
     pub svg: PathBuf,
     pub exported: Vec<Exported>,
+    /// `ClosedLoop.ssp`, written with the FMUs.
+    pub ssp: PathBuf,
 }
 
-/// The main job: export both FMUs from `fmu/`, co-simulate the paper's example
+/// The main job: export the shipped FMUs and ClosedLoop.ssp from `fmu/` (as `export` does), co-simulate the paper's example
 /// (h = 1 ms, 10 s) with the project's master, measure, write CSV and SVG under `out_dir`.
 pub fn paper_example(
     library: &Path,
@@ -168,18 +169,20 @@ pub fn paper_example(
     fmu_dir: &Path,
     out_dir: &Path,
 ) -> Result<PaperSummary, String> {
-    let mut exported = Vec::new();
-    for name in ["FSMC", "Plant"] {
-        let design = DesignFile::load(&design_dir.join(format!("{name}.toml")))
-            .map_err(|e| e.to_string())?;
-        exported.push(export_fmu(
-            &design,
-            library,
-            &fmu_dir.join(format!("{name}.fmu")),
-        )?);
-    }
+    // Everything `export` writes, so that the FMUs and ClosedLoop.ssp in `fmu_dir` stay one
+    // consistent set whichever command wrote them last.
+    let shipped = export_shipped(library, design_dir, fmu_dir)?;
+    let pair = ["FSMC", "Plant"].map(|id| {
+        shipped
+            .fmus
+            .iter()
+            .find(|e| e.model_identifier == id)
+            .map(|e| e.path.clone())
+            .ok_or_else(|| format!("{id} is not among the shipped designs"))
+    });
+    let [fsmc, plant] = pair;
     let request = CosimRequest {
-        fmus: exported.iter().map(|e| e.path.clone()).collect(),
+        fmus: vec![fsmc?, plant?],
         start: 0.0,
         stop: Some(10.0),
         step: Some(1e-3),
@@ -232,6 +235,7 @@ pub fn paper_example(
         tv_per_second: metrics::total_variation_per_second(t, &u, 5.0, 10.0),
         csv,
         svg,
-        exported,
+        exported: shipped.fmus,
+        ssp: shipped.ssp,
     })
 }

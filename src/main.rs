@@ -161,6 +161,7 @@ fn run(cli: Cli) -> Result<(), String> {
             for e in &summary.exported {
                 println!("exported {} ({} variables)", e.path.display(), e.variables);
             }
+            println!("exported {}", summary.ssp.display());
             let time = |t: Option<f64>| {
                 t.map_or("not within the run".to_string(), |t| format!("{t:.3} s"))
             };

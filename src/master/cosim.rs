@@ -47,8 +47,9 @@ impl Participant<'_> {
 
 /// The number a start value given as text stands for. For an Enumeration variable whose
 /// declared type has an item of that name, the item's value; otherwise the text must be a
-/// number (an Enumeration still accepts its values as numbers; whether a value is allowed is
-/// for the FMU to say). The variable must exist.
+/// number: an integer (in the range of `fmi2Integer`) for an Integer or Enumeration, and for
+/// an Enumeration with known items the value of one of them (an Enumeration holds nothing
+/// else). The variable must exist.
 pub fn parameter_value(
     description: &ModelDescription,
     variable: &str,
@@ -65,6 +66,28 @@ pub fn parameter_value(
         return Ok(item.value.into());
     }
     if let Ok(number) = text.parse::<f64>() {
+        let integral = matches!(
+            found.kind,
+            VariableKind::Integer | VariableKind::Enumeration
+        );
+        if integral && !(number.fract() == 0.0 && number.abs() <= f64::from(i32::MAX)) {
+            return Err(format!(
+                "{text:?} is not an integer (the variable is {:?})",
+                found.kind
+            ));
+        }
+        if let (VariableKind::Enumeration, Some(simple_type)) = (found.kind, simple_type)
+            && !simple_type
+                .items
+                .iter()
+                .any(|i| f64::from(i.value) == number)
+        {
+            return Err(format!(
+                "{text} is not the value of an item of {} ({})",
+                simple_type.name,
+                simple_type.items_list()
+            ));
+        }
         return Ok(number);
     }
     Err(

@@ -151,8 +151,17 @@ fn parameter_values_are_numbers_or_enumeration_items() {
     assert_eq!(value("law", "2"), Ok(2.0));
     // An item name wins over the number it might also parse as.
     assert_eq!(value("law", "inf"), Ok(3.0));
-    // A number that is no item's value is passed on: the FMU decides.
-    assert_eq!(value("law", "7"), Ok(7.0));
+    // A number must be an item's value, and an integer for Integer and Enumeration.
+    assert_eq!(
+        value("law", "7").unwrap_err(),
+        "7 is not the value of an item of Law (fsmc = 1, smc = 2, inf = 3)"
+    );
+    assert!(value("law", "1.5").unwrap_err().contains("not an integer"));
+    assert!(value("n", "2.5").unwrap_err().contains("not an integer"));
+    assert!(value("n", "1e10").unwrap_err().contains("not an integer"));
+    assert_eq!(value("n", "-4"), Ok(-4.0));
+    // Without a declared type the items are unknown: the FMU decides.
+    assert_eq!(value("untyped", "7"), Ok(7.0));
     assert_eq!(value("k", "1e-3"), Ok(1e-3));
     assert_eq!(value("k", "inf"), Ok(f64::INFINITY));
     assert_eq!(value("n", "3"), Ok(3.0));
