@@ -112,6 +112,12 @@ def test_cosim_param_takes_law_item_names(cli, fmu_dir, tmp_path):
     assert ('"foo" is not an item of Law (fsmc = 1, smc = 2, boundary_layer = 3, '
             'super_twisting = 4)') in bad.stderr, bad.stderr
     assert not (tmp_path / "bad.csv").exists()
+    # A number that is no item's value is refused the same way, before the FMU sees it.
+    seven = _cosim(cli, fmu_dir, tmp_path / "seven.csv", "--param", "FSMC.law=7")
+    assert seven.returncode != 0
+    assert ("7 is not the value of an item of Law (fsmc = 1, smc = 2, boundary_layer = 3, "
+            "super_twisting = 4)") in seven.stderr, seven.stderr
+    assert not (tmp_path / "seven.csv").exists()
 
 
 def test_cosim_reference_passes_and_names_a_deviation(cli, fmu_dir, tmp_path):
