@@ -437,6 +437,24 @@ struct Inputs {
 
 /// Runs the fixed-step Jacobi scheme; see the module documentation of [`super`] for the exact
 /// sequence of FMI calls.
+/// Sets the inputs of `destination` to the recorded outputs they are connected to
+/// (`buffer` is reused between calls, so that a step allocates nothing).
+fn set_inputs(
+    instance: &mut Instance<'_>,
+    destination: &Inputs,
+    recorded: &[Recorded],
+    buffer: &mut Vec<f64>,
+) -> Result<(), MasterError> {
+    buffer.clear();
+    buffer.extend(
+        destination
+            .sources
+            .iter()
+            .map(|&(i, at)| recorded[i].values[at]),
+    );
+    instance.set_real(&destination.vrs, buffer)
+}
+
 pub fn run_jacobi(
     participants: &[Participant],
     connections: &[Connection],
@@ -587,14 +605,7 @@ pub fn run_jacobi(
             if destination.vrs.is_empty() {
                 continue;
             }
-            input_values.clear();
-            input_values.extend(
-                destination
-                    .sources
-                    .iter()
-                    .map(|&(i, at)| recorded[i].values[at]),
-            );
-            instance.set_real(&destination.vrs, &input_values)?;
+            set_inputs(instance, destination, &recorded, &mut input_values)?;
         }
         // Read again after the inputs of t_k are set: outputs with direct feedthrough then
         // belong to the inputs of t_k. If a connected output changed by that (feedthrough, e.g.
@@ -622,14 +633,7 @@ pub fn run_jacobi(
                 if !destination.sources.iter().any(|&(i, _)| changed[i]) {
                     continue;
                 }
-                input_values.clear();
-                input_values.extend(
-                    destination
-                        .sources
-                        .iter()
-                        .map(|&(i, at)| recorded[i].values[at]),
-                );
-                instance.set_real(&destination.vrs, &input_values)?;
+                set_inputs(instance, destination, &recorded, &mut input_values)?;
                 again = true;
             }
             if !again {
