@@ -238,6 +238,13 @@ impl VariableTable {
             "duplicate variable {}",
             variable.name
         );
+        // The FMI layer relies on it: every value in the store that the host did not set or
+        // the model did not calculate is finite (see `Instance::calculated`).
+        assert!(
+            variable.start.is_none_or(f64::is_finite),
+            "variable {}: the start value must be finite",
+            variable.name
+        );
         self.variables.push(variable);
         (self.variables.len() - 1) as u32
     }
