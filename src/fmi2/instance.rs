@@ -1337,6 +1337,78 @@ mod tests {
         assert!(y[0].is_finite());
     }
 
+    /// Outputs on both sides of an input and a parameter: a = 2x (vr 0), x (vr 1),
+    /// b = x + p (vr 2), p (vr 3).
+    struct Sandwich {
+        table: VariableTable,
+        p: f64,
+    }
+
+    impl Model for Sandwich {
+        fn variables(&self) -> &VariableTable {
+            &self.table
+        }
+        fn configure(&mut self, values: &[f64], _log: &mut dyn Log) -> Result<(), String> {
+            self.p = values[3];
+            Ok(())
+        }
+        fn calculate(&mut self, _time: f64, values: &mut [f64]) {
+            values[0] = 2.0 * values[1];
+            values[2] = values[1] + self.p;
+        }
+        fn save_state(&self, _out: &mut Vec<f64>) {}
+        fn restore_state(&mut self, _state: &[f64]) -> Result<(), String> {
+            Ok(())
+        }
+        fn do_step(
+            &mut self,
+            _t: f64,
+            _h: f64,
+            _values: &[f64],
+            _calculated: bool,
+            _log: &mut dyn Log,
+        ) -> Result<(), String> {
+            Ok(())
+        }
+    }
+
+    /// The calculated span (vr 0..=2 here) also holds an input: a failed calculation puts the
+    /// outputs back and leaves the input as the host set it.
+    #[test]
+    fn the_calculated_span_restores_outputs_and_keeps_inputs_inside_it() {
+        let mut table = VariableTable::new();
+        table.push(Variable::output("a", "", vec![1]));
+        table.push(Variable::input("x", 0.0, ""));
+        table.push(Variable::output("b", "", vec![1]));
+        table.push(Variable::parameter("p", 0.5, ""));
+        let model = Sandwich { table, p: 0.0 };
+        let buffer = Buffer::default();
+        let mut i = Instance::new("span", Box::new(model), Box::new(buffer.clone()), false);
+        assert_eq!(i.calculated, 0..3);
+        i.setup_experiment(None, 0.0, None);
+        i.enter_initialization_mode();
+        assert_eq!(i.exit_initialization_mode(), Status::Ok);
+        let mut v = [0.0; 3];
+        assert_eq!(i.set_real(&[1], &[1.0]), Status::Ok);
+        assert_eq!(i.get_real(&[0, 1, 2], &mut v), Status::Ok);
+        assert_eq!(v, [2.0, 1.0, 1.5]);
+        assert_eq!(i.set_real(&[1], &[1e308]), Status::Ok);
+        assert_eq!(i.get_real(&[0], &mut v[..1]), Status::Error);
+        assert!(
+            buffer
+                .0
+                .lock()
+                .unwrap()
+                .last()
+                .unwrap()
+                .contains("a (vr 0) became inf"),
+            "{:?}",
+            buffer.0.lock().unwrap().last()
+        );
+        assert_eq!(i.get_real(&[0, 1, 2], &mut v), Status::Ok);
+        assert_eq!(v, [2.0, 1e308, 1.5]);
+    }
+
     #[test]
     fn reset_restores_start() {
         let (mut i, _) = initialized();
