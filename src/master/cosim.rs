@@ -70,7 +70,7 @@ pub fn parameter_value(
             found.kind,
             VariableKind::Integer | VariableKind::Enumeration
         );
-        if integral && !(number.fract() == 0.0 && number.abs() <= f64::from(i32::MAX)) {
+        if integral && fmi_integer(number).is_none() {
             return Err(format!(
                 "{text:?} is not an integer (the variable is {:?})",
                 found.kind
@@ -108,6 +108,11 @@ pub fn parameter_value(
     )
 }
 
+/// `value` as an `fmi2Integer`, if it is an integer in its 32-bit range.
+fn fmi_integer(value: f64) -> Option<i32> {
+    (value.fract() == 0.0 && value.abs() <= f64::from(i32::MAX)).then_some(value as i32)
+}
+
 /// Output `from` of one participant feeds input `to` (participant index, value reference).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Connection {
@@ -136,12 +141,12 @@ pub const MAX_TRAJECTORY_BYTES: u64 = 4 << 30;
 
 /// An empty trajectory with room for `rows` rows of `names`, or why there is none.
 fn reserve_trajectory(names: Vec<String>, rows: u64) -> Result<Trajectory, MasterError> {
-    let columns = names.len() as u64 + 1;
+    let outputs = names.len();
+    let columns = outputs as u64 + 1;
     let bytes = rows.saturating_mul(columns).saturating_mul(8);
     let too_big = |what: &str| MasterError::Options {
         message: format!(
-            "{rows} communication points of {columns} values (time and {} outputs) need {:.1} GiB, {what}: use a larger step or a shorter run",
-            names.len(),
+            "{rows} communication points of {columns} values (time and {outputs} outputs) need {:.1} GiB, {what}: use a larger step or a shorter run",
             bytes as f64 / (1u64 << 30) as f64
         ),
     };
@@ -151,20 +156,13 @@ fn reserve_trajectory(names: Vec<String>, rows: u64) -> Result<Trajectory, Maste
             MAX_TRAJECTORY_BYTES >> 30
         )));
     }
-    let rows = rows as usize;
-    let mut trajectory = Trajectory::new(Vec::new());
-    trajectory
-        .values
-        .try_reserve_exact(rows * names.len())
-        .and_then(|()| trajectory.time.try_reserve_exact(rows))
-        .map_err(|_| too_big("which this machine cannot allocate"))?;
-    trajectory.names = names;
-    Ok(trajectory)
+    Trajectory::try_with_capacity(names, rows as usize)
+        .map_err(|_| too_big("which this machine cannot allocate"))
 }
 
 /// The Real outputs of all participants at every communication point: one row of
 /// `names().len()` values per time point, stored row-major in one flat buffer (one allocation
-/// for a whole run when the number of rows is known, see [`Trajectory::with_capacity`]).
+/// for a whole run when the number of rows is known, see [`Trajectory::try_with_capacity`]).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Trajectory {
     /// "Participant.variable" of every column, participant order then modelDescription order.
@@ -178,16 +176,25 @@ pub struct Trajectory {
 impl Trajectory {
     /// An empty trajectory with these columns.
     pub fn new(names: Vec<String>) -> Self {
-        Self::with_capacity(names, 0)
+        Trajectory {
+            names,
+            time: Vec::new(),
+            values: Vec::new(),
+        }
     }
 
-    /// An empty trajectory with these columns and room for `rows` rows.
-    pub fn with_capacity(names: Vec<String>, rows: usize) -> Self {
-        Trajectory {
-            values: Vec::with_capacity(rows.saturating_mul(names.len())),
-            time: Vec::with_capacity(rows),
-            names,
-        }
+    /// An empty trajectory with these columns and room for `rows` rows, or the allocation
+    /// error (a caller can refuse a run too large for memory instead of aborting).
+    pub fn try_with_capacity(
+        names: Vec<String>,
+        rows: usize,
+    ) -> Result<Self, std::collections::TryReserveError> {
+        let mut trajectory = Self::new(names);
+        trajectory
+            .values
+            .try_reserve_exact(rows.saturating_mul(trajectory.names.len()))?;
+        trajectory.time.try_reserve_exact(rows)?;
+        Ok(trajectory)
     }
 
     /// The column names, without "time".
@@ -435,8 +442,6 @@ struct Inputs {
     sources: Vec<(usize, usize)>,
 }
 
-/// Runs the fixed-step Jacobi scheme; see the module documentation of [`super`] for the exact
-/// sequence of FMI calls.
 /// Sets the inputs of `destination` to the recorded outputs they are connected to
 /// (`buffer` is reused between calls, so that a step allocates nothing).
 fn set_inputs(
@@ -455,6 +460,8 @@ fn set_inputs(
     instance.set_real(&destination.vrs, buffer)
 }
 
+/// Runs the fixed-step Jacobi scheme; see the module documentation of [`super`] for the exact
+/// sequence of FMI calls.
 pub fn run_jacobi(
     participants: &[Participant],
     connections: &[Connection],
@@ -563,7 +570,7 @@ pub fn run_jacobi(
             match variable.kind {
                 VariableKind::Real => instance.set_real(&[variable.value_reference], &[*value])?,
                 VariableKind::Integer | VariableKind::Enumeration => {
-                    if value.fract() != 0.0 || value.abs() > i32::MAX as f64 {
+                    let Some(integer) = fmi_integer(*value) else {
                         return Err(MasterError::Variable {
                             origin: origin(),
                             variable: name.clone(),
@@ -572,8 +579,8 @@ pub fn run_jacobi(
                                 variable.kind
                             ),
                         });
-                    }
-                    instance.set_integer(&[variable.value_reference], &[*value as i32])?
+                    };
+                    instance.set_integer(&[variable.value_reference], &[integer])?
                 }
                 kind => {
                     return Err(MasterError::Variable {

@@ -216,7 +216,8 @@ fn trajectory_csv_and_columns() {
 
 #[test]
 fn trajectory_rows_are_flat_and_checked() {
-    let mut trajectory = Trajectory::with_capacity(vec!["a".into(), "b".into(), "c".into()], 2);
+    let mut trajectory =
+        Trajectory::try_with_capacity(vec!["a".into(), "b".into(), "c".into()], 2).unwrap();
     assert!(trajectory.is_empty());
     trajectory.push_row(0.0, &[1.0, 2.0, 3.0]);
     trajectory.push_row(0.5, &[4.0, 5.0, 6.0]);
