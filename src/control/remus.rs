@@ -333,7 +333,8 @@ impl SteeringPlant {
     /// Advances from `t` to `t + h` with the commanded rudder `command` held over the step.
     /// The step is split where the rate-limited rudder reaches the (saturated) command, so that
     /// the input is smooth on each RK4 substep.
-    /// A step that needs more than [`MAX_SUBSTEPS`] substeps ([`super::plant::MAX_SUBSTEPS`]) is refused and changes nothing.
+    /// A step that needs more than [`super::plant::MAX_SUBSTEPS`] substeps is refused and
+    /// changes nothing.
     pub fn advance(&mut self, t: f64, h: f64, command: f64) -> Result<(), TooManySubsteps> {
         // Each part of a split step is shorter than `h`: one count bounds both.
         let substep = self.substep_length();
@@ -354,8 +355,8 @@ impl SteeringPlant {
 
     /// RK4 over `[t, t + h]` with the rudder ramping from its value towards `target`.
     fn integrate(&mut self, t: f64, h: f64, target: f64, substep: f64) {
-        // Within the bound `advance` checked for the whole step.
-        let m = ((h / substep).ceil() as usize).max(1);
+        let m = count_substeps(h, substep)
+            .expect("a part of a step within the bound advance checked for the whole step");
         let dt = h / m as f64;
         let rate = self.p.rate_limit;
         for k in 0..m {
