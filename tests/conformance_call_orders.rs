@@ -7,7 +7,7 @@
 mod common;
 
 use common::*;
-use fsmc::control::{Fsmc, Signals};
+use fsmc::control::{Design, Fsmc, Signals};
 use fsmc::models::DesignFile;
 
 const H: f64 = 1e-3;
@@ -34,6 +34,14 @@ enum Order {
     Repeated,
 }
 
+/// The controller design of the shipped FSMC.fmu (`fmu/FSMC.toml`).
+fn shipped_design() -> Design {
+    DesignFile::load(&root().join("fmu/FSMC.toml"))
+        .unwrap()
+        .controller_design()
+        .unwrap()
+}
+
 fn bits(s: &Signals) -> [u64; 4] {
     [s.u, s.omega, s.sigma_hat, s.d_hat].map(f64::to_bits)
 }
@@ -41,10 +49,7 @@ fn bits(s: &Signals) -> [u64; 4] {
 #[test]
 fn every_call_order_gives_the_bare_law_bit_for_bit() {
     let fx = Fixture::new("FSMC");
-    let design = DesignFile::load(&root().join("fmu/FSMC.toml"))
-        .unwrap()
-        .controller_design()
-        .unwrap();
+    let design = shipped_design();
     let inputs = [fx.vr("x[1]"), fx.vr("x[2]")];
     let outputs = [
         fx.vr("u"),
@@ -112,10 +117,7 @@ fn every_call_order_gives_the_bare_law_bit_for_bit() {
 #[test]
 fn a_changed_input_after_a_read_is_used_by_the_step() {
     let fx = Fixture::new("FSMC");
-    let design = DesignFile::load(&root().join("fmu/FSMC.toml"))
-        .unwrap()
-        .controller_design()
-        .unwrap();
+    let design = shipped_design();
     let inputs = [fx.vr("x[1]"), fx.vr("x[2]")];
     let u = [fx.vr("u")];
     let mut law = Fsmc::new(&design);

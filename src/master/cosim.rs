@@ -358,7 +358,7 @@ fn resolve<'p>(
     Ok((index, found))
 }
 
-/// Parses "Plant.x[1]=FSMC.x[1]": a Real output of one participant feeds a Real input.
+/// Parses `Plant.x[1]=FSMC.x[1]`: a Real output of one participant feeds a Real input.
 /// Participant names never contain '.', variable names may (and may even contain '=': the
 /// split is the one `=` at which both sides resolve).
 pub fn parse_connection(
