@@ -22,6 +22,7 @@
 #include <string.h>
 
 #include "fsmc.h"
+#include "text_file.h"
 
 #define N 2
 #define H 0.001
@@ -48,25 +49,6 @@ static int failures = 0;
             failures++;                                                                      \
         }                                                                                    \
     } while (0)
-
-static char *read_file(const char *path) {
-    FILE *f = fopen(path, "rb");
-    char *text;
-    long size;
-    if (f == NULL) return NULL;
-    if (fseek(f, 0, SEEK_END) != 0 || (size = ftell(f)) < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        fclose(f);
-        return NULL;
-    }
-    text = malloc((size_t)size + 1);
-    if (text != NULL && fread(text, 1, (size_t)size, f) != (size_t)size) {
-        free(text);
-        text = NULL;
-    }
-    if (text != NULL) text[size] = '\0';
-    fclose(f);
-    return text;
-}
 
 /* The start value of the ScalarVariable `name` in a modelDescription.xml; 0 if there is none. */
 static int start_value(const char *xml, const char *name, double *out) {

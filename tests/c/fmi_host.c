@@ -20,6 +20,7 @@
 #include <string.h>
 
 #include "fsmc.h"
+#include "text_file.h"
 
 #define H 0.001
 #define STEPS 10000
@@ -78,26 +79,6 @@ static void logger(Fmi2ComponentEnvironment env, Fmi2String instance, Fmi2Status
     vprintf(message, args);
     va_end(args);
     printf("\n");
-}
-
-/* The whole of a small text file, NUL-terminated, or NULL. */
-static char *read_file(const char *path) {
-    FILE *f = fopen(path, "rb");
-    char *text;
-    long size;
-    if (f == NULL) return NULL;
-    if (fseek(f, 0, SEEK_END) != 0 || (size = ftell(f)) < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        fclose(f);
-        return NULL;
-    }
-    text = malloc((size_t)size + 1);
-    if (text != NULL && fread(text, 1, (size_t)size, f) != (size_t)size) {
-        free(text);
-        text = NULL;
-    }
-    if (text != NULL) text[size] = '\0';
-    fclose(f);
-    return text;
 }
 
 /* Copies the value of attribute `attr` found at or after `from` (before the next '>'). */
