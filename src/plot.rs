@@ -237,7 +237,7 @@ pub fn xy_panels(
         let mut chart = ChartBuilder::on(area)
             .caption(panel.title, ("sans-serif", fitted(panel.title, 520, 16)))
             .margin(8)
-            // Room for the last tick label of the time axis, centred on the right edge.
+            // Room for the last tick label of the x axis, centred on the right edge.
             .margin_right(24)
             .x_label_area_size(35)
             .y_label_area_size(50)
