@@ -368,7 +368,8 @@ pub struct Instance {
     /// The span of value references from the first to the last that [`Model::calculate`]
     /// writes (outputs, locals, calculated parameters): only this block is saved, checked
     /// and restored around a calculation. Parameters and inputs inside it are harmless:
-    /// `calculate` leaves them alone, and they are finite (checked when set).
+    /// `calculate` leaves them alone, and they are finite (checked when set; their start
+    /// values by [`VariableTable::push`]).
     calculated: Range<usize>,
     /// The values of `calculated` before the last calculation (allocated once): they are
     /// put back if the calculation produced a non-finite value.
