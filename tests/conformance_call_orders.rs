@@ -149,7 +149,7 @@ impl fsmc::fmi2::Log for Quiet {
 /// leave its parameters and inputs alone there.
 #[test]
 fn calculate_writes_only_calculated_variables() {
-    use fsmc::fmi2::Causality;
+    use fsmc::fmi2::{Causality, Model};
     let mut checked = 0;
     for entry in std::fs::read_dir(root().join("fmu")).unwrap() {
         let path = entry.unwrap().path();

@@ -195,6 +195,7 @@ impl Fsmc {
 
     /// The law at the current state for measurement `x`: signals, the estimator state used,
     /// and `ẑ̇` (what [`Fsmc::advance`] needs). Does not change the controller.
+    #[inline]
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         debug_assert_eq!(x.len(), self.c.len());
         debug_assert_eq!(x_ref.len(), self.c.len());

@@ -328,6 +328,7 @@ impl Controller {
     /// The law at the current state for `x`, without advancing: `signals(x, x_ref)` is
     /// `evaluate(x, x_ref).signals`. Keep it to [`Controller::advance`] the state later
     /// without evaluating the law again.
+    #[inline]
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         match self {
             Controller::Fsmc(c) => c.evaluate(x, x_ref),

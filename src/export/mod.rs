@@ -3,7 +3,7 @@
 pub mod model_description;
 pub mod ssp;
 
-use crate::fmi2::VariableTable;
+use crate::fmi2::{Model, VariableTable};
 use crate::models::{DESIGN_RESOURCE, DesignFile, Kind, build_model, guid};
 use model_description::{FmuInfo, model_description, xml_double};
 use quick_xml::escape::escape;

@@ -61,11 +61,14 @@ pub struct Fmi2CallbackFunctions {
 }
 
 /// Tells a live component from a stray pointer (and from a freed one, most of the time).
+/// The instances of this binary, over the project's models.
+type FmuInstance = Instance<crate::ExportedModel>;
+
 const MAGIC: u64 = 0x464d_4932_4653_4d43; // "FMI2FSMC"
 
 struct Component {
     magic: u64,
-    instance: Instance,
+    instance: FmuInstance,
     /// FNV-1a of the GUID: ties serialized FMU states to this FMU.
     fingerprint: u64,
     fmu_states: FmuStates,
@@ -220,7 +223,7 @@ unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
 unsafe fn with_instance(
     c: Fmi2Component,
     function: Function,
-    body: impl FnOnce(&mut Instance) -> Status,
+    body: impl FnOnce(&mut FmuInstance) -> Status,
 ) -> Fmi2Status {
     // SAFETY: forwarded contract of `component`.
     let Some(comp) = (unsafe { component(c) }) else {
@@ -236,7 +239,7 @@ unsafe fn with_instance(
 #[cold]
 #[inline(never)]
 fn after_panic(
-    instance: &mut Instance,
+    instance: &mut FmuInstance,
     function: Function,
     payload: Box<dyn std::any::Any + Send>,
 ) -> Fmi2Status {
@@ -327,7 +330,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize, what: &str) -> Result<&'a mu
 #[cold]
 #[inline(never)]
 fn refuse_array(
-    inst: &mut Instance,
+    inst: &mut FmuInstance,
     function: Function,
     what: &str,
     fault: ArrayFault,
@@ -907,7 +910,7 @@ unsafe fn status_query<T>(
     f: Function,
     kind: Fmi2StatusKind,
     value: *mut T,
-    body: impl FnOnce(&mut Instance, StatusKind, &mut T) -> Status,
+    body: impl FnOnce(&mut FmuInstance, StatusKind, &mut T) -> Status,
 ) -> Fmi2Status {
     // SAFETY: the out-pointer is checked in `slice_mut`.
     unsafe {

@@ -348,9 +348,14 @@ const LENGTH_MISMATCH: &str = "value reference and value arrays differ in length
 /// The relative tolerance for comparing a communication point with the FMU's time.
 const TIME_TOLERANCE: f64 = 1e-9;
 
-pub struct Instance {
+/// One FMU instance: the state machine and value store around a model. Generic over the
+/// model rather than holding a `Box<dyn Model>`: the FFI shell names the binary's model
+/// type, so `calculate` and `do_step` are static calls that inline into `fmi2GetReal` and
+/// `fmi2DoStep`, and the law's result does not cross a call through memory (see
+/// docs/performance.md, round 5).
+pub struct Instance<M: Model = Box<dyn Model>> {
     name: String,
-    model: Box<dyn Model>,
+    model: M,
     values: Vec<f64>,
     state: State,
     sink: Box<dyn LogSink>,
@@ -400,13 +405,8 @@ impl Log for ModelLog<'_> {
 
 type CallResult = Result<Status, String>;
 
-impl Instance {
-    pub fn new(
-        name: &str,
-        model: Box<dyn Model>,
-        sink: Box<dyn LogSink>,
-        logging_on: bool,
-    ) -> Instance {
+impl<M: Model> Instance<M> {
+    pub fn new(name: &str, model: M, sink: Box<dyn LogSink>, logging_on: bool) -> Instance<M> {
         let values = model.variables().start_values();
         let access = Access::table(model.variables());
         let calculated = span(
@@ -448,8 +448,8 @@ impl Instance {
         self.time
     }
 
-    pub fn model(&self) -> &dyn Model {
-        self.model.as_ref()
+    pub fn model(&self) -> &M {
+        &self.model
     }
 
     /// Logs an error of `function` (always passed to the host, whatever the logging flags).

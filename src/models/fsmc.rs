@@ -337,6 +337,7 @@ impl Model for FsmcModel {
         Ok(())
     }
 
+    #[inline]
     fn calculate(&mut self, _time: f64, values: &mut [f64]) {
         let Some((_, controller)) = &self.running else {
             return;
@@ -383,6 +384,7 @@ impl Model for FsmcModel {
         Ok(())
     }
 
+    #[inline]
     fn do_step(
         &mut self,
         _time: f64,

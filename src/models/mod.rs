@@ -9,7 +9,7 @@ pub mod remus;
 
 pub use design_file::{DesignFile, DesignFileError, Kind};
 
-use crate::fmi2::{Model, VariableTable};
+use crate::fmi2::{Log, Model, VariableTable};
 use std::path::Path;
 
 /// Where the design sits inside an FMU.
@@ -41,34 +41,81 @@ pub fn design_guid(design_toml: &str) -> Result<String, String> {
     Ok(guid(design_toml, build_model(&design)?.variables()))
 }
 
+/// One of the shipped models. An enum rather than `Box<dyn Model>`: the FMI layer is generic
+/// over its model, so a `match` replaces the virtual calls and the models' `calculate` and
+/// `do_step` inline into `fmi2GetReal` and `fmi2DoStep` (issue 6's per-sample cost).
+pub enum AnyModel {
+    Fsmc(fsmc::FsmcModel),
+    Plant(plant::PlantModel),
+    Remus(remus::RemusModel),
+}
+
+/// `$call` on whichever model `$self` holds.
+macro_rules! each_model {
+    ($self:expr, $m:ident => $call:expr) => {
+        match $self {
+            AnyModel::Fsmc($m) => $call,
+            AnyModel::Plant($m) => $call,
+            AnyModel::Remus($m) => $call,
+        }
+    };
+}
+
+impl Model for AnyModel {
+    fn variables(&self) -> &VariableTable {
+        each_model!(self, m => m.variables())
+    }
+    fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String> {
+        each_model!(self, m => m.configure(values, log))
+    }
+    #[inline]
+    fn calculate(&mut self, time: f64, values: &mut [f64]) {
+        each_model!(self, m => m.calculate(time, values))
+    }
+    fn save_state(&self, out: &mut Vec<f64>) {
+        each_model!(self, m => m.save_state(out))
+    }
+    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+        each_model!(self, m => m.restore_state(state))
+    }
+    #[inline]
+    fn do_step(
+        &mut self,
+        time: f64,
+        h: f64,
+        values: &[f64],
+        calculated: bool,
+        log: &mut dyn Log,
+    ) -> Result<(), String> {
+        each_model!(self, m => m.do_step(time, h, values, calculated, log))
+    }
+}
+
 /// The model a checked design file describes.
-pub fn build_model(design: &DesignFile) -> Result<Box<dyn Model>, String> {
+pub fn build_model(design: &DesignFile) -> Result<AnyModel, String> {
     let err = |(field, reason): (String, String)| format!("{field}: {reason}");
     match design.kind {
         Kind::Fsmc => {
             let d = design.controller_design().map_err(err)?;
             let (law, gains) = design.controller_law().map_err(err)?;
             let limits = design.controller_limits().map_err(err)?;
-            Ok(Box::new(fsmc::FsmcModel::with_options(
+            Ok(AnyModel::Fsmc(fsmc::FsmcModel::with_options(
                 &d, law, &gains, limits,
             )))
         }
         Kind::Plant => {
             let p = design.linear_plant().map_err(err)?;
-            Ok(Box::new(plant::PlantModel::new(&p)))
+            Ok(AnyModel::Plant(plant::PlantModel::new(&p)))
         }
         Kind::Remus => {
             let p = design.remus_parameters().map_err(err)?;
-            Ok(Box::new(remus::RemusModel::new(&p)))
+            Ok(AnyModel::Remus(remus::RemusModel::new(&p)))
         }
     }
 }
 
 /// The [`crate::fmi2::ModelFactory`] of the FMU binary.
-pub fn create_model(
-    guid_from_host: &str,
-    resources: Option<&Path>,
-) -> Result<Box<dyn Model>, String> {
+pub fn create_model(guid_from_host: &str, resources: Option<&Path>) -> Result<AnyModel, String> {
     let dir = resources.ok_or_else(|| {
         format!("fmuResourceLocation is NULL: this FMU reads its design from resources/{DESIGN_RESOURCE}")
     })?;

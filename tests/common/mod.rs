@@ -5,6 +5,7 @@
 
 pub mod harness;
 
+use fsmc::fmi2::Model;
 use fsmc::fmi2::ffi::*;
 use fsmc::models::{DesignFile, build_model};
 use std::collections::HashMap;
