@@ -18,9 +18,7 @@ pub mod plot;
 pub mod regression;
 pub mod report;
 
-/// The factory the FMU binary's `fmi2Instantiate` uses: the one place the generic FMI layer
-/// meets this project's models.
-pub(crate) const MODEL_FACTORY: fmi2::ModelFactory<models::AnyModel> = models::create_model;
-
-/// The model type of the FMU binary's instances (one of this project's models).
+/// The model type of the FMU binary's instances, and the factory its `fmi2Instantiate` uses:
+/// the one place the generic FMI layer meets this project's models.
 pub(crate) type ExportedModel = models::AnyModel;
+pub(crate) const MODEL_FACTORY: fmi2::ModelFactory<ExportedModel> = models::create_model;
