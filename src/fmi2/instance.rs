@@ -353,7 +353,7 @@ const TIME_TOLERANCE: f64 = 1e-9;
 /// type, so `calculate` and `do_step` are static calls that inline into `fmi2GetReal` and
 /// `fmi2DoStep`, and the law's result does not cross a call through memory (see
 /// docs/performance.md, round 5).
-pub struct Instance<M: Model = Box<dyn Model>> {
+pub struct Instance<M: Model> {
     name: String,
     model: M,
     values: Vec<f64>,
@@ -1170,7 +1170,7 @@ mod tests {
         }
     }
 
-    fn instance() -> (Instance, Buffer) {
+    fn instance() -> (Instance<Gain>, Buffer) {
         let mut table = VariableTable::new();
         table.push(Variable::parameter("k", 2.0, ""));
         table.push(Variable::input("x", 0.0, ""));
@@ -1192,12 +1192,12 @@ mod tests {
             s: 0.0,
         };
         (
-            Instance::new("test", Box::new(model), Box::new(buffer.clone()), false),
+            Instance::new("test", model, Box::new(buffer.clone()), false),
             buffer,
         )
     }
 
-    fn initialized() -> (Instance, Buffer) {
+    fn initialized() -> (Instance<Gain>, Buffer) {
         let (mut i, b) = instance();
         assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
         assert_eq!(i.enter_initialization_mode(), Status::Ok);
@@ -1384,7 +1384,7 @@ mod tests {
         table.push(Variable::parameter("p", 0.5, ""));
         let model = Sandwich { table, p: 0.0 };
         let buffer = Buffer::default();
-        let mut i = Instance::new("span", Box::new(model), Box::new(buffer.clone()), false);
+        let mut i = Instance::new("span", model, Box::new(buffer.clone()), false);
         assert_eq!(i.calculated, 0..3);
         i.setup_experiment(None, 0.0, None);
         i.enter_initialization_mode();

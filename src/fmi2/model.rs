@@ -51,34 +51,3 @@ pub trait Model: Send {
 
 /// Creates models at `fmi2Instantiate`: checks the GUID against the resources it reads.
 pub type ModelFactory<M> = fn(guid: &str, resources: Option<&Path>) -> Result<M, String>;
-
-/// A boxed model is a model (the tests' models, and any `dyn Model`).
-impl<M: Model + ?Sized> Model for Box<M> {
-    fn variables(&self) -> &VariableTable {
-        (**self).variables()
-    }
-    fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String> {
-        (**self).configure(values, log)
-    }
-    #[inline]
-    fn calculate(&mut self, time: f64, values: &mut [f64]) {
-        (**self).calculate(time, values)
-    }
-    fn save_state(&self, out: &mut Vec<f64>) {
-        (**self).save_state(out)
-    }
-    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
-        (**self).restore_state(state)
-    }
-    #[inline]
-    fn do_step(
-        &mut self,
-        time: f64,
-        h: f64,
-        values: &[f64],
-        calculated: bool,
-        log: &mut dyn Log,
-    ) -> Result<(), String> {
-        (**self).do_step(time, h, values, calculated, log)
-    }
-}
