@@ -60,10 +60,10 @@ pub struct Fmi2CallbackFunctions {
     pub component_environment: Fmi2ComponentEnvironment,
 }
 
-/// Tells a live component from a stray pointer (and from a freed one, most of the time).
 /// The instances of this binary, over the project's models.
 type FmuInstance = Instance<crate::ExportedModel>;
 
+/// Tells a live component from a stray pointer (and from a freed one, most of the time).
 const MAGIC: u64 = 0x464d_4932_4653_4d43; // "FMI2FSMC"
 
 struct Component {
