@@ -521,10 +521,12 @@ impl DesignFile {
             }
         }
         if let Some(e) = &self.experiment {
-            if !(e.step > 0.0 && e.step.is_finite() && e.stop > e.start && e.start.is_finite()) {
+            // Finite: they become the DefaultExperiment's xs:double attributes.
+            let finite = e.start.is_finite() && e.stop.is_finite() && e.step.is_finite();
+            if !(finite && e.step > 0.0 && e.stop > e.start) {
                 return Err((
                     "experiment".into(),
-                    "needs start < stop and a positive step".into(),
+                    "needs finite start < stop and a positive, finite step".into(),
                 ));
             }
             if self.kind == Kind::Fsmc {
@@ -606,6 +608,11 @@ C = [1.0, 1.0]
             e.to_string().starts_with("my.toml: ") && e.reason.contains("kind"),
             "{e}"
         );
+
+        let bad = format!("{FSMC}\n[experiment]\nstop = inf\nstep = 0.001\n");
+        let e = DesignFile::parse(&bad, "my.toml").unwrap_err();
+        assert_eq!(e.field, "experiment");
+        assert!(e.reason.contains("finite"), "{e}");
 
         let bad = format!("{FSMC}\n[experiment]\nstop = 10.0\nstep = 0.05\n");
         let e = DesignFile::parse(&bad, "my.toml").unwrap_err();
