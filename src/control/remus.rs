@@ -325,11 +325,6 @@ impl SteeringPlant {
         dt
     }
 
-    /// Number of RK4 substeps for a step of length `h` (see [`Self::substep_length`]).
-    pub fn substeps(&self, h: f64) -> Result<usize, TooManySubsteps> {
-        count_substeps(h, self.substep_length())
-    }
-
     /// Advances from `t` to `t + h` with the commanded rudder `command` held over the step.
     /// The step is split where the rate-limited rudder reaches the (saturated) command, so that
     /// the input is smooth on each RK4 substep.
