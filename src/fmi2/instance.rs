@@ -290,49 +290,29 @@ impl Access {
     }
 }
 
-/// Copies `block` to `saved` (same length) in blocks of four: a calculated block is a few
-/// values, which this copies in a few instructions, where `copy_from_slice` calls `memcpy`.
+/// Copies `block` to `saved` (same length). The common block of four outputs is copied
+/// without a loop, where `copy_from_slice` calls `memcpy`.
 #[inline(always)]
 fn save_block(saved: &mut [f64], block: &[f64]) {
-    if let (Ok(saved), Ok(block)) = (
+    match (
         <&mut [f64; 4]>::try_from(&mut *saved),
         <&[f64; 4]>::try_from(block),
     ) {
-        // The common block of four outputs, without a loop.
-        *saved = *block;
-        return;
-    }
-    let mut saved_quads = saved.chunks_exact_mut(4);
-    let mut quads = block.chunks_exact(4);
-    for (s, b) in (&mut saved_quads).zip(&mut quads) {
-        s.copy_from_slice(b);
-    }
-    for (s, b) in saved_quads
-        .into_remainder()
-        .iter_mut()
-        .zip(quads.remainder())
-    {
-        *s = *b;
+        (Ok(saved), Ok(block)) => *saved = *block,
+        _ => saved.copy_from_slice(block),
     }
 }
 
-/// Whether `block` holds a NaN or an infinity, without a branch per value.
+/// Whether `block` holds a NaN or an infinity, without a branch per value (the block of
+/// four without a loop).
 #[inline(always)]
 fn any_non_finite(block: &[f64]) -> bool {
-    let finite4 =
-        |q: &[f64]| q[0].is_finite() & q[1].is_finite() & q[2].is_finite() & q[3].is_finite();
-    if block.len() == 4 {
-        return !finite4(block);
+    if let Ok([a, b, c, d]) = <&[f64; 4]>::try_from(block) {
+        return !(a.is_finite() & b.is_finite() & c.is_finite() & d.is_finite());
     }
-    let mut quads = block.chunks_exact(4);
-    let mut bad = false;
-    for q in &mut quads {
-        bad |= !finite4(q);
-    }
-    quads
-        .remainder()
+    block
         .iter()
-        .fold(bad, |bad, value| bad | !value.is_finite())
+        .fold(false, |bad, value| bad | !value.is_finite())
 }
 
 /// From the first to the last of ascending value references (empty if there are none).
