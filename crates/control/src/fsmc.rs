@@ -1,0 +1,265 @@
+//! The sampled filtered sliding mode controller (docs/maths.md, "Sampled time").
+//!
+//! Per sample, with `ξ = x − x_ref`, `z = Cξ`, `e = z − ẑ`:
+//! `v = sgn(CB) ρ e/(|e|+ε)`, `d̂ = βe/CB + v`, `σ̂ = (CA+λC)ξ + CB(u + d̂)`,
+//! `ω = (1/CB)[−(CA²+λCA)ξ − (CAB+λCB)u − γσ̂ − δ sgn σ̂]`, then explicit Euler:
+//! `u ← u + Ts ω`, `ẑ ← ẑ + Ts (CAξ + βe + CB(u + v))`.
+
+use super::design::Design;
+use fsmc_numbers::Readable;
+
+/// What the controller produces at one sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Signals {
+    /// Control sent to the plant (the integrator state, held over the sample).
+    pub u: f64,
+    /// The switching signal, `u̇`.
+    pub omega: f64,
+    /// Estimated sliding variable.
+    pub sigma_hat: f64,
+    /// Estimated matched disturbance.
+    pub d_hat: f64,
+}
+
+/// One evaluation of the law at a controller state ([`Fsmc::evaluate`]): the signals and
+/// what advancing the state needs. Baseline laws use only `signals`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Evaluation {
+    pub signals: Signals,
+    /// The estimator state `ẑ` the evaluation used (`Cξ` at the first sample).
+    pub z_hat: f64,
+    /// `ẑ̇` at this sample.
+    pub z_hat_rate: f64,
+}
+
+/// Controller state and the row vectors precomputed from the design, so that a sample
+/// is a handful of dot products and no allocation.
+#[derive(Clone, Debug)]
+pub struct Fsmc {
+    /// `C`
+    c: Vec<f64>,
+    /// `C A`
+    ca: Vec<f64>,
+    /// `C A + λ C`
+    surface: Vec<f64>,
+    /// `C A² + λ C A`
+    surface_rate: Vec<f64>,
+    cb: f64,
+    /// `C A B + λ C B`
+    surface_rate_u: f64,
+    gamma: f64,
+    delta: f64,
+    beta: f64,
+    rho: f64,
+    epsilon: f64,
+    u0: f64,
+    u: f64,
+    z_hat: f64,
+    /// `ẑ` is set to `Cξ` at the first sample, so that `e(0) = 0`.
+    started: bool,
+    /// Actuator limits (±∞ when unlimited): see [`Fsmc::set_u_limits`].
+    u_min: f64,
+    u_max: f64,
+}
+
+/// `u_min < u_max`, neither NaN (infinite bounds mean no limit).
+pub fn check_limits(u_min: f64, u_max: f64) -> Result<(), String> {
+    if u_min < u_max {
+        Ok(())
+    } else {
+        Err(format!(
+            "the actuator limits u_min = {}, u_max = {} need u_min < u_max",
+            Readable(u_min),
+            Readable(u_max)
+        ))
+    }
+}
+
+/// `u_min ≤ u0 ≤ u_max`: the integrator starts where the actuator can be (a `u0` outside
+/// would be sent to the plant as it is at the first sample, beyond the limit).
+pub fn check_u0_within(u0: f64, u_min: f64, u_max: f64) -> Result<(), String> {
+    if (u_min..=u_max).contains(&u0) {
+        Ok(())
+    } else {
+        Err(format!(
+            "u0 = {} lies outside the actuator limits [u_min, u_max] = [{}, {}]",
+            Readable(u0),
+            Readable(u_min),
+            Readable(u_max)
+        ))
+    }
+}
+
+/// Sign with `sgn(0) = 0` (unlike `f64::signum`).
+pub fn sgn(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
+    row.iter()
+        .zip(x.iter().zip(x_ref))
+        .map(|(r, (x, xr))| r * (x - xr))
+        .sum()
+}
+
+impl Fsmc {
+    pub fn new(design: &Design) -> Fsmc {
+        let g = design.gains();
+        let terms = design.law_terms();
+        Fsmc {
+            c: design.c().iter().copied().collect(),
+            ca: terms.ca.iter().copied().collect(),
+            surface: terms.surface.iter().copied().collect(),
+            surface_rate: terms.surface_rate.iter().copied().collect(),
+            cb: terms.cb,
+            surface_rate_u: terms.surface_rate_u,
+            gamma: g.gamma,
+            delta: g.delta,
+            beta: g.beta,
+            rho: g.rho,
+            epsilon: g.epsilon,
+            u0: design.u0(),
+            u: design.u0(),
+            z_hat: 0.0,
+            started: false,
+            u_min: f64::NEG_INFINITY,
+            u_max: f64::INFINITY,
+        }
+    }
+
+    /// Actuator limits: after each sample `u` is clamped to `[u_min, u_max]`, so the integrator
+    /// stops at a limit (no wind-up) and leaves it as soon as `ω` points back inside. The
+    /// estimator sees the clamped `u`, which is what the plant receives. `u0` must lie within
+    /// the limits.
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+        check_limits(u_min, u_max)?;
+        check_u0_within(self.u0, u_min, u_max)?;
+        self.u_min = u_min;
+        self.u_max = u_max;
+        Ok(())
+    }
+
+    /// Number of plant states the controller expects.
+    pub fn order(&self) -> usize {
+        self.c.len()
+    }
+
+    /// Back to the state before the first sample.
+    pub fn reset(&mut self) {
+        self.u = self.u0;
+        self.z_hat = 0.0;
+        self.started = false;
+    }
+
+    /// The integrator state `u`.
+    pub fn u(&self) -> f64 {
+        self.u
+    }
+
+    /// The estimator state `ẑ` (equal to `Cξ` before the first sample).
+    pub fn z_hat(&self) -> Option<f64> {
+        self.started.then_some(self.z_hat)
+    }
+
+    /// The dynamic state `(u, ẑ, started)` as numbers, for snapshots.
+    pub fn state(&self) -> [f64; 3] {
+        [self.u, self.z_hat, if self.started { 1.0 } else { 0.0 }]
+    }
+
+    /// Restores a state taken with [`Fsmc::state`]; refuses one this controller cannot be in
+    /// (`u` outside the limits, a non-finite number, `started` not 0 or 1, `ẑ ≠ 0` before
+    /// the first sample) and then changes nothing.
+    pub fn set_state(&mut self, state: [f64; 3]) -> Result<(), String> {
+        let [u, z_hat, started] = state;
+        if !(u.is_finite() && z_hat.is_finite()) {
+            return Err(format!(
+                "FSMC state u = {}, z_hat = {} is not finite",
+                Readable(u),
+                Readable(z_hat)
+            ));
+        }
+        if !(self.u_min..=self.u_max).contains(&u) {
+            return Err(format!(
+                "FSMC state u = {} lies outside [u_min, u_max] = [{}, {}]",
+                Readable(u),
+                Readable(self.u_min),
+                Readable(self.u_max)
+            ));
+        }
+        if !(started == 0.0 || started == 1.0) || (started == 0.0 && z_hat != 0.0) {
+            return Err(format!(
+                "FSMC state started = {}, z_hat = {} is not one the controller can be in",
+                Readable(started),
+                Readable(z_hat)
+            ));
+        }
+        self.u = u;
+        self.z_hat = z_hat;
+        self.started = started == 1.0;
+        Ok(())
+    }
+
+    /// The signals at the current sample for measurement `x`, without advancing.
+    pub fn signals(&self, x: &[f64], x_ref: &[f64]) -> Signals {
+        self.evaluate(x, x_ref).signals
+    }
+
+    /// One sample: computes the signals for measurement `x` and advances `u` and `ẑ` by `ts`.
+    /// Returns the signals of this sample (with `u` as applied during it).
+    pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
+        let evaluation = self.evaluate(x, x_ref);
+        self.advance(&evaluation, ts)
+    }
+
+    /// Advances `u` and `ẑ` by `ts` with an evaluation of the current state
+    /// ([`Fsmc::evaluate`], not advanced since): `step(x, x_ref, ts)` is
+    /// `advance(&evaluate(x, x_ref), ts)`. Returns the evaluation's signals.
+    #[inline]
+    pub fn advance(&mut self, evaluation: &Evaluation, ts: f64) -> Signals {
+        let Evaluation {
+            signals,
+            z_hat,
+            z_hat_rate,
+        } = *evaluation;
+        self.u = (self.u + ts * signals.omega).clamp(self.u_min, self.u_max);
+        self.z_hat = z_hat + ts * z_hat_rate;
+        self.started = true;
+        signals
+    }
+
+    /// The law at the current state for measurement `x`: signals, the estimator state used,
+    /// and `ẑ̇` (what [`Fsmc::advance`] needs). Does not change the controller.
+    #[inline]
+    pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
+        debug_assert_eq!(x.len(), self.c.len());
+        debug_assert_eq!(x_ref.len(), self.c.len());
+        let z = dot_error(&self.c, x, x_ref);
+        let z_hat = if self.started { self.z_hat } else { z };
+        let e = z - z_hat;
+        let v = sgn(self.cb) * self.rho * e / (e.abs() + self.epsilon);
+        let d_hat = self.beta * e / self.cb + v;
+        let sigma_hat = dot_error(&self.surface, x, x_ref) + self.cb * (self.u + d_hat);
+        let omega = (-dot_error(&self.surface_rate, x, x_ref)
+            - self.surface_rate_u * self.u
+            - self.gamma * sigma_hat
+            - self.delta * sgn(sigma_hat))
+            / self.cb;
+        let z_hat_rate = dot_error(&self.ca, x, x_ref) + self.beta * e + self.cb * (self.u + v);
+        Evaluation {
+            signals: Signals {
+                u: self.u,
+                omega,
+                sigma_hat,
+                d_hat,
+            },
+            z_hat,
+            z_hat_rate,
+        }
+    }
+}

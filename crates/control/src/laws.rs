@@ -1,0 +1,521 @@
+//! Baseline sliding mode laws beside the FSMC (docs/maths.md, "The baseline laws"), all on
+//! the surface `s = Cξ`, `ξ = x − x_ref`, of the same design:
+//!
+//! * `smc`: classic first-order SMC, `u = −(CB)⁻¹ (CAξ + k s + δc sgn s)`;
+//! * `boundary_layer`: the same with `sat(s/φ)` in place of `sgn s`;
+//! * `super_twisting`: `u = (CB)⁻¹ (−CAξ − k s − k₁ |s|^½ sgn s + w)`, `ẇ = −k₂ sgn s`,
+//!   `k₁ = 1.5 √L`, `k₂ = 1.1 L` (explicit Euler for `w` over each sample).
+//!
+//! These laws are static in `x` (except `w`): `u` at a sample is computed from `x` at that
+//! sample and held over it. [`Controller`] puts them and the [`Fsmc`] behind one interface
+//! with the same [`Signals`]:
+//!
+//! * `u`: the control held over the sample;
+//! * `omega`: for the FSMC `u̇ = ω`; for the static laws the backward difference
+//!   `(u_k − u_{k−1}) / Ts` of the sampled `u` (0 at the first sample);
+//! * `sigma_hat`: the law's sliding variable: `σ̂` for the FSMC, `s = Cξ` for the others;
+//! * `d_hat`: the FSMC's estimate `d̂`; 0 for the others (they have no estimator).
+
+use super::design::Design;
+use super::fsmc::{Evaluation, Fsmc, Signals, sgn};
+use fsmc_numbers::Readable;
+use std::fmt;
+
+/// Which law a controller runs; the discriminant is the FMI enumeration value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Law {
+    #[default]
+    Fsmc = 1,
+    Smc = 2,
+    BoundaryLayer = 3,
+    SuperTwisting = 4,
+}
+
+impl Law {
+    pub const ALL: [Law; 4] = [Law::Fsmc, Law::Smc, Law::BoundaryLayer, Law::SuperTwisting];
+
+    /// The enumeration item name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Law::Fsmc => "fsmc",
+            Law::Smc => "smc",
+            Law::BoundaryLayer => "boundary_layer",
+            Law::SuperTwisting => "super_twisting",
+        }
+    }
+
+    pub fn description(self) -> &'static str {
+        match self {
+            Law::Fsmc => "filtered SMC: integrator du/dt = omega, disturbance estimator",
+            Law::Smc => "classic first-order SMC on s = Cx: u = -(CA x + k s + delta_c sgn s)/CB",
+            Law::BoundaryLayer => "first-order SMC with sat(s/phi) in place of sgn(s)",
+            Law::SuperTwisting => {
+                "super-twisting: u = (-CA x - k s - k1 |s|^0.5 sgn s + w)/CB, dw/dt = -k2 sgn s"
+            }
+        }
+    }
+
+    pub fn value(self) -> i32 {
+        self as i32
+    }
+
+    pub fn from_value(value: i32) -> Option<Law> {
+        Law::ALL.into_iter().find(|l| l.value() == value)
+    }
+
+    pub fn from_name(name: &str) -> Option<Law> {
+        Law::ALL.into_iter().find(|l| l.name() == name)
+    }
+}
+
+impl fmt::Display for Law {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Gains of the baseline laws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaselineGains {
+    /// Linear gain on `s`.
+    pub k: f64,
+    /// Switching gain of `smc` and `boundary_layer`.
+    pub delta_c: f64,
+    /// Boundary layer width.
+    pub phi: f64,
+    /// Super-twisting: Lipschitz bound `L` of the perturbation; `k₁ = 1.5√L`, `k₂ = 1.1L`.
+    pub sta_l: f64,
+}
+
+impl BaselineGains {
+    pub const DEFAULT: BaselineGains = BaselineGains {
+        k: 2.0,
+        delta_c: 1.5,
+        phi: 0.05,
+        sta_l: 5.0,
+    };
+
+    /// `(name, value)` as the FMU's parameters are named.
+    pub fn named(&self) -> [(&'static str, f64); 4] {
+        [
+            ("k", self.k),
+            ("delta_c", self.delta_c),
+            ("phi", self.phi),
+            ("sta_L", self.sta_l),
+        ]
+    }
+
+    /// `k ≥ 0`, the others `> 0`, all finite; the error names the gain.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, value) in self.named() {
+            let ok = value.is_finite()
+                && if name == "k" {
+                    value >= 0.0
+                } else {
+                    value > 0.0
+                };
+            if !ok {
+                return Err(format!(
+                    "{name} = {value}: must be finite and {}",
+                    if name == "k" { ">= 0" } else { "> 0" }
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn k1(&self) -> f64 {
+        1.5 * self.sta_l.sqrt()
+    }
+
+    pub fn k2(&self) -> f64 {
+        1.1 * self.sta_l
+    }
+}
+
+impl Default for BaselineGains {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// `sat(v) = v` clipped to `[−1, 1]`.
+pub fn sat(v: f64) -> f64 {
+    v.clamp(-1.0, 1.0)
+}
+
+/// A static sliding mode law (`smc`, `boundary_layer`, `super_twisting`) on `s = Cξ`.
+#[derive(Clone, Debug)]
+pub struct Baseline {
+    law: Law,
+    c: Vec<f64>,
+    ca: Vec<f64>,
+    cb: f64,
+    gains: BaselineGains,
+    /// Super-twisting integral state.
+    w: f64,
+    /// Actuator limits on `u` (±∞: none).
+    u_min: f64,
+    u_max: f64,
+    /// The design's `u0`, checked against the limits.
+    u0: f64,
+    /// `u` of the previous sample and the period after it, for `omega`.
+    u_prev: f64,
+    ts_prev: f64,
+    started: bool,
+}
+
+fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
+    row.iter()
+        .zip(x.iter().zip(x_ref))
+        .map(|(r, (x, xr))| r * (x - xr))
+        .sum()
+}
+
+impl Baseline {
+    /// `law` must not be [`Law::Fsmc`] (use [`Controller::new`]).
+    pub fn new(design: &Design, law: Law, gains: BaselineGains) -> Baseline {
+        assert_ne!(law, Law::Fsmc, "the FSMC is not a baseline law");
+        Baseline {
+            law,
+            c: design.c().iter().copied().collect(),
+            ca: design.law_terms().ca.iter().copied().collect(),
+            cb: design.cb(),
+            gains,
+            w: 0.0,
+            u_min: f64::NEG_INFINITY,
+            u_max: f64::INFINITY,
+            u0: design.u0(),
+            u_prev: 0.0,
+            ts_prev: 0.0,
+            started: false,
+        }
+    }
+
+    /// Actuator limits: `u` is clamped to `[u_min, u_max]`. The design's `u0` must lie within
+    /// them (the rule of the FSMC, whose integrator starts there: one parameter set, one rule
+    /// for every law).
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+        crate::fsmc::check_limits(u_min, u_max)?;
+        crate::fsmc::check_u0_within(self.u0, u_min, u_max)?;
+        self.u_min = u_min;
+        self.u_max = u_max;
+        Ok(())
+    }
+
+    pub fn law(&self) -> Law {
+        self.law
+    }
+
+    pub fn reset(&mut self) {
+        self.w = 0.0;
+        self.u_prev = 0.0;
+        self.ts_prev = 0.0;
+        self.started = false;
+    }
+
+    /// `(w, u_prev, ts_prev, started)` as numbers.
+    pub fn state(&self) -> [f64; 4] {
+        [
+            self.w,
+            self.u_prev,
+            self.ts_prev,
+            if self.started { 1.0 } else { 0.0 },
+        ]
+    }
+
+    /// Restores a state taken with [`Baseline::state`]; refuses one this law cannot be in
+    /// (a non-finite number, `u_prev` outside the limits, a negative period, `started` not 0
+    /// or 1, anything but zeros before the first sample) and then changes nothing.
+    pub fn set_state(&mut self, state: [f64; 4]) -> Result<(), String> {
+        let [w, u_prev, ts_prev, started] = state;
+        let consistent = state.iter().all(|v| v.is_finite())
+            && (self.u_min..=self.u_max).contains(&u_prev)
+            && ts_prev >= 0.0
+            && (started == 1.0 || (started == 0.0 && w == 0.0 && u_prev == 0.0 && ts_prev == 0.0));
+        if !consistent {
+            return Err(format!(
+                "{} state (w, u_prev, ts_prev, started) = ({}, {}, {}, {}) is not one the law can be in",
+                self.law,
+                Readable(w),
+                Readable(u_prev),
+                Readable(ts_prev),
+                Readable(started)
+            ));
+        }
+        self.w = w;
+        self.u_prev = u_prev;
+        self.ts_prev = ts_prev;
+        self.started = started == 1.0;
+        Ok(())
+    }
+
+    /// The super-twisting state `w`.
+    pub fn w(&self) -> f64 {
+        self.w
+    }
+
+    pub fn signals(&self, x: &[f64], x_ref: &[f64]) -> Signals {
+        debug_assert_eq!(x.len(), self.c.len());
+        let s = dot_error(&self.c, x, x_ref);
+        let cax = dot_error(&self.ca, x, x_ref);
+        let g = &self.gains;
+        let u = match self.law {
+            Law::Smc => -(cax + g.k * s + g.delta_c * sgn(s)) / self.cb,
+            Law::BoundaryLayer => -(cax + g.k * s + g.delta_c * sat(s / g.phi)) / self.cb,
+            Law::SuperTwisting => {
+                (-cax - g.k * s - g.k1() * s.abs().sqrt() * sgn(s) + self.w) / self.cb
+            }
+            Law::Fsmc => unreachable!("checked in Baseline::new"),
+        }
+        .clamp(self.u_min, self.u_max);
+        let omega = if self.started && self.ts_prev > 0.0 {
+            (u - self.u_prev) / self.ts_prev
+        } else {
+            0.0
+        };
+        Signals {
+            u,
+            omega,
+            sigma_hat: s,
+            d_hat: 0.0,
+        }
+    }
+
+    /// One sample: the signals for `x`, then `w ← w − Ts k₂ sgn s` unless `u` is at a limit
+    /// and the change would push it further out (conditional integration: no wind-up).
+    pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
+        let signals = self.signals(x, x_ref);
+        self.advance(&signals, ts)
+    }
+
+    /// Advances the state by `ts` with the signals of the current state
+    /// ([`Baseline::signals`], not advanced since): `step(x, x_ref, ts)` is
+    /// `advance(&signals(x, x_ref), ts)`. Returns `signals`.
+    #[inline]
+    pub fn advance(&mut self, signals: &Signals, ts: f64) -> Signals {
+        let signals = *signals;
+        if self.law == Law::SuperTwisting {
+            let dw = -ts * self.gains.k2() * sgn(signals.sigma_hat);
+            // `w` enters `u` as `w / CB`: at a limit, stop integrating towards the outside,
+            // so that `u` leaves the limit as soon as `s` changes sign.
+            let du = dw / self.cb;
+            let winds_up =
+                (signals.u >= self.u_max && du > 0.0) || (signals.u <= self.u_min && du < 0.0);
+            if !winds_up {
+                self.w += dw;
+            }
+        }
+        self.u_prev = signals.u;
+        self.ts_prev = ts;
+        self.started = true;
+        signals
+    }
+}
+
+/// Any of the four laws behind one interface.
+#[derive(Clone, Debug)]
+pub enum Controller {
+    Fsmc(Fsmc),
+    Baseline(Baseline),
+}
+
+impl Controller {
+    pub fn new(design: &Design, law: Law, gains: BaselineGains) -> Controller {
+        match law {
+            Law::Fsmc => Controller::Fsmc(Fsmc::new(design)),
+            _ => Controller::Baseline(Baseline::new(design, law, gains)),
+        }
+    }
+
+    pub fn law(&self) -> Law {
+        match self {
+            Controller::Fsmc(_) => Law::Fsmc,
+            Controller::Baseline(b) => b.law(),
+        }
+    }
+
+    pub fn signals(&self, x: &[f64], x_ref: &[f64]) -> Signals {
+        match self {
+            Controller::Fsmc(c) => c.signals(x, x_ref),
+            Controller::Baseline(c) => c.signals(x, x_ref),
+        }
+    }
+
+    pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
+        match self {
+            Controller::Fsmc(c) => c.step(x, x_ref, ts),
+            Controller::Baseline(c) => c.step(x, x_ref, ts),
+        }
+    }
+
+    /// The law at the current state for `x`, without advancing: `signals(x, x_ref)` is
+    /// `evaluate(x, x_ref).signals`. Keep it to [`Controller::advance`] the state later
+    /// without evaluating the law again.
+    #[inline]
+    pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
+        match self {
+            Controller::Fsmc(c) => c.evaluate(x, x_ref),
+            Controller::Baseline(c) => Evaluation {
+                signals: c.signals(x, x_ref),
+                ..Evaluation::default()
+            },
+        }
+    }
+
+    /// Advances the state by `ts` with an evaluation of the current state (made by
+    /// [`Controller::evaluate`] on this controller, not advanced since):
+    /// `step(x, x_ref, ts)` is `advance(&evaluate(x, x_ref), ts)`, bit for bit.
+    #[inline]
+    pub fn advance(&mut self, evaluation: &Evaluation, ts: f64) -> Signals {
+        match self {
+            Controller::Fsmc(c) => c.advance(evaluation, ts),
+            Controller::Baseline(c) => c.advance(&evaluation.signals, ts),
+        }
+    }
+
+    pub fn reset(&mut self) {
+        match self {
+            Controller::Fsmc(c) => c.reset(),
+            Controller::Baseline(c) => c.reset(),
+        }
+    }
+
+    /// The dynamic state as four numbers (FSMC: `u, ẑ, started, 0`; baselines:
+    /// `w, u_prev, ts_prev, started`).
+    pub fn state(&self) -> [f64; 4] {
+        match self {
+            Controller::Fsmc(c) => {
+                let [u, z, s] = c.state();
+                [u, z, s, 0.0]
+            }
+            Controller::Baseline(c) => c.state(),
+        }
+    }
+
+    /// Restores a state taken with [`Controller::state`], or refuses one this controller
+    /// cannot be in (and changes nothing).
+    pub fn set_state(&mut self, state: [f64; 4]) -> Result<(), String> {
+        match self {
+            Controller::Fsmc(c) => {
+                if state[3] != 0.0 {
+                    return Err(format!(
+                        "FSMC state has {} in its unused fourth number (0 expected)",
+                        Readable(state[3])
+                    ));
+                }
+                c.set_state([state[0], state[1], state[2]])
+            }
+            Controller::Baseline(c) => c.set_state(state),
+        }
+    }
+
+    /// Actuator limits on `u`. The FSMC's integrator and the super-twisting `w` stop at a
+    /// limit (no wind-up); the static laws clamp their output.
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+        match self {
+            Controller::Fsmc(c) => c.set_u_limits(u_min, u_max),
+            Controller::Baseline(c) => c.set_u_limits(u_min, u_max),
+        }
+    }
+
+    /// Does `u` at a sample depend directly on `x` at that sample?
+    pub fn has_feedthrough(&self) -> bool {
+        !matches!(self, Controller::Fsmc(_))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn laws_by_value_and_name() {
+        for law in Law::ALL {
+            assert_eq!(Law::from_value(law.value()), Some(law));
+            assert_eq!(Law::from_name(law.name()), Some(law));
+        }
+        assert_eq!(Law::from_value(0), None);
+        assert_eq!(Law::from_value(5), None);
+        assert_eq!(Law::default(), Law::Fsmc);
+    }
+
+    #[test]
+    fn gains_are_checked() {
+        assert!(BaselineGains::DEFAULT.validate().is_ok());
+        let bad = BaselineGains {
+            phi: 0.0,
+            ..BaselineGains::DEFAULT
+        };
+        assert!(bad.validate().unwrap_err().starts_with("phi"));
+        let bad = BaselineGains {
+            k: -1.0,
+            ..BaselineGains::DEFAULT
+        };
+        assert!(bad.validate().unwrap_err().starts_with("k "));
+    }
+
+    #[test]
+    fn static_laws_on_the_paper_example() {
+        // CB = 1, CA = [3, 0], s = x1 + x2.
+        let design = Design::paper_example();
+        let g = BaselineGains::DEFAULT;
+        let x = [0.3, -0.1];
+        let zero = [0.0, 0.0];
+        let s = 0.2;
+        let smc = Baseline::new(&design, Law::Smc, g).signals(&x, &zero);
+        assert!((smc.u - -(0.9 + 2.0 * s + 1.5)).abs() < 1e-12);
+        assert!((smc.sigma_hat - s).abs() < 1e-15);
+        assert_eq!(smc.d_hat, 0.0);
+        let bl = Baseline::new(&design, Law::BoundaryLayer, g).signals(&[0.01, 0.0], &zero);
+        assert!((bl.u - -(0.03 + 0.02 + 1.5 * 0.2)).abs() < 1e-12);
+        let mut sta = Baseline::new(&design, Law::SuperTwisting, g);
+        let first = sta.step(&x, &zero, 0.01);
+        let k1 = 1.5 * 5f64.sqrt();
+        assert!((first.u - (-0.9 - 2.0 * s - k1 * s.sqrt())).abs() < 1e-12);
+        assert_eq!(first.omega, 0.0);
+        assert!((sta.w() - -0.01 * 5.5).abs() < 1e-15);
+        let second = sta.signals(&x, &zero);
+        assert!((second.u - (first.u - 0.055)).abs() < 1e-12);
+        assert!((second.omega - -5.5).abs() < 1e-9);
+        // State round trip.
+        let saved = sta.state();
+        sta.step(&x, &zero, 0.01);
+        sta.set_state(saved).unwrap();
+        assert_eq!(sta.signals(&x, &zero), second);
+    }
+
+    /// At a limit, `w` stops integrating towards the outside, and integrates again from the
+    /// moment `s` changes sign; unlimited, it integrates as before.
+    #[test]
+    fn super_twisting_does_not_wind_up_at_a_limit() {
+        // CB = 1, s = x1 + x2 = 0.2 > 0: u is driven down, w decreases by Ts k2 per sample.
+        let design = Design::paper_example();
+        let g = BaselineGains::DEFAULT;
+        let (x, zero, ts) = ([0.3, -0.1], [0.0; 2], 0.01);
+        let mut limited = Baseline::new(&design, Law::SuperTwisting, g);
+        limited.set_u_limits(-1.0, 1.0).unwrap();
+        let mut free = Baseline::new(&design, Law::SuperTwisting, g);
+        for _ in 0..500 {
+            assert_eq!(limited.step(&x, &zero, ts).u, -1.0);
+            free.step(&x, &zero, ts);
+        }
+        assert_eq!(limited.w(), 0.0, "w wound up at the lower limit");
+        assert!((free.w() - -500.0 * ts * g.k2()).abs() < 1e-9);
+        // s < 0 now pushes u up, back inside: w integrates again at once.
+        let back = [-0.05, 0.03];
+        let u = limited.step(&back, &zero, ts).u;
+        assert!(u > -1.0 && u <= 1.0, "u = {u}");
+        assert!((limited.w() - ts * g.k2()).abs() < 1e-15);
+        // Inside the limits the limited law is the free one.
+        let (mut a, mut b) = (
+            Baseline::new(&design, Law::SuperTwisting, g),
+            Baseline::new(&design, Law::SuperTwisting, g),
+        );
+        a.set_u_limits(-100.0, 100.0).unwrap();
+        let small = [0.01, -0.005];
+        for _ in 0..50 {
+            assert_eq!(a.step(&small, &zero, ts), b.step(&small, &zero, ts));
+        }
+    }
+}

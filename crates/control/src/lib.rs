@@ -1,0 +1,17 @@
+//! Control maths: pure Rust, no FFI, no allocation per step.
+
+pub mod design;
+pub mod fsmc;
+pub mod laws;
+pub mod plant;
+pub mod remus;
+pub mod sample_clock;
+
+pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
+pub use fsmc::{Fsmc, Signals};
+pub use laws::{Baseline, BaselineGains, Controller, Law};
+pub use plant::{LinearPlant, PlantError, Sinusoid};
+pub use fsmc_numbers::Readable;
+/// Numbers in messages (re-exported: the maths' messages use them).
+pub use fsmc_numbers as numbers;
+pub use sample_clock::{SampleClock, TooManySamples};

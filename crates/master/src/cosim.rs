@@ -1,0 +1,1046 @@
+//! The fixed-step Jacobi co-simulation loop, connections between participants and the
+//! recorded trajectory.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::MasterError;
+use super::fmi2::{LogLevel, LogOutput};
+use super::fmu::{Fmu, Instance};
+use super::model_description::{ModelDescription, ScalarVariable, VariableKind};
+
+/// One FMU instance taking part in a co-simulation.
+pub struct Participant<'a> {
+    /// The instance name, e.g. "FSMC"; also the prefix of its columns in the trajectory.
+    pub name: String,
+    /// The loaded FMU.
+    pub fmu: &'a Fmu,
+    /// Variables set by name after fmi2SetupExperiment, before initialization: Real ones with
+    /// fmi2SetReal, Integer and Enumeration ones with fmi2SetInteger (the value must then be
+    /// an integer in the `i32` range). [`Participant::add_parameter`] adds one given as text,
+    /// e.g. an enumeration item by name.
+    pub parameters: Vec<(String, f64)>,
+}
+
+impl Participant<'_> {
+    /// The FMU file and the participant, for messages.
+    fn origin(&self) -> String {
+        format!("{} (participant {})", self.fmu.path().display(), self.name)
+    }
+
+    /// Adds a start value given as text, as on the command line: a number, or for an
+    /// Enumeration variable the name of an item of its declared type (`law=smc`); see
+    /// [`parameter_value`]. The error names the FMU file, the variable and, for an
+    /// enumeration, its items.
+    pub fn add_parameter(&mut self, variable: &str, text: &str) -> Result<(), MasterError> {
+        let value = parameter_value(self.fmu.description(), variable, text).map_err(|message| {
+            MasterError::Variable {
+                origin: self.origin(),
+                variable: variable.to_string(),
+                message,
+            }
+        })?;
+        self.parameters.push((variable.to_string(), value));
+        Ok(())
+    }
+}
+
+/// The number a start value given as text stands for. For an Enumeration variable whose
+/// declared type has an item of that name, the item's value; otherwise the text must be a
+/// number: an integer (in the range of `fmi2Integer`) for an Integer or Enumeration, and for
+/// an Enumeration with known items the value of one of them (an Enumeration holds nothing
+/// else). The variable must exist.
+pub fn parameter_value(
+    description: &ModelDescription,
+    variable: &str,
+    text: &str,
+) -> Result<f64, String> {
+    let Some(found) = description.variable(variable) else {
+        return Err("no such variable in the model description".into());
+    };
+    let text = text.trim();
+    let simple_type = description.declared_type(found);
+    if found.kind == VariableKind::Enumeration
+        && let Some(item) = simple_type.and_then(|t| t.item(text))
+    {
+        return Ok(item.value.into());
+    }
+    if let Ok(number) = text.parse::<f64>() {
+        let integral = matches!(
+            found.kind,
+            VariableKind::Integer | VariableKind::Enumeration
+        );
+        if integral && fmi_integer(number).is_none() {
+            return Err(format!(
+                "{text:?} is not an integer (the variable is {:?})",
+                found.kind
+            ));
+        }
+        if let (VariableKind::Enumeration, Some(simple_type)) = (found.kind, simple_type)
+            && !simple_type
+                .items
+                .iter()
+                .any(|i| f64::from(i.value) == number)
+        {
+            return Err(format!(
+                "{text} is not the value of an item of {} ({})",
+                simple_type.name,
+                simple_type.items_list()
+            ));
+        }
+        return Ok(number);
+    }
+    Err(
+        match (found.kind, simple_type, found.declared_type.as_deref()) {
+            (VariableKind::Enumeration, Some(simple_type), _) => format!(
+                "{text:?} is not an item of {} ({}), nor a number",
+                simple_type.name,
+                simple_type.items_list()
+            ),
+            (VariableKind::Enumeration, None, Some(declared)) => format!(
+                "{text:?} is not a number, and the declared type {declared:?} is not in the TypeDefinitions"
+            ),
+            (VariableKind::Enumeration, None, None) => {
+                format!("{text:?} is not a number, and the variable declares no type with items")
+            }
+            (kind, _, _) => format!("{text:?} is not a number (the variable is {kind:?})"),
+        },
+    )
+}
+
+/// `value` as an `fmi2Integer`, if it is an integer in its 32-bit range.
+fn fmi_integer(value: f64) -> Option<i32> {
+    (value.fract() == 0.0 && value.abs() <= f64::from(i32::MAX)).then_some(value as i32)
+}
+
+/// Output `from` of one participant feeds input `to` (participant index, value reference).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Connection {
+    /// (participant index, value reference of a Real output)
+    pub from: (usize, u32),
+    /// (participant index, value reference of a Real input)
+    pub to: (usize, u32),
+}
+
+/// What the master does when an FMU hands out NaN or an infinity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NonFinite {
+    /// The run stops with an error naming the FMU, the variable and the time (the rows before
+    /// it are kept): a NaN passed on to connected inputs would poison every other FMU and
+    /// the rest of the trajectory, and is almost always a model that left its valid range.
+    #[default]
+    Error,
+    /// The value is recorded and passed on; the first NaN or infinity of each variable is
+    /// reported on the log output, and [`Trajectory::non_finite`] counts them all.
+    Warn,
+}
+
+/// Simulation options of [`run_jacobi`]; [`Options::new`] gives the defaults.
+pub struct Options {
+    /// Start time.
+    pub start: f64,
+    /// Stop time: the last communication point (see [`TimeGrid`]).
+    pub stop: f64,
+    /// Communication step size.
+    pub step: f64,
+    /// Called after each recorded row with the fraction done (0 to 1).
+    pub progress: Option<Box<dyn FnMut(f64)>>,
+    /// NaN and infinite outputs.
+    pub non_finite: NonFinite,
+    /// Treat an FMI function's fmi2Warning as an error (a strict host). Otherwise it is
+    /// reported on the log output and the run goes on.
+    pub warnings_are_errors: bool,
+    /// Where the FMUs' log messages and the master's warnings go (default: stderr, warnings
+    /// and errors).
+    pub log: Arc<LogOutput>,
+    /// When set (e.g. by a signal handler), the run stops before the next step with
+    /// [`MasterError::Interrupted`], keeping the rows computed so far.
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+impl Options {
+    /// A run from `start` to `stop` with steps of `step`; errors on NaN, warnings reported,
+    /// the log to stderr.
+    pub fn new(start: f64, stop: f64, step: f64) -> Options {
+        Options {
+            start,
+            stop,
+            step,
+            progress: None,
+            non_finite: NonFinite::Error,
+            warnings_are_errors: false,
+            log: Arc::new(LogOutput::stderr(LogLevel::Warning)),
+            cancel: None,
+        }
+    }
+}
+
+/// A run that failed, with what it computed before: the rows of the communication points
+/// that were complete (empty if it failed before the first).
+#[derive(Debug)]
+pub struct RunError {
+    /// Why the run failed.
+    pub error: MasterError,
+    /// The rows recorded before the failure.
+    pub partial: Trajectory,
+    /// Whether every communication point was recorded (the failure came at
+    /// `fmi2Terminate`).
+    pub completed: bool,
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
+impl std::error::Error for RunError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.error)
+    }
+}
+
+impl From<MasterError> for Box<RunError> {
+    /// A failure before the first communication point.
+    fn from(error: MasterError) -> Box<RunError> {
+        Box::new(RunError {
+            error,
+            partial: Trajectory::default(),
+            completed: false,
+        })
+    }
+}
+
+/// The smallest communication step, in units in the last place of the largest time of the
+/// run: shorter steps would put time stamps `t_k = start + k·h` off by more than 0.05 % of
+/// the step (and below one unit no two of them would differ at all).
+pub const MIN_STEP_IN_ULPS: f64 = 1024.0;
+
+/// The spacing of doubles at `x`.
+fn ulp(x: f64) -> f64 {
+    let x = x.abs();
+    if x < f64::MIN_POSITIVE {
+        return f64::from_bits(1);
+    }
+    f64::from_bits(x.to_bits() + 1) - x
+}
+
+/// The communication points of a run: `t_k = start + k·step` for `k = 0..full_steps`,
+/// computed from the integer `k` (no accumulated rounding), and the stop time as the last
+/// point, reached by a full step when `stop − start` is a multiple of the step (to rounding),
+/// else by one shorter last step, which only FMUs that declare
+/// `canHandleVariableCommunicationStepSize` get.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeGrid {
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+    /// The number of steps of length `step`.
+    pub full_steps: u64,
+    /// The shorter last step, if `stop − start` is not a multiple of `step`.
+    pub last_step: Option<f64>,
+}
+
+impl TimeGrid {
+    /// The grid from `start` to `stop`, or why there is none. `variable_steps`: whether every
+    /// FMU can take a shorter last step (otherwise a stop time between two points is
+    /// refused, with the steps that would fit).
+    pub fn new(start: f64, stop: f64, step: f64, variable_steps: bool) -> Result<TimeGrid, String> {
+        if !(start.is_finite() && stop.is_finite() && step.is_finite()) {
+            return Err(format!(
+                "start = {start:e}, stop = {stop:e} and step = {step:e} must be finite"
+            ));
+        }
+        if step <= 0.0 {
+            return Err(format!("the step size must be positive, got {step:e}"));
+        }
+        if stop < start {
+            return Err(format!(
+                "the stop time {stop:e} is before the start time {start:e}"
+            ));
+        }
+        let resolution = ulp(start.abs().max(stop.abs()));
+        if step < MIN_STEP_IN_ULPS * resolution {
+            return Err(format!(
+                "the step {step:e} s is below the resolution of the time around {:e} s (doubles there are {resolution:e} s apart; a step must be at least {MIN_STEP_IN_ULPS} times that, {:e} s, for the time stamps to be right)",
+                start.abs().max(stop.abs()),
+                MIN_STEP_IN_ULPS * resolution
+            ));
+        }
+        let span = stop - start;
+        let ratio = (span / step).floor();
+        if ratio > f64::from(u32::MAX) {
+            return Err(format!(
+                "{ratio:e} steps of {step:e} s from {start:e} to {stop:e} are too many"
+            ));
+        }
+        // Rounding, not a step: a millionth of the step plus a few units in the last place.
+        let tolerance = 1e-6 * step + 4.0 * resolution;
+        let mut full_steps = ratio as u64;
+        let mut remainder = stop - (start + full_steps as f64 * step);
+        if (remainder - step).abs() <= tolerance {
+            full_steps += 1;
+            remainder = 0.0;
+        }
+        if remainder.abs() <= tolerance {
+            return Ok(TimeGrid {
+                start,
+                stop,
+                step,
+                full_steps,
+                last_step: None,
+            });
+        }
+        if !variable_steps {
+            let steps = full_steps + 1;
+            return Err(format!(
+                "stop − start = {span:e} s is not a multiple of the step {step:e} s ({full_steps} steps end at {:e} s), and a shorter last step to the stop time needs every FMU to declare canHandleVariableCommunicationStepSize: use a step that divides it, e.g. {:e} s ({steps} steps)",
+                start + full_steps as f64 * step,
+                span / steps as f64
+            ));
+        }
+        if remainder < MIN_STEP_IN_ULPS * resolution {
+            return Err(format!(
+                "the last step to the stop time {stop:e} s would be {remainder:e} s, below the resolution of the time there: give a stop time that is a multiple of the step"
+            ));
+        }
+        Ok(TimeGrid {
+            start,
+            stop,
+            step,
+            full_steps,
+            last_step: Some(remainder),
+        })
+    }
+
+    /// The number of steps (and one less than the number of communication points).
+    pub fn steps(&self) -> u64 {
+        self.full_steps + u64::from(self.last_step.is_some())
+    }
+
+    /// Communication point `k` (`0..=steps()`): the last is the stop time exactly.
+    pub fn time(&self, k: u64) -> f64 {
+        if k >= self.steps() {
+            self.stop
+        } else {
+            self.start + k as f64 * self.step
+        }
+    }
+
+    /// The length of step `k` (from point `k` to `k + 1`).
+    pub fn step_size(&self, k: u64) -> f64 {
+        match self.last_step {
+            Some(last) if k == self.full_steps => last,
+            _ => self.step,
+        }
+    }
+}
+
+/// The most memory a run's trajectory may take: a run that would need more is refused before
+/// it starts, with its size, instead of ending in an allocation failure (which aborts the
+/// process) or the out-of-memory killer hours later.
+pub const MAX_TRAJECTORY_BYTES: u64 = 4 << 30;
+
+/// An empty trajectory with room for `rows` rows of `names`, or why there is none.
+fn reserve_trajectory(names: Vec<String>, rows: u64) -> Result<Trajectory, MasterError> {
+    let outputs = names.len();
+    let columns = outputs as u64 + 1;
+    let bytes = rows.saturating_mul(columns).saturating_mul(8);
+    let too_big = |what: &str| MasterError::Options {
+        message: format!(
+            "{rows} communication points of {columns} values (time and {outputs} outputs) need {:.1} GiB, {what}: use a larger step or a shorter run",
+            bytes as f64 / (1u64 << 30) as f64
+        ),
+    };
+    if bytes > MAX_TRAJECTORY_BYTES {
+        return Err(too_big(&format!(
+            "more than the {} GiB a trajectory may take",
+            MAX_TRAJECTORY_BYTES >> 30
+        )));
+    }
+    Trajectory::try_with_capacity(names, rows as usize)
+        .map_err(|_| too_big("which this machine cannot allocate"))
+}
+
+/// The Real outputs of all participants at every communication point: one row of
+/// `names().len()` values per time point, stored row-major in one flat buffer (one allocation
+/// for a whole run when the number of rows is known, see [`Trajectory::try_with_capacity`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    /// "Participant.variable" of every column, participant order then modelDescription order.
+    names: Vec<String>,
+    /// The time points, one per row (for a run: t_k = start + k·step).
+    time: Vec<f64>,
+    /// Row k is `values[k·names.len()..(k + 1)·names.len()]`.
+    values: Vec<f64>,
+}
+
+impl Trajectory {
+    /// An empty trajectory with these columns.
+    pub fn new(names: Vec<String>) -> Self {
+        Trajectory {
+            names,
+            time: Vec::new(),
+            values: Vec::new(),
+        }
+    }
+
+    /// An empty trajectory with these columns and room for `rows` rows, or the allocation
+    /// error (a caller can refuse a run too large for memory instead of aborting).
+    pub fn try_with_capacity(
+        names: Vec<String>,
+        rows: usize,
+    ) -> Result<Self, std::collections::TryReserveError> {
+        let mut trajectory = Self::new(names);
+        trajectory
+            .values
+            .try_reserve_exact(rows.saturating_mul(trajectory.names.len()))?;
+        trajectory.time.try_reserve_exact(rows)?;
+        Ok(trajectory)
+    }
+
+    /// The column names, without "time".
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The time point of every row.
+    pub fn time(&self) -> &[f64] {
+        &self.time
+    }
+
+    /// The number of rows (time points).
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    /// Whether there is no row.
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+
+    /// Row `k`: one value per name. Panics if `k >= len()`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        assert!(
+            k < self.len(),
+            "row {k} of a trajectory of {} rows",
+            self.len()
+        );
+        let width = self.names.len();
+        &self.values[k * width..(k + 1) * width]
+    }
+
+    /// The rows in time order.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = &[f64]> + DoubleEndedIterator + '_ {
+        // Not `chunks_exact`: a trajectory without columns still has rows.
+        (0..self.len()).map(|k| self.row(k))
+    }
+
+    /// Appends the row of time `t`. Panics unless `row` has one value per name.
+    pub fn push_row(&mut self, t: f64, row: &[f64]) {
+        assert_eq!(
+            row.len(),
+            self.names.len(),
+            "a row of {} values for {} columns",
+            row.len(),
+            self.names.len()
+        );
+        self.time.push(t);
+        self.values.extend_from_slice(row);
+    }
+
+    /// Writes `"time","A.x",...` then one line per row, values in Rust's shortest round-trip
+    /// formatting (`NaN`, `inf` and `-inf` for the non-finite ones). The names are quoted as
+    /// RFC 4180 says: a quote is doubled, and a comma or a line break inside the quotes is
+    /// part of the name (pandas and Python's csv module read it so, and so does
+    /// `fsmc::regression::read_csv`). The file is written to a temporary name and renamed
+    /// into place when complete.
+    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+        fsmc_files::write_atomically(path, |out| {
+            let mut line = String::from("\"time\"");
+            for name in &self.names {
+                let _ = write!(line, ",\"{}\"", name.replace('"', "\"\""));
+            }
+            writeln!(out, "{line}")?;
+            for (t, row) in self.time.iter().zip(self.rows()) {
+                line.clear();
+                let _ = write!(line, "{t}");
+                for value in row {
+                    let _ = write!(line, ",{value}");
+                }
+                writeln!(out, "{line}")?;
+            }
+            Ok(())
+        })
+    }
+
+    /// The column of this name ("time" gives the time points).
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        if name == "time" {
+            return Some(self.time.clone());
+        }
+        let index = self.names.iter().position(|n| n == name)?;
+        let width = self.names.len();
+        Some(
+            self.values
+                .iter()
+                .skip(index)
+                .step_by(width)
+                .copied()
+                .collect(),
+        )
+    }
+}
+
+fn real_outputs(description: &ModelDescription) -> impl Iterator<Item = &ScalarVariable> {
+    description
+        .outputs()
+        .filter(|v| v.kind == VariableKind::Real)
+}
+
+/// Connects every Real output of each participant to the Real input of the same name of every
+/// *other* participant. Order: source participant, then output order, then destination
+/// participant.
+pub fn connect_by_name(participants: &[Participant]) -> Vec<Connection> {
+    let descriptions: Vec<&ModelDescription> =
+        participants.iter().map(|p| p.fmu.description()).collect();
+    connect_descriptions_by_name(&descriptions)
+}
+
+/// [`connect_by_name`] on bare model descriptions (participant i = `descriptions[i]`).
+pub fn connect_descriptions_by_name(descriptions: &[&ModelDescription]) -> Vec<Connection> {
+    // The Real inputs of each participant by name (a lookup per output, not a scan).
+    let inputs: Vec<HashMap<&str, &ScalarVariable>> = descriptions
+        .iter()
+        .map(|d| {
+            d.inputs()
+                .filter(|v| v.kind == VariableKind::Real)
+                .map(|v| (v.name.as_str(), v))
+                .collect()
+        })
+        .collect();
+    let mut connections = Vec::new();
+    for (i, source) in descriptions.iter().enumerate() {
+        for output in real_outputs(source) {
+            for (j, destination) in inputs.iter().enumerate() {
+                if i == j {
+                    continue;
+                }
+                if let Some(input) = destination.get(output.name.as_str()) {
+                    connections.push(Connection {
+                        from: (i, output.value_reference),
+                        to: (j, input.value_reference),
+                    });
+                }
+            }
+        }
+    }
+    connections
+}
+
+/// Resolves "Participant.variable" to (index, variable), or says why not.
+fn resolve<'p>(
+    side: &str,
+    participants: &[(&str, &'p ModelDescription)],
+) -> Result<(usize, &'p ScalarVariable), String> {
+    let side = side.trim();
+    let Some((participant, variable)) = side.split_once('.') else {
+        return Err(format!("{side:?} is not of the form Participant.variable"));
+    };
+    let Some(index) = participants.iter().position(|(n, _)| *n == participant) else {
+        let known: Vec<&str> = participants.iter().map(|(n, _)| *n).collect();
+        return Err(format!(
+            "no participant named {participant:?} (participants: {})",
+            known.join(", ")
+        ));
+    };
+    let description = participants[index].1;
+    let Some(found) = description.variable(variable) else {
+        return Err(format!(
+            "{participant} (model {}) has no variable {variable:?}",
+            description.model_name
+        ));
+    };
+    if found.kind != VariableKind::Real {
+        return Err(format!(
+            "{participant}.{variable} is a {:?} variable; only Real variables can be connected",
+            found.kind
+        ));
+    }
+    Ok((index, found))
+}
+
+/// Parses `Plant.x[1]=FSMC.x[1]`: a Real output of one participant feeds a Real input.
+/// Participant names never contain '.', variable names may (and may even contain '=': the
+/// split is the one `=` at which both sides resolve).
+pub fn parse_connection(
+    spec: &str,
+    participants: &[Participant],
+) -> Result<Connection, MasterError> {
+    let table: Vec<(&str, &ModelDescription)> = participants
+        .iter()
+        .map(|p| (p.name.as_str(), p.fmu.description()))
+        .collect();
+    parse_connection_between(spec, &table)
+}
+
+/// [`parse_connection`] on (participant name, model description) pairs.
+pub fn parse_connection_between(
+    spec: &str,
+    participants: &[(&str, &ModelDescription)],
+) -> Result<Connection, MasterError> {
+    let error = |message: String| MasterError::Connection {
+        spec: spec.to_string(),
+        message,
+    };
+    let splits: Vec<usize> = spec.match_indices('=').map(|(i, _)| i).collect();
+    if splits.is_empty() {
+        return Err(error("expected Source.output=Destination.input".into()));
+    }
+    let mut first_error = None;
+    let mut found = Vec::new();
+    for &at in &splits {
+        match (
+            resolve(&spec[..at], participants),
+            resolve(&spec[at + 1..], participants),
+        ) {
+            (Ok(from), Ok(to)) => found.push((from, to)),
+            (Err(e), _) | (_, Err(e)) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    let ((from_index, from), (to_index, to)) = match found.len() {
+        1 => found.pop().expect("one element"),
+        0 => return Err(error(first_error.unwrap_or_default())),
+        _ => {
+            return Err(error(
+                "ambiguous: more than one '=' splits it into two variables".into(),
+            ));
+        }
+    };
+    if from.causality != "output" {
+        return Err(error(format!(
+            "the source {:?} has causality {:?}, expected output",
+            from.name, from.causality
+        )));
+    }
+    if to.causality != "input" {
+        return Err(error(format!(
+            "the destination {:?} has causality {:?}, expected input",
+            to.name, to.causality
+        )));
+    }
+    Ok(Connection {
+        from: (from_index, from.value_reference),
+        to: (to_index, to.value_reference),
+    })
+}
+
+/// The Real outputs of one participant: their value references (modelDescription order).
+struct Recorded {
+    vrs: Vec<u32>,
+    /// The variable names, for messages.
+    names: Vec<String>,
+    values: Vec<f64>,
+    /// Indices (into `vrs`) of the outputs that feed some input.
+    connected: Vec<usize>,
+    /// Whether a non-finite value of each output was reported already.
+    reported: Vec<bool>,
+}
+
+/// The connected inputs of one participant.
+#[derive(Default)]
+struct Inputs {
+    /// Input value references, in connection order.
+    vrs: Vec<u32>,
+    /// For each: (source participant, index among its recorded outputs).
+    sources: Vec<(usize, usize)>,
+    /// Input value reference → index into `vrs`.
+    by_vr: HashMap<u32, usize>,
+}
+
+/// Sets the inputs of `destination` to the recorded outputs they are connected to
+/// (`buffer` is reused between calls, so that a step allocates nothing).
+fn set_inputs(
+    instance: &mut Instance<'_>,
+    destination: &Inputs,
+    recorded: &[Recorded],
+    buffer: &mut Vec<f64>,
+) -> Result<(), MasterError> {
+    buffer.clear();
+    buffer.extend(
+        destination
+            .sources
+            .iter()
+            .map(|&(i, at)| recorded[i].values[at]),
+    );
+    instance.set_real(&destination.vrs, buffer)
+}
+
+/// Reads the outputs of `instance` into `outputs` at time `t` and applies the policy for
+/// non-finite values.
+fn read_outputs(
+    instance: &mut Instance<'_>,
+    outputs: &mut Recorded,
+    t: f64,
+    policy: NonFinite,
+) -> Result<(), MasterError> {
+    instance.get_real(&outputs.vrs, &mut outputs.values)?;
+    if outputs.values.iter().all(|v| v.is_finite()) {
+        return Ok(());
+    }
+    for (at, &value) in outputs.values.iter().enumerate() {
+        if value.is_finite() {
+            continue;
+        }
+        if policy == NonFinite::Error {
+            return Err(MasterError::NonFinite {
+                fmu: instance.fmu().path().to_path_buf(),
+                instance: instance.name().to_string(),
+                variable: outputs.names[at].clone(),
+                time: t,
+                value,
+            });
+        }
+        if !outputs.reported[at] {
+            outputs.reported[at] = true;
+            let line = format!(
+                "warning: {}: instance {:?}: output {:?} is {value} at t = {t} (passed on as it is; reported once per variable)",
+                instance.fmu().path().display(),
+                instance.name(),
+                outputs.names[at]
+            );
+            instance.log_output().write(LogLevel::Warning, &line);
+        }
+    }
+    Ok(())
+}
+
+/// The name of the Real variable of participant `i` with this value reference and causality,
+/// for messages.
+fn variable_name(participants: &[Participant], i: usize, vr: u32, causality: &str) -> String {
+    participants[i]
+        .fmu
+        .description()
+        .variables
+        .iter()
+        .find(|v| {
+            v.value_reference == vr && v.kind == VariableKind::Real && v.causality == causality
+        })
+        .map_or_else(|| format!("<value reference {vr}>"), |v| v.name.clone())
+}
+
+/// `Source.output -> Destination.input` of a connection, by names.
+fn describe_connection(participants: &[Participant], connection: &Connection) -> String {
+    let side = |(i, vr): (usize, u32), causality: &str| match participants.get(i) {
+        Some(p) => format!(
+            "{}.{}",
+            p.name,
+            variable_name(participants, i, vr, causality)
+        ),
+        None => format!("<participant #{}>.<value reference {vr}>", i + 1),
+    };
+    format!(
+        "{} -> {}",
+        side(connection.from, "output"),
+        side(connection.to, "input")
+    )
+}
+
+/// Runs the fixed-step Jacobi scheme; see the module documentation of [`super`] for the exact
+/// sequence of FMI calls. A failure after the first communication point keeps the rows
+/// recorded so far ([`RunError::partial`]).
+pub fn run_jacobi(
+    participants: &[Participant],
+    connections: &[Connection],
+    options: Options,
+) -> Result<Trajectory, Box<RunError>> {
+    let Options {
+        start,
+        stop,
+        step,
+        mut progress,
+        non_finite,
+        warnings_are_errors,
+        log,
+        cancel,
+    } = options;
+    let fixed_step: Vec<&str> = participants
+        .iter()
+        .filter(|p| !p.fmu.description().can_handle_variable_step)
+        .map(|p| p.name.as_str())
+        .collect();
+    let grid = TimeGrid::new(start, stop, step, fixed_step.is_empty()).map_err(|message| {
+        let message = if fixed_step.is_empty() {
+            message
+        } else {
+            format!("{message} (fixed steps only: {})", fixed_step.join(", "))
+        };
+        MasterError::Options { message }
+    })?;
+
+    // Column layout and where each connection's source value sits.
+    let mut names = Vec::new();
+    let mut recorded = Vec::with_capacity(participants.len());
+    for participant in participants {
+        let outputs: Vec<&ScalarVariable> = real_outputs(participant.fmu.description()).collect();
+        for v in &outputs {
+            names.push(format!("{}.{}", participant.name, v.name));
+        }
+        recorded.push(Recorded {
+            vrs: outputs.iter().map(|v| v.value_reference).collect(),
+            names: outputs.iter().map(|v| v.name.clone()).collect(),
+            values: vec![0.0; outputs.len()],
+            connected: Vec::new(),
+            reported: vec![false; outputs.len()],
+        });
+    }
+    let positions: Vec<HashMap<u32, usize>> = recorded
+        .iter()
+        .map(|r| r.vrs.iter().enumerate().map(|(at, &vr)| (vr, at)).collect())
+        .collect();
+    let mut inputs: Vec<Inputs> = (0..participants.len()).map(|_| Inputs::default()).collect();
+    for connection in connections {
+        let describe = || describe_connection(participants, connection);
+        let (i, vr) = connection.from;
+        let (j, input_vr) = connection.to;
+        if i >= participants.len() || j >= participants.len() {
+            return Err(MasterError::Connection {
+                spec: describe(),
+                message: format!("there are only {} participants", participants.len()),
+            }
+            .into());
+        }
+        let Some(&position) = positions[i].get(&vr) else {
+            return Err(MasterError::Connection {
+                spec: describe(),
+                message: format!(
+                    "value reference {vr} is not a Real output of {}",
+                    participants[i].name
+                ),
+            }
+            .into());
+        };
+        let destination = &mut inputs[j];
+        if let Some(&earlier) = destination.by_vr.get(&input_vr) {
+            let (source, at) = destination.sources[earlier];
+            return Err(MasterError::Connection {
+                spec: describe(),
+                message: format!(
+                    "{}.{} is connected twice: it is fed by {}.{} already",
+                    participants[j].name,
+                    variable_name(participants, j, input_vr, "input"),
+                    participants[source].name,
+                    recorded[source].names[at]
+                ),
+            }
+            .into());
+        }
+        destination.by_vr.insert(input_vr, destination.vrs.len());
+        destination.vrs.push(input_vr);
+        destination.sources.push((i, position));
+        if !recorded[i].connected.contains(&position) {
+            recorded[i].connected.push(position);
+        }
+    }
+    // A start value for a connected input would be overwritten before it could matter: the
+    // master sets every connected input at every communication point, the first included.
+    for (j, participant) in participants.iter().enumerate() {
+        for (name, _) in &participant.parameters {
+            let Some(variable) = participant.fmu.description().variable(name) else {
+                continue;
+            };
+            if variable.causality != "input" {
+                continue;
+            }
+            if let Some(&at) = inputs[j].by_vr.get(&variable.value_reference) {
+                let (source, output) = inputs[j].sources[at];
+                return Err(MasterError::Variable {
+                    origin: participant.origin(),
+                    variable: name.clone(),
+                    message: format!(
+                        "is a connected input (fed by {}.{}): the master sets it at every communication point, so a value given for it would have no effect; remove the connection or the value",
+                        participants[source].name, recorded[source].names[output]
+                    ),
+                }
+                .into());
+            }
+        }
+    }
+
+    let mut instances: Vec<Instance<'_>> = Vec::with_capacity(participants.len());
+    for participant in participants {
+        let mut instance = participant
+            .fmu
+            .instantiate(&participant.name, log.clone())?;
+        instance.set_warnings_are_errors(warnings_are_errors);
+        instance.setup_experiment(grid.start, Some(grid.stop))?;
+        for (name, value) in &participant.parameters {
+            let origin = || participant.origin();
+            let Some(variable) = participant.fmu.description().variable(name) else {
+                return Err(MasterError::Variable {
+                    origin: origin(),
+                    variable: name.clone(),
+                    message: "no such variable in the model description".into(),
+                }
+                .into());
+            };
+            match variable.kind {
+                VariableKind::Real => instance.set_real(&[variable.value_reference], &[*value])?,
+                VariableKind::Integer | VariableKind::Enumeration => {
+                    let Some(integer) = fmi_integer(*value) else {
+                        return Err(MasterError::Variable {
+                            origin: origin(),
+                            variable: name.clone(),
+                            message: format!(
+                                "is {:?}: {value} is not an integer in the 32-bit range",
+                                variable.kind
+                            ),
+                        }
+                        .into());
+                    };
+                    instance.set_integer(&[variable.value_reference], &[integer])?
+                }
+                kind => {
+                    return Err(MasterError::Variable {
+                        origin: origin(),
+                        variable: name.clone(),
+                        message: format!(
+                            "is {kind:?}; only Real, Integer and Enumeration parameters can be set"
+                        ),
+                    }
+                    .into());
+                }
+            }
+        }
+        instance.enter_initialization_mode()?;
+        instance.exit_initialization_mode()?;
+        instances.push(instance);
+    }
+
+    let steps = grid.steps();
+    let mut trajectory = reserve_trajectory(names, steps + 1)?;
+    let stepped = step_through(
+        &grid,
+        &mut instances,
+        &mut recorded,
+        &inputs,
+        &mut trajectory,
+        non_finite,
+        cancel.as_deref(),
+        &mut progress,
+    );
+    if let Err(error) = stepped {
+        return Err(Box::new(RunError {
+            error,
+            partial: trajectory,
+            completed: false,
+        }));
+    }
+    for instance in &mut instances {
+        if let Err(error) = instance.terminate() {
+            return Err(Box::new(RunError {
+                error,
+                partial: trajectory,
+                completed: true,
+            }));
+        }
+    }
+    Ok(trajectory)
+}
+
+/// The loop over the communication points of `grid`, recording one row per point into
+/// `trajectory` (so that on an error the rows before it are there).
+#[allow(clippy::too_many_arguments)]
+fn step_through(
+    grid: &TimeGrid,
+    instances: &mut [Instance<'_>],
+    recorded: &mut [Recorded],
+    inputs: &[Inputs],
+    trajectory: &mut Trajectory,
+    non_finite: NonFinite,
+    cancel: Option<&AtomicBool>,
+    progress: &mut Option<Box<dyn FnMut(f64)>>,
+) -> Result<(), MasterError> {
+    let steps = grid.steps();
+    let participants = instances.len();
+    let mut row = Vec::with_capacity(trajectory.names().len());
+    let mut input_values = Vec::new();
+    let mut previous = Vec::new();
+    let mut changed = vec![false; participants];
+    for k in 0..=steps {
+        let t = grid.time(k);
+        for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
+            read_outputs(instance, outputs, t, non_finite)?;
+        }
+        for (instance, destination) in instances.iter_mut().zip(inputs) {
+            if destination.vrs.is_empty() {
+                continue;
+            }
+            set_inputs(instance, destination, recorded, &mut input_values)?;
+        }
+        // Read again after the inputs of t_k are set: outputs with direct feedthrough then
+        // belong to the inputs of t_k. If a connected output changed by that (feedthrough, e.g.
+        // a static control law's u(x_k)), pass the new values on and read again, at most once
+        // per participant (enough for any chain of feedthrough without an algebraic loop), so
+        // that what a participant holds over the step is what is recorded.
+        for pass in 0..participants {
+            changed.iter_mut().for_each(|c| *c = false);
+            for ((instance, outputs), changed) in instances
+                .iter_mut()
+                .zip(recorded.iter_mut())
+                .zip(&mut changed)
+            {
+                previous.clear();
+                previous.extend_from_slice(&outputs.values);
+                read_outputs(instance, outputs, t, non_finite)?;
+                *changed = outputs
+                    .connected
+                    .iter()
+                    .any(|&at| previous[at].to_bits() != outputs.values[at].to_bits());
+            }
+            if pass + 1 == participants {
+                break;
+            }
+            let mut again = false;
+            for (instance, destination) in instances.iter_mut().zip(inputs) {
+                if !destination.sources.iter().any(|&(i, _)| changed[i]) {
+                    continue;
+                }
+                set_inputs(instance, destination, recorded, &mut input_values)?;
+                again = true;
+            }
+            if !again {
+                break;
+            }
+        }
+        row.clear();
+        for outputs in recorded.iter() {
+            row.extend_from_slice(&outputs.values);
+        }
+        trajectory.push_row(t, &row);
+        if let Some(progress) = progress.as_mut() {
+            progress(if steps == 0 {
+                1.0
+            } else {
+                k as f64 / steps as f64
+            });
+        }
+        if k == steps {
+            break;
+        }
+        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Err(MasterError::Interrupted { time: t });
+        }
+        let h = grid.step_size(k);
+        for instance in instances.iter_mut() {
+            instance.do_step(t, h)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,665 @@
+//! The exporter: design file → `.fmu` (modelDescription.xml, binary, resources, documentation).
+
+pub mod model_description;
+pub mod platforms;
+pub mod ssp;
+
+use fsmc_fmi_slave::variables::VarType;
+use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable};
+use crate::{DESIGN_RESOURCE, DesignFile, Kind, build_model, guid};
+use model_description::{FmuInfo, model_description, xml_double};
+pub use platforms::{Binaries, Platform};
+use quick_xml::escape::escape;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use zip::write::SimpleFileOptions;
+
+/// The file name cargo gives the cdylib that goes into every FMU (on this machine: linux64).
+pub const LIBRARY_FILE: &str = "libfsmc.so";
+
+/// Where `fsmc export --platforms` looks for the binaries by default, relative to the working
+/// directory: the cross build's `<folder>/<library file>` tree (see [`Binaries::from_dir`]).
+pub const CROSS_BINARIES_DIR: &str = "target/cross/binaries";
+
+/// What an export wrote.
+#[derive(Debug, Clone)]
+pub struct Exported {
+    pub path: PathBuf,
+    pub model_identifier: String,
+    pub guid: String,
+    pub variables: usize,
+    /// What the trial run of the FMU's first step logged as warnings (the FMU will warn
+    /// so at run time too).
+    pub warnings: Vec<String>,
+    /// The `binaries/` folders it carries.
+    pub platforms: Vec<Platform>,
+}
+
+/// The designs in `fmu/` that `export` ships, by file stem (= modelIdentifier).
+pub const SHIPPED: [&str; 4] = ["FSMC", "Plant", "RemusSteering", "FSMC_Heading"];
+
+/// Exports every shipped design from `design_dir` into `out_dir` as `<id>.fmu`, and the
+/// FSMC + Plant closed loop as `ClosedLoop.ssp` (wired by name, for SSP hosts), with the
+/// linux64 binary `library`.
+pub fn export_shipped(
+    library: &Path,
+    design_dir: &Path,
+    out_dir: &Path,
+) -> Result<Shipped, String> {
+    export_shipped_with(&Binaries::linux64(library), design_dir, out_dir)
+}
+
+/// [`export_shipped`] with a binary for each of several platforms.
+pub fn export_shipped_with(
+    binaries: &Binaries,
+    design_dir: &Path,
+    out_dir: &Path,
+) -> Result<Shipped, String> {
+    let mut written = Vec::new();
+    for name in SHIPPED {
+        let design = DesignFile::load(&design_dir.join(format!("{name}.toml")))
+            .map_err(|e| e.to_string())?;
+        let out = out_dir.join(format!("{}.fmu", design.model_identifier()));
+        let exported = export_fmu_with(&design, binaries, &out)?;
+        written.push((design, exported));
+    }
+    let pair: Vec<&(DesignFile, Exported)> = written
+        .iter()
+        .filter(|(_, e)| e.model_identifier == "FSMC" || e.model_identifier == "Plant")
+        .collect();
+    let models = pair
+        .iter()
+        .map(|(d, _)| build_model(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let components: Vec<_> = pair
+        .iter()
+        .zip(&models)
+        .map(|((_, e), m)| ssp::SspComponent {
+            name: &e.model_identifier,
+            fmu: &e.path,
+            table: m.variables(),
+        })
+        .collect();
+    let experiment = pair[0]
+        .0
+        .experiment
+        .as_ref()
+        .map_or((0.0, 10.0), |e| (e.start, e.stop));
+    let ssp_path = out_dir.join("ClosedLoop.ssp");
+    ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
+    Ok(Shipped {
+        fmus: written.into_iter().map(|(_, e)| e).collect(),
+        ssp: ssp_path,
+    })
+}
+
+/// What [`export_shipped`] wrote.
+#[derive(Debug, Clone)]
+pub struct Shipped {
+    pub fmus: Vec<Exported>,
+    /// `ClosedLoop.ssp`: FSMC and Plant connected by name.
+    pub ssp: PathBuf,
+}
+
+/// `<fmu_dir>/<name>.fmu` for a shipped design, exported from `<design_dir>/<name>.toml` first
+/// if it does not exist yet. Returns the path and whether it was exported now.
+pub fn ensure_shipped(
+    name: &str,
+    library: Option<&Path>,
+    design_dir: &Path,
+    fmu_dir: &Path,
+) -> Result<(PathBuf, bool), String> {
+    let path = fmu_dir.join(format!("{name}.fmu"));
+    if path.exists() {
+        return Ok((path, false));
+    }
+    let library = match library {
+        Some(l) => l.to_path_buf(),
+        None => find_library()?,
+    };
+    let design =
+        DesignFile::load(&design_dir.join(format!("{name}.toml"))).map_err(|e| e.to_string())?;
+    export_fmu(&design, &library, &path)?;
+    Ok((path, true))
+}
+
+/// Finds the FMU binary: `$FSMC_LIBRARY`, else `libfsmc.so` beside the running executable
+/// (or one level up, where test binaries in `deps/` find it).
+pub fn find_library() -> Result<PathBuf, String> {
+    if let Some(p) = std::env::var_os("FSMC_LIBRARY") {
+        let p = PathBuf::from(p);
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(format!("FSMC_LIBRARY={} is not a file", p.display()))
+        };
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot locate the executable: {e}"))?;
+    let mut dir = exe.parent();
+    for _ in 0..2 {
+        if let Some(d) = dir {
+            let candidate = d.join(LIBRARY_FILE);
+            if candidate.is_file() {
+                return Ok(candidate);
+            }
+            dir = d.parent();
+        }
+    }
+    Err(format!(
+        "{LIBRARY_FILE} not found beside {}: build it with `cargo build --release` or set FSMC_LIBRARY",
+        exe.display()
+    ))
+}
+
+/// The functions every FMI 2.0 Co-Simulation binary exports (the common and the
+/// Co-Simulation functions of `fmi2Functions.h`), whether the FMU supports them or not.
+pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// Refuses a `binaries/linux64` binary that hosts could not load: it must be a 64-bit
+/// x86-64 ELF shared object that exports every function of [`FMI2_CS_FUNCTIONS`].
+pub fn check_library(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    use object::{Architecture, BinaryFormat, Object, ObjectKind, ObjectSymbol};
+    let refuse = |why: String| {
+        Err(format!(
+            "the FMU binary {} {why}: binaries/linux64 needs a 64-bit x86-64 ELF shared object exporting the FMI 2.0 functions (the libfsmc.so of `cargo build --release`)",
+            path.display()
+        ))
+    };
+    let file = match object::File::parse(bytes) {
+        Ok(file) => file,
+        Err(e) => return refuse(format!("is not an object file ({e})")),
+    };
+    if file.format() != BinaryFormat::Elf {
+        return refuse(format!("is a {:?} file, not ELF", file.format()));
+    }
+    // A position-independent executable is ELF "dynamic" too, but has a program interpreter.
+    if file.kind() != ObjectKind::Dynamic || file.section_by_name(".interp").is_some() {
+        return refuse(format!(
+            "is an ELF {} file, not a shared object",
+            if file.kind() == ObjectKind::Dynamic {
+                "executable".to_string()
+            } else {
+                format!("{:?}", file.kind()).to_lowercase()
+            }
+        ));
+    }
+    if file.architecture() != Architecture::X86_64 || !file.is_64() {
+        return refuse(format!("is built for {:?}", file.architecture()));
+    }
+    let exported: std::collections::HashSet<&str> = file
+        .dynamic_symbols()
+        .filter(|s| s.is_definition() && s.is_global())
+        .filter_map(|s| s.name().ok())
+        .collect();
+    let missing: Vec<&str> = FMI2_CS_FUNCTIONS
+        .iter()
+        .copied()
+        .filter(|f| !exported.contains(f))
+        .collect();
+    if !missing.is_empty() {
+        return refuse(format!(
+            "does not export {} of the {} FMI 2.0 Co-Simulation functions ({})",
+            missing.len(),
+            FMI2_CS_FUNCTIONS.len(),
+            missing.join(", ")
+        ));
+    }
+    Ok(())
+}
+
+/// Collects what an instance logs, for the trial run.
+struct Collected(Arc<Mutex<Vec<(Status, String)>>>);
+
+impl LogSink for Collected {
+    fn log(&mut self, status: Status, _category: &'static str, message: &str) {
+        if status != Status::Ok {
+            self.0
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner())
+                .push((status, message.to_string()));
+        }
+    }
+}
+
+/// Runs the model exactly as the FMU binary will at the start of its DefaultExperiment
+/// (`start`, `stop`, `step`), twice: with the start values, and with the inputs away from any
+/// set point (see [`Inputs`]). Each run is fmi2SetupExperiment, fmi2EnterInitializationMode,
+/// fmi2ExitInitializationMode (the model's own parameter and design checks), fmi2GetReal of
+/// every output, one fmi2DoStep of `step` (its step checks: the controller's sample period,
+/// the plant's substep budget, outputs that leave the finite range), fmi2GetReal again. An
+/// FMU that fails there would fail at every run, so the export is refused with the FMU's own
+/// message. Returns the warnings it logged.
+fn trial_run(design: &DesignFile, experiment: (f64, f64, f64)) -> Result<Vec<String>, String> {
+    let warnings = trial_step(design, experiment, Inputs::Start)?;
+    trial_step(design, experiment, Inputs::Distinct)?;
+    Ok(warnings)
+}
+
+/// The inputs of a trial step.
+#[derive(Clone, Copy, PartialEq)]
+enum Inputs {
+    /// Their start values (for a controller: at its set point).
+    Start,
+    /// 1, 2, 3, ... in value-reference order: of size 1 and all different, so a controller's
+    /// state differs from its reference. An FMU whose outputs overflow there overflows at
+    /// any state that is not tiny.
+    Distinct,
+}
+
+fn trial_step(
+    design: &DesignFile,
+    (start, stop, step): (f64, f64, f64),
+    inputs: Inputs,
+) -> Result<Vec<String>, String> {
+    let model = build_model(design)?;
+    let real = |causality: Causality| -> Vec<u32> {
+        model
+            .variables()
+            .iter()
+            .filter(|(_, v)| v.causality == causality && v.ty == VarType::Real)
+            .map(|(vr, _)| vr)
+            .collect()
+    };
+    let outputs = real(Causality::Output);
+    let input_vrs = real(Causality::Input);
+    let log = Arc::new(Mutex::new(Vec::new()));
+    let mut instance = Instance::new(
+        "export check",
+        model,
+        Box::new(Collected(log.clone())),
+        false,
+    );
+    let logged = |worse_than: Status| -> Vec<String> {
+        log.lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .iter()
+            .filter(|(s, _)| *s > worse_than)
+            .map(|(_, m)| m.clone())
+            .collect()
+    };
+    let with = match inputs {
+        Inputs::Start => "start values".to_string(),
+        Inputs::Distinct => format!(
+            "inputs 1 to {} in value-reference order, the other start values",
+            input_vrs.len()
+        ),
+    };
+    let check = |what: &str, status: Status| -> Result<(), String> {
+        if status <= Status::Warning {
+            return Ok(());
+        }
+        let messages = logged(Status::Warning);
+        Err(format!(
+            "the FMU would fail at every run: {what} ({with}, DefaultExperiment t = {start}, step {step}) returns {status:?}: {}",
+            if messages.is_empty() {
+                "no message".to_string()
+            } else {
+                messages.join("; ")
+            }
+        ))
+    };
+    let mut values = vec![0.0; outputs.len()];
+    check(
+        "fmi2SetupExperiment",
+        instance.setup_experiment(None, start, Some(stop)),
+    )?;
+    check(
+        "fmi2EnterInitializationMode",
+        instance.enter_initialization_mode(),
+    )?;
+    check(
+        "fmi2ExitInitializationMode",
+        instance.exit_initialization_mode(),
+    )?;
+    if inputs == Inputs::Distinct && !input_vrs.is_empty() {
+        let distinct: Vec<f64> = (1..=input_vrs.len()).map(|k| k as f64).collect();
+        check(
+            "fmi2SetReal of the inputs",
+            instance.set_real(&input_vrs, &distinct),
+        )?;
+    }
+    check(
+        "fmi2GetReal of the outputs after initialization",
+        instance.get_real(&outputs, &mut values),
+    )?;
+    check("fmi2DoStep", instance.do_step(start, step))?;
+    check(
+        "fmi2GetReal of the outputs after the first step",
+        instance.get_real(&outputs, &mut values),
+    )?;
+    Ok(logged(Status::Ok))
+}
+
+/// Writes the `.fmu` for a checked design with the linux64 binary `library`. Nothing is
+/// written unless every part is ready and the FMU passes its own checks for its
+/// DefaultExperiment ([`trial_run`]); the archive is assembled in a temporary file and renamed
+/// into place.
+pub fn export_fmu(design: &DesignFile, library: &Path, out: &Path) -> Result<Exported, String> {
+    export_fmu_with(design, &Binaries::linux64(library), out)
+}
+
+/// [`export_fmu`] with a binary for each of several platforms: one modelDescription.xml and
+/// one set of resources, `binaries/<folder>/<modelIdentifier>.<extension>` per platform.
+pub fn export_fmu_with(
+    design: &DesignFile,
+    binaries: &Binaries,
+    out: &Path,
+) -> Result<Exported, String> {
+    let roles: Vec<String> = binaries
+        .iter()
+        .map(|(p, _)| format!("the {} FMU binary", p.folder()))
+        .collect();
+    let inputs: Vec<fsmc_files::Role> = binaries
+        .iter()
+        .zip(&roles)
+        .map(|((_, path), role)| fsmc_files::Role::new(role, path))
+        .collect();
+    fsmc_files::check_outputs(&inputs, &[fsmc_files::Role::new("the FMU", out)])?;
+    let model = build_model(design)?;
+    let table = model.variables();
+    let design_toml = design.to_toml();
+    let guid = guid(&design_toml, table);
+    let id = design.model_identifier();
+    let description = design
+        .description
+        .clone()
+        .unwrap_or_else(|| match design.kind {
+            Kind::Fsmc => format!(
+                "Filtered sliding mode controller for a {}-state plant",
+                design.order()
+            ),
+            Kind::Plant => format!(
+                "Linear plant dx/dt = A x + B (u + d), {} states",
+                design.order()
+            ),
+            Kind::Remus => "REMUS 100 AUV steering plant (sway, yaw rate, heading)".to_string(),
+        });
+    let experiment = design
+        .experiment
+        .as_ref()
+        .map(|e| (e.start, e.stop, e.step))
+        .or(Some((0.0, 10.0, 1e-3)));
+    let info = FmuInfo {
+        model_name: &id,
+        model_identifier: &id,
+        guid: &guid,
+        description: &description,
+        default_experiment: experiment,
+    };
+    let xml = model_description(&info, table);
+    let platforms = binaries.platforms();
+    let html = documentation(&info, design, table, &platforms);
+    let mut packed = Vec::new();
+    for (platform, library) in binaries.iter() {
+        let bytes = std::fs::read(library)
+            .map_err(|e| format!("cannot read the FMU binary {}: {e}", library.display()))?;
+        platform.check_binary(library, &bytes)?;
+        let name = format!(
+            "binaries/{}/{id}.{}",
+            platform.folder(),
+            platform.extension()
+        );
+        packed.push((name, bytes));
+    }
+    let warnings = trial_run(design, experiment.expect("a default experiment"))?;
+
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    let design_entry = format!("resources/{DESIGN_RESOURCE}");
+    let mut entries: Vec<(&str, &[u8], u32)> =
+        vec![("modelDescription.xml", xml.as_bytes(), 0o644)];
+    for (name, bytes) in &packed {
+        entries.push((name, bytes, 0o755));
+    }
+    entries.push((&design_entry, design_toml.as_bytes(), 0o644));
+    entries.push(("documentation/index.html", html.as_bytes(), 0o644));
+    let result = fsmc_files::write_via_temporary(out, |partial| write_zip(partial, &entries));
+    if let Err(e) = result {
+        return Err(format!("cannot write {}: {e}", out.display()));
+    }
+    Ok(Exported {
+        path: out.to_path_buf(),
+        model_identifier: id,
+        guid,
+        variables: table.len(),
+        warnings,
+        platforms,
+    })
+}
+
+fn write_zip(path: &Path, entries: &[(&str, &[u8], u32)]) -> std::io::Result<()> {
+    let file = std::fs::File::create(path)?;
+    let mut zip = zip::ZipWriter::new(file);
+    for (name, bytes, mode) in entries {
+        let options = SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(*mode);
+        zip.start_file(*name, options)
+            .map_err(std::io::Error::other)?;
+        zip.write_all(bytes)?;
+    }
+    zip.finish().map_err(std::io::Error::other)?;
+    Ok(())
+}
+
+/// `documentation/index.html`: what the FMU is and a table of its variables.
+fn documentation(
+    info: &FmuInfo,
+    design: &DesignFile,
+    table: &VariableTable,
+    platforms: &[Platform],
+) -> String {
+    let mut rows = String::new();
+    for (vr, v) in table.iter() {
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(v.name.as_str()),
+            v.causality.as_str(),
+            v.variability.as_str(),
+            v.start.map(xml_double).unwrap_or_default(),
+            escape(v.unit.as_deref().unwrap_or("")),
+            escape(v.description.as_str()),
+        ));
+    }
+    let about = match design.kind {
+        Kind::Fsmc => {
+            "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
+            (<code>du/dt = omega</code>) acts as a low-pass filter: the switching law drives <code>omega</code>, the \
+            plant receives the continuous <code>u</code>. A disturbance estimator gives <code>d_hat</code> and the \
+            estimated sliding variable <code>sigma_hat = (CA + lambda C)(x - x_ref) + CB (u + d_hat)</code>.</p>\
+            <p>The controller keeps its own sample clock: it samples at <code>t_start + k*sample_period</code> \
+            whatever communication step the host takes (finer, coarser, non-multiples, variable), each \
+            sample with the inputs as set at the communication point before it, and its outputs hold \
+            between samples. <code>sample_period = 0</code> makes every communication step one sample. \
+            Connect the plant's <code>x[i]</code> to <code>x[i]</code> and <code>u</code> to the plant's input. \
+            At a sample instant <code>omega</code>, <code>sigma_hat</code> and <code>d_hat</code> depend on the \
+            inputs set there; under <code>law = fsmc</code> (1, the default) <code>u</code> is the integrator \
+            state and does not. The baseline laws <code>smc</code> (2), <code>boundary_layer</code> (3) and \
+            <code>super_twisting</code> (4), chosen with fmi2SetInteger before initialization, compute \
+            <code>u</code> from <code>x</code> at the sample, so the ModelStructure declares <code>u</code> as \
+            depending on <code>x</code> and <code>x_ref</code> for every law. In Initialization Mode \
+            <code>u = u0</code> and the other outputs are 0. <code>u_min</code>/<code>u_max</code> limit \
+            <code>u</code> (the FSMC stops integrating at a limit). The parameters are checked at \
+            fmi2ExitInitializationMode (CB != 0, minimum phase, controllable, positive gains, and the \
+            estimator's limit Ts*(beta + |CB| rho/epsilon) &lt; 2 at the sample period; at 1 or more a \
+            message is logged). fmi2DoStep, fmi2Get* and fmi2Set* return fmi2OK or fmi2Error.</p>"
+        }
+        Kind::Plant => {
+            "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> with the matched disturbance \
+            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
+            with classic RK4 on substeps no longer than <code>internal_step</code> and short against the fastest \
+            mode of A and the disturbance (<code>||A||inf dt &lt;= 0.1</code>, <code>|d_frequency| dt &lt;= 0.1</code>), \
+            with <code>u</code> and <code>d_ext</code> held constant.</p>"
+        }
+        Kind::Remus => {
+            "<p>The horizontal-plane model of the REMUS 100 AUV (Prestero, MIT/WHOI 2001): sway velocity \
+            <code>x[1]</code> = v, yaw rate <code>x[2]</code> = r, heading <code>x[3]</code> = psi at constant surge \
+            speed <code>U</code>, with nonlinear cross-flow drag. The commanded rudder <code>rudder</code> is saturated \
+            at <code>rudder_limit</code> and followed at no more than <code>rate_limit</code>; \
+            <code>rudder_applied</code> is the angle acting on the vehicle. External sway force and yaw moment \
+            (constant + sinusoid) are disturbances. Each communication step is integrated with RK4 on substeps \
+            no longer than <code>internal_step</code>.</p>"
+        }
+    };
+    format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title>\
+        <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}\
+        td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left}}</style></head><body>\n\
+        <h1>{name}</h1>\n<p>{description}</p>\n{about}\n\
+        <p>FMI 2.0 Co-Simulation, binaries for {platforms}, GUID <code>{guid}</code>, generated by fsmc {version}. \
+        The design this FMU was built from is in <code>resources/{DESIGN_RESOURCE}</code>.</p>\n\
+        <h2>Variables</h2>\n<table><tr><th>name</th><th>value reference</th><th>causality</th><th>variability</th>\
+        <th>start</th><th>unit</th><th>description</th></tr>\n{rows}</table>\n</body></html>\n",
+        name = escape(info.model_name),
+        description = escape(info.description),
+        guid = info.guid,
+        platforms = platforms
+            .iter()
+            .map(|p| p.folder())
+            .collect::<Vec<_>>()
+            .join(", "),
+        version = env!("CARGO_PKG_VERSION"),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Read;
+
+    fn shipped_design(name: &str) -> DesignFile {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fmu");
+        DesignFile::load(&dir.join(format!("{name}.toml"))).unwrap()
+    }
+
+    /// The smallest headers the win64 and darwin64 checks accept, each followed by its
+    /// folder's name (linux64's check parses the whole ELF file: tests/export_checks.rs).
+    fn fake_binaries(dir: &Path) -> Binaries {
+        let mut pe = vec![0u8; 0x98];
+        pe[..2].copy_from_slice(b"MZ");
+        pe[0x3c] = 0x80;
+        pe[0x80..0x86].copy_from_slice(b"PE\0\0\x64\x86");
+        pe[0x96..0x98].copy_from_slice(&0x2022u16.to_le_bytes());
+        let mut mach_o = vec![0u8; 32];
+        mach_o[..4].copy_from_slice(&0xfeed_facfu32.to_le_bytes());
+        mach_o[4..8].copy_from_slice(&0x0100_0007u32.to_le_bytes());
+        mach_o[12] = 6;
+        let platforms = [Platform::Win64, Platform::Darwin64];
+        for (platform, mut bytes) in platforms.into_iter().zip([pe, mach_o]) {
+            bytes.extend(platform.folder().as_bytes());
+            let sub = dir.join(platform.folder());
+            std::fs::create_dir_all(&sub).unwrap();
+            std::fs::write(sub.join(platform.library_file()), bytes).unwrap();
+        }
+        Binaries::from_dir(dir, &platforms).unwrap()
+    }
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("fsmc-export-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn one_description_and_a_binary_per_platform() {
+        let dir = temp_dir("platforms");
+        let binaries = fake_binaries(&dir.join("binaries"));
+        let out = dir.join("FSMC.fmu");
+        let exported = export_fmu_with(&shipped_design("FSMC"), &binaries, &out).unwrap();
+        assert_eq!(exported.platforms, [Platform::Win64, Platform::Darwin64]);
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
+        let names: Vec<String> = (0..zip.len())
+            .map(|i| zip.by_index(i).unwrap().name().unwrap().to_string())
+            .collect();
+        for (platform, library) in binaries.iter() {
+            let entry = format!(
+                "binaries/{}/FSMC.{}",
+                platform.folder(),
+                platform.extension()
+            );
+            let mut packed = Vec::new();
+            zip.by_name(&entry)
+                .unwrap_or_else(|_| panic!("no {entry} in {names:?}"))
+                .read_to_end(&mut packed)
+                .unwrap();
+            assert_eq!(packed, std::fs::read(library).unwrap(), "{entry}");
+        }
+        let binaries_entries = names.iter().filter(|n| n.starts_with("binaries/")).count();
+        assert_eq!(binaries_entries, 2, "{names:?}");
+        assert_eq!(
+            names
+                .iter()
+                .filter(|n| *n == "modelDescription.xml")
+                .count(),
+            1
+        );
+        let mut html = String::new();
+        zip.by_name("documentation/index.html")
+            .unwrap()
+            .read_to_string(&mut html)
+            .unwrap();
+        assert!(html.contains("binaries for win64, darwin64"), "{html}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_binary_in_the_wrong_folder_writes_nothing() {
+        let dir = temp_dir("wrong-folder");
+        let bins = dir.join("binaries");
+        fake_binaries(&bins);
+        // The DLL where the dylib should be.
+        std::fs::copy(
+            bins.join("win64/fsmc.dll"),
+            bins.join("darwin64/libfsmc.dylib"),
+        )
+        .unwrap();
+        let binaries = Binaries::from_dir(&bins, &[Platform::Win64, Platform::Darwin64]).unwrap();
+        let out = dir.join("FSMC.fmu");
+        let e = export_fmu_with(&shipped_design("FSMC"), &binaries, &out).unwrap_err();
+        assert!(
+            e.contains("libfsmc.dylib is not a darwin64 binary") && e.contains("Mach-O"),
+            "{e}"
+        );
+        assert!(!out.exists() && !out.with_extension("fmu.partial").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

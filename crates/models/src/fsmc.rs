@@ -1,0 +1,827 @@
+//! The FSMC controller behind the FMI layer: its variable table and the [`Model`] adapter.
+
+use fsmc_control::fsmc::Evaluation;
+use fsmc_control::numbers::{readable, readable_roots};
+use fsmc_control::{
+    BaselineGains, Controller, Design, Gains, Law, Readable, SampleClock, Signals,
+};
+use fsmc_fmi_slave::variables::EnumerationType;
+use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Variable, VariableTable};
+use nalgebra::{DMatrix, DVector, RowDVector};
+
+/// Where each variable sits in the value store (value reference of the first element).
+#[derive(Clone, Copy, Debug)]
+pub struct FsmcLayout {
+    pub n: usize,
+    pub u: u32,
+    pub omega: u32,
+    pub sigma_hat: u32,
+    pub d_hat: u32,
+    pub x: u32,
+    pub x_ref: u32,
+    pub a: u32,
+    pub b: u32,
+    pub c: u32,
+    /// lambda, gamma, delta, beta, rho, epsilon, u0 in that order.
+    pub gains: u32,
+    /// u_min, u_max
+    pub limits: u32,
+    /// The `law` enumeration parameter.
+    pub law: u32,
+    /// k, delta_c, phi, sta_L in that order.
+    pub baseline: u32,
+    /// The controller's own sample period `Ts` (0: one sample per communication step).
+    pub sample_period: u32,
+}
+
+const BASELINE_DESCRIPTIONS: [&str; 4] = [
+    "smc, boundary_layer, super_twisting: linear gain on s = C x",
+    "smc, boundary_layer: switching gain",
+    "boundary_layer: width of the boundary layer, sat(s/phi)",
+    "super_twisting: perturbation derivative bound L; k1 = 1.5 sqrt(L), k2 = 1.1 L",
+];
+
+/// The `<TypeDefinitions>` entry of the `law` parameter.
+pub fn law_enumeration() -> EnumerationType {
+    EnumerationType {
+        name: "Law".into(),
+        description: "the control law the controller runs".into(),
+        items: Law::ALL
+            .iter()
+            .map(|l| (l.name().to_string(), l.value(), l.description().to_string()))
+            .collect(),
+    }
+}
+
+/// The start value of `u_min`/`u_max` that stands for "no limit" (XML has no infinity).
+pub const NO_LIMIT: f64 = 1e300;
+
+const GAIN_NAMES: [(&str, &str); 7] = [
+    ("lambda", "surface slope: sigma = dz/dt + lambda*z"),
+    ("gamma", "linear reaching gain on sigma_hat"),
+    (
+        "delta",
+        "switching gain (must exceed the perturbation bound |(CAB+lambda*CB)d + CB*dd/dt|)",
+    ),
+    ("beta", "disturbance estimator: linear gain"),
+    ("rho", "disturbance estimator: nonlinear gain"),
+    ("epsilon", "disturbance estimator: smoothing width"),
+    ("u0", "initial value of the integrator state u"),
+];
+
+/// The sample period of a design that names none (and has no `[experiment] step`), s.
+pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
+
+/// Builds the table for a design with the FSMC as the default law, the default baseline
+/// gains and sample period; start values are the design's.
+pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
+    variable_table_with(
+        design,
+        Law::Fsmc,
+        &BaselineGains::DEFAULT,
+        (f64::NEG_INFINITY, f64::INFINITY),
+        DEFAULT_SAMPLE_PERIOD,
+    )
+}
+
+/// Builds the table for a design, a default law, baseline gains, the start values of the
+/// actuator limits `u_min`, `u_max` (infinite ones become ±[`NO_LIMIT`]) and of the sample
+/// period.
+///
+/// At a communication point that is a sample instant, the outputs are those of that sample
+/// (docs/sample-clock.md). `u` is declared as depending on every input (`x`, `x_ref`): under
+/// the FSMC it is the integrator state and does not, but `law` is a parameter a host may set
+/// to a static law, under which `u` is computed from `x` at the same sample. The model
+/// structure must hold for every parameter value and every communication point, so it
+/// declares the worst case (a dependency that is declared but absent is allowed; one that is
+/// present but undeclared is not). In Initialization Mode, before the first sample, `u` is
+/// `u0` and the other outputs are 0, for every law.
+pub fn variable_table_with(
+    design: &Design,
+    law: Law,
+    baseline: &BaselineGains,
+    limits: (f64, f64),
+    sample_period: f64,
+) -> (VariableTable, FsmcLayout) {
+    let n = design.order();
+    let mut t = VariableTable::new();
+    // The inputs come right after the four outputs, then A, B, C and the gains, u0 the
+    // seventh of them: their value references are known now (asserted below).
+    let x_start = 4;
+    let inputs: Vec<u32> = (x_start..x_start + 2 * n as u32).collect();
+    let u0_vr = x_start + (2 * n + n * n + 2 * n) as u32 + 6;
+    let u = t.push(
+        Variable::output(
+            "u",
+            "control to the plant, held between samples. fsmc: the integrator state (no \
+             direct feedthrough); smc, boundary_layer, super_twisting: computed from x at the \
+             sample; u0 before the first sample",
+            inputs.clone(),
+        )
+        .with_initial_dependencies(vec![(u0_vr, DependencyKind::Constant)]),
+    );
+    let omega = t.push(Variable::output(
+        "omega",
+        "fsmc: switching signal omega = du/dt at the last sample; other laws: \
+         (u_k - u_{k-1})/Ts, 0 at the first sample and before it",
+        inputs.clone(),
+    ));
+    let sigma_hat = t.push(Variable::output(
+        "sigma_hat",
+        "the law's sliding variable at the last sample: fsmc: estimated sigma_hat; other \
+         laws: s = C (x - x_ref); 0 before the first sample",
+        inputs.clone(),
+    ));
+    let d_hat = t.push(Variable::output(
+        "d_hat",
+        "fsmc: estimated matched disturbance at the last sample; other laws: 0 (no estimator)",
+        inputs,
+    ));
+    let x = t.push(Variable::input("x[1]", 0.0, "measured plant state 1"));
+    debug_assert_eq!(x, x_start);
+    for i in 2..=n {
+        t.push(Variable::input(
+            format!("x[{i}]"),
+            0.0,
+            format!("measured plant state {i}"),
+        ));
+    }
+    let x_ref = t.len() as u32;
+    for i in 1..=n {
+        t.push(Variable::input(
+            format!("x_ref[{i}]"),
+            0.0,
+            format!("set point of state {i}; the law acts on x - x_ref"),
+        ));
+    }
+    let a = t.len() as u32;
+    for i in 0..n {
+        for j in 0..n {
+            t.push(Variable::parameter(
+                format!("A[{},{}]", i + 1, j + 1),
+                design.a()[(i, j)],
+                "plant model matrix A used by the controller",
+            ));
+        }
+    }
+    let b = t.len() as u32;
+    for i in 0..n {
+        t.push(Variable::parameter(
+            format!("B[{}]", i + 1),
+            design.b()[i],
+            "plant input vector B used by the controller",
+        ));
+    }
+    let c = t.len() as u32;
+    for i in 0..n {
+        t.push(Variable::parameter(
+            format!("C[{}]", i + 1),
+            design.c()[i],
+            "surface row vector C: z = C x",
+        ));
+    }
+    let gains = t.len() as u32;
+    let g = design.gains();
+    let values = [
+        g.lambda,
+        g.gamma,
+        g.delta,
+        g.beta,
+        g.rho,
+        g.epsilon,
+        design.u0(),
+    ];
+    for ((name, description), value) in GAIN_NAMES.iter().zip(values) {
+        t.push(Variable::parameter(*name, value, *description));
+    }
+    assert_eq!(t.by_name("u0"), Some(u0_vr), "FSMC variable layout");
+    let enumeration = t.declare_enumeration(law_enumeration());
+    let law_vr = t.push(Variable::enumeration_parameter(
+        "law",
+        enumeration,
+        law.value(),
+        "control law: fsmc = 1, smc = 2, boundary_layer = 3, super_twisting = 4 (fmi2SetInteger)",
+    ));
+    let baseline_vr = t.len() as u32;
+    for ((name, value), description) in baseline.named().into_iter().zip(BASELINE_DESCRIPTIONS) {
+        t.push(Variable::parameter(name, value, description));
+    }
+    let limits_vr = t.len() as u32;
+    let finite = |v: f64| v.clamp(-NO_LIMIT, NO_LIMIT);
+    t.push(Variable::parameter(
+        "u_min",
+        finite(limits.0),
+        "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
+    ));
+    t.push(Variable::parameter(
+        "u_max",
+        finite(limits.1),
+        "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
+    ));
+    let sample_period_vr = t.push(
+        Variable::parameter(
+            "sample_period",
+            sample_period,
+            "the controller's sample period Ts: it samples at t_start + k*Ts whatever the \
+             communication step; 0: every communication step is one sample",
+        )
+        .with_unit("s"),
+    );
+    // `calculate` writes the four outputs as one block and reads x, x_ref as another.
+    assert!(
+        [omega, sigma_hat, d_hat] == [u + 1, u + 2, u + 3] && x_ref == x + n as u32,
+        "FSMC variable layout"
+    );
+    let layout = FsmcLayout {
+        n,
+        u,
+        omega,
+        sigma_hat,
+        d_hat,
+        x,
+        x_ref,
+        a,
+        b,
+        c,
+        gains,
+        law: law_vr,
+        baseline: baseline_vr,
+        limits: limits_vr,
+        sample_period: sample_period_vr,
+    };
+    (t, layout)
+}
+
+pub struct FsmcModel {
+    table: VariableTable,
+    layout: FsmcLayout,
+    /// Built from the parameters at initialization.
+    running: Option<Running>,
+    /// The law's evaluation by the last `calculate` at a sample instant. `do_step` reuses it
+    /// for that sample when the FMI layer says that calculation is current (the host read the
+    /// outputs of these inputs), so that a sample (set, get, step or set, step, get with held
+    /// inputs) evaluates the law once, not twice. Any change of the controller's state, and a
+    /// calculation between samples, clears it.
+    last_evaluation: Option<Evaluation>,
+}
+
+/// The controller as configured, with its clock.
+struct Running {
+    /// Boxed: read only when a new step size is checked (`sample_period = 0`).
+    design: Box<Design>,
+    controller: Controller,
+    /// `None` for `sample_period = 0`: every communication step is one sample.
+    clock: Option<SampleClock>,
+    /// The signals of the last sample taken: the outputs between samples (zero-order hold).
+    held: Signals,
+    /// With `sample_period = 0`: the step size last checked against the estimator's limit.
+    checked_step: f64,
+    /// Told once per configuration: a step spans several samples; the estimator is near its
+    /// limit at a step size (`sample_period = 0`).
+    told_several_samples: bool,
+    told_estimator: bool,
+}
+
+/// How many numbers [`Model::save_state`] writes: the controller's 4, the clock's 3, the held
+/// signals' 4.
+const STATE_LEN: usize = 11;
+
+impl FsmcModel {
+    pub fn new(design: &Design) -> FsmcModel {
+        Self::with_options(
+            design,
+            Law::Fsmc,
+            &BaselineGains::DEFAULT,
+            (f64::NEG_INFINITY, f64::INFINITY),
+            DEFAULT_SAMPLE_PERIOD,
+        )
+    }
+
+    /// A model whose law, baseline gains, actuator limits and sample period start at the
+    /// given values.
+    pub fn with_options(
+        design: &Design,
+        law: Law,
+        baseline: &BaselineGains,
+        limits: (f64, f64),
+        sample_period: f64,
+    ) -> FsmcModel {
+        let (table, layout) = variable_table_with(design, law, baseline, limits, sample_period);
+        FsmcModel {
+            table,
+            layout,
+            running: None,
+            last_evaluation: None,
+        }
+    }
+
+    pub fn layout(&self) -> &FsmcLayout {
+        &self.layout
+    }
+
+    fn design_from(&self, values: &[f64]) -> Result<Design, String> {
+        let l = &self.layout;
+        let n = l.n;
+        let at = |vr: u32, k: usize| values[vr as usize + k];
+        let a = DMatrix::from_fn(n, n, |i, j| at(l.a, i * n + j));
+        let b = DVector::from_fn(n, |i, _| at(l.b, i));
+        let c = RowDVector::from_fn(n, |_, j| at(l.c, j));
+        let gains = Gains {
+            lambda: at(l.gains, 0),
+            gamma: at(l.gains, 1),
+            delta: at(l.gains, 2),
+            beta: at(l.gains, 3),
+            rho: at(l.gains, 4),
+            epsilon: at(l.gains, 5),
+        };
+        Design::new(a, b, c, gains, at(l.gains, 6)).map_err(|e| e.to_string())
+    }
+
+    fn law_from(&self, values: &[f64]) -> Result<(Law, BaselineGains), String> {
+        let l = &self.layout;
+        let raw = values[l.law as usize];
+        let law = Law::from_value(raw as i32)
+            .filter(|_| raw.fract() == 0.0)
+            .ok_or_else(|| {
+                format!(
+                    "law = {raw}: expected one of {}",
+                    Law::ALL
+                        .iter()
+                        .map(|l| format!("{} = {}", l.name(), l.value()))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })?;
+        let at = |k: usize| values[l.baseline as usize + k];
+        let gains = BaselineGains {
+            k: at(0),
+            delta_c: at(1),
+            phi: at(2),
+            sta_l: at(3),
+        };
+        gains.validate()?;
+        Ok((law, gains))
+    }
+}
+
+/// `sample_period` must be 0 or a positive number of seconds; for the FSMC a positive one is
+/// checked against the estimator's limit: an error at `Ts·a ≥ 2`, a logged warning at `≥ 1`
+/// (docs/sample-clock.md, "The estimator's limit is a design check").
+fn check_sample_period(
+    design: &Design,
+    law: Law,
+    ts: f64,
+    log: &mut dyn Log,
+) -> Result<(), String> {
+    if !(ts.is_finite() && ts >= 0.0) {
+        return Err(format!(
+            "sample_period = {}: must be a positive number of seconds, or 0 (every communication step is one sample)",
+            readable(ts)
+        ));
+    }
+    if ts > 0.0 && law == Law::Fsmc {
+        estimator_check(design, ts, log)?;
+    }
+    Ok(())
+}
+
+/// The estimator's limit at `ts`: an error beyond it, a logged warning near it.
+#[cold]
+#[inline(never)]
+fn estimator_check(design: &Design, ts: f64, log: &mut dyn Log) -> Result<bool, String> {
+    match design.check_sample_period(ts) {
+        Err(e) => Err(e.to_string()),
+        Ok(Some(warning)) => {
+            log.warning(&warning.to_string());
+            Ok(true)
+        }
+        Ok(None) => Ok(false),
+    }
+}
+
+impl Model for FsmcModel {
+    fn variables(&self) -> &VariableTable {
+        &self.table
+    }
+
+    fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String> {
+        let design = self.design_from(values)?;
+        let (law, baseline) = self.law_from(values)?;
+        let l = &self.layout;
+        let ts = values[l.sample_period as usize];
+        check_sample_period(&design, law, ts, log)?;
+        let zeros: Vec<(f64, f64)> = design.zeros().iter().map(|z| (z.re, z.im)).collect();
+        let clock = if ts > 0.0 {
+            format!(
+                "sample period {} s (Ts*a = {})",
+                readable(ts),
+                readable(ts * design.estimator_bandwidth())
+            )
+        } else {
+            "one sample per communication step (sample_period = 0)".to_string()
+        };
+        log.info(&format!(
+            "law {law}, {clock}; design: CB = {}, estimator bandwidth a = {} rad/s, zeros: {}",
+            readable(design.cb()),
+            readable(design.estimator_bandwidth()),
+            readable_roots(&zeros)
+        ));
+        let mut controller = Controller::new(&design, law, baseline);
+        controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
+        let held = Signals {
+            u: values[l.gains as usize + 6],
+            ..Signals::default()
+        };
+        self.running = Some(Running {
+            design: Box::new(design),
+            controller,
+            clock: (ts > 0.0).then(|| SampleClock::new(ts)),
+            held,
+            checked_step: f64::NAN,
+            told_several_samples: false,
+            told_estimator: false,
+        });
+        self.last_evaluation = None;
+        Ok(())
+    }
+
+    /// Before the first sample: `u = u0`, the other outputs 0, for every law (from the
+    /// parameters alone; docs/sample-clock.md, "Initialization Mode").
+    fn calculate_initial(&mut self, _time: f64, values: &mut [f64]) {
+        let l = &self.layout;
+        let u0 = values[l.gains as usize + 6];
+        values[l.u as usize..l.u as usize + 4].copy_from_slice(&[u0 + 0.0, 0.0, 0.0, 0.0]);
+        self.last_evaluation = None;
+    }
+
+    #[inline]
+    fn calculate(&mut self, _time: f64, values: &mut [f64]) {
+        let Some(running) = &self.running else {
+            return;
+        };
+        let l = &self.layout;
+        // At a sample instant, that sample's signals for the inputs as set now; between
+        // samples, those of the last sample (held).
+        let s = if running.clock.is_none_or(|clock| clock.due()) {
+            let (x, x_ref) = inputs(values, l);
+            self.last_evaluation
+                .insert(running.controller.evaluate(x, x_ref))
+                .signals
+        } else {
+            self.last_evaluation = None;
+            running.held
+        };
+        // u, omega, sigma_hat, d_hat are consecutive (asserted where the layout is made);
+        // `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero inputs).
+        values[l.u as usize..l.u as usize + 4].copy_from_slice(&[
+            s.u + 0.0,
+            s.omega + 0.0,
+            s.sigma_hat + 0.0,
+            s.d_hat + 0.0,
+        ]);
+    }
+
+    fn save_state(&self, out: &mut Vec<f64>) {
+        if let Some(r) = &self.running {
+            out.extend_from_slice(&r.controller.state());
+            let clock = r.clock.map_or([f64::NAN, 0.0, 1.0], |clock| clock.state());
+            out.extend_from_slice(&clock);
+            let h = r.held;
+            out.extend_from_slice(&[h.u, h.omega, h.sigma_hat, h.d_hat]);
+        }
+    }
+
+    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let Some(r) = &mut self.running else {
+            return if state.is_empty() {
+                Ok(())
+            } else {
+                Err("the controller is not configured".into())
+            };
+        };
+        let Ok(state) = <&[f64; STATE_LEN]>::try_from(state) else {
+            return Err(format!(
+                "FSMC state has {} numbers, expected {STATE_LEN}",
+                state.len()
+            ));
+        };
+        let [a, b, c, d, start, next, due, u, omega, sigma_hat, d_hat] = *state;
+        let clock = match r.clock {
+            Some(clock) => Some(SampleClock::from_state(clock.period(), [start, next, due])?),
+            None if start.is_nan() && next == 0.0 && due == 1.0 => None,
+            None => return Err("FSMC state has a sample clock, but sample_period = 0".into()),
+        };
+        let held = [u, omega, sigma_hat, d_hat];
+        if let Some(bad) = held.iter().find(|v| !v.is_finite()) {
+            return Err(format!("FSMC state: a held output is {bad}"));
+        }
+        r.controller.set_state([a, b, c, d])?;
+        r.clock = clock;
+        r.held = Signals {
+            u,
+            omega,
+            sigma_hat,
+            d_hat,
+        };
+        r.checked_step = f64::NAN;
+        self.last_evaluation = None;
+        Ok(())
+    }
+
+    #[inline]
+    fn do_step(
+        &mut self,
+        Step { time, h, tolerance }: Step,
+        values: &[f64],
+        calculated: bool,
+        log: &mut dyn Log,
+    ) -> Result<(), String> {
+        let Some(r) = &mut self.running else {
+            return Err("the controller is not configured".into());
+        };
+        let clock_before = r.clock;
+        let (samples, ts) = match &mut r.clock {
+            Some(clock) => {
+                let samples = clock.step(time, h, tolerance).map_err(|e| e.to_string())?;
+                (samples, clock.period())
+            }
+            None => {
+                // sample_period = 0: the step is the sample period; the estimator's limit
+                // concerns the FSMC only, checked once per step size.
+                if h != r.checked_step && r.controller.law() == Law::Fsmc {
+                    step_size_check(r, h, log)?;
+                }
+                r.checked_step = h;
+                (1, h)
+            }
+        };
+        let mut stepped = Ok(());
+        if samples != 0 {
+            // The first sample may be the one `calculate` evaluated at this state for these
+            // inputs: either way `advance(evaluate(..))` is `step(..)`, bit for bit.
+            // A reference to the stored evaluation, not a copy (a copy read back in wider
+            // loads than it was written stalls the law's result; docs/performance.md).
+            let fresh;
+            let first = match (calculated, &self.last_evaluation) {
+                (true, Some(evaluation)) => evaluation,
+                _ => {
+                    let (x, x_ref) = inputs(values, &self.layout);
+                    fresh = r.controller.evaluate(x, x_ref);
+                    &fresh
+                }
+            };
+            // A refused sample refuses the whole step: a step of several samples keeps what
+            // to put back (one sample is refused before it changes anything).
+            let saved = (samples > 1).then(|| (r.controller.state(), r.held));
+            stepped = sample(r, first, ts);
+            if stepped.is_ok() && samples > 1 {
+                stepped = several_samples(r, inputs(values, &self.layout), (h, ts, samples), log);
+            }
+            if stepped.is_err() {
+                r.clock = clock_before;
+                if let Some((state, held)) = saved {
+                    r.controller.set_state(state)?;
+                    r.held = held;
+                }
+            }
+        }
+        // The state moved on (or stayed between samples): the stored evaluation is not
+        // current any more.
+        self.last_evaluation = None;
+        stepped
+    }
+}
+
+/// With `sample_period = 0`: a new step size against the estimator's limit.
+#[cold]
+#[inline(never)]
+fn step_size_check(r: &mut Running, h: f64, log: &mut dyn Log) -> Result<(), String> {
+    let mut quiet = Quiet;
+    let near_limit = estimator_check(
+        &r.design,
+        h,
+        if r.told_estimator { &mut quiet } else { log },
+    )
+    .map_err(|e| {
+        format!("with sample_period = 0 the communication step is the sample period: {e}")
+    })?;
+    r.told_estimator |= near_limit;
+    Ok(())
+}
+
+/// One sample with `evaluation` (of the current state), of `ts` seconds. Refused before
+/// anything changes: a non-finite signal (the clamp to [u_min, u_max] would turn an infinite
+/// omega into a finite u) or a next ẑ that overflows. The FSMC's next u is then finite
+/// (clamped to finite limits: parameters are finite).
+#[inline(always)]
+fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), String> {
+    let s = evaluation.signals;
+    let next_z_hat = evaluation.z_hat + ts * evaluation.z_hat_rate;
+    if !(s.omega.is_finite()
+        & s.sigma_hat.is_finite()
+        & s.d_hat.is_finite()
+        & next_z_hat.is_finite())
+    {
+        return Err(not_finite_step(evaluation, ts));
+    }
+    match &mut r.controller {
+        Controller::Fsmc(fsmc) => {
+            fsmc.advance(evaluation, ts);
+        }
+        controller => advance_baseline(controller, evaluation, ts)?,
+    }
+    r.held = s;
+    Ok(())
+}
+
+/// The samples after the first of a step that spans several, with the inputs held; the first
+/// time this happens, tells the host. The first refused sample ends the step (the caller puts
+/// the controller and the clock back).
+#[inline(never)]
+fn several_samples(
+    r: &mut Running,
+    (x, x_ref): (&[f64], &[f64]),
+    (h, ts, samples): (f64, f64, u64),
+    log: &mut dyn Log,
+) -> Result<(), String> {
+    for _ in 1..samples {
+        let evaluation = r.controller.evaluate(x, x_ref);
+        sample(r, &evaluation, ts)?;
+    }
+    if !r.told_several_samples {
+        tell_several_samples(r, h, ts, samples, log);
+    }
+    Ok(())
+}
+
+/// Logged once per configuration: the inputs are held over a step of several samples.
+#[cold]
+#[inline(never)]
+fn tell_several_samples(r: &mut Running, h: f64, ts: f64, samples: u64, log: &mut dyn Log) {
+    log.warning(&format!(
+        "a communication step of {} s spans {samples} samples of {} s: the controller samples \
+         the inputs as set at the start of the step, and the plant receives u only at \
+         communication points (docs/sample-clock.md); logged once",
+        readable(h),
+        readable(ts)
+    ));
+    r.told_several_samples = true;
+}
+
+/// A log that drops everything (a message already told).
+struct Quiet;
+impl Log for Quiet {
+    fn warning(&mut self, _: &str) {}
+    fn info(&mut self, _: &str) {}
+}
+
+/// A baseline law's step: its integral state can overflow in a long step, so it is checked
+/// after the step and put back if it did (not inlined: the FSMC's step stays short).
+#[inline(never)]
+fn advance_baseline(
+    controller: &mut Controller,
+    evaluation: &Evaluation,
+    h: f64,
+) -> Result<(), String> {
+    let before = controller.state();
+    controller.advance(evaluation, h);
+    let after = controller.state();
+    if after.iter().all(|v| v.is_finite()) {
+        return Ok(());
+    }
+    controller.set_state(before)?;
+    Err(format!(
+        "the {} state became non-finite ({}) in a step of {} s: the step is refused, the state is as before it",
+        controller.law(),
+        after.map(|v| Readable(v).to_string()).join(", "),
+        Readable(h)
+    ))
+}
+
+/// `x` and `x_ref` from the value store (consecutive: asserted where the layout is made).
+#[inline]
+fn inputs<'a>(values: &'a [f64], l: &FsmcLayout) -> (&'a [f64], &'a [f64]) {
+    values[l.x as usize..l.x as usize + 2 * l.n].split_at(l.n)
+}
+
+/// Why a step with a non-finite signal or next estimator state is refused.
+#[cold]
+#[inline(never)]
+fn not_finite_step(evaluation: &Evaluation, h: f64) -> String {
+    let s = evaluation.signals;
+    format!(
+        "the law is not finite at this sample (omega = {}, sigma_hat = {}, d_hat = {}, next z_hat = {}): x or x_ref is too large for this design, or the step of {} s too long; the step is refused, nothing changed",
+        Readable(s.omega),
+        Readable(s.sigma_hat),
+        Readable(s.d_hat),
+        Readable(evaluation.z_hat + h * evaluation.z_hat_rate),
+        Readable(h)
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `calculate` then `do_step` told the calculation is current reuses the evaluation; the
+    /// states and outputs are bit for bit those of evaluating afresh.
+    #[test]
+    fn reused_evaluation_is_bit_identical() {
+        let design = Design::paper_example();
+        for law in Law::ALL {
+            let options = (law, &BaselineGains::DEFAULT, (-3.0, 3.0), 1e-3);
+            let mut cached =
+                FsmcModel::with_options(&design, options.0, options.1, options.2, options.3);
+            let mut fresh =
+                FsmcModel::with_options(&design, options.0, options.1, options.2, options.3);
+            let l = *cached.layout();
+            let mut a = cached.variables().start_values();
+            let mut b = a.clone();
+            cached.configure(&a, &mut Quiet).unwrap();
+            fresh.configure(&b, &mut Quiet).unwrap();
+            for k in 0..200 {
+                let t = k as f64 * 1e-3;
+                let x = [0.3 * (k as f64 * 0.05).cos(), -0.2 + 1e-3 * k as f64];
+                a[l.x as usize..l.x as usize + 2].copy_from_slice(&x);
+                b[l.x as usize..l.x as usize + 2].copy_from_slice(&x);
+                // Cached: calculate, then a step told that calculation is current (it reuses
+                // the evaluation), then calculate at the new state.
+                cached.calculate(0.0, &mut a);
+                cached
+                    .do_step(Step::new(t, 1e-3), &a, true, &mut Quiet)
+                    .unwrap();
+                cached.calculate(0.0, &mut a);
+                // Fresh: the last calculation is at other inputs (a reuse would show) and the
+                // step is told so.
+                b[l.x as usize] = f64::MAX;
+                fresh.calculate(0.0, &mut b);
+                b[l.x as usize] = x[0];
+                fresh
+                    .do_step(Step::new(t, 1e-3), &b, false, &mut Quiet)
+                    .unwrap();
+                b[l.x_ref as usize] = 1.0;
+                fresh.calculate(0.0, &mut b);
+                b[l.x_ref as usize] = 0.0;
+                fresh.calculate(0.0, &mut b);
+                let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "{law} at sample {k}");
+                let (mut sa, mut sb) = (Vec::new(), Vec::new());
+                cached.save_state(&mut sa);
+                fresh.save_state(&mut sb);
+                assert_eq!(bits(&sa), bits(&sb), "{law} state at sample {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn law_parameter_selects_the_law_and_its_state_round_trips() {
+        let design = Design::paper_example();
+        let mut model = FsmcModel::new(&design);
+        let l = *model.layout();
+        let mut values = model.variables().start_values();
+        assert_eq!(values[l.law as usize], 1.0);
+        assert_eq!(
+            &values[l.baseline as usize..l.baseline as usize + 4],
+            &[2.0, 1.5, 0.05, 5.0]
+        );
+        values[l.law as usize] = 7.0;
+        assert!(
+            model
+                .configure(&values, &mut Quiet)
+                .unwrap_err()
+                .contains("law = 7")
+        );
+        values[l.law as usize] = 4.0;
+        values[l.baseline as usize + 2] = -1.0;
+        assert!(
+            model
+                .configure(&values, &mut Quiet)
+                .unwrap_err()
+                .starts_with("phi")
+        );
+        values[l.baseline as usize + 2] = 0.05;
+        // One sample per step (sample_period = 0), so that the step below is one sample.
+        values[l.sample_period as usize] = 0.0;
+        model.configure(&values, &mut Quiet).unwrap();
+        values[l.x as usize] = 0.3;
+        values[l.x as usize + 1] = -0.1;
+        model.calculate(0.0, &mut values);
+        let u0 = values[l.u as usize];
+        // Super-twisting: u = -CA x - k s - k1 sqrt(s) (w = 0), computed from x directly.
+        let s: f64 = 0.3 - 0.1;
+        assert!((u0 - (-0.9 - 2.0 * s - 1.5 * 5f64.sqrt() * s.sqrt())).abs() < 1e-12);
+        // A step at h = 0.5 s is accepted (the estimator limit is the FSMC's only).
+        let mut saved = Vec::new();
+        model.save_state(&mut saved);
+        assert_eq!(saved.len(), STATE_LEN);
+        model
+            .do_step(Step::new(0.0, 0.5), &values, true, &mut Quiet)
+            .unwrap();
+        model.calculate(0.5, &mut values);
+        assert!((values[l.u as usize] - (u0 - 0.5 * 5.5)).abs() < 1e-12);
+        model.restore_state(&saved).unwrap();
+        model.calculate(0.0, &mut values);
+        assert_eq!(values[l.u as usize], u0);
+        assert_eq!(values[l.d_hat as usize], 0.0);
+    }
+}
