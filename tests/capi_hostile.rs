@@ -2,7 +2,7 @@
 //! or an infinity, a refused step changes nothing, and the header says what is checked about a
 //! controller pointer and what is undefined behaviour.
 
-use fsmc::capi::*;
+use fsmc_capi::*;
 use fsmc::control::Gains;
 use std::ffi::CStr;
 

@@ -2,7 +2,7 @@
 //! `fsmc_signals`, `fsmc_reset` and the message getters never touch the heap. Checked with a
 //! counting global allocator (this test binary only).
 
-use fsmc::capi::{
+use fsmc_capi::{
     FsmcController, FsmcDesign, FsmcSignals, FsmcStatus, fsmc_create, fsmc_free, fsmc_last_error,
     fsmc_message, fsmc_reset, fsmc_signals, fsmc_step,
 };

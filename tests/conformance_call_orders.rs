@@ -139,7 +139,7 @@ fn a_changed_input_after_a_read_is_used_by_the_step() {
 }
 
 struct Quiet;
-impl fsmc::fmi2::Log for Quiet {
+impl fsmc_fmi_slave::Log for Quiet {
     fn warning(&mut self, _: &str) {}
     fn info(&mut self, _: &str) {}
 }
@@ -149,7 +149,7 @@ impl fsmc::fmi2::Log for Quiet {
 /// leave its parameters and inputs alone there.
 #[test]
 fn calculate_writes_only_calculated_variables() {
-    use fsmc::fmi2::{Causality, Model};
+    use fsmc_fmi_slave::{Causality, Model};
     let mut checked = 0;
     for entry in std::fs::read_dir(root().join("fmu")).unwrap() {
         let path = entry.unwrap().path();

@@ -6,7 +6,7 @@
 mod common;
 
 use common::*;
-use fsmc::fmi2::ffi::*;
+use common::fmu::*;
 use std::ffi::c_char;
 
 const H: f64 = 1e-3;

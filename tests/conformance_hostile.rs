@@ -6,7 +6,7 @@
 mod common;
 
 use common::*;
-use fsmc::fmi2::ffi::*;
+use common::fmu::*;
 use fsmc::models::DesignFile;
 use std::ffi::{CString, c_char};
 use std::sync::mpsc;

@@ -15,7 +15,7 @@
 mod common;
 
 use common::*;
-use fsmc::fmi2::ffi::*;
+use common::fmu::*;
 use std::ffi::{CStr, c_char};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -19,8 +19,8 @@ mod common;
 
 use common::*;
 use fsmc::export::model_description::{FmuInfo, model_description};
-use fsmc::fmi2::ffi::fmi2SetInteger;
-use fsmc::fmi2::{Causality, Initial, Model};
+use common::fmu::fmi2SetInteger;
+use fsmc_fmi_slave::{Causality, Initial, Model};
 use fsmc::models::{DesignFile, build_model};
 use quick_xml::events::Event;
 use quick_xml::{Reader, XmlVersion};

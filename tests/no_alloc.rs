@@ -4,13 +4,15 @@
 //!
 //! The FMUs are exported here from `fmu/*.toml` (with the `libfsmc.so` cargo builds beside
 //! the test binary), extracted with the master's extractor for a real resources directory,
-//! and driven through the `fsmc::fmi2::ffi` functions linked into this test from the rlib.
+//! and driven through the FMI functions emitted into this test by `export_fmu!` (tests/common/fmu.rs).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::{CString, c_void};
 
-use fsmc::fmi2::ffi::{
+#[path = "common/fmu.rs"]
+mod fmu;
+use fmu::{
     Fmi2CallbackFunctions, Fmi2CallbackLogger, Fmi2Component, Fmi2ComponentEnvironment, Fmi2Status,
     Fmi2String, fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode,
     fmi2FreeInstance, fmi2GetReal, fmi2Instantiate, fmi2SetReal, fmi2SetupExperiment,

@@ -21,7 +21,7 @@
 mod common;
 
 use common::*;
-use fsmc::fmi2::ffi::*;
+use common::fmu::*;
 use std::ffi::c_char;
 
 /// Two instances coupled as a host does at each communication point: the plant's outputs to

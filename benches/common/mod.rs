@@ -6,7 +6,7 @@ use std::ffi::{CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 
 use fsmc::control::{Design, Gains};
-use fsmc::fmi2::ffi::{
+use fsmc_fmi_slave::ffi::{
     Fmi2CallbackFunctions, Fmi2CallbackLogger, Fmi2Component, Fmi2ComponentEnvironment, Fmi2Status,
     Fmi2String,
 };

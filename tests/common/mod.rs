@@ -3,10 +3,11 @@
 //! host does (the functions are plain Rust functions of the `fsmc` rlib).
 #![allow(dead_code)]
 
+pub mod fmu;
 pub mod harness;
 
-use fsmc::fmi2::Model;
-use fsmc::fmi2::ffi::*;
+use fsmc_fmi_slave::Model;
+use fmu::*;
 use fsmc::models::{DesignFile, build_model};
 use std::collections::HashMap;
 use std::ffi::{CStr, CString, c_char, c_void};

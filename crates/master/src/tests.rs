@@ -258,7 +258,7 @@ fn collecting(level: LogLevel) -> (Arc<LogOutput>, Arc<Mutex<Vec<String>>>) {
     (Arc::new(output), lines)
 }
 
-#[path = "../../tests/master_fmu/mod.rs"]
+#[path = "../../../tests/master_fmu/mod.rs"]
 mod master_fmu;
 use master_fmu::{compile, make_fmu, model_xml, model_xml_with};
 
