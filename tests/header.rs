@@ -9,15 +9,36 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The functions `fsmc_fmi_slave::export_fmu!` emits, as the Rust source cbindgen reads (it
+/// does not expand macros): the macro's body with its `$` paths replaced by plain names.
+fn exported_fmi_functions() -> PathBuf {
+    let source = std::fs::read_to_string(root().join("crates/fmi-slave/src/ffi.rs")).unwrap();
+    let start = "($model:ty, $factory:expr) => {";
+    let body = &source[source.find(start).expect("export_fmu! in ffi.rs") + start.len()..];
+    let body = &body[..body.find("\n    };\n}").expect("the end of export_fmu!")];
+    let text = body
+        .replace("$crate::ffi::", "")
+        .replace("::std::ffi::c_char", "c_char")
+        .replace("<$model>", "<Model>")
+        .replace("$factory", "factory");
+    let path = std::env::temp_dir().join(format!("fsmc-header-{}-fmi2.rs", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 fn generate() -> String {
     let config = cbindgen::Config::from_file(root().join("cbindgen.toml")).expect("cbindgen.toml");
-    // Only the two C-facing modules: the rest of the crate is Rust API, not C interface.
+    // Only the C-facing code: the C API, the FMI types and the functions export_fmu! emits;
+    // the rest is Rust API, not C interface.
+    let functions = exported_fmi_functions();
     let bindings = cbindgen::Builder::new()
-        .with_src(root().join("src/capi.rs"))
-        .with_src(root().join("src/fmi2/ffi.rs"))
+        .with_src(root().join("crates/capi/src/lib.rs"))
+        .with_src(root().join("crates/fmi-slave/src/ffi.rs"))
+        .with_src(&functions)
         .with_config(config)
         .generate()
         .expect("cbindgen could not generate the header");
+    let _ = std::fs::remove_file(functions);
     let mut out = Vec::new();
     bindings.write(&mut out);
     String::from_utf8(out).expect("cbindgen wrote UTF-8")

@@ -82,7 +82,7 @@ build_cargo() { # kind target file
   local kind=$1 target=$2 file=$3 is_probe=0
   [ "$kind" = probe ] && is_probe=1
   # shellcheck disable=SC2046
-  timed "$kind $target" "${rustc_web[@]}" /usr/bin/cargo build "${build_std[@]}" \
+  timed "$kind $target" "${rustc_web[@]}" /usr/bin/cargo build -p fsmc-fmu "${build_std[@]}" \
     $(features $is_probe) --target "$target"
   built="$cross/$target/release/$file"
 }
@@ -92,7 +92,7 @@ build_zig() { # kind target file [env...]
   [ "$kind" = probe ] && is_probe=1
   # shellcheck disable=SC2046
   timed "$kind $target" "${rustc_web[@]}" "$@" "$venv/bin/cargo-zigbuild" zigbuild \
-    "${build_std[@]}" $(features $is_probe) --target "$target"
+    -p fsmc-fmu "${build_std[@]}" $(features $is_probe) --target "$target"
   built="$cross/${target%.2.*}/release/$file"
 }
 
@@ -141,7 +141,7 @@ done
 if [ $probe = 1 ] && printf '%s\n' "${platforms[@]}" | grep -qx linux64; then
   host=$(rustc -vV | sed -n 's/^host: //p')
   timed "probe $host (this machine's cargo, as the default FMUs)" \
-    env CARGO_TARGET_DIR="$cross/default" cargo build --release --lib --features=panic-probe \
+    env CARGO_TARGET_DIR="$cross/default" cargo build --release -p fsmc-fmu --features=panic-probe \
     --target "$host"
   collect "$cross/default/$host/release/libfsmc.so" probe linux64-default
 fi

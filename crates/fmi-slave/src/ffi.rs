@@ -1064,193 +1064,333 @@ macro_rules! export_fmu {
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2Instantiate(instance_name: $crate::ffi::Fmi2String, fmu_type: $crate::ffi::Fmi2Type, fmu_guid: $crate::ffi::Fmi2String, fmu_resource_location: $crate::ffi::Fmi2String, functions: *const $crate::ffi::Fmi2CallbackFunctions, visible: $crate::ffi::Fmi2Boolean, logging_on: $crate::ffi::Fmi2Boolean) -> $crate::ffi::Fmi2Component {
+        pub unsafe extern "C" fn fmi2Instantiate(
+            instance_name: $crate::ffi::Fmi2String,
+            fmu_type: $crate::ffi::Fmi2Type,
+            fmu_guid: $crate::ffi::Fmi2String,
+            fmu_resource_location: $crate::ffi::Fmi2String,
+            functions: *const $crate::ffi::Fmi2CallbackFunctions,
+            _visible: $crate::ffi::Fmi2Boolean,
+            logging_on: $crate::ffi::Fmi2Boolean,
+        ) -> $crate::ffi::Fmi2Component {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::instantiate::<$model>($factory, instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, visible, logging_on) }
+            unsafe { $crate::ffi::instantiate::<$model>($factory, instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, _visible, logging_on) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2FreeInstance(c: $crate::ffi::Fmi2Component) {
+        pub unsafe extern "C" fn fmi2FreeInstance(
+            c: $crate::ffi::Fmi2Component,
+        ) {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::free_instance::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SetDebugLogging(c: $crate::ffi::Fmi2Component, logging_on: $crate::ffi::Fmi2Boolean, n_categories: usize, categories: *const $crate::ffi::Fmi2String) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SetDebugLogging(
+            c: $crate::ffi::Fmi2Component,
+            logging_on: $crate::ffi::Fmi2Boolean,
+            n_categories: usize,
+            categories: *const $crate::ffi::Fmi2String,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::set_debug_logging::<$model>(c, logging_on, n_categories, categories) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SetupExperiment(c: $crate::ffi::Fmi2Component, tolerance_defined: $crate::ffi::Fmi2Boolean, tolerance: $crate::ffi::Fmi2Real, start_time: $crate::ffi::Fmi2Real, stop_time_defined: $crate::ffi::Fmi2Boolean, stop_time: $crate::ffi::Fmi2Real) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SetupExperiment(
+            c: $crate::ffi::Fmi2Component,
+            tolerance_defined: $crate::ffi::Fmi2Boolean,
+            tolerance: $crate::ffi::Fmi2Real,
+            start_time: $crate::ffi::Fmi2Real,
+            stop_time_defined: $crate::ffi::Fmi2Boolean,
+            stop_time: $crate::ffi::Fmi2Real,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::setup_experiment::<$model>(c, tolerance_defined, tolerance, start_time, stop_time_defined, stop_time) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2EnterInitializationMode(c: $crate::ffi::Fmi2Component) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2EnterInitializationMode(
+            c: $crate::ffi::Fmi2Component,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::enter_initialization_mode::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2ExitInitializationMode(c: $crate::ffi::Fmi2Component) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2ExitInitializationMode(
+            c: $crate::ffi::Fmi2Component,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::exit_initialization_mode::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2Terminate(c: $crate::ffi::Fmi2Component) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2Terminate(
+            c: $crate::ffi::Fmi2Component,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::terminate::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2Reset(c: $crate::ffi::Fmi2Component) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2Reset(
+            c: $crate::ffi::Fmi2Component,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::reset::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetReal(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, value: *mut $crate::ffi::Fmi2Real) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetReal(
+            c: $crate::ffi::Fmi2Component,
+            vr: *const $crate::ffi::Fmi2ValueReference,
+            nvr: usize,
+            value: *mut $crate::ffi::Fmi2Real,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_real::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SetReal(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, value: *const $crate::ffi::Fmi2Real) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SetReal(
+            c: $crate::ffi::Fmi2Component,
+            vr: *const $crate::ffi::Fmi2ValueReference,
+            nvr: usize,
+            value: *const $crate::ffi::Fmi2Real,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::set_real::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetInteger(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, value: *mut $crate::ffi::Fmi2Integer) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetInteger(
+            c: $crate::ffi::Fmi2Component,
+            vr: *const $crate::ffi::Fmi2ValueReference,
+            nvr: usize,
+            value: *mut $crate::ffi::Fmi2Integer,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_integer::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetBoolean(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, value: *mut $crate::ffi::Fmi2Boolean) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetBoolean(
+            c: $crate::ffi::Fmi2Component,
+            vr: *const $crate::ffi::Fmi2ValueReference,
+            nvr: usize,
+            value: *mut $crate::ffi::Fmi2Boolean,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_boolean::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetString(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, value: *mut $crate::ffi::Fmi2String) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetString(
+            c: $crate::ffi::Fmi2Component,
+            vr: *const $crate::ffi::Fmi2ValueReference,
+            nvr: usize,
+            value: *mut $crate::ffi::Fmi2String,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_string::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SetInteger(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, value: *const $crate::ffi::Fmi2Integer) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SetInteger(
+            c: $crate::ffi::Fmi2Component,
+            vr: *const $crate::ffi::Fmi2ValueReference,
+            nvr: usize,
+            value: *const $crate::ffi::Fmi2Integer,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::set_integer::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SetBoolean(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, value: *const $crate::ffi::Fmi2Boolean) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SetBoolean(
+            c: $crate::ffi::Fmi2Component,
+            vr: *const $crate::ffi::Fmi2ValueReference,
+            nvr: usize,
+            value: *const $crate::ffi::Fmi2Boolean,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::set_boolean::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SetString(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, value: *const $crate::ffi::Fmi2String) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SetString(
+            c: $crate::ffi::Fmi2Component,
+            vr: *const $crate::ffi::Fmi2ValueReference,
+            nvr: usize,
+            value: *const $crate::ffi::Fmi2String,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::set_string::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetFMUstate(c: $crate::ffi::Fmi2Component, state: *mut $crate::ffi::Fmi2FmuState) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetFMUstate(
+            c: $crate::ffi::Fmi2Component,
+            state: *mut $crate::ffi::Fmi2FmuState,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_fm_ustate::<$model>(c, state) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SetFMUstate(c: $crate::ffi::Fmi2Component, state: $crate::ffi::Fmi2FmuState) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SetFMUstate(
+            c: $crate::ffi::Fmi2Component,
+            state: $crate::ffi::Fmi2FmuState,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::set_fm_ustate::<$model>(c, state) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2FreeFMUstate(c: $crate::ffi::Fmi2Component, state: *mut $crate::ffi::Fmi2FmuState) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2FreeFMUstate(
+            c: $crate::ffi::Fmi2Component,
+            state: *mut $crate::ffi::Fmi2FmuState,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::free_fm_ustate::<$model>(c, state) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: $crate::ffi::Fmi2Component, state: $crate::ffi::Fmi2FmuState, size: *mut usize) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+            c: $crate::ffi::Fmi2Component,
+            state: $crate::ffi::Fmi2FmuState,
+            size: *mut usize,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::serialized_fm_ustate_size::<$model>(c, state, size) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SerializeFMUstate(c: $crate::ffi::Fmi2Component, state: $crate::ffi::Fmi2FmuState, bytes: *mut $crate::ffi::Fmi2Byte, size: usize) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SerializeFMUstate(
+            c: $crate::ffi::Fmi2Component,
+            state: $crate::ffi::Fmi2FmuState,
+            bytes: *mut $crate::ffi::Fmi2Byte,
+            size: usize,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::serialize_fm_ustate::<$model>(c, state, bytes, size) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: $crate::ffi::Fmi2Component, bytes: *const $crate::ffi::Fmi2Byte, size: usize, state: *mut $crate::ffi::Fmi2FmuState) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+            c: $crate::ffi::Fmi2Component,
+            bytes: *const $crate::ffi::Fmi2Byte,
+            size: usize,
+            state: *mut $crate::ffi::Fmi2FmuState,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::de_serialize_fm_ustate::<$model>(c, bytes, size, state) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: $crate::ffi::Fmi2Component, v_unknown_ref: *const $crate::ffi::Fmi2ValueReference, n_unknown: usize, v_known_ref: *const $crate::ffi::Fmi2ValueReference, n_known: usize, dv_known: *const $crate::ffi::Fmi2Real, dv_unknown: *mut $crate::ffi::Fmi2Real) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+            c: $crate::ffi::Fmi2Component,
+            _v_unknown_ref: *const $crate::ffi::Fmi2ValueReference,
+            _n_unknown: usize,
+            _v_known_ref: *const $crate::ffi::Fmi2ValueReference,
+            _n_known: usize,
+            _dv_known: *const $crate::ffi::Fmi2Real,
+            _dv_unknown: *mut $crate::ffi::Fmi2Real,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_directional_derivative::<$model>(c, v_unknown_ref, n_unknown, v_known_ref, n_known, dv_known, dv_unknown) }
+            unsafe { $crate::ffi::get_directional_derivative::<$model>(c, _v_unknown_ref, _n_unknown, _v_known_ref, _n_known, _dv_known, _dv_unknown) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, order: *const $crate::ffi::Fmi2Integer, value: *const $crate::ffi::Fmi2Real) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+            c: $crate::ffi::Fmi2Component,
+            _vr: *const $crate::ffi::Fmi2ValueReference,
+            _nvr: usize,
+            _order: *const $crate::ffi::Fmi2Integer,
+            _value: *const $crate::ffi::Fmi2Real,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::set_real_input_derivatives::<$model>(c, vr, nvr, order, value) }
+            unsafe { $crate::ffi::set_real_input_derivatives::<$model>(c, _vr, _nvr, _order, _value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: $crate::ffi::Fmi2Component, vr: *const $crate::ffi::Fmi2ValueReference, nvr: usize, order: *const $crate::ffi::Fmi2Integer, value: *mut $crate::ffi::Fmi2Real) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+            c: $crate::ffi::Fmi2Component,
+            _vr: *const $crate::ffi::Fmi2ValueReference,
+            _nvr: usize,
+            _order: *const $crate::ffi::Fmi2Integer,
+            _value: *mut $crate::ffi::Fmi2Real,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_real_output_derivatives::<$model>(c, vr, nvr, order, value) }
+            unsafe { $crate::ffi::get_real_output_derivatives::<$model>(c, _vr, _nvr, _order, _value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2DoStep(c: $crate::ffi::Fmi2Component, current_communication_point: $crate::ffi::Fmi2Real, communication_step_size: $crate::ffi::Fmi2Real, no_set_fmu_state_prior_to_current_point: $crate::ffi::Fmi2Boolean) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2DoStep(
+            c: $crate::ffi::Fmi2Component,
+            current_communication_point: $crate::ffi::Fmi2Real,
+            communication_step_size: $crate::ffi::Fmi2Real,
+            _no_set_fmu_state_prior_to_current_point: $crate::ffi::Fmi2Boolean,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::do_step::<$model>(c, current_communication_point, communication_step_size, no_set_fmu_state_prior_to_current_point) }
+            unsafe { $crate::ffi::do_step::<$model>(c, current_communication_point, communication_step_size, _no_set_fmu_state_prior_to_current_point) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2CancelStep(c: $crate::ffi::Fmi2Component) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2CancelStep(
+            c: $crate::ffi::Fmi2Component,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::cancel_step::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetStatus(c: $crate::ffi::Fmi2Component, kind: $crate::ffi::Fmi2StatusKind, value: *mut $crate::ffi::Fmi2Status) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetStatus(
+            c: $crate::ffi::Fmi2Component,
+            kind: $crate::ffi::Fmi2StatusKind,
+            value: *mut $crate::ffi::Fmi2Status,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_status::<$model>(c, kind, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetRealStatus(c: $crate::ffi::Fmi2Component, kind: $crate::ffi::Fmi2StatusKind, value: *mut $crate::ffi::Fmi2Real) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetRealStatus(
+            c: $crate::ffi::Fmi2Component,
+            kind: $crate::ffi::Fmi2StatusKind,
+            value: *mut $crate::ffi::Fmi2Real,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_real_status::<$model>(c, kind, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetIntegerStatus(c: $crate::ffi::Fmi2Component, kind: $crate::ffi::Fmi2StatusKind, value: *mut $crate::ffi::Fmi2Integer) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetIntegerStatus(
+            c: $crate::ffi::Fmi2Component,
+            kind: $crate::ffi::Fmi2StatusKind,
+            value: *mut $crate::ffi::Fmi2Integer,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_integer_status::<$model>(c, kind, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetBooleanStatus(c: $crate::ffi::Fmi2Component, kind: $crate::ffi::Fmi2StatusKind, value: *mut $crate::ffi::Fmi2Boolean) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetBooleanStatus(
+            c: $crate::ffi::Fmi2Component,
+            kind: $crate::ffi::Fmi2StatusKind,
+            value: *mut $crate::ffi::Fmi2Boolean,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_boolean_status::<$model>(c, kind, value) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2GetStringStatus(c: $crate::ffi::Fmi2Component, kind: $crate::ffi::Fmi2StatusKind, value: *mut $crate::ffi::Fmi2String) -> $crate::ffi::Fmi2Status {
+        pub unsafe extern "C" fn fmi2GetStringStatus(
+            c: $crate::ffi::Fmi2Component,
+            kind: $crate::ffi::Fmi2StatusKind,
+            value: *mut $crate::ffi::Fmi2String,
+        ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::get_string_status::<$model>(c, kind, value) }
         }
