@@ -6,6 +6,8 @@
 //! exporter, [`export`]), [`master`] (a co-simulation master that loads any FMI 2.0 CS FMU)
 //! and [`files`]; they are re-exported here under the names the CLI and the tests use.
 
+#![forbid(unsafe_code)]
+
 pub use fsmc_control as control;
 pub use fsmc_files as files;
 pub use fsmc_master as master;

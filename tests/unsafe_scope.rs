@@ -1,16 +1,16 @@
-//! `unsafe` lives only in the FFI shells (README, "How the code is organised"): the FMU's
-//! `extern "C"` functions (`src/fmi2/ffi.rs`), the direct C API (`src/capi.rs`) and the
-//! master's calls into loaded FMUs (`src/master/fmi2.rs`, `src/master/fmu.rs`). This test
-//! reads every Rust file under `src/` and fails on the word `unsafe` anywhere else, outside
-//! comments.
+//! `unsafe` lives only in the FFI shells (README's code map): the FMU's `extern "C"` functions
+//! (`crates/fmi-slave/src/ffi.rs`), the direct C API (`crates/capi/src/lib.rs`) and the
+//! master's calls into loaded FMUs (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`).
+//! The crates without FFI say `#![forbid(unsafe_code)]`; this test also reads every Rust file
+//! under `src/` and `crates/` and fails on the word `unsafe` anywhere else, outside comments.
 
 use std::path::{Path, PathBuf};
 
 const FFI_SHELLS: [&str; 4] = [
-    "src/fmi2/ffi.rs",
-    "src/capi.rs",
-    "src/master/fmi2.rs",
-    "src/master/fmu.rs",
+    "crates/fmi-slave/src/ffi.rs",
+    "crates/capi/src/lib.rs",
+    "crates/master/src/fmi2.rs",
+    "crates/master/src/fmu.rs",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -42,6 +42,7 @@ fn unsafe_only_in_the_ffi_shells() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
     rust_files(&root.join("src"), &mut files);
+    rust_files(&root.join("crates"), &mut files);
     let mut outside = Vec::new();
     let mut in_shells = 0;
     for file in &files {

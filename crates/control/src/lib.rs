@@ -1,5 +1,7 @@
 //! Control maths: pure Rust, no FFI, no allocation per step.
 
+#![forbid(unsafe_code)]
+
 pub mod design;
 pub mod fsmc;
 pub mod laws;

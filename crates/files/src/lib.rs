@@ -4,6 +4,8 @@
 //! directory and renamed over the target only when complete, so an interrupted or failed
 //! write leaves the previous file as it was.
 
+#![forbid(unsafe_code)]
+
 use std::ffi::OsString;
 use std::fs;
 use std::io::{self, BufWriter, Write};

@@ -2,6 +2,8 @@
 //! table. The FMU binary is the same for all of them; `resources/design.toml` says which
 //! model an instance is, and the GUID ties that file to the modelDescription.xml.
 
+#![forbid(unsafe_code)]
+
 pub mod design_file;
 pub mod export;
 pub mod fsmc;

@@ -1,6 +1,8 @@
 //! Numbers for people: messages and logs print at most six significant digits, in plain
 //! notation for magnitudes from 1e-4 to 1e6 and `{:e}`-style outside (never 300 digits).
 
+#![forbid(unsafe_code)]
+
 mod readable;
 pub use readable::Readable;
 

@@ -1,4 +1,4 @@
-//! Compile-time proof that every `fmi2*` function the fsmc crate exports has exactly the type
+//! Compile-time proof that every `fmi2*` function `export_fmu!` emits (as in libfsmc.so) has exactly the type
 //! of the official FMI 2.0 prototype: `fmi_sys::fmi2::fmi2XxxTYPE` is what bindgen reads from
 //! the standard's `fmi2FunctionTypes.h` (shipped in fmi-sys). A function pointer coerces to
 //! such a type only if every parameter and the result are the same types, so this crate does
@@ -13,8 +13,14 @@
 #![allow(non_snake_case)]
 
 use fmi_sys::fmi2 as official;
-use fsmc::fmi2::ffi as ours;
 use std::marker::PhantomData;
+
+/// The FMI types and the functions of the FMU binary, emitted here by the same macro line as
+/// in crates/fmu.
+mod ours {
+    pub use fsmc_fmi_slave::ffi::*;
+    fsmc_fmi_slave::export_fmu!(fsmc_models::AnyModel, fsmc_models::create_model);
+}
 use std::mem::{align_of, offset_of, size_of};
 
 /// Asserts `$ours` coerces to the official `fmi2<name>TYPE` (an `Option<unsafe extern "C" fn>`).
@@ -201,6 +207,6 @@ mod tests {
         assert_eq!(o::fmi2Status_fmi2OK, 0);
         assert_eq!(o::fmi2Status_fmi2Error, 3);
         assert_eq!(o::fmi2Type_fmi2CoSimulation, 1);
-        assert_eq!(fsmc::fmi2::ffi::FMI2_TRUE, 1);
+        assert_eq!(ours::FMI2_TRUE, 1);
     }
 }

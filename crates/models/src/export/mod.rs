@@ -7,7 +7,8 @@ pub mod ssp;
 use fsmc_fmi_slave::variables::VarType;
 use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable};
 use crate::{DESIGN_RESOURCE, DesignFile, Kind, build_model, guid};
-use model_description::{FmuInfo, model_description, xml_double};
+use model_description::{model_description, xml_double};
+pub use model_description::FmuInfo;
 pub use platforms::{Binaries, Platform};
 use quick_xml::escape::escape;
 use std::io::Write;
@@ -381,16 +382,7 @@ pub fn export_fmu_with(
     binaries: &Binaries,
     out: &Path,
 ) -> Result<Exported, String> {
-    let roles: Vec<String> = binaries
-        .iter()
-        .map(|(p, _)| format!("the {} FMU binary", p.folder()))
-        .collect();
-    let inputs: Vec<fsmc_files::Role> = binaries
-        .iter()
-        .zip(&roles)
-        .map(|((_, path), role)| fsmc_files::Role::new(role, path))
-        .collect();
-    fsmc_files::check_outputs(&inputs, &[fsmc_files::Role::new("the FMU", out)])?;
+    check_binaries_are_not(binaries, out)?;
     let model = build_model(design)?;
     let table = model.variables();
     let design_toml = design.to_toml();
@@ -422,9 +414,33 @@ pub fn export_fmu_with(
         description: &description,
         default_experiment: experiment,
     };
-    let xml = model_description(&info, table);
-    let platforms = binaries.platforms();
-    let html = documentation(&info, design, table, &platforms);
+    let packed = read_binaries(binaries, &id)?;
+    let warnings = trial_run(design, experiment.expect("a default experiment"))?;
+    let design_toml_bytes = design_toml.as_bytes();
+    let platforms = write_fmu(
+        &info,
+        table,
+        about(design.kind),
+        &packed,
+        &[(DESIGN_RESOURCE, design_toml_bytes)],
+        out,
+    )?;
+    Ok(Exported {
+        path: out.to_path_buf(),
+        model_identifier: id,
+        guid,
+        variables: table.len(),
+        warnings,
+        platforms,
+    })
+}
+
+/// A binary read for packing: its platform, its name in the archive
+/// (`binaries/<folder>/<id>.<extension>`) and its bytes.
+pub type PackedBinary = (Platform, String, Vec<u8>);
+
+/// The binaries of an FMU, read and checked, one per platform of `binaries`.
+pub fn read_binaries(binaries: &Binaries, id: &str) -> Result<Vec<PackedBinary>, String> {
     let mut packed = Vec::new();
     for (platform, library) in binaries.iter() {
         let bytes = std::fs::read(library)
@@ -435,34 +451,79 @@ pub fn export_fmu_with(
             platform.folder(),
             platform.extension()
         );
-        packed.push((name, bytes));
+        packed.push((platform, name, bytes));
     }
-    let warnings = trial_run(design, experiment.expect("a default experiment"))?;
+    Ok(packed)
+}
 
+/// Writes the FMU `out` of any [`Model`]'s variable table: modelDescription.xml from `table`
+/// and `info`, the binaries ([`read_binaries`]), `resources/<name>` for each of `resources`,
+/// and documentation/index.html (`about`, an HTML paragraph, then the table of variables).
+/// The archive is assembled in a temporary file and renamed into place. Returns the
+/// platforms packed.
+pub fn write_fmu(
+    info: &FmuInfo,
+    table: &VariableTable,
+    about: &str,
+    binaries: &[PackedBinary],
+    resources: &[(&str, &[u8])],
+    out: &Path,
+) -> Result<Vec<Platform>, String> {
+    let xml = model_description(info, table);
+    let platforms: Vec<Platform> = binaries.iter().map(|(platform, _, _)| *platform).collect();
+    let html = documentation(info, about, table, &platforms);
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
-    let design_entry = format!("resources/{DESIGN_RESOURCE}");
+    let resource_names: Vec<String> = resources
+        .iter()
+        .map(|(name, _)| format!("resources/{name}"))
+        .collect();
     let mut entries: Vec<(&str, &[u8], u32)> =
         vec![("modelDescription.xml", xml.as_bytes(), 0o644)];
-    for (name, bytes) in &packed {
+    for (_, name, bytes) in binaries {
         entries.push((name, bytes, 0o755));
     }
-    entries.push((&design_entry, design_toml.as_bytes(), 0o644));
+    for (name, (_, bytes)) in resource_names.iter().zip(resources) {
+        entries.push((name, bytes, 0o644));
+    }
     entries.push(("documentation/index.html", html.as_bytes(), 0o644));
     let result = fsmc_files::write_via_temporary(out, |partial| write_zip(partial, &entries));
     if let Err(e) = result {
         return Err(format!("cannot write {}: {e}", out.display()));
     }
-    Ok(Exported {
-        path: out.to_path_buf(),
-        model_identifier: id,
-        guid,
-        variables: table.len(),
-        warnings,
-        platforms,
-    })
+    Ok(platforms)
+}
+
+/// [`read_binaries`] and [`write_fmu`], after checking that `out` is none of the binaries:
+/// the exporter of a user's own [`Model`] (whose binary invokes
+/// `fsmc_fmi_slave::export_fmu!`).
+pub fn export_model(
+    info: &FmuInfo,
+    table: &VariableTable,
+    about: &str,
+    binaries: &Binaries,
+    resources: &[(&str, &[u8])],
+    out: &Path,
+) -> Result<Vec<Platform>, String> {
+    check_binaries_are_not(binaries, out)?;
+    let packed = read_binaries(binaries, info.model_identifier)?;
+    write_fmu(info, table, about, &packed, resources, out)
+}
+
+/// Refuses an output path that is one of the input binaries.
+fn check_binaries_are_not(binaries: &Binaries, out: &Path) -> Result<(), String> {
+    let roles: Vec<String> = binaries
+        .iter()
+        .map(|(p, _)| format!("the {} FMU binary", p.folder()))
+        .collect();
+    let inputs: Vec<fsmc_files::Role> = binaries
+        .iter()
+        .zip(&roles)
+        .map(|((_, path), role)| fsmc_files::Role::new(role, path))
+        .collect();
+    fsmc_files::check_outputs(&inputs, &[fsmc_files::Role::new("the FMU", out)])
 }
 
 fn write_zip(path: &Path, entries: &[(&str, &[u8], u32)]) -> std::io::Result<()> {
@@ -480,26 +541,9 @@ fn write_zip(path: &Path, entries: &[(&str, &[u8], u32)]) -> std::io::Result<()>
     Ok(())
 }
 
-/// `documentation/index.html`: what the FMU is and a table of its variables.
-fn documentation(
-    info: &FmuInfo,
-    design: &DesignFile,
-    table: &VariableTable,
-    platforms: &[Platform],
-) -> String {
-    let mut rows = String::new();
-    for (vr, v) in table.iter() {
-        rows.push_str(&format!(
-            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-            escape(v.name.as_str()),
-            v.causality.as_str(),
-            v.variability.as_str(),
-            v.start.map(xml_double).unwrap_or_default(),
-            escape(v.unit.as_deref().unwrap_or("")),
-            escape(v.description.as_str()),
-        ));
-    }
-    let about = match design.kind {
+/// What documentation/index.html says about a shipped model, before its table of variables.
+fn about(kind: Kind) -> &'static str {
+    match kind {
         Kind::Fsmc => {
             "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
             (<code>du/dt = omega</code>) acts as a low-pass filter: the switching law drives <code>omega</code>, the \
@@ -538,7 +582,23 @@ fn documentation(
             (constant + sinusoid) are disturbances. Each communication step is integrated with RK4 on substeps \
             no longer than <code>internal_step</code>.</p>"
         }
-    };
+    }
+}
+
+/// `documentation/index.html`: what the FMU is and a table of its variables.
+fn documentation(info: &FmuInfo, about: &str, table: &VariableTable, platforms: &[Platform]) -> String {
+    let mut rows = String::new();
+    for (vr, v) in table.iter() {
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(v.name.as_str()),
+            v.causality.as_str(),
+            v.variability.as_str(),
+            v.start.map(xml_double).unwrap_or_default(),
+            escape(v.unit.as_deref().unwrap_or("")),
+            escape(v.description.as_str()),
+        ));
+    }
     format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title>\
         <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}\
