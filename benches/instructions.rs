@@ -55,7 +55,10 @@ fn run(case: &str, n_iter: u64, fmus: &common::ExportedFmus) {
         "plant_bare" => {
             let design = fsmc::models::DesignFile::load(&common::design_dir().join("Plant.toml"))
                 .expect("Plant.toml");
-            let mut plant = design.linear_plant().expect("the paper's plant");
+            let mut plant = design
+                .as_plant()
+                .and_then(|d| d.linear_plant().ok())
+                .expect("the paper's plant");
             let mut t = 0.0;
             for _ in 0..n_iter {
                 plant

@@ -68,6 +68,8 @@ fn fmi_abi(c: &mut Criterion) {
 
     let mut bare = fsmc::models::DesignFile::load(&common::design_dir().join("Plant.toml"))
         .expect("Plant.toml")
+        .as_plant()
+        .expect("a plant design")
         .linear_plant()
         .expect("the paper's plant");
     println!(

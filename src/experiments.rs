@@ -279,8 +279,10 @@ pub fn paper_example(
     // consistent set whichever command wrote them last.
     let shipped = export_shipped(library, design_dir, fmu_dir)?;
     let fsmc_design = design_dir.join("FSMC.toml");
-    let delta = DesignFile::load(&fsmc_design)
-        .map_err(|e| e.to_string())?
+    let design = DesignFile::load(&fsmc_design).map_err(|e| e.to_string())?;
+    let delta = design
+        .as_fsmc()
+        .ok_or_else(|| format!("{}: kind: not an fsmc design", fsmc_design.display()))?
         .controller_design()
         .map_err(|(field, reason)| format!("{}: {field}: {reason}", fsmc_design.display()))?
         .gains()

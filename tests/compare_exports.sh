@@ -4,20 +4,21 @@
 # for byte. A restructuring must leave them identical; a difference is printed (diff -u) and
 # makes the exit status 1, so that every intended change is seen and explained.
 #   bash tests/compare_exports.sh [REVISION]
-# The revision is built from `git archive` in target/compare/ (a target directory of its own;
-# the first build takes a few minutes), this tree with `cargo build --release`.
+# The revision is built from `git archive` in a temporary directory, into target/compare/ (a
+# target directory of its own; the first build takes a few minutes), this tree with
+# `cargo build --release`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 rev=${1:-main}
 work="${CARGO_TARGET_DIR:-$root/target}/compare"
-base_src="$work/base-src"
+# The sources outside this tree (cargo would take them for a member of this workspace).
+base_src=$(mktemp -d)
+trap 'rm -rf "$base_src"' EXIT
 base_target="$work/base-target"
 mkdir -p "$work"
 
 echo "==> $rev: sources (git archive) and build"
-rm -rf "$base_src"
-mkdir -p "$base_src"
 git archive "$rev" | tar -x -C "$base_src"
 (cd "$base_src" && CARGO_TARGET_DIR="$base_target" nice -n 10 cargo build --release --quiet)
 echo "==> this tree: build"

@@ -38,6 +38,8 @@ enum Order {
 fn shipped_design() -> Design {
     DesignFile::load(&root().join("fmu/FSMC.toml"))
         .unwrap()
+        .as_fsmc()
+        .unwrap()
         .controller_design()
         .unwrap()
 }

@@ -131,6 +131,8 @@ fn shipped_plant() -> LinearPlant {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fmu/Plant.toml");
     DesignFile::load(&path)
         .expect("fmu/Plant.toml")
+        .as_plant()
+        .expect("a plant design")
         .linear_plant()
         .expect("the shipped plant")
 }

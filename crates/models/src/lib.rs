@@ -1,19 +1,113 @@
-//! The FMUs this project ships: each design file kind becomes a [`Model`] with its variable
-//! table. The FMU binary is the same for all of them; `resources/design.toml` says which
-//! model an instance is, and the GUID ties that file to the modelDescription.xml.
+//! The FMUs this project ships, one folder per model (`fsmc/`, `plant/`, `remus/`: the
+//! [`Model`], its variables, its design-file section with its checks, its documentation text).
+//! The FMU binary is the same for all of them; `resources/design.toml` says which model an
+//! instance is, and the GUID ties that file to the modelDescription.xml.
 
 #![forbid(unsafe_code)]
 
-pub mod design_file;
+use fsmc_fmi_slave::{Log, Model, Step, VariableTable};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The list of models: `Variant: "kind", accessor => its design type` (which names its
+/// [`Model`]).
+/// Generates [`Kind`], [`DesignFile`] (a serde enum tagged on `kind`), [`AnyModel`] and the
+/// dispatch over them. The leading `$` lets the generated dispatch macros have parameters.
+macro_rules! models {
+    ($d:tt; $($variant:ident: $name:literal, $as:ident => $design:ty),* $(,)?) => {
+        /// Which model a design file describes: its `kind` key.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+        pub enum Kind {
+            $(#[serde(rename = $name)] $variant,)*
+        }
+
+        impl Kind {
+            /// The value of the `kind` key.
+            pub fn name(self) -> &'static str {
+                match self { $(Kind::$variant => $name,)* }
+            }
+            /// The sections (TOML tables) this kind reads.
+            pub fn sections(self) -> &'static [&'static str] {
+                match self { $(Kind::$variant => <$design as ModelDesign>::SECTIONS,)* }
+            }
+            /// A section some kind reads.
+            pub fn is_section(key: &str) -> bool {
+                false $(|| <$design as ModelDesign>::SECTIONS.contains(&key))*
+            }
+            fn of(design: &DesignFile) -> Kind {
+                match design { $(DesignFile::$variant(_) => Kind::$variant,)* }
+            }
+        }
+
+        /// A checked design file: one variant per kind, serialised with its `kind` first.
+        #[derive(Clone, Debug, PartialEq, Serialize)]
+        #[serde(tag = "kind")]
+        pub enum DesignFile {
+            $(#[serde(rename = $name)] $variant($design),)*
+        }
+
+        impl DesignFile {
+            $(
+                #[doc = concat!("The design if it is a `kind = \"", $name, "\"` one.")]
+                pub fn $as(&self) -> Option<&$design> {
+                    match self {
+                        DesignFile::$variant(d) => Some(d),
+                        #[allow(unreachable_patterns)]
+                        _ => None,
+                    }
+                }
+            )*
+
+            /// The design text as `kind`'s type (toml's errors keep their line and column).
+            fn read(kind: Kind, text: &str) -> Result<DesignFile, toml::de::Error> {
+                match kind { $(Kind::$variant => toml::from_str(text).map(DesignFile::$variant),)* }
+            }
+        }
+
+        /// `$call` on whichever design `$self` is.
+        macro_rules! each_design {
+            ($d self_:expr, $d x:ident => $d call:expr) => {
+                match $d self_ { $(DesignFile::$variant($d x) => $d call,)* }
+            };
+        }
+
+        /// One of the shipped models. An enum rather than `Box<dyn Model>`: the FMI layer is
+        /// generic over its model, so a `match` replaces the virtual calls and the models'
+        /// `calculate` and `do_step` inline into `fmi2GetReal` and `fmi2DoStep` (the
+        /// per-sample cost, benchmark (2) of docs/performance.md).
+        pub enum AnyModel {
+            $($variant(<$design as ModelDesign>::Model),)*
+        }
+
+        /// `$call` on whichever model `$self` holds.
+        macro_rules! each_model {
+            ($d self_:expr, $d m:ident => $d call:expr) => {
+                match $d self_ { $(AnyModel::$variant($d m) => $d call,)* }
+            };
+        }
+
+        /// The model a checked design file describes.
+        pub fn build_model(design: &DesignFile) -> Result<AnyModel, String> {
+            let err = |(field, reason): (String, String)| format!("{field}: {reason}");
+            match design { $(DesignFile::$variant(d) => d.build().map(AnyModel::$variant).map_err(err),)* }
+        }
+    };
+}
+
+models! {
+    $;
+    Fsmc: "fsmc", as_fsmc => fsmc::design::FsmcDesign,
+    Plant: "plant", as_plant => plant::design::PlantDesign,
+    Remus: "remus", as_remus => remus::design::RemusDesign,
+}
+
+pub mod design;
 pub mod export;
 pub mod fsmc;
 pub mod plant;
 pub mod remus;
 
-pub use design_file::{DesignFile, DesignFileError, Kind};
-
-use fsmc_fmi_slave::{Log, Model, Step, VariableTable};
-use std::path::Path;
+pub use design::{DesignFileError, ExperimentSection, ModelDesign};
 
 /// Where the design sits inside an FMU.
 pub const DESIGN_RESOURCE: &str = "design.toml";
@@ -42,27 +136,6 @@ pub fn guid(design_toml: &str, table: &VariableTable) -> String {
 pub fn design_guid(design_toml: &str) -> Result<String, String> {
     let design = DesignFile::parse(design_toml, DESIGN_RESOURCE).map_err(|e| e.to_string())?;
     Ok(guid(design_toml, build_model(&design)?.variables()))
-}
-
-/// One of the shipped models. An enum rather than `Box<dyn Model>`: the FMI layer is generic
-/// over its model, so a `match` replaces the virtual calls and the models' `calculate` and
-/// `do_step` inline into `fmi2GetReal` and `fmi2DoStep` (the per-sample cost, benchmark (2)
-/// of docs/performance.md).
-pub enum AnyModel {
-    Fsmc(fsmc::FsmcModel),
-    Plant(plant::PlantModel),
-    Remus(remus::RemusModel),
-}
-
-/// `$call` on whichever model `$self` holds.
-macro_rules! each_model {
-    ($self:expr, $m:ident => $call:expr) => {
-        match $self {
-            AnyModel::Fsmc($m) => $call,
-            AnyModel::Plant($m) => $call,
-            AnyModel::Remus($m) => $call,
-        }
-    };
 }
 
 impl Model for AnyModel {
@@ -94,34 +167,6 @@ impl Model for AnyModel {
         log: &mut dyn Log,
     ) -> Result<(), String> {
         each_model!(self, m => m.do_step(step, values, calculated, log))
-    }
-}
-
-/// The model a checked design file describes.
-pub fn build_model(design: &DesignFile) -> Result<AnyModel, String> {
-    let err = |(field, reason): (String, String)| format!("{field}: {reason}");
-    match design.kind {
-        Kind::Fsmc => {
-            let d = design.controller_design().map_err(err)?;
-            let (law, gains) = design.controller_law().map_err(err)?;
-            let limits = design.controller_limits().map_err(err)?;
-            let sample_period = design.sample_period();
-            Ok(AnyModel::Fsmc(fsmc::FsmcModel::with_options(
-                &d,
-                law,
-                &gains,
-                limits,
-                sample_period,
-            )))
-        }
-        Kind::Plant => {
-            let p = design.linear_plant().map_err(err)?;
-            Ok(AnyModel::Plant(plant::PlantModel::new(&p)))
-        }
-        Kind::Remus => {
-            let p = design.remus_parameters().map_err(err)?;
-            Ok(AnyModel::Remus(remus::RemusModel::new(&p)))
-        }
     }
 }
 
@@ -214,16 +259,16 @@ mod tests {
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fmu/Plant.toml"),
         )
         .unwrap();
-        let h = plant.experiment.as_ref().unwrap().step;
-        let p = plant.linear_plant().unwrap();
+        let h = plant.experiment().unwrap().step;
+        let p = plant.as_plant().unwrap().linear_plant().unwrap();
         let work = p.substeps(h).unwrap() as f64 * p.substep_flops();
         assert!(work < 1e-4 * WORK_BUDGET, "Plant: {work:e}");
         let remus = DesignFile::load(
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fmu/RemusSteering.toml"),
         )
         .unwrap();
-        let h = remus.experiment.as_ref().unwrap().step;
-        let r = SteeringPlant::new(remus.remus_parameters().unwrap()).unwrap();
+        let h = remus.experiment().unwrap().step;
+        let r = SteeringPlant::new(remus.as_remus().unwrap().remus_parameters().unwrap()).unwrap();
         let work = ((h / r.substep_length()).ceil() + 1.0) * SteeringPlant::SUBSTEP_FLOPS;
         assert!(work < 1e-4 * WORK_BUDGET, "RemusSteering: {work:e}");
     }

@@ -6,7 +6,7 @@ pub mod ssp;
 
 use fsmc_fmi_slave::variables::VarType;
 use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable};
-use crate::{DESIGN_RESOURCE, DesignFile, Kind, build_model, guid};
+use crate::{DESIGN_RESOURCE, DesignFile, build_model, guid};
 use model_description::{model_description, xml_double};
 pub use model_description::FmuInfo;
 pub use platforms::{Binaries, Platform};
@@ -84,8 +84,7 @@ pub fn export_shipped_with(
         .collect();
     let experiment = pair[0]
         .0
-        .experiment
-        .as_ref()
+        .experiment()
         .map_or((0.0, 10.0), |e| (e.start, e.stop));
     let ssp_path = out_dir.join("ClosedLoop.ssp");
     ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
@@ -388,23 +387,9 @@ pub fn export_fmu_with(
     let design_toml = design.to_toml();
     let guid = guid(&design_toml, table);
     let id = design.model_identifier();
-    let description = design
-        .description
-        .clone()
-        .unwrap_or_else(|| match design.kind {
-            Kind::Fsmc => format!(
-                "Filtered sliding mode controller for a {}-state plant",
-                design.order()
-            ),
-            Kind::Plant => format!(
-                "Linear plant dx/dt = A x + B (u + d), {} states",
-                design.order()
-            ),
-            Kind::Remus => "REMUS 100 AUV steering plant (sway, yaw rate, heading)".to_string(),
-        });
+    let description = design.description();
     let experiment = design
-        .experiment
-        .as_ref()
+        .experiment()
         .map(|e| (e.start, e.stop, e.step))
         .or(Some((0.0, 10.0, 1e-3)));
     let info = FmuInfo {
@@ -420,7 +405,7 @@ pub fn export_fmu_with(
     let platforms = write_fmu(
         &info,
         table,
-        about(design.kind),
+        design.about(),
         &packed,
         &[(DESIGN_RESOURCE, design_toml_bytes)],
         out,
@@ -539,50 +524,6 @@ fn write_zip(path: &Path, entries: &[(&str, &[u8], u32)]) -> std::io::Result<()>
     }
     zip.finish().map_err(std::io::Error::other)?;
     Ok(())
-}
-
-/// What documentation/index.html says about a shipped model, before its table of variables.
-fn about(kind: Kind) -> &'static str {
-    match kind {
-        Kind::Fsmc => {
-            "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
-            (<code>du/dt = omega</code>) acts as a low-pass filter: the switching law drives <code>omega</code>, the \
-            plant receives the continuous <code>u</code>. A disturbance estimator gives <code>d_hat</code> and the \
-            estimated sliding variable <code>sigma_hat = (CA + lambda C)(x - x_ref) + CB (u + d_hat)</code>.</p>\
-            <p>The controller keeps its own sample clock: it samples at <code>t_start + k*sample_period</code> \
-            whatever communication step the host takes (finer, coarser, non-multiples, variable), each \
-            sample with the inputs as set at the communication point before it, and its outputs hold \
-            between samples. <code>sample_period = 0</code> makes every communication step one sample. \
-            Connect the plant's <code>x[i]</code> to <code>x[i]</code> and <code>u</code> to the plant's input. \
-            At a sample instant <code>omega</code>, <code>sigma_hat</code> and <code>d_hat</code> depend on the \
-            inputs set there; under <code>law = fsmc</code> (1, the default) <code>u</code> is the integrator \
-            state and does not. The baseline laws <code>smc</code> (2), <code>boundary_layer</code> (3) and \
-            <code>super_twisting</code> (4), chosen with fmi2SetInteger before initialization, compute \
-            <code>u</code> from <code>x</code> at the sample, so the ModelStructure declares <code>u</code> as \
-            depending on <code>x</code> and <code>x_ref</code> for every law. In Initialization Mode \
-            <code>u = u0</code> and the other outputs are 0. <code>u_min</code>/<code>u_max</code> limit \
-            <code>u</code> (the FSMC stops integrating at a limit). The parameters are checked at \
-            fmi2ExitInitializationMode (CB != 0, minimum phase, controllable, positive gains, and the \
-            estimator's limit Ts*(beta + |CB| rho/epsilon) &lt; 2 at the sample period; at 1 or more a \
-            message is logged). fmi2DoStep, fmi2Get* and fmi2Set* return fmi2OK or fmi2Error.</p>"
-        }
-        Kind::Plant => {
-            "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> with the matched disturbance \
-            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
-            with classic RK4 on substeps no longer than <code>internal_step</code> and short against the fastest \
-            mode of A and the disturbance (<code>||A||inf dt &lt;= 0.1</code>, <code>|d_frequency| dt &lt;= 0.1</code>), \
-            with <code>u</code> and <code>d_ext</code> held constant.</p>"
-        }
-        Kind::Remus => {
-            "<p>The horizontal-plane model of the REMUS 100 AUV (Prestero, MIT/WHOI 2001): sway velocity \
-            <code>x[1]</code> = v, yaw rate <code>x[2]</code> = r, heading <code>x[3]</code> = psi at constant surge \
-            speed <code>U</code>, with nonlinear cross-flow drag. The commanded rudder <code>rudder</code> is saturated \
-            at <code>rudder_limit</code> and followed at no more than <code>rate_limit</code>; \
-            <code>rudder_applied</code> is the angle acting on the vehicle. External sway force and yaw moment \
-            (constant + sinusoid) are disturbances. Each communication step is integrated with RK4 on substeps \
-            no longer than <code>internal_step</code>.</p>"
-        }
-    }
 }
 
 /// `documentation/index.html`: what the FMU is and a table of its variables.

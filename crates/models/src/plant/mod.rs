@@ -1,5 +1,14 @@
 //! The linear plant behind the FMI layer: its variable table and the [`Model`] adapter.
 
+pub mod design;
+
+/// What documentation/index.html says about the model, before its table of variables.
+pub const ABOUT: &str = "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> with the matched disturbance \
+            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
+            with classic RK4 on substeps no longer than <code>internal_step</code> and short against the fastest \
+            mode of A and the disturbance (<code>||A||inf dt &lt;= 0.1</code>, <code>|d_frequency| dt &lt;= 0.1</code>), \
+            with <code>u</code> and <code>d_ext</code> held constant.</p>";
+
 use fsmc_control::{LinearPlant, Readable, Sinusoid};
 use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Variable, VariableTable};
 use nalgebra::{DMatrix, DVector};

@@ -3,6 +3,17 @@
 //! inputs by name) and `rudder_applied`; the input is the commanded rudder angle `rudder`
 //! (connect the controller's `u` to it explicitly).
 
+pub mod design;
+
+/// What documentation/index.html says about the model, before its table of variables.
+pub const ABOUT: &str = "<p>The horizontal-plane model of the REMUS 100 AUV (Prestero, MIT/WHOI 2001): sway velocity \
+            <code>x[1]</code> = v, yaw rate <code>x[2]</code> = r, heading <code>x[3]</code> = psi at constant surge \
+            speed <code>U</code>, with nonlinear cross-flow drag. The commanded rudder <code>rudder</code> is saturated \
+            at <code>rudder_limit</code> and followed at no more than <code>rate_limit</code>; \
+            <code>rudder_applied</code> is the angle acting on the vehicle. External sway force and yaw moment \
+            (constant + sinusoid) are disturbances. Each communication step is integrated with RK4 on substeps \
+            no longer than <code>internal_step</code>.</p>";
+
 use fsmc_control::remus::{Load, SteeringParameters, SteeringPlant};
 use fsmc_control::{Readable, Sinusoid};
 use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Variable, VariableTable};

@@ -1,5 +1,29 @@
 //! The FSMC controller behind the FMI layer: its variable table and the [`Model`] adapter.
 
+pub mod design;
+
+/// What documentation/index.html says about the model, before its table of variables.
+pub const ABOUT: &str = "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
+            (<code>du/dt = omega</code>) acts as a low-pass filter: the switching law drives <code>omega</code>, the \
+            plant receives the continuous <code>u</code>. A disturbance estimator gives <code>d_hat</code> and the \
+            estimated sliding variable <code>sigma_hat = (CA + lambda C)(x - x_ref) + CB (u + d_hat)</code>.</p>\
+            <p>The controller keeps its own sample clock: it samples at <code>t_start + k*sample_period</code> \
+            whatever communication step the host takes (finer, coarser, non-multiples, variable), each \
+            sample with the inputs as set at the communication point before it, and its outputs hold \
+            between samples. <code>sample_period = 0</code> makes every communication step one sample. \
+            Connect the plant's <code>x[i]</code> to <code>x[i]</code> and <code>u</code> to the plant's input. \
+            At a sample instant <code>omega</code>, <code>sigma_hat</code> and <code>d_hat</code> depend on the \
+            inputs set there; under <code>law = fsmc</code> (1, the default) <code>u</code> is the integrator \
+            state and does not. The baseline laws <code>smc</code> (2), <code>boundary_layer</code> (3) and \
+            <code>super_twisting</code> (4), chosen with fmi2SetInteger before initialization, compute \
+            <code>u</code> from <code>x</code> at the sample, so the ModelStructure declares <code>u</code> as \
+            depending on <code>x</code> and <code>x_ref</code> for every law. In Initialization Mode \
+            <code>u = u0</code> and the other outputs are 0. <code>u_min</code>/<code>u_max</code> limit \
+            <code>u</code> (the FSMC stops integrating at a limit). The parameters are checked at \
+            fmi2ExitInitializationMode (CB != 0, minimum phase, controllable, positive gains, and the \
+            estimator's limit Ts*(beta + |CB| rho/epsilon) &lt; 2 at the sample period; at 1 or more a \
+            message is logged). fmi2DoStep, fmi2Get* and fmi2Set* return fmi2OK or fmi2Error.</p>";
+
 use fsmc_control::fsmc::Evaluation;
 use fsmc_control::numbers::{readable, readable_roots};
 use fsmc_control::{
