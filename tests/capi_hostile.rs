@@ -2,8 +2,8 @@
 //! or an infinity, a refused step changes nothing, and the header says what is checked about a
 //! controller pointer and what is undefined behaviour.
 
-use fsmc_capi::*;
 use fsmc::control::Gains;
+use fsmc_capi::*;
 use std::ffi::CStr;
 
 const A: [f64; 4] = [2.0, 0.0, 1.0, 0.0];

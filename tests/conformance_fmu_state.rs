@@ -5,8 +5,8 @@
 
 mod common;
 
-use common::*;
 use common::fmu::*;
+use common::*;
 use std::ffi::c_char;
 
 const H: f64 = 1e-3;

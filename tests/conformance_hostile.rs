@@ -5,8 +5,8 @@
 
 mod common;
 
-use common::*;
 use common::fmu::*;
+use common::*;
 use fsmc::models::DesignFile;
 use std::ffi::{CString, c_char};
 use std::sync::mpsc;

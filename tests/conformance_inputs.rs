@@ -4,8 +4,8 @@
 
 mod common;
 
-use common::*;
 use common::fmu::*;
+use common::*;
 use fsmc::models::DesignFile;
 use std::ffi::CString;
 

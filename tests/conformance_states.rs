@@ -14,8 +14,8 @@
 
 mod common;
 
-use common::*;
 use common::fmu::*;
+use common::*;
 use std::ffi::{CStr, c_char};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -17,11 +17,11 @@
 
 mod common;
 
+use common::fmu::fmi2SetInteger;
 use common::*;
 use fsmc::export::model_description::{FmuInfo, model_description};
-use common::fmu::fmi2SetInteger;
-use fsmc_fmi_slave::{Causality, Initial, Model};
 use fsmc::models::{DesignFile, build_model};
+use fsmc_fmi_slave::{Causality, Initial, Model};
 use quick_xml::events::Event;
 use quick_xml::{Reader, XmlVersion};
 use std::collections::{BTreeMap, BTreeSet};

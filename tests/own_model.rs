@@ -57,7 +57,10 @@ fn a_users_model_exports_and_runs_in_the_master() {
             .value_reference
     };
     let (y, u, tc, k) = (vr("y"), vr("u"), vr("T"), vr("k"));
-    assert_eq!((y, u, tc, k), (lag::Y, lag::U, lag::TIME_CONSTANT, lag::GAIN));
+    assert_eq!(
+        (y, u, tc, k),
+        (lag::Y, lag::U, lag::TIME_CONSTANT, lag::GAIN)
+    );
 
     let log = Arc::new(LogOutput::new(LogLevel::Warning, Box::new(|_| {})));
     let mut instance = fmu.instantiate("lag", log).unwrap();
@@ -77,7 +80,10 @@ fn a_users_model_exports_and_runs_in_the_master() {
         let exact = 3.0 * (1.0 - (-(t + h) / 0.25f64).exp());
         worst = worst.max((value[0] - exact).abs());
     }
-    assert!(worst < 1e-12, "largest deviation from the analytic lag: {worst:e}");
+    assert!(
+        worst < 1e-12,
+        "largest deviation from the analytic lag: {worst:e}"
+    );
     // A parameter the model refuses is refused at fmi2ExitInitializationMode.
     instance.reset().unwrap();
     instance.setup_experiment(0.0, None).unwrap();

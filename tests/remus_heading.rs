@@ -16,7 +16,11 @@ fn shipped(name: &str) -> DesignFile {
 
 #[test]
 fn heading_design_is_the_linearisation_at_1_5_m_s() {
-    let design = shipped("FSMC_Heading.toml").as_fsmc().unwrap().controller_design().unwrap();
+    let design = shipped("FSMC_Heading.toml")
+        .as_fsmc()
+        .unwrap()
+        .controller_design()
+        .unwrap();
     let plant = SteeringPlant::new(SteeringParameters::DEFAULT).unwrap();
     assert_eq!(plant.parameters().surge_speed, 1.5);
     // Central differences with a tiny step (v|v| has zero slope at 0, its difference is h).
@@ -43,7 +47,11 @@ fn heading_design_is_the_linearisation_at_1_5_m_s() {
 
 #[test]
 fn heading_surface_has_positive_cb_and_the_intended_zeros() {
-    let design = shipped("FSMC_Heading.toml").as_fsmc().unwrap().controller_design().unwrap();
+    let design = shipped("FSMC_Heading.toml")
+        .as_fsmc()
+        .unwrap()
+        .controller_design()
+        .unwrap();
     let (a, b, c) = (design.a(), design.b(), design.c());
     assert!(design.cb() > 0.0, "CB = {}", design.cb());
     assert!(
@@ -72,7 +80,10 @@ fn heading_surface_has_positive_cb_and_the_intended_zeros() {
     }
     assert!(zeros.iter().all(|z| *z < -0.3), "{zeros:?}");
     // The estimator at the shipped 10 ms sample period is stable and smooth.
-    let ts = shipped("FSMC_Heading.toml").as_fsmc().unwrap().sample_period();
+    let ts = shipped("FSMC_Heading.toml")
+        .as_fsmc()
+        .unwrap()
+        .sample_period();
     assert_eq!(ts, 0.01);
     assert_eq!(design.check_sample_period(ts), Ok(None));
     // The switching part of the rudder rate, delta/CB, stays below the plant's rate limit.
@@ -129,7 +140,11 @@ fn remus_design_file_errors_name_the_field() {
 fn controller_limits_clamp_u_and_stop_integrating() {
     // A 90° heading change through the shipped design with the rudder limited to 5° in both
     // the plant and the controller: u never leaves ±5°, and leaves the limit again.
-    let design = shipped("FSMC_Heading.toml").as_fsmc().unwrap().controller_design().unwrap();
+    let design = shipped("FSMC_Heading.toml")
+        .as_fsmc()
+        .unwrap()
+        .controller_design()
+        .unwrap();
     let limit = 5.0 * DEG;
     let mut ctrl = Fsmc::new(&design);
     ctrl.set_u_limits(-limit, limit).unwrap();

@@ -20,8 +20,8 @@
 
 mod common;
 
-use common::*;
 use common::fmu::*;
+use common::*;
 use std::ffi::c_char;
 
 /// Two instances coupled as a host does at each communication point: the plant's outputs to

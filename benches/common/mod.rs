@@ -6,12 +6,12 @@ use std::ffi::{CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 
 use fsmc::control::{Design, Gains};
+use fsmc::master::Fmu;
+use fsmc::models::DesignFile;
 use fsmc_fmi_slave::ffi::{
     Fmi2CallbackFunctions, Fmi2CallbackLogger, Fmi2Component, Fmi2ComponentEnvironment, Fmi2Status,
     Fmi2String,
 };
-use fsmc::master::Fmu;
-use fsmc::models::DesignFile;
 use nalgebra::{DMatrix, DVector, RowDVector};
 
 /// `fmu/` of this repository.

@@ -6,9 +6,9 @@
 pub mod fmu;
 pub mod harness;
 
-use fsmc_fmi_slave::Model;
 use fmu::*;
 use fsmc::models::{DesignFile, build_model};
+use fsmc_fmi_slave::Model;
 use std::collections::HashMap;
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::path::{Path, PathBuf};

@@ -9,8 +9,8 @@
 //! results are not finite.
 
 use super::fsmc::Fsmc;
-use fsmc_numbers::readable;
 use fsmc_numbers::Readable;
+use fsmc_numbers::readable;
 use nalgebra::{Complex, DMatrix, DVector, RowDVector};
 use std::fmt;
 

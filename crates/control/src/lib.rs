@@ -11,9 +11,9 @@ pub mod sample_clock;
 
 pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
 pub use fsmc::{Fsmc, Signals};
-pub use laws::{Baseline, BaselineGains, Controller, Law};
-pub use plant::{LinearPlant, PlantError, Sinusoid};
-pub use fsmc_numbers::Readable;
 /// Numbers in messages (re-exported: the maths' messages use them).
 pub use fsmc_numbers as numbers;
+pub use fsmc_numbers::Readable;
+pub use laws::{Baseline, BaselineGains, Controller, Law};
+pub use plant::{LinearPlant, PlantError, Sinusoid};
 pub use sample_clock::{SampleClock, TooManySamples};

@@ -741,10 +741,7 @@ pub unsafe fn set_fm_ustate<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> 
 }
 
 #[inline(always)]
-pub unsafe fn free_fm_ustate<M: Model>(
-    c: Fmi2Component,
-    state: *mut Fmi2FmuState,
-) -> Fmi2Status {
+pub unsafe fn free_fm_ustate<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     let f = Function::FreeFmuState;
     // SAFETY: the pointer to the FMU state is checked in `slice_mut`, the state itself
     // against the component's list.
@@ -1074,13 +1071,22 @@ macro_rules! export_fmu {
             logging_on: $crate::ffi::Fmi2Boolean,
         ) -> $crate::ffi::Fmi2Component {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::instantiate::<$model>($factory, instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, _visible, logging_on) }
+            unsafe {
+                $crate::ffi::instantiate::<$model>(
+                    $factory,
+                    instance_name,
+                    fmu_type,
+                    fmu_guid,
+                    fmu_resource_location,
+                    functions,
+                    _visible,
+                    logging_on,
+                )
+            }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi2FreeInstance(
-            c: $crate::ffi::Fmi2Component,
-        ) {
+        pub unsafe extern "C" fn fmi2FreeInstance(c: $crate::ffi::Fmi2Component) {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe { $crate::ffi::free_instance::<$model>(c) }
         }
@@ -1093,7 +1099,9 @@ macro_rules! export_fmu {
             categories: *const $crate::ffi::Fmi2String,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::set_debug_logging::<$model>(c, logging_on, n_categories, categories) }
+            unsafe {
+                $crate::ffi::set_debug_logging::<$model>(c, logging_on, n_categories, categories)
+            }
         }
 
         #[unsafe(no_mangle)]
@@ -1106,7 +1114,16 @@ macro_rules! export_fmu {
             stop_time: $crate::ffi::Fmi2Real,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::setup_experiment::<$model>(c, tolerance_defined, tolerance, start_time, stop_time_defined, stop_time) }
+            unsafe {
+                $crate::ffi::setup_experiment::<$model>(
+                    c,
+                    tolerance_defined,
+                    tolerance,
+                    start_time,
+                    stop_time_defined,
+                    stop_time,
+                )
+            }
         }
 
         #[unsafe(no_mangle)]
@@ -1299,7 +1316,17 @@ macro_rules! export_fmu {
             _dv_unknown: *mut $crate::ffi::Fmi2Real,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_directional_derivative::<$model>(c, _v_unknown_ref, _n_unknown, _v_known_ref, _n_known, _dv_known, _dv_unknown) }
+            unsafe {
+                $crate::ffi::get_directional_derivative::<$model>(
+                    c,
+                    _v_unknown_ref,
+                    _n_unknown,
+                    _v_known_ref,
+                    _n_known,
+                    _dv_known,
+                    _dv_unknown,
+                )
+            }
         }
 
         #[unsafe(no_mangle)]
@@ -1311,7 +1338,9 @@ macro_rules! export_fmu {
             _value: *const $crate::ffi::Fmi2Real,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::set_real_input_derivatives::<$model>(c, _vr, _nvr, _order, _value) }
+            unsafe {
+                $crate::ffi::set_real_input_derivatives::<$model>(c, _vr, _nvr, _order, _value)
+            }
         }
 
         #[unsafe(no_mangle)]
@@ -1323,7 +1352,9 @@ macro_rules! export_fmu {
             _value: *mut $crate::ffi::Fmi2Real,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_real_output_derivatives::<$model>(c, _vr, _nvr, _order, _value) }
+            unsafe {
+                $crate::ffi::get_real_output_derivatives::<$model>(c, _vr, _nvr, _order, _value)
+            }
         }
 
         #[unsafe(no_mangle)]
@@ -1334,7 +1365,14 @@ macro_rules! export_fmu {
             _no_set_fmu_state_prior_to_current_point: $crate::ffi::Fmi2Boolean,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::do_step::<$model>(c, current_communication_point, communication_step_size, _no_set_fmu_state_prior_to_current_point) }
+            unsafe {
+                $crate::ffi::do_step::<$model>(
+                    c,
+                    current_communication_point,
+                    communication_step_size,
+                    _no_set_fmu_state_prior_to_current_point,
+                )
+            }
         }
 
         #[unsafe(no_mangle)]

@@ -3,12 +3,14 @@
 
 pub mod ffi;
 pub mod fmu_state;
+pub mod handles;
 pub mod instance;
 pub mod model;
 pub mod time;
 pub mod uri;
 pub mod variables;
 
+pub use handles::{Matrix, Scalar, Vector};
 pub use instance::{Function, Instance, LOG_CATEGORIES, LogSink, State, Status};
 pub use model::{Log, Model, ModelFactory, Step};
 pub use variables::{Causality, DependencyKind, Initial, Variability, Variable, VariableTable};

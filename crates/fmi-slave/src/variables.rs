@@ -285,6 +285,10 @@ impl VariableTable {
         self.variables.get(vr as usize)
     }
 
+    pub(crate) fn variable_mut(&mut self, vr: u32) -> &mut Variable {
+        &mut self.variables[vr as usize]
+    }
+
     pub fn len(&self) -> usize {
         self.variables.len()
     }

@@ -94,7 +94,8 @@ impl DesignFile {
             field,
             reason,
         };
-        let syntax = |e: toml::de::Error| error(String::new(), e.to_string().trim_end().to_string());
+        let syntax =
+            |e: toml::de::Error| error(String::new(), e.to_string().trim_end().to_string());
         let kind = toml::from_str::<KindKey>(text).map_err(syntax)?.kind;
         // A section of another kind is a mistake worth naming as such (before the kind's
         // own type refuses it as an unknown field).
@@ -109,7 +110,9 @@ impl DesignFile {
             ));
         }
         let design = DesignFile::read(kind, text).map_err(syntax)?;
-        design.check().map_err(|(field, reason)| error(field, reason))?;
+        design
+            .check()
+            .map_err(|(field, reason)| error(field, reason))?;
         Ok(design)
     }
 
@@ -244,7 +247,10 @@ C = [1.0, 1.0]
     #[test]
     fn defaults_are_the_paper_gains() {
         let d = DesignFile::parse(FSMC, "x.toml").unwrap();
-        assert_eq!(d.as_fsmc().unwrap().controller_design().unwrap(), Design::paper_example());
+        assert_eq!(
+            d.as_fsmc().unwrap().controller_design().unwrap(),
+            Design::paper_example()
+        );
         // The normalised form round-trips.
         assert_eq!(DesignFile::parse(&d.to_toml(), "y").unwrap(), d);
     }
@@ -282,8 +288,18 @@ C = [1.0, 1.0]
         };
         let step = |h: f64| format!("[experiment]\nstop = 10.0\nstep = {h}\n");
         // Neither given: 1 ms; only an experiment step: that step.
-        assert_eq!(with("", "").unwrap().as_fsmc().unwrap().sample_period(), 1e-3);
-        assert_eq!(with("", &step(0.005)).unwrap().as_fsmc().unwrap().sample_period(), 0.005);
+        assert_eq!(
+            with("", "").unwrap().as_fsmc().unwrap().sample_period(),
+            1e-3
+        );
+        assert_eq!(
+            with("", &step(0.005))
+                .unwrap()
+                .as_fsmc()
+                .unwrap()
+                .sample_period(),
+            0.005
+        );
         // Given: the experiment's step (50 ms here) is the host's business.
         let d = with("sample_period = 0.002", &step(0.05)).unwrap();
         assert_eq!(d.as_fsmc().unwrap().sample_period(), 0.002);

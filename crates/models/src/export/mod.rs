@@ -4,11 +4,11 @@ pub mod model_description;
 pub mod platforms;
 pub mod ssp;
 
+use crate::{DESIGN_RESOURCE, DesignFile, build_model, guid};
 use fsmc_fmi_slave::variables::VarType;
 use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable};
-use crate::{DESIGN_RESOURCE, DesignFile, build_model, guid};
-use model_description::{model_description, xml_double};
 pub use model_description::FmuInfo;
+use model_description::{model_description, xml_double};
 pub use platforms::{Binaries, Platform};
 use quick_xml::escape::escape;
 use std::io::Write;
@@ -527,7 +527,12 @@ fn write_zip(path: &Path, entries: &[(&str, &[u8], u32)]) -> std::io::Result<()>
 }
 
 /// `documentation/index.html`: what the FMU is and a table of its variables.
-fn documentation(info: &FmuInfo, about: &str, table: &VariableTable, platforms: &[Platform]) -> String {
+fn documentation(
+    info: &FmuInfo,
+    about: &str,
+    table: &VariableTable,
+    platforms: &[Platform],
+) -> String {
     let mut rows = String::new();
     for (vr, v) in table.iter() {
         rows.push_str(&format!(

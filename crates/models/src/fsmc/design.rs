@@ -232,8 +232,7 @@ impl FsmcDesign {
         let hi = c.and_then(|c| c.u_max).unwrap_or(f64::INFINITY);
         fsmc_control::fsmc::check_limits(lo, hi).map_err(|e| ("controller.u_min".into(), e))?;
         let u0 = c.map_or(0.0, |c| c.u0);
-        fsmc_control::fsmc::check_u0_within(u0, lo, hi)
-            .map_err(|e| ("controller.u0".into(), e))?;
+        fsmc_control::fsmc::check_u0_within(u0, lo, hi).map_err(|e| ("controller.u0".into(), e))?;
         Ok((lo, hi))
     }
 }

@@ -26,44 +26,147 @@ pub const ABOUT: &str = "<p>A filtered sliding mode controller (FSMC). An integr
 
 use fsmc_control::fsmc::Evaluation;
 use fsmc_control::numbers::{readable, readable_roots};
-use fsmc_control::{
-    BaselineGains, Controller, Design, Gains, Law, Readable, SampleClock, Signals,
-};
+use fsmc_control::{BaselineGains, Controller, Design, Gains, Law, Readable, SampleClock, Signals};
 use fsmc_fmi_slave::variables::EnumerationType;
-use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Variable, VariableTable};
+use fsmc_fmi_slave::{
+    DependencyKind, Log, Matrix, Model, Scalar, Step, Variable, VariableTable, Vector,
+};
 use nalgebra::{DMatrix, DVector, RowDVector};
 
-/// Where each variable sits in the value store (value reference of the first element).
+/// A block of variables a model reads or writes at once, as an array.
 #[derive(Clone, Copy, Debug)]
-pub struct FsmcLayout {
-    pub n: usize,
-    pub u: u32,
-    pub omega: u32,
-    pub sigma_hat: u32,
-    pub d_hat: u32,
-    pub x: u32,
-    pub x_ref: u32,
-    pub a: u32,
-    pub b: u32,
-    pub c: u32,
-    /// lambda, gamma, delta, beta, rho, epsilon, u0 in that order.
-    pub gains: u32,
-    /// u_min, u_max
-    pub limits: u32,
-    /// The `law` enumeration parameter.
-    pub law: u32,
-    /// k, delta_c, phi, sta_L in that order.
-    pub baseline: u32,
-    /// The controller's own sample period `Ts` (0: one sample per communication step).
-    pub sample_period: u32,
+pub struct Block<const N: usize>(u32);
+
+impl<const N: usize> Block<N> {
+    /// The block of `scalars`, which must be consecutive.
+    fn of(scalars: [Scalar; N]) -> Block<N> {
+        let start = scalars[0].vr();
+        assert!(
+            scalars.iter().zip(start..).all(|(s, vr)| s.vr() == vr),
+            "FSMC variable layout: the block is not consecutive"
+        );
+        Block(start)
+    }
+    #[inline]
+    fn get_mut(self, values: &mut [f64]) -> &mut [f64; N] {
+        let start = self.0 as usize;
+        (&mut values[start..start + N])
+            .try_into()
+            .expect("a slice of N values")
+    }
 }
 
-const BASELINE_DESCRIPTIONS: [&str; 4] = [
-    "smc, boundary_layer, super_twisting: linear gain on s = C x",
-    "smc, boundary_layer: switching gain",
-    "boundary_layer: width of the boundary layer, sat(s/phi)",
-    "super_twisting: perturbation derivative bound L; k1 = 1.5 sqrt(L), k2 = 1.1 L",
-];
+/// The FSMC's gains: one line per gain declares its FMU parameter (the field's name, its
+/// description), its handle and its place in [`Gains`]; the design file's `[controller]`
+/// keys have the same names (`design.rs`).
+macro_rules! gain_variables {
+    ($($gain:ident: $description:literal),* $(,)?) => {
+        /// The handles of the gains' parameters.
+        #[derive(Clone, Copy, Debug)]
+        pub struct GainVariables {
+            $(pub $gain: Scalar,)*
+        }
+
+        impl GainVariables {
+            fn declare(t: &mut VariableTable, gains: &Gains) -> GainVariables {
+                GainVariables {
+                    $($gain: t.scalar(Variable::parameter(stringify!($gain), gains.$gain, $description)),)*
+                }
+            }
+
+            fn read(&self, values: &[f64]) -> Gains {
+                Gains {
+                    $($gain: self.$gain.get(values),)*
+                }
+            }
+        }
+    };
+}
+
+gain_variables! {
+    lambda: "surface slope: sigma = dz/dt + lambda*z",
+    gamma: "linear reaching gain on sigma_hat",
+    delta: "switching gain (must exceed the perturbation bound |(CAB+lambda*CB)d + CB*dd/dt|)",
+    beta: "disturbance estimator: linear gain",
+    rho: "disturbance estimator: nonlinear gain",
+    epsilon: "disturbance estimator: smoothing width",
+}
+
+/// The baseline laws' gains, as [`gain_variables!`] (`sta_L` is `BaselineGains::sta_l`).
+#[derive(Clone, Copy, Debug)]
+pub struct BaselineVariables {
+    pub k: Scalar,
+    pub delta_c: Scalar,
+    pub phi: Scalar,
+    pub sta_l: Scalar,
+}
+
+impl BaselineVariables {
+    fn declare(t: &mut VariableTable, gains: &BaselineGains) -> BaselineVariables {
+        let mut next = |name: &str, value: f64, description: &str| {
+            t.scalar(Variable::parameter(name, value, description))
+        };
+        BaselineVariables {
+            k: next(
+                "k",
+                gains.k,
+                "smc, boundary_layer, super_twisting: linear gain on s = C x",
+            ),
+            delta_c: next(
+                "delta_c",
+                gains.delta_c,
+                "smc, boundary_layer: switching gain",
+            ),
+            phi: next(
+                "phi",
+                gains.phi,
+                "boundary_layer: width of the boundary layer, sat(s/phi)",
+            ),
+            sta_l: next(
+                "sta_L",
+                gains.sta_l,
+                "super_twisting: perturbation derivative bound L; k1 = 1.5 sqrt(L), k2 = 1.1 L",
+            ),
+        }
+    }
+
+    fn read(&self, values: &[f64]) -> BaselineGains {
+        BaselineGains {
+            k: self.k.get(values),
+            delta_c: self.delta_c.get(values),
+            phi: self.phi.get(values),
+            sta_l: self.sta_l.get(values),
+        }
+    }
+}
+
+/// The FSMC's variables, each declared once in [`variable_table_with`].
+#[derive(Clone, Copy, Debug)]
+pub struct FsmcVariables {
+    pub n: usize,
+    pub u: Scalar,
+    pub omega: Scalar,
+    pub sigma_hat: Scalar,
+    pub d_hat: Scalar,
+    /// u, omega, sigma_hat, d_hat: what `calculate` writes.
+    pub outputs: Block<4>,
+    pub x: Vector,
+    pub x_ref: Vector,
+    /// x then x_ref: what `calculate` reads.
+    pub inputs: Vector,
+    pub a: Matrix,
+    pub b: Vector,
+    pub c: Vector,
+    pub gains: GainVariables,
+    pub u0: Scalar,
+    /// The `law` enumeration parameter.
+    pub law: Scalar,
+    pub baseline: BaselineVariables,
+    pub u_min: Scalar,
+    pub u_max: Scalar,
+    /// The controller's own sample period `Ts` (0: one sample per communication step).
+    pub sample_period: Scalar,
+}
 
 /// The `<TypeDefinitions>` entry of the `law` parameter.
 pub fn law_enumeration() -> EnumerationType {
@@ -80,25 +183,12 @@ pub fn law_enumeration() -> EnumerationType {
 /// The start value of `u_min`/`u_max` that stands for "no limit" (XML has no infinity).
 pub const NO_LIMIT: f64 = 1e300;
 
-const GAIN_NAMES: [(&str, &str); 7] = [
-    ("lambda", "surface slope: sigma = dz/dt + lambda*z"),
-    ("gamma", "linear reaching gain on sigma_hat"),
-    (
-        "delta",
-        "switching gain (must exceed the perturbation bound |(CAB+lambda*CB)d + CB*dd/dt|)",
-    ),
-    ("beta", "disturbance estimator: linear gain"),
-    ("rho", "disturbance estimator: nonlinear gain"),
-    ("epsilon", "disturbance estimator: smoothing width"),
-    ("u0", "initial value of the integrator state u"),
-];
-
 /// The sample period of a design that names none (and has no `[experiment] step`), s.
 pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
 
 /// Builds the table for a design with the FSMC as the default law, the default baseline
 /// gains and sample period; start values are the design's.
-pub fn variable_table(design: &Design) -> (VariableTable, FsmcLayout) {
+pub fn variable_table(design: &Design) -> (VariableTable, FsmcVariables) {
     variable_table_with(
         design,
         Law::Fsmc,
@@ -126,123 +216,95 @@ pub fn variable_table_with(
     baseline: &BaselineGains,
     limits: (f64, f64),
     sample_period: f64,
-) -> (VariableTable, FsmcLayout) {
+) -> (VariableTable, FsmcVariables) {
     let n = design.order();
     let mut t = VariableTable::new();
-    // The inputs come right after the four outputs, then A, B, C and the gains, u0 the
-    // seventh of them: their value references are known now (asserted below).
-    let x_start = 4;
-    let inputs: Vec<u32> = (x_start..x_start + 2 * n as u32).collect();
-    let u0_vr = x_start + (2 * n + n * n + 2 * n) as u32 + 6;
-    let u = t.push(
-        Variable::output(
-            "u",
-            "control to the plant, held between samples. fsmc: the integrator state (no \
-             direct feedthrough); smc, boundary_layer, super_twisting: computed from x at the \
-             sample; u0 before the first sample",
-            inputs.clone(),
-        )
-        .with_initial_dependencies(vec![(u0_vr, DependencyKind::Constant)]),
-    );
-    let omega = t.push(Variable::output(
+    // The outputs come first; their dependencies name the inputs and u0, declared after them.
+    let u = t.scalar(Variable::output(
+        "u",
+        "control to the plant, held between samples. fsmc: the integrator state (no \
+         direct feedthrough); smc, boundary_layer, super_twisting: computed from x at the \
+         sample; u0 before the first sample",
+        vec![],
+    ));
+    let omega = t.scalar(Variable::output(
         "omega",
         "fsmc: switching signal omega = du/dt at the last sample; other laws: \
          (u_k - u_{k-1})/Ts, 0 at the first sample and before it",
-        inputs.clone(),
+        vec![],
     ));
-    let sigma_hat = t.push(Variable::output(
+    let sigma_hat = t.scalar(Variable::output(
         "sigma_hat",
         "the law's sliding variable at the last sample: fsmc: estimated sigma_hat; other \
          laws: s = C (x - x_ref); 0 before the first sample",
-        inputs.clone(),
+        vec![],
     ));
-    let d_hat = t.push(Variable::output(
+    let d_hat = t.scalar(Variable::output(
         "d_hat",
         "fsmc: estimated matched disturbance at the last sample; other laws: 0 (no estimator)",
-        inputs,
+        vec![],
     ));
-    let x = t.push(Variable::input("x[1]", 0.0, "measured plant state 1"));
-    debug_assert_eq!(x, x_start);
-    for i in 2..=n {
-        t.push(Variable::input(
-            format!("x[{i}]"),
+    let x = t.vector(n, |i| {
+        Variable::input(
+            format!("x[{}]", i + 1),
             0.0,
-            format!("measured plant state {i}"),
-        ));
-    }
-    let x_ref = t.len() as u32;
-    for i in 1..=n {
-        t.push(Variable::input(
-            format!("x_ref[{i}]"),
+            format!("measured plant state {}", i + 1),
+        )
+    });
+    let x_ref = t.vector(n, |i| {
+        Variable::input(
+            format!("x_ref[{}]", i + 1),
             0.0,
-            format!("set point of state {i}; the law acts on x - x_ref"),
-        ));
-    }
-    let a = t.len() as u32;
-    for i in 0..n {
-        for j in 0..n {
-            t.push(Variable::parameter(
-                format!("A[{},{}]", i + 1, j + 1),
-                design.a()[(i, j)],
-                "plant model matrix A used by the controller",
-            ));
-        }
-    }
-    let b = t.len() as u32;
-    for i in 0..n {
-        t.push(Variable::parameter(
+            format!("set point of state {}; the law acts on x - x_ref", i + 1),
+        )
+    });
+    let a = t.matrix(n, n, |i, j| {
+        Variable::parameter(
+            format!("A[{},{}]", i + 1, j + 1),
+            design.a()[(i, j)],
+            "plant model matrix A used by the controller",
+        )
+    });
+    let b = t.vector(n, |i| {
+        Variable::parameter(
             format!("B[{}]", i + 1),
             design.b()[i],
             "plant input vector B used by the controller",
-        ));
-    }
-    let c = t.len() as u32;
-    for i in 0..n {
-        t.push(Variable::parameter(
+        )
+    });
+    let c = t.vector(n, |i| {
+        Variable::parameter(
             format!("C[{}]", i + 1),
             design.c()[i],
             "surface row vector C: z = C x",
-        ));
-    }
-    let gains = t.len() as u32;
-    let g = design.gains();
-    let values = [
-        g.lambda,
-        g.gamma,
-        g.delta,
-        g.beta,
-        g.rho,
-        g.epsilon,
+        )
+    });
+    let gains = GainVariables::declare(&mut t, design.gains());
+    let u0 = t.scalar(Variable::parameter(
+        "u0",
         design.u0(),
-    ];
-    for ((name, description), value) in GAIN_NAMES.iter().zip(values) {
-        t.push(Variable::parameter(*name, value, *description));
-    }
-    assert_eq!(t.by_name("u0"), Some(u0_vr), "FSMC variable layout");
+        "initial value of the integrator state u",
+    ));
     let enumeration = t.declare_enumeration(law_enumeration());
-    let law_vr = t.push(Variable::enumeration_parameter(
+    let law_vr = t.scalar(Variable::enumeration_parameter(
         "law",
         enumeration,
         law.value(),
         "control law: fsmc = 1, smc = 2, boundary_layer = 3, super_twisting = 4 (fmi2SetInteger)",
     ));
-    let baseline_vr = t.len() as u32;
-    for ((name, value), description) in baseline.named().into_iter().zip(BASELINE_DESCRIPTIONS) {
-        t.push(Variable::parameter(name, value, description));
-    }
-    let limits_vr = t.len() as u32;
+    let baseline = BaselineVariables::declare(&mut t, baseline);
     let finite = |v: f64| v.clamp(-NO_LIMIT, NO_LIMIT);
-    t.push(Variable::parameter(
+    let u_min = t.scalar(Variable::parameter(
         "u_min",
         finite(limits.0),
         "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
     ));
-    t.push(Variable::parameter(
+    let u_max = t.scalar(Variable::parameter(
         "u_max",
         finite(limits.1),
         "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
     ));
-    let sample_period_vr = t.push(
+    let sample_period = t.scalar(
         Variable::parameter(
             "sample_period",
             sample_period,
@@ -251,34 +313,38 @@ pub fn variable_table_with(
         )
         .with_unit("s"),
     );
-    // `calculate` writes the four outputs as one block and reads x, x_ref as another.
-    assert!(
-        [omega, sigma_hat, d_hat] == [u + 1, u + 2, u + 3] && x_ref == x + n as u32,
-        "FSMC variable layout"
-    );
-    let layout = FsmcLayout {
+    let inputs = x.joined(x_ref);
+    for output in [u, omega, sigma_hat, d_hat] {
+        t.set_dependencies(output, inputs.vrs().collect());
+    }
+    t.set_initial_dependencies(u, vec![(u0.vr(), DependencyKind::Constant)]);
+    let vars = FsmcVariables {
         n,
         u,
         omega,
         sigma_hat,
         d_hat,
+        outputs: Block::of([u, omega, sigma_hat, d_hat]),
         x,
         x_ref,
+        inputs,
         a,
         b,
         c,
         gains,
+        u0,
         law: law_vr,
-        baseline: baseline_vr,
-        limits: limits_vr,
-        sample_period: sample_period_vr,
+        baseline,
+        u_min,
+        u_max,
+        sample_period,
     };
-    (t, layout)
+    (t, vars)
 }
 
 pub struct FsmcModel {
     table: VariableTable,
-    layout: FsmcLayout,
+    vars: FsmcVariables,
     /// Built from the parameters at initialization.
     running: Option<Running>,
     /// The law's evaluation by the last `calculate` at a sample instant. `do_step` reuses it
@@ -330,40 +396,32 @@ impl FsmcModel {
         limits: (f64, f64),
         sample_period: f64,
     ) -> FsmcModel {
-        let (table, layout) = variable_table_with(design, law, baseline, limits, sample_period);
+        let (table, vars) = variable_table_with(design, law, baseline, limits, sample_period);
         FsmcModel {
             table,
-            layout,
+            vars,
             running: None,
             last_evaluation: None,
         }
     }
 
-    pub fn layout(&self) -> &FsmcLayout {
-        &self.layout
+    pub fn vars(&self) -> &FsmcVariables {
+        &self.vars
     }
 
     fn design_from(&self, values: &[f64]) -> Result<Design, String> {
-        let l = &self.layout;
-        let n = l.n;
-        let at = |vr: u32, k: usize| values[vr as usize + k];
-        let a = DMatrix::from_fn(n, n, |i, j| at(l.a, i * n + j));
-        let b = DVector::from_fn(n, |i, _| at(l.b, i));
-        let c = RowDVector::from_fn(n, |_, j| at(l.c, j));
-        let gains = Gains {
-            lambda: at(l.gains, 0),
-            gamma: at(l.gains, 1),
-            delta: at(l.gains, 2),
-            beta: at(l.gains, 3),
-            rho: at(l.gains, 4),
-            epsilon: at(l.gains, 5),
-        };
-        Design::new(a, b, c, gains, at(l.gains, 6)).map_err(|e| e.to_string())
+        let v = &self.vars;
+        let n = v.n;
+        let a = DMatrix::from_fn(n, n, |i, j| v.a.get(values, i, j));
+        let b = DVector::from_column_slice(v.b.get(values));
+        let c = RowDVector::from_row_slice(v.c.get(values));
+        let gains = v.gains.read(values);
+        Design::new(a, b, c, gains, v.u0.get(values)).map_err(|e| e.to_string())
     }
 
     fn law_from(&self, values: &[f64]) -> Result<(Law, BaselineGains), String> {
-        let l = &self.layout;
-        let raw = values[l.law as usize];
+        let v = &self.vars;
+        let raw = v.law.get(values);
         let law = Law::from_value(raw as i32)
             .filter(|_| raw.fract() == 0.0)
             .ok_or_else(|| {
@@ -376,13 +434,7 @@ impl FsmcModel {
                         .join(", ")
                 )
             })?;
-        let at = |k: usize| values[l.baseline as usize + k];
-        let gains = BaselineGains {
-            k: at(0),
-            delta_c: at(1),
-            phi: at(2),
-            sta_l: at(3),
-        };
+        let gains = v.baseline.read(values);
         gains.validate()?;
         Ok((law, gains))
     }
@@ -431,8 +483,8 @@ impl Model for FsmcModel {
     fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String> {
         let design = self.design_from(values)?;
         let (law, baseline) = self.law_from(values)?;
-        let l = &self.layout;
-        let ts = values[l.sample_period as usize];
+        let v = &self.vars;
+        let ts = v.sample_period.get(values);
         check_sample_period(&design, law, ts, log)?;
         let zeros: Vec<(f64, f64)> = design.zeros().iter().map(|z| (z.re, z.im)).collect();
         let clock = if ts > 0.0 {
@@ -451,9 +503,9 @@ impl Model for FsmcModel {
             readable_roots(&zeros)
         ));
         let mut controller = Controller::new(&design, law, baseline);
-        controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
+        controller.set_u_limits(v.u_min.get(values), v.u_max.get(values))?;
         let held = Signals {
-            u: values[l.gains as usize + 6],
+            u: v.u0.get(values),
             ..Signals::default()
         };
         self.running = Some(Running {
@@ -472,9 +524,9 @@ impl Model for FsmcModel {
     /// Before the first sample: `u = u0`, the other outputs 0, for every law (from the
     /// parameters alone; docs/sample-clock.md, "Initialization Mode").
     fn calculate_initial(&mut self, _time: f64, values: &mut [f64]) {
-        let l = &self.layout;
-        let u0 = values[l.gains as usize + 6];
-        values[l.u as usize..l.u as usize + 4].copy_from_slice(&[u0 + 0.0, 0.0, 0.0, 0.0]);
+        let v = &self.vars;
+        let u0 = v.u0.get(values);
+        *v.outputs.get_mut(values) = [u0 + 0.0, 0.0, 0.0, 0.0];
         self.last_evaluation = None;
     }
 
@@ -483,11 +535,11 @@ impl Model for FsmcModel {
         let Some(running) = &self.running else {
             return;
         };
-        let l = &self.layout;
+        let v = &self.vars;
         // At a sample instant, that sample's signals for the inputs as set now; between
         // samples, those of the last sample (held).
         let s = if running.clock.is_none_or(|clock| clock.due()) {
-            let (x, x_ref) = inputs(values, l);
+            let (x, x_ref) = inputs(values, v);
             self.last_evaluation
                 .insert(running.controller.evaluate(x, x_ref))
                 .signals
@@ -495,14 +547,8 @@ impl Model for FsmcModel {
             self.last_evaluation = None;
             running.held
         };
-        // u, omega, sigma_hat, d_hat are consecutive (asserted where the layout is made);
         // `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero inputs).
-        values[l.u as usize..l.u as usize + 4].copy_from_slice(&[
-            s.u + 0.0,
-            s.omega + 0.0,
-            s.sigma_hat + 0.0,
-            s.d_hat + 0.0,
-        ]);
+        *v.outputs.get_mut(values) = [s.u + 0.0, s.omega + 0.0, s.sigma_hat + 0.0, s.d_hat + 0.0];
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -589,7 +635,7 @@ impl Model for FsmcModel {
             let first = match (calculated, &self.last_evaluation) {
                 (true, Some(evaluation)) => evaluation,
                 _ => {
-                    let (x, x_ref) = inputs(values, &self.layout);
+                    let (x, x_ref) = inputs(values, &self.vars);
                     fresh = r.controller.evaluate(x, x_ref);
                     &fresh
                 }
@@ -599,7 +645,7 @@ impl Model for FsmcModel {
             let saved = (samples > 1).then(|| (r.controller.state(), r.held));
             stepped = sample(r, first, ts);
             if stepped.is_ok() && samples > 1 {
-                stepped = several_samples(r, inputs(values, &self.layout), (h, ts, samples), log);
+                stepped = several_samples(r, inputs(values, &self.vars), (h, ts, samples), log);
             }
             if stepped.is_err() {
                 r.clock = clock_before;
@@ -722,10 +768,10 @@ fn advance_baseline(
     ))
 }
 
-/// `x` and `x_ref` from the value store (consecutive: asserted where the layout is made).
+/// `x` and `x_ref` from the value store.
 #[inline]
-fn inputs<'a>(values: &'a [f64], l: &FsmcLayout) -> (&'a [f64], &'a [f64]) {
-    values[l.x as usize..l.x as usize + 2 * l.n].split_at(l.n)
+fn inputs<'a>(values: &'a [f64], v: &FsmcVariables) -> (&'a [f64], &'a [f64]) {
+    v.inputs.get(values).split_at(v.n)
 }
 
 /// Why a step with a non-finite signal or next estimator state is refused.
@@ -758,7 +804,7 @@ mod tests {
                 FsmcModel::with_options(&design, options.0, options.1, options.2, options.3);
             let mut fresh =
                 FsmcModel::with_options(&design, options.0, options.1, options.2, options.3);
-            let l = *cached.layout();
+            let l = *cached.vars();
             let mut a = cached.variables().start_values();
             let mut b = a.clone();
             cached.configure(&a, &mut Quiet).unwrap();
@@ -766,8 +812,8 @@ mod tests {
             for k in 0..200 {
                 let t = k as f64 * 1e-3;
                 let x = [0.3 * (k as f64 * 0.05).cos(), -0.2 + 1e-3 * k as f64];
-                a[l.x as usize..l.x as usize + 2].copy_from_slice(&x);
-                b[l.x as usize..l.x as usize + 2].copy_from_slice(&x);
+                l.x.get_mut(&mut a).copy_from_slice(&x);
+                l.x.get_mut(&mut b).copy_from_slice(&x);
                 // Cached: calculate, then a step told that calculation is current (it reuses
                 // the evaluation), then calculate at the new state.
                 cached.calculate(0.0, &mut a);
@@ -777,15 +823,15 @@ mod tests {
                 cached.calculate(0.0, &mut a);
                 // Fresh: the last calculation is at other inputs (a reuse would show) and the
                 // step is told so.
-                b[l.x as usize] = f64::MAX;
+                l.x.at(0).set(&mut b, f64::MAX);
                 fresh.calculate(0.0, &mut b);
-                b[l.x as usize] = x[0];
+                l.x.at(0).set(&mut b, x[0]);
                 fresh
                     .do_step(Step::new(t, 1e-3), &b, false, &mut Quiet)
                     .unwrap();
-                b[l.x_ref as usize] = 1.0;
+                l.x_ref.at(0).set(&mut b, 1.0);
                 fresh.calculate(0.0, &mut b);
-                b[l.x_ref as usize] = 0.0;
+                l.x_ref.at(0).set(&mut b, 0.0);
                 fresh.calculate(0.0, &mut b);
                 let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&a), bits(&b), "{law} at sample {k}");
@@ -801,36 +847,33 @@ mod tests {
     fn law_parameter_selects_the_law_and_its_state_round_trips() {
         let design = Design::paper_example();
         let mut model = FsmcModel::new(&design);
-        let l = *model.layout();
+        let l = *model.vars();
         let mut values = model.variables().start_values();
-        assert_eq!(values[l.law as usize], 1.0);
-        assert_eq!(
-            &values[l.baseline as usize..l.baseline as usize + 4],
-            &[2.0, 1.5, 0.05, 5.0]
-        );
-        values[l.law as usize] = 7.0;
+        assert_eq!(l.law.get(&values), 1.0);
+        assert_eq!(l.baseline.read(&values), BaselineGains::DEFAULT);
+        l.law.set(&mut values, 7.0);
         assert!(
             model
                 .configure(&values, &mut Quiet)
                 .unwrap_err()
                 .contains("law = 7")
         );
-        values[l.law as usize] = 4.0;
-        values[l.baseline as usize + 2] = -1.0;
+        l.law.set(&mut values, 4.0);
+        l.baseline.phi.set(&mut values, -1.0);
         assert!(
             model
                 .configure(&values, &mut Quiet)
                 .unwrap_err()
                 .starts_with("phi")
         );
-        values[l.baseline as usize + 2] = 0.05;
+        l.baseline.phi.set(&mut values, 0.05);
         // One sample per step (sample_period = 0), so that the step below is one sample.
-        values[l.sample_period as usize] = 0.0;
+        l.sample_period.set(&mut values, 0.0);
         model.configure(&values, &mut Quiet).unwrap();
-        values[l.x as usize] = 0.3;
-        values[l.x as usize + 1] = -0.1;
+        l.x.at(0).set(&mut values, 0.3);
+        l.x.at(1).set(&mut values, -0.1);
         model.calculate(0.0, &mut values);
-        let u0 = values[l.u as usize];
+        let u0 = l.u.get(&values);
         // Super-twisting: u = -CA x - k s - k1 sqrt(s) (w = 0), computed from x directly.
         let s: f64 = 0.3 - 0.1;
         assert!((u0 - (-0.9 - 2.0 * s - 1.5 * 5f64.sqrt() * s.sqrt())).abs() < 1e-12);
@@ -842,10 +885,10 @@ mod tests {
             .do_step(Step::new(0.0, 0.5), &values, true, &mut Quiet)
             .unwrap();
         model.calculate(0.5, &mut values);
-        assert!((values[l.u as usize] - (u0 - 0.5 * 5.5)).abs() < 1e-12);
+        assert!((l.u.get(&values) - (u0 - 0.5 * 5.5)).abs() < 1e-12);
         model.restore_state(&saved).unwrap();
         model.calculate(0.0, &mut values);
-        assert_eq!(values[l.u as usize], u0);
-        assert_eq!(values[l.d_hat as usize], 0.0);
+        assert_eq!(l.u.get(&values), u0);
+        assert_eq!(l.d_hat.get(&values), 0.0);
     }
 }

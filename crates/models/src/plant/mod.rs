@@ -10,108 +10,94 @@ pub const ABOUT: &str = "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> 
             with <code>u</code> and <code>d_ext</code> held constant.</p>";
 
 use fsmc_control::{LinearPlant, Readable, Sinusoid};
-use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Variable, VariableTable};
+use fsmc_fmi_slave::{
+    DependencyKind, Log, Matrix, Model, Scalar, Step, Variable, VariableTable, Vector,
+};
 use nalgebra::{DMatrix, DVector};
 
-/// Where each variable sits in the value store (value reference of the first element).
+/// The plant's variables, each declared once in [`variable_table`].
 #[derive(Clone, Copy, Debug)]
-pub struct PlantLayout {
+pub struct PlantVariables {
     pub n: usize,
-    pub x: u32,
-    pub d: u32,
-    pub u: u32,
-    pub d_ext: u32,
-    pub a: u32,
-    pub b: u32,
-    pub x0: u32,
-    /// d_amplitude, d_frequency, d_phase, internal_step in that order.
-    pub settings: u32,
+    pub x: Vector,
+    pub d: Scalar,
+    pub u: Scalar,
+    pub d_ext: Scalar,
+    pub a: Matrix,
+    pub b: Vector,
+    pub x0: Vector,
+    pub d_amplitude: Scalar,
+    pub d_frequency: Scalar,
+    pub d_phase: Scalar,
+    pub internal_step: Scalar,
 }
 
-pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantLayout) {
+impl PlantVariables {
+    /// The disturbance the parameters in `values` describe.
+    fn disturbance(&self, values: &[f64]) -> Sinusoid {
+        Sinusoid {
+            amplitude: self.d_amplitude.get(values),
+            frequency: self.d_frequency.get(values),
+            phase: self.d_phase.get(values),
+        }
+    }
+}
+
+pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantVariables) {
     let (a, b, x0) = (plant.a(), plant.b(), plant.x0());
     let n = plant.order();
     let mut t = VariableTable::new();
-    let x = 0;
-    // The layout is fixed (asserted below), so the outputs can name the value references of
-    // the inputs and parameters they depend on.
-    let u_vr = n as u32 + 1;
-    let d_ext_vr = n as u32 + 2;
-    let x0_vr_start = d_ext_vr + 1 + (n * n + n) as u32;
-    let settings_start = x0_vr_start + n as u32;
-    for i in 1..=n {
-        // x = x0 in Initialization Mode; the plant integrates, so no input reaches x directly.
-        t.push(
-            Variable::output(format!("x[{i}]"), format!("plant state {i}"), vec![])
-                .with_initial_dependencies(vec![(
-                    x0_vr_start + i as u32 - 1,
-                    DependencyKind::Constant,
-                )]),
-        );
-    }
-    let d = t.push(
+    // The outputs come first; their dependencies name the inputs and parameters declared
+    // after them. x = x0 in Initialization Mode; the plant integrates, so no input reaches x
+    // directly.
+    let x = t.vector(n, |i| {
         Variable::output(
-            "d",
-            "matched disturbance acting now: d_amplitude*sin(d_frequency*t + d_phase) + d_ext",
-            vec![d_ext_vr],
+            format!("x[{}]", i + 1),
+            format!("plant state {}", i + 1),
+            vec![],
         )
-        .with_initial_dependencies(vec![
-            (d_ext_vr, DependencyKind::Constant),
-            (settings_start, DependencyKind::Dependent),
-            (settings_start + 1, DependencyKind::Dependent),
-            (settings_start + 2, DependencyKind::Dependent),
-        ]),
-    );
-    let u = t.push(Variable::input("u", 0.0, "control input"));
-    let d_ext = t.push(Variable::input(
+    });
+    let d = t.scalar(Variable::output(
+        "d",
+        "matched disturbance acting now: d_amplitude*sin(d_frequency*t + d_phase) + d_ext",
+        vec![],
+    ));
+    let u = t.scalar(Variable::input("u", 0.0, "control input"));
+    let d_ext = t.scalar(Variable::input(
         "d_ext",
         0.0,
         "additional matched disturbance from outside",
     ));
-    debug_assert_eq!((u, d_ext), (u_vr, d_ext_vr));
-    let a_vr = t.len() as u32;
-    for i in 0..n {
-        for j in 0..n {
-            t.push(Variable::parameter(
-                format!("A[{},{}]", i + 1, j + 1),
-                a[(i, j)],
-                "plant matrix A",
-            ));
-        }
-    }
-    let b_vr = t.len() as u32;
-    for i in 0..n {
-        t.push(Variable::parameter(
-            format!("B[{}]", i + 1),
-            b[i],
-            "plant input vector B",
-        ));
-    }
-    let x0_vr = t.len() as u32;
-    for (i, v) in x0.iter().enumerate() {
-        t.push(Variable::parameter(
+    let a = t.matrix(n, n, |i, j| {
+        Variable::parameter(
+            format!("A[{},{}]", i + 1, j + 1),
+            a[(i, j)],
+            "plant matrix A",
+        )
+    });
+    let b = t.vector(n, |i| {
+        Variable::parameter(format!("B[{}]", i + 1), b[i], "plant input vector B")
+    });
+    let x0 = t.vector(n, |i| {
+        Variable::parameter(
             format!("x0[{}]", i + 1),
-            *v,
+            x0[i],
             format!("initial value of x[{}]", i + 1),
-        ));
-    }
-    let settings = t.len() as u32;
-    assert!(
-        x0_vr == x0_vr_start && settings == settings_start,
-        "plant variable layout"
-    );
+        )
+    });
     let s = plant.disturbance;
-    t.push(Variable::parameter(
+    let d_amplitude = t.scalar(Variable::parameter(
         "d_amplitude",
         s.amplitude,
         "disturbance amplitude",
     ));
-    t.push(
+    let d_frequency = t.scalar(
         Variable::parameter("d_frequency", s.frequency, "disturbance angular frequency")
             .with_unit("rad/s"),
     );
-    t.push(Variable::parameter("d_phase", s.phase, "disturbance phase").with_unit("rad"));
-    t.push(
+    let d_phase =
+        t.scalar(Variable::parameter("d_phase", s.phase, "disturbance phase").with_unit("rad"));
+    let internal_step = t.scalar(
         Variable::parameter(
             "internal_step",
             plant.internal_step(),
@@ -119,23 +105,39 @@ pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantLayout) {
         )
         .with_unit("s"),
     );
-    let layout = PlantLayout {
+    for i in 0..n {
+        t.set_initial_dependencies(x.at(i), vec![(x0.at(i).vr(), DependencyKind::Constant)]);
+    }
+    t.set_dependencies(d, vec![d_ext.vr()]);
+    t.set_initial_dependencies(
+        d,
+        vec![
+            (d_ext.vr(), DependencyKind::Constant),
+            (d_amplitude.vr(), DependencyKind::Dependent),
+            (d_frequency.vr(), DependencyKind::Dependent),
+            (d_phase.vr(), DependencyKind::Dependent),
+        ],
+    );
+    let vars = PlantVariables {
         n,
         x,
         d,
         u,
         d_ext,
-        a: a_vr,
-        b: b_vr,
-        x0: x0_vr,
-        settings,
+        a,
+        b,
+        x0,
+        d_amplitude,
+        d_frequency,
+        d_phase,
+        internal_step,
     };
-    (t, layout)
+    (t, vars)
 }
 
 pub struct PlantModel {
     table: VariableTable,
-    layout: PlantLayout,
+    vars: PlantVariables,
     plant: Option<LinearPlant>,
     /// The state before the step in progress (allocated at `configure`), put back if the
     /// step leaves the finite range.
@@ -144,17 +146,17 @@ pub struct PlantModel {
 
 impl PlantModel {
     pub fn new(plant: &LinearPlant) -> PlantModel {
-        let (table, layout) = variable_table(plant);
+        let (table, vars) = variable_table(plant);
         PlantModel {
             table,
-            layout,
+            vars,
             plant: None,
             before_step: Vec::new(),
         }
     }
 
-    pub fn layout(&self) -> &PlantLayout {
-        &self.layout
+    pub fn vars(&self) -> &PlantVariables {
+        &self.vars
     }
 }
 
@@ -164,18 +166,12 @@ impl Model for PlantModel {
     }
 
     fn configure(&mut self, values: &[f64], _log: &mut dyn Log) -> Result<(), String> {
-        let l = &self.layout;
-        let n = l.n;
-        let at = |vr: u32, k: usize| values[vr as usize + k];
-        let a = DMatrix::from_fn(n, n, |i, j| at(l.a, i * n + j));
-        let b = DVector::from_fn(n, |i, _| at(l.b, i));
-        let x0 = DVector::from_fn(n, |i, _| at(l.x0, i));
-        let disturbance = Sinusoid {
-            amplitude: at(l.settings, 0),
-            frequency: at(l.settings, 1),
-            phase: at(l.settings, 2),
-        };
-        let plant = LinearPlant::new(a, b, x0, disturbance, at(l.settings, 3))
+        let v = &self.vars;
+        let n = v.n;
+        let a = DMatrix::from_fn(n, n, |i, j| v.a.get(values, i, j));
+        let b = DVector::from_column_slice(v.b.get(values));
+        let x0 = DVector::from_column_slice(v.x0.get(values));
+        let plant = LinearPlant::new(a, b, x0, v.disturbance(values), v.internal_step.get(values))
             .map_err(|e| e.to_string())?;
         self.before_step = vec![0.0; n];
         self.plant = Some(plant);
@@ -184,23 +180,20 @@ impl Model for PlantModel {
 
     /// `x = x0` and `d` at the start time, from the parameters and `d_ext` alone.
     fn calculate_initial(&mut self, time: f64, values: &mut [f64]) {
-        let l = &self.layout;
-        let (x, x0) = (l.x as usize, l.x0 as usize);
-        values.copy_within(x0..x0 + l.n, x);
-        let at = |k: usize| values[l.settings as usize + k];
-        let disturbance = Sinusoid {
-            amplitude: at(0),
-            frequency: at(1),
-            phase: at(2),
-        };
-        values[l.d as usize] = disturbance.at(time) + values[l.d_ext as usize];
+        let v = &self.vars;
+        for i in 0..v.n {
+            v.x.at(i).set(values, v.x0.at(i).get(values));
+        }
+        let d = v.disturbance(values).at(time) + v.d_ext.get(values);
+        v.d.set(values, d);
     }
 
     fn calculate(&mut self, time: f64, values: &mut [f64]) {
         let Some(plant) = &self.plant else { return };
-        let l = &self.layout;
-        values[l.x as usize..l.x as usize + l.n].copy_from_slice(plant.state());
-        values[l.d as usize] = plant.disturbance_at(time, values[l.d_ext as usize]);
+        let v = &self.vars;
+        v.x.get_mut(values).copy_from_slice(plant.state());
+        let d = plant.disturbance_at(time, v.d_ext.get(values));
+        v.d.set(values, d);
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -245,10 +238,10 @@ impl Model for PlantModel {
         let Some(plant) = &mut self.plant else {
             return Err("the plant is not configured".into());
         };
-        let l = &self.layout;
+        let v = &self.vars;
         self.before_step.copy_from_slice(plant.state());
         plant
-            .advance(time, h, values[l.u as usize], values[l.d_ext as usize])
+            .advance(time, h, v.u.get(values), v.d_ext.get(values))
             .map_err(|e| e.to_string())?;
         if let Some(i) = plant.state().iter().position(|v| !v.is_finite()) {
             let value = plant.state()[i];

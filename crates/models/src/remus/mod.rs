@@ -14,134 +14,82 @@ pub const ABOUT: &str = "<p>The horizontal-plane model of the REMUS 100 AUV (Pre
             (constant + sinusoid) are disturbances. Each communication step is integrated with RK4 on substeps \
             no longer than <code>internal_step</code>.</p>";
 
-use fsmc_control::remus::{Load, SteeringParameters, SteeringPlant};
-use fsmc_control::{Readable, Sinusoid};
-use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Variable, VariableTable};
+use fsmc_control::Readable;
+use fsmc_control::remus::{SteeringParameters, SteeringPlant};
+use fsmc_fmi_slave::{DependencyKind, Log, Model, Scalar, Step, Variable, VariableTable, Vector};
 
-/// Value references: the outputs, the input, then the parameters in [`PARAMETERS`] order.
-#[derive(Clone, Copy, Debug)]
-pub struct RemusLayout {
-    pub x: u32,
-    pub rudder_applied: u32,
-    pub rudder: u32,
-    pub parameters: u32,
-}
+/// The parameters: one line each declares the FMU parameter (name, unit, description) and
+/// its place in [`SteeringParameters`]; the handles are read back into that struct at
+/// initialization. The order is the value-reference order.
+macro_rules! remus_parameters {
+    ($($name:ident: $unit:literal, $description:literal => [$($place:tt)+],)*) => {
+        /// The handles of the parameters.
+        #[derive(Clone, Copy, Debug)]
+        #[allow(non_snake_case)]
+        pub struct ParameterVariables {
+            $(pub $name: Scalar,)*
+        }
 
-/// Name, unit, description of each parameter, in value-reference order.
-pub const PARAMETERS: [(&str, &str, &str); 15] = [
-    ("U", "m/s", "surge speed (held constant)"),
-    ("v0", "m/s", "initial sway velocity"),
-    ("r0", "rad/s", "initial yaw rate"),
-    ("psi0", "rad", "initial heading"),
-    (
-        "rudder_limit",
-        "rad",
-        "rudder saturation: the applied rudder stays within +-rudder_limit",
-    ),
-    ("rate_limit", "rad/s", "rudder rate limit of the fin servo"),
-    (
-        "sway_force",
-        "N",
-        "external sway force, constant part (unmatched disturbance)",
-    ),
-    (
-        "sway_force_amplitude",
-        "N",
-        "external sway force, sinusoid amplitude",
-    ),
-    (
-        "sway_force_frequency",
-        "rad/s",
-        "external sway force, sinusoid angular frequency",
-    ),
-    (
-        "sway_force_phase",
-        "rad",
-        "external sway force, sinusoid phase",
-    ),
-    ("yaw_moment", "N.m", "external yaw moment, constant part"),
-    (
-        "yaw_moment_amplitude",
-        "N.m",
-        "external yaw moment, sinusoid amplitude",
-    ),
-    (
-        "yaw_moment_frequency",
-        "rad/s",
-        "external yaw moment, sinusoid angular frequency",
-    ),
-    (
-        "yaw_moment_phase",
-        "rad",
-        "external yaw moment, sinusoid phase",
-    ),
-    (
-        "internal_step",
-        "s",
-        "upper bound of the RK4 substep inside each communication step",
-    ),
-];
+        impl ParameterVariables {
+            fn declare(t: &mut VariableTable, p: &SteeringParameters) -> ParameterVariables {
+                ParameterVariables {
+                    $($name: t.scalar(
+                        Variable::parameter(stringify!($name), p.$($place)+, $description)
+                            .with_unit($unit),
+                    ),)*
+                }
+            }
 
-fn parameter_values(p: &SteeringParameters) -> [f64; 15] {
-    let (y, n) = (p.sway_force, p.yaw_moment);
-    [
-        p.surge_speed,
-        p.x0[0],
-        p.x0[1],
-        p.x0[2],
-        p.rudder_limit,
-        p.rate_limit,
-        y.constant,
-        y.sinusoid.amplitude,
-        y.sinusoid.frequency,
-        y.sinusoid.phase,
-        n.constant,
-        n.sinusoid.amplitude,
-        n.sinusoid.frequency,
-        n.sinusoid.phase,
-        p.internal_step,
-    ]
-}
-
-fn parameters_from(v: &[f64]) -> SteeringParameters {
-    let load = |k: usize| Load {
-        constant: v[k],
-        sinusoid: Sinusoid {
-            amplitude: v[k + 1],
-            frequency: v[k + 2],
-            phase: v[k + 3],
-        },
+            fn read(&self, values: &[f64]) -> SteeringParameters {
+                let mut p = SteeringParameters::DEFAULT;
+                $(p.$($place)+ = self.$name.get(values);)*
+                p
+            }
+        }
     };
-    SteeringParameters {
-        surge_speed: v[0],
-        x0: [v[1], v[2], v[3]],
-        rudder_limit: v[4],
-        rate_limit: v[5],
-        sway_force: load(6),
-        yaw_moment: load(10),
-        internal_step: v[14],
-        ..SteeringParameters::DEFAULT
-    }
 }
 
-pub fn variable_table(p: &SteeringParameters) -> (VariableTable, RemusLayout) {
+remus_parameters! {
+    U: "m/s", "surge speed (held constant)" => [surge_speed],
+    v0: "m/s", "initial sway velocity" => [x0[0]],
+    r0: "rad/s", "initial yaw rate" => [x0[1]],
+    psi0: "rad", "initial heading" => [x0[2]],
+    rudder_limit: "rad", "rudder saturation: the applied rudder stays within +-rudder_limit" => [rudder_limit],
+    rate_limit: "rad/s", "rudder rate limit of the fin servo" => [rate_limit],
+    sway_force: "N", "external sway force, constant part (unmatched disturbance)" => [sway_force.constant],
+    sway_force_amplitude: "N", "external sway force, sinusoid amplitude" => [sway_force.sinusoid.amplitude],
+    sway_force_frequency: "rad/s", "external sway force, sinusoid angular frequency" => [sway_force.sinusoid.frequency],
+    sway_force_phase: "rad", "external sway force, sinusoid phase" => [sway_force.sinusoid.phase],
+    yaw_moment: "N.m", "external yaw moment, constant part" => [yaw_moment.constant],
+    yaw_moment_amplitude: "N.m", "external yaw moment, sinusoid amplitude" => [yaw_moment.sinusoid.amplitude],
+    yaw_moment_frequency: "rad/s", "external yaw moment, sinusoid angular frequency" => [yaw_moment.sinusoid.frequency],
+    yaw_moment_phase: "rad", "external yaw moment, sinusoid phase" => [yaw_moment.sinusoid.phase],
+    internal_step: "s", "upper bound of the RK4 substep inside each communication step" => [internal_step],
+}
+
+/// The steering plant's variables, each declared once in [`variable_table`].
+#[derive(Clone, Copy, Debug)]
+pub struct RemusVariables {
+    /// v, r, psi.
+    pub x: Vector,
+    pub rudder_applied: Scalar,
+    pub rudder: Scalar,
+    pub parameters: ParameterVariables,
+}
+
+pub fn variable_table(p: &SteeringParameters) -> (VariableTable, RemusVariables) {
     let mut t = VariableTable::new();
     let outputs = [
         ("x[1]", "m/s", "sway velocity v"),
         ("x[2]", "rad/s", "yaw rate r"),
         ("x[3]", "rad", "heading psi (not wrapped)"),
     ];
-    let x = t.len() as u32;
-    // The parameters follow the four outputs and the input; v0, r0, psi0 are the 2nd to 4th.
-    let x0 = 4 + 1 + 1;
-    for (i, (name, unit, description)) in outputs.into_iter().enumerate() {
-        t.push(
-            Variable::output(name, description, vec![])
-                .with_unit(unit)
-                .with_initial_dependencies(vec![(x0 + i as u32, DependencyKind::Constant)]),
-        );
-    }
-    let rudder_applied = t.push(
+    // The outputs come first; their dependencies name the parameters declared after them.
+    let x = t.vector(3, |i| {
+        let (name, unit, description) = outputs[i];
+        Variable::output(name, description, vec![]).with_unit(unit)
+    });
+    let rudder_applied = t.scalar(
         Variable::output(
             "rudder_applied",
             "rudder angle acting on the vehicle (after saturation and rate limit)",
@@ -149,7 +97,7 @@ pub fn variable_table(p: &SteeringParameters) -> (VariableTable, RemusLayout) {
         )
         .with_unit("rad"),
     );
-    let rudder = t.push(
+    let rudder = t.scalar(
         Variable::input(
             "rudder",
             0.0,
@@ -157,41 +105,38 @@ pub fn variable_table(p: &SteeringParameters) -> (VariableTable, RemusLayout) {
         )
         .with_unit("rad"),
     );
-    let parameters = t.len() as u32;
-    assert!(
-        parameters + 1 == x0 && PARAMETERS[1].0 == "v0" && PARAMETERS[3].0 == "psi0",
-        "REMUS variable layout"
-    );
-    for ((name, unit, description), value) in PARAMETERS.iter().zip(parameter_values(p)) {
-        t.push(Variable::parameter(*name, value, *description).with_unit(unit));
+    let parameters = ParameterVariables::declare(&mut t, p);
+    let x0 = [parameters.v0, parameters.r0, parameters.psi0];
+    for (i, x0) in x0.iter().enumerate() {
+        t.set_initial_dependencies(x.at(i), vec![(x0.vr(), DependencyKind::Constant)]);
     }
-    let layout = RemusLayout {
+    let vars = RemusVariables {
         x,
         rudder_applied,
         rudder,
         parameters,
     };
-    (t, layout)
+    (t, vars)
 }
 
 pub struct RemusModel {
     table: VariableTable,
-    layout: RemusLayout,
+    vars: RemusVariables,
     plant: Option<SteeringPlant>,
 }
 
 impl RemusModel {
     pub fn new(p: &SteeringParameters) -> RemusModel {
-        let (table, layout) = variable_table(p);
+        let (table, vars) = variable_table(p);
         RemusModel {
             table,
-            layout,
+            vars,
             plant: None,
         }
     }
 
-    pub fn layout(&self) -> &RemusLayout {
-        &self.layout
+    pub fn vars(&self) -> &RemusVariables {
+        &self.vars
     }
 }
 
@@ -201,8 +146,7 @@ impl Model for RemusModel {
     }
 
     fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String> {
-        let start = self.layout.parameters as usize;
-        let p = parameters_from(&values[start..start + PARAMETERS.len()]);
+        let p = self.vars.parameters.read(values);
         let plant = SteeringPlant::new(p)?;
         let eig = p
             .linearisation()
@@ -222,17 +166,19 @@ impl Model for RemusModel {
 
     fn calculate(&mut self, _time: f64, values: &mut [f64]) {
         let Some(plant) = &self.plant else { return };
-        let l = &self.layout;
-        values[l.x as usize..l.x as usize + 3].copy_from_slice(&plant.state());
-        values[l.rudder_applied as usize] = plant.rudder();
+        let v = &self.vars;
+        v.x.get_mut(values).copy_from_slice(&plant.state());
+        v.rudder_applied.set(values, plant.rudder());
     }
 
     /// `(v, r, psi) = (v0, r0, psi0)` and the rudder at rest, from the parameters alone.
     fn calculate_initial(&mut self, _time: f64, values: &mut [f64]) {
-        let l = &self.layout;
-        let x0 = l.parameters as usize + 1;
-        values.copy_within(x0..x0 + 3, l.x as usize);
-        values[l.rudder_applied as usize] = 0.0;
+        let v = &self.vars;
+        let p = &v.parameters;
+        for (i, x0) in [p.v0, p.r0, p.psi0].into_iter().enumerate() {
+            v.x.at(i).set(values, x0.get(values));
+        }
+        v.rudder_applied.set(values, 0.0);
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -268,7 +214,7 @@ impl Model for RemusModel {
         let Some(plant) = &mut self.plant else {
             return Err("the plant is not configured".into());
         };
-        let command = values[self.layout.rudder as usize];
+        let command = self.vars.rudder.get(values);
         if !command.is_finite() {
             return Err(format!("rudder = {command} is not a finite number"));
         }
