@@ -13,4 +13,6 @@ pub mod variables;
 pub use handles::{Matrix, Scalar, Vector};
 pub use instance::{Function, Instance, LOG_CATEGORIES, LogSink, State, Status};
 pub use model::{Log, Model, ModelFactory, Step};
-pub use variables::{Causality, DependencyKind, Initial, Variability, Variable, VariableTable};
+pub use variables::{
+    Causality, DependencyKind, Initial, Unit, Variability, Variable, VariableTable,
+};

@@ -102,6 +102,41 @@ impl VarType {
     }
 }
 
+/// A unit of a Real variable, with its SI base-unit exponents for `<UnitDefinitions>`
+/// (attributes of `<BaseUnit>`, in the standard's order: kg, m, s, A, K, mol, cd, rad).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Unit {
+    pub name: &'static str,
+    pub base: &'static [(&'static str, &'static str)],
+}
+
+impl Unit {
+    pub const SECOND: Unit = Unit {
+        name: "s",
+        base: &[("s", "1")],
+    };
+    pub const RADIAN: Unit = Unit {
+        name: "rad",
+        base: &[("rad", "1")],
+    };
+    pub const RADIAN_PER_SECOND: Unit = Unit {
+        name: "rad/s",
+        base: &[("s", "-1"), ("rad", "1")],
+    };
+    pub const METRE_PER_SECOND: Unit = Unit {
+        name: "m/s",
+        base: &[("m", "1"), ("s", "-1")],
+    };
+    pub const NEWTON: Unit = Unit {
+        name: "N",
+        base: &[("kg", "1"), ("m", "1"), ("s", "-2")],
+    };
+    pub const NEWTON_METRE: Unit = Unit {
+        name: "N.m",
+        base: &[("kg", "1"), ("m", "2"), ("s", "-2")],
+    };
+}
+
 /// An enumeration type, declared in `<TypeDefinitions>`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnumerationType {
@@ -123,7 +158,7 @@ pub struct Variable {
     pub initial: Option<Initial>,
     /// Present exactly where the standard requires it (inputs, exact/approx).
     pub start: Option<f64>,
-    pub unit: Option<String>,
+    pub unit: Option<Unit>,
     /// For outputs: the value references of the inputs it depends on directly
     /// (`dependencies` in `<Outputs>`); empty means no direct feedthrough.
     pub depends_on: Vec<u32>,
@@ -211,8 +246,8 @@ impl Variable {
         }
     }
 
-    pub fn with_unit(mut self, unit: &str) -> Self {
-        self.unit = Some(unit.to_string());
+    pub fn with_unit(mut self, unit: Unit) -> Self {
+        self.unit = Some(unit);
         self
     }
 

@@ -3,7 +3,7 @@
 
 #![forbid(unsafe_code)]
 
-use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Variable, VariableTable};
+use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Unit, Variable, VariableTable};
 use std::path::Path;
 
 /// The GUID of this model's modelDescription.xml (fixed: the model has no design file).
@@ -31,7 +31,7 @@ pub fn variables() -> VariableTable {
             .with_initial_dependencies(vec![(Y0, DependencyKind::Constant)]),
     );
     let u = t.push(Variable::input("u", 0.0, "lag input"));
-    let tc = t.push(Variable::parameter("T", 0.5, "time constant").with_unit("s"));
+    let tc = t.push(Variable::parameter("T", 0.5, "time constant").with_unit(Unit::SECOND));
     let k = t.push(Variable::parameter("k", 2.0, "static gain"));
     let y0 = t.push(Variable::parameter("y0", 0.0, "initial output"));
     assert_eq!((y, u, tc, k, y0), (Y, U, TIME_CONSTANT, GAIN, Y0));

@@ -541,7 +541,7 @@ fn documentation(
             v.causality.as_str(),
             v.variability.as_str(),
             v.start.map(xml_double).unwrap_or_default(),
-            escape(v.unit.as_deref().unwrap_or("")),
+            escape(v.unit.map_or("", |u| u.name)),
             escape(v.description.as_str()),
         ));
     }

@@ -1,7 +1,7 @@
 //! modelDescription.xml from the variable table (quick-xml; no hand-written XML).
 
 use fsmc_fmi_slave::variables::VarType;
-use fsmc_fmi_slave::{Causality, Initial, LOG_CATEGORIES, VariableTable};
+use fsmc_fmi_slave::{Causality, Initial, LOG_CATEGORIES, Unit, VariableTable};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
 use std::io;
@@ -23,16 +23,6 @@ pub fn xml_double(v: f64) -> String {
         format!("{v}")
     } else {
         format!("{v:e}")
-    }
-}
-
-/// SI exponents of the units the models use.
-fn base_unit(unit: &str) -> Option<&'static [(&'static str, &'static str)]> {
-    match unit {
-        "s" => Some(&[("s", "1")]),
-        "rad" => Some(&[("rad", "1")]),
-        "rad/s" => Some(&[("s", "-1"), ("rad", "1")]),
-        _ => None,
     }
 }
 
@@ -78,26 +68,21 @@ fn write(info: &FmuInfo, table: &VariableTable) -> io::Result<String> {
                     ("providesDirectionalDerivative", "false"),
                 ])
                 .write_empty()?;
-            let mut units: Vec<&str> = table
-                .iter()
-                .filter_map(|(_, v)| v.unit.as_deref())
-                .collect();
-            units.sort_unstable();
+            let mut units: Vec<Unit> = table.iter().filter_map(|(_, v)| v.unit).collect();
+            units.sort_unstable_by_key(|u| u.name);
             units.dedup();
             if !units.is_empty() {
                 w.create_element("UnitDefinitions")
                     .write_inner_content(|w| {
                         for unit in units {
-                            let element = w.create_element("Unit").with_attribute(("name", unit));
-                            match base_unit(unit) {
-                                Some(base) => element.write_inner_content(|w| {
+                            w.create_element("Unit")
+                                .with_attribute(("name", unit.name))
+                                .write_inner_content(|w| {
                                     w.create_element("BaseUnit")
-                                        .with_attributes(base.iter().copied())
+                                        .with_attributes(unit.base.iter().copied())
                                         .write_empty()?;
                                     Ok(())
-                                })?,
-                                None => element.write_empty()?,
-                            };
+                                })?;
                         }
                         Ok(())
                     })?;
@@ -177,8 +162,8 @@ fn write(info: &FmuInfo, table: &VariableTable) -> io::Result<String> {
                         if let VarType::Enumeration(e) = v.ty {
                             typed.push(("declaredType", table.enumerations()[e].name.as_str()));
                         }
-                        if let Some(unit) = &v.unit {
-                            typed.push(("unit", unit.as_str()));
+                        if let Some(unit) = v.unit {
+                            typed.push(("unit", unit.name));
                         }
                         if let Some(start) = &start {
                             typed.push(("start", start.as_str()));

@@ -29,7 +29,7 @@ use fsmc_control::numbers::{readable, readable_roots};
 use fsmc_control::{BaselineGains, Controller, Design, Gains, Law, Readable, SampleClock, Signals};
 use fsmc_fmi_slave::variables::EnumerationType;
 use fsmc_fmi_slave::{
-    DependencyKind, Log, Matrix, Model, Scalar, Step, Variable, VariableTable, Vector,
+    DependencyKind, Log, Matrix, Model, Scalar, Step, Unit, Variable, VariableTable, Vector,
 };
 use nalgebra::{DMatrix, DVector, RowDVector};
 
@@ -311,7 +311,7 @@ pub fn variable_table_with(
             "the controller's sample period Ts: it samples at t_start + k*Ts whatever the \
              communication step; 0: every communication step is one sample",
         )
-        .with_unit("s"),
+        .with_unit(Unit::SECOND),
     );
     let inputs = x.joined(x_ref);
     for output in [u, omega, sigma_hat, d_hat] {

@@ -11,7 +11,7 @@ pub const ABOUT: &str = "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> 
 
 use fsmc_control::{LinearPlant, Readable, Sinusoid};
 use fsmc_fmi_slave::{
-    DependencyKind, Log, Matrix, Model, Scalar, Step, Variable, VariableTable, Vector,
+    DependencyKind, Log, Matrix, Model, Scalar, Step, Unit, Variable, VariableTable, Vector,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -93,17 +93,18 @@ pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantVariables) {
     ));
     let d_frequency = t.scalar(
         Variable::parameter("d_frequency", s.frequency, "disturbance angular frequency")
-            .with_unit("rad/s"),
+            .with_unit(Unit::RADIAN_PER_SECOND),
     );
-    let d_phase =
-        t.scalar(Variable::parameter("d_phase", s.phase, "disturbance phase").with_unit("rad"));
+    let d_phase = t.scalar(
+        Variable::parameter("d_phase", s.phase, "disturbance phase").with_unit(Unit::RADIAN),
+    );
     let internal_step = t.scalar(
         Variable::parameter(
             "internal_step",
             plant.internal_step(),
             "upper bound of the RK4 substep inside each communication step",
         )
-        .with_unit("s"),
+        .with_unit(Unit::SECOND),
     );
     for i in 0..n {
         t.set_initial_dependencies(x.at(i), vec![(x0.at(i).vr(), DependencyKind::Constant)]);

@@ -16,13 +16,15 @@ pub const ABOUT: &str = "<p>The horizontal-plane model of the REMUS 100 AUV (Pre
 
 use fsmc_control::Readable;
 use fsmc_control::remus::{SteeringParameters, SteeringPlant};
-use fsmc_fmi_slave::{DependencyKind, Log, Model, Scalar, Step, Variable, VariableTable, Vector};
+use fsmc_fmi_slave::{
+    DependencyKind, Log, Model, Scalar, Step, Unit, Variable, VariableTable, Vector,
+};
 
 /// The parameters: one line each declares the FMU parameter (name, unit, description) and
 /// its place in [`SteeringParameters`]; the handles are read back into that struct at
 /// initialization. The order is the value-reference order.
 macro_rules! remus_parameters {
-    ($($name:ident: $unit:literal, $description:literal => [$($place:tt)+],)*) => {
+    ($($name:ident: $unit:ident, $description:literal => [$($place:tt)+],)*) => {
         /// The handles of the parameters.
         #[derive(Clone, Copy, Debug)]
         #[allow(non_snake_case)]
@@ -35,7 +37,7 @@ macro_rules! remus_parameters {
                 ParameterVariables {
                     $($name: t.scalar(
                         Variable::parameter(stringify!($name), p.$($place)+, $description)
-                            .with_unit($unit),
+                            .with_unit(Unit::$unit),
                     ),)*
                 }
             }
@@ -50,21 +52,21 @@ macro_rules! remus_parameters {
 }
 
 remus_parameters! {
-    U: "m/s", "surge speed (held constant)" => [surge_speed],
-    v0: "m/s", "initial sway velocity" => [x0[0]],
-    r0: "rad/s", "initial yaw rate" => [x0[1]],
-    psi0: "rad", "initial heading" => [x0[2]],
-    rudder_limit: "rad", "rudder saturation: the applied rudder stays within +-rudder_limit" => [rudder_limit],
-    rate_limit: "rad/s", "rudder rate limit of the fin servo" => [rate_limit],
-    sway_force: "N", "external sway force, constant part (unmatched disturbance)" => [sway_force.constant],
-    sway_force_amplitude: "N", "external sway force, sinusoid amplitude" => [sway_force.sinusoid.amplitude],
-    sway_force_frequency: "rad/s", "external sway force, sinusoid angular frequency" => [sway_force.sinusoid.frequency],
-    sway_force_phase: "rad", "external sway force, sinusoid phase" => [sway_force.sinusoid.phase],
-    yaw_moment: "N.m", "external yaw moment, constant part" => [yaw_moment.constant],
-    yaw_moment_amplitude: "N.m", "external yaw moment, sinusoid amplitude" => [yaw_moment.sinusoid.amplitude],
-    yaw_moment_frequency: "rad/s", "external yaw moment, sinusoid angular frequency" => [yaw_moment.sinusoid.frequency],
-    yaw_moment_phase: "rad", "external yaw moment, sinusoid phase" => [yaw_moment.sinusoid.phase],
-    internal_step: "s", "upper bound of the RK4 substep inside each communication step" => [internal_step],
+    U: METRE_PER_SECOND, "surge speed (held constant)" => [surge_speed],
+    v0: METRE_PER_SECOND, "initial sway velocity" => [x0[0]],
+    r0: RADIAN_PER_SECOND, "initial yaw rate" => [x0[1]],
+    psi0: RADIAN, "initial heading" => [x0[2]],
+    rudder_limit: RADIAN, "rudder saturation: the applied rudder stays within +-rudder_limit" => [rudder_limit],
+    rate_limit: RADIAN_PER_SECOND, "rudder rate limit of the fin servo" => [rate_limit],
+    sway_force: NEWTON, "external sway force, constant part (unmatched disturbance)" => [sway_force.constant],
+    sway_force_amplitude: NEWTON, "external sway force, sinusoid amplitude" => [sway_force.sinusoid.amplitude],
+    sway_force_frequency: RADIAN_PER_SECOND, "external sway force, sinusoid angular frequency" => [sway_force.sinusoid.frequency],
+    sway_force_phase: RADIAN, "external sway force, sinusoid phase" => [sway_force.sinusoid.phase],
+    yaw_moment: NEWTON_METRE, "external yaw moment, constant part" => [yaw_moment.constant],
+    yaw_moment_amplitude: NEWTON_METRE, "external yaw moment, sinusoid amplitude" => [yaw_moment.sinusoid.amplitude],
+    yaw_moment_frequency: RADIAN_PER_SECOND, "external yaw moment, sinusoid angular frequency" => [yaw_moment.sinusoid.frequency],
+    yaw_moment_phase: RADIAN, "external yaw moment, sinusoid phase" => [yaw_moment.sinusoid.phase],
+    internal_step: SECOND, "upper bound of the RK4 substep inside each communication step" => [internal_step],
 }
 
 /// The steering plant's variables, each declared once in [`variable_table`].
@@ -80,9 +82,9 @@ pub struct RemusVariables {
 pub fn variable_table(p: &SteeringParameters) -> (VariableTable, RemusVariables) {
     let mut t = VariableTable::new();
     let outputs = [
-        ("x[1]", "m/s", "sway velocity v"),
-        ("x[2]", "rad/s", "yaw rate r"),
-        ("x[3]", "rad", "heading psi (not wrapped)"),
+        ("x[1]", Unit::METRE_PER_SECOND, "sway velocity v"),
+        ("x[2]", Unit::RADIAN_PER_SECOND, "yaw rate r"),
+        ("x[3]", Unit::RADIAN, "heading psi (not wrapped)"),
     ];
     // The outputs come first; their dependencies name the parameters declared after them.
     let x = t.vector(3, |i| {
@@ -95,7 +97,7 @@ pub fn variable_table(p: &SteeringParameters) -> (VariableTable, RemusVariables)
             "rudder angle acting on the vehicle (after saturation and rate limit)",
             vec![],
         )
-        .with_unit("rad"),
+        .with_unit(Unit::RADIAN),
     );
     let rudder = t.scalar(
         Variable::input(
@@ -103,7 +105,7 @@ pub fn variable_table(p: &SteeringParameters) -> (VariableTable, RemusVariables)
             0.0,
             "commanded rudder angle (connect the controller's u here)",
         )
-        .with_unit("rad"),
+        .with_unit(Unit::RADIAN),
     );
     let parameters = ParameterVariables::declare(&mut t, p);
     let x0 = [parameters.v0, parameters.r0, parameters.psi0];
