@@ -4,8 +4,9 @@
 
 use super::fmu_state::Snapshot;
 use super::model::{Log, Model, Step};
+pub use super::state_machine::{Function, State};
 use super::time;
-use super::variables::{Causality, VarType, Variable, VariableTable};
+use super::variables::{Causality, EnumerationType, VarType, Variable, VariableTable};
 use std::ops::Range;
 
 /// `fmi2Status`
@@ -18,162 +19,6 @@ pub enum Status {
     Error = 3,
     Fatal = 4,
     Pending = 5,
-}
-
-/// The states of the FMI 2.0 Co-Simulation state machine, as bits so that each function
-/// can say in which states it may be called.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum State {
-    Instantiated = 1 << 0,
-    InitializationMode = 1 << 1,
-    StepComplete = 1 << 2,
-    StepInProgress = 1 << 3,
-    StepFailed = 1 << 4,
-    StepCanceled = 1 << 5,
-    Terminated = 1 << 6,
-    Error = 1 << 7,
-    Fatal = 1 << 8,
-}
-
-impl State {
-    pub fn name(self) -> &'static str {
-        match self {
-            State::Instantiated => "Instantiated",
-            State::InitializationMode => "InitializationMode",
-            State::StepComplete => "StepComplete",
-            State::StepInProgress => "StepInProgress",
-            State::StepFailed => "StepFailed",
-            State::StepCanceled => "StepCanceled",
-            State::Terminated => "Terminated",
-            State::Error => "Error",
-            State::Fatal => "Fatal",
-        }
-    }
-}
-
-const INSTANTIATED: u16 = State::Instantiated as u16;
-const INIT: u16 = State::InitializationMode as u16;
-const STEP_COMPLETE: u16 = State::StepComplete as u16;
-const STEP_IN_PROGRESS: u16 = State::StepInProgress as u16;
-const STEP_FAILED: u16 = State::StepFailed as u16;
-const STEP_CANCELED: u16 = State::StepCanceled as u16;
-const TERMINATED: u16 = State::Terminated as u16;
-const ERROR: u16 = State::Error as u16;
-
-/// Every function of the FMI 2.0 common and Co-Simulation API that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Function {
-    SetDebugLogging,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFmuState,
-    SetFmuState,
-    FreeFmuState,
-    SerializedFmuStateSize,
-    SerializeFmuState,
-    DeSerializeFmuState,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-}
-
-impl Function {
-    pub fn name(self) -> &'static str {
-        match self {
-            Function::SetDebugLogging => "fmi2SetDebugLogging",
-            Function::FreeInstance => "fmi2FreeInstance",
-            Function::SetupExperiment => "fmi2SetupExperiment",
-            Function::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Function::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Function::Terminate => "fmi2Terminate",
-            Function::Reset => "fmi2Reset",
-            Function::GetReal => "fmi2GetReal",
-            Function::GetInteger => "fmi2GetInteger",
-            Function::GetBoolean => "fmi2GetBoolean",
-            Function::GetString => "fmi2GetString",
-            Function::SetReal => "fmi2SetReal",
-            Function::SetInteger => "fmi2SetInteger",
-            Function::SetBoolean => "fmi2SetBoolean",
-            Function::SetString => "fmi2SetString",
-            Function::GetFmuState => "fmi2GetFMUstate",
-            Function::SetFmuState => "fmi2SetFMUstate",
-            Function::FreeFmuState => "fmi2FreeFMUstate",
-            Function::SerializedFmuStateSize => "fmi2SerializedFMUstateSize",
-            Function::SerializeFmuState => "fmi2SerializeFMUstate",
-            Function::DeSerializeFmuState => "fmi2DeSerializeFMUstate",
-            Function::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            Function::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            Function::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            Function::DoStep => "fmi2DoStep",
-            Function::CancelStep => "fmi2CancelStep",
-            Function::GetStatus => "fmi2GetStatus",
-            Function::GetRealStatus => "fmi2GetRealStatus",
-            Function::GetIntegerStatus => "fmi2GetIntegerStatus",
-            Function::GetBooleanStatus => "fmi2GetBooleanStatus",
-            Function::GetStringStatus => "fmi2GetStringStatus",
-        }
-    }
-
-    /// The states in which the standard allows the call (FMI 2.0.4, section 4.2.4).
-    pub fn allowed_states(self) -> u16 {
-        let free =
-            INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-        let get = INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
-        match self {
-            Function::SetDebugLogging => free | STEP_IN_PROGRESS,
-            Function::FreeInstance | Function::Reset => free,
-            Function::SetupExperiment | Function::EnterInitializationMode => INSTANTIATED,
-            Function::ExitInitializationMode => INIT,
-            Function::Terminate => STEP_COMPLETE | STEP_FAILED,
-            Function::GetReal
-            | Function::GetInteger
-            | Function::GetBoolean
-            | Function::GetString
-            | Function::GetDirectionalDerivative => get,
-            Function::SetReal => INSTANTIATED | INIT | STEP_COMPLETE,
-            Function::SetInteger | Function::SetBoolean | Function::SetString => {
-                INSTANTIATED | INIT | STEP_COMPLETE
-            }
-            Function::GetFmuState
-            | Function::SetFmuState
-            | Function::FreeFmuState
-            | Function::SerializedFmuStateSize
-            | Function::SerializeFmuState
-            | Function::DeSerializeFmuState => free,
-            Function::SetRealInputDerivatives => INSTANTIATED | INIT | STEP_COMPLETE,
-            Function::GetRealOutputDerivatives => {
-                STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR
-            }
-            Function::DoStep => STEP_COMPLETE,
-            Function::CancelStep => STEP_IN_PROGRESS,
-            Function::GetStatus
-            | Function::GetRealStatus
-            | Function::GetIntegerStatus
-            | Function::GetBooleanStatus
-            // Not in StepCanceled: the FMI 2.0 CS table has no fmi2Get*Status there (as the
-            // FMU SDK's MASK_fmi2GetStatus, which implements that table).
-            | Function::GetStringStatus => STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED,
-        }
-    }
 }
 
 /// Log categories declared in modelDescription.xml.
@@ -213,25 +58,25 @@ impl StatusKind {
 
 /// Which `fmi2Get*`/`fmi2Set*` family a call belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kind {
+enum Family {
     Real,
     Integer,
 }
 
-impl Kind {
+impl Family {
     /// The FMI type name, as [`VarType::access_name`] gives it.
     fn name(self) -> &'static str {
         match self {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
+            Family::Real => "Real",
+            Family::Integer => "Integer",
         }
     }
 
     /// The [`Access`] flag of variables accessed through this family.
     fn flag(self) -> u8 {
         match self {
-            Kind::Real => Access::REAL,
-            Kind::Integer => Access::INTEGER,
+            Family::Real => Access::REAL,
+            Family::Integer => Access::INTEGER,
         }
     }
 }
@@ -261,11 +106,11 @@ impl Access {
     const ENUMERATION: u8 = 1 << 5;
 
     fn of(v: &Variable) -> Access {
-        // The same rule as `typed_variable`: the family is the type's access name.
-        let mut flags = [Kind::Real, Kind::Integer]
+        // The family is the type's access name.
+        let mut flags = [Family::Real, Family::Integer]
             .into_iter()
-            .filter(|kind| v.ty.access_name() == kind.name())
-            .fold(0, |flags, kind| flags | kind.flag());
+            .filter(|family| v.ty.access_name() == family.name())
+            .fold(0, |flags, family| flags | family.flag());
         if v.settable_before_init() {
             flags |= Access::SET_BEFORE_INIT;
         }
@@ -304,16 +149,16 @@ fn save_block(saved: &mut [f64], block: &[f64]) {
     }
 }
 
-/// Whether `block` holds a NaN or an infinity, without a branch per value (the block of
-/// four without a loop).
+/// The position of the first NaN or infinity in `block`, without a branch per value (the
+/// block of four without a loop).
 #[inline(always)]
-fn any_non_finite(block: &[f64]) -> bool {
+fn first_non_finite(block: &[f64]) -> Option<usize> {
     if let Ok([a, b, c, d]) = <&[f64; 4]>::try_from(block) {
-        return !(a.is_finite() & b.is_finite() & c.is_finite() & d.is_finite());
+        let bad = |v: &f64, bit: u32| u32::from(!v.is_finite()) << bit;
+        let mask = bad(a, 0) | bad(b, 1) | bad(c, 2) | bad(d, 3);
+        return (mask != 0).then(|| mask.trailing_zeros() as usize);
     }
-    block
-        .iter()
-        .fold(false, |bad, value| bad | !value.is_finite())
+    block.iter().position(|value| !value.is_finite())
 }
 
 /// From the first to the last of ascending value references (empty if there are none).
@@ -322,6 +167,65 @@ fn span(mut vrs: impl Iterator<Item = usize>) -> Range<usize> {
         Some(first) => first..vrs.last().unwrap_or(first) + 1,
         None => 0..0,
     }
+}
+
+/// Why a value reference of a Get/Set call is refused: decided once by [`readable`] or
+/// [`writable`] on the fast path and worded on the cold path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Refusal {
+    /// No such value reference.
+    Unknown,
+    /// A variable of the other family (`fmi2GetInteger` of a Real, ...).
+    OtherType,
+    /// Not settable in the current state.
+    NotSettable,
+    NotFinite(f64),
+    /// Not an item of the variable's enumeration type (its index).
+    NotAnItem(usize, f64),
+}
+
+/// The rule of `fmi2Get<family>` at `vr`: a variable of that family.
+#[inline(always)]
+fn readable(access: &[Access], vr: u32, family: Family) -> Result<Access, Refusal> {
+    match access.get(vr as usize) {
+        None => Err(Refusal::Unknown),
+        Some(&a) if a.flags & family.flag() == 0 => Err(Refusal::OtherType),
+        Some(&a) => Ok(a),
+    }
+}
+
+/// The rule of `fmi2Set<family>` at `vr`, in this order: readable, settable now (`settable`
+/// is the state's flag), a finite value, an item of its enumeration.
+#[inline(always)]
+fn writable(
+    access: &[Access],
+    enumerations: &[EnumerationType],
+    vr: u32,
+    family: Family,
+    settable: u8,
+    value: f64,
+) -> Result<Access, Refusal> {
+    let a = readable(access, vr, family)?;
+    if a.flags & settable == 0 {
+        Err(Refusal::NotSettable)
+    } else if !value.is_finite() {
+        Err(Refusal::NotFinite(value))
+    } else if family == Family::Integer
+        && a.flags & Access::ENUMERATION != 0
+        && !is_item(enumerations, a.enumeration as usize, value)
+    {
+        Err(Refusal::NotAnItem(a.enumeration as usize, value))
+    } else {
+        Ok(a)
+    }
+}
+
+/// `value` is an item of enumeration `e`.
+fn is_item(enumerations: &[EnumerationType], e: usize, value: f64) -> bool {
+    enumerations[e]
+        .items
+        .iter()
+        .any(|(_, item, _)| *item as f64 == value)
 }
 
 const LENGTH_MISMATCH: &str = "value reference and value arrays differ in length";
@@ -454,8 +358,7 @@ impl<M: Model> Instance<M> {
         body: impl FnOnce(&mut Self) -> CallResult,
     ) -> Status {
         if self.state as u16 & function.allowed_states() == 0 {
-            let message = format!("illegal call in state {}", self.state.name());
-            return self.fail(function, &message);
+            return self.illegal_call(function);
         }
         match body(self) {
             Ok(status) => status,
@@ -599,9 +502,8 @@ impl<M: Model> Instance<M> {
     fn recalculate(&mut self) -> Result<(), String> {
         save_block(&mut self.previous, &self.values[self.calculated.clone()]);
         self.model.calculate(self.time, &mut self.values);
-        // A branch-free scan first; the position only on failure.
-        if any_non_finite(&self.values[self.calculated.clone()]) {
-            return Err(self.reject_calculation());
+        if let Some(k) = first_non_finite(&self.values[self.calculated.clone()]) {
+            return Err(self.reject_calculation(k));
         }
         self.outputs_stale = false;
         Ok(())
@@ -618,25 +520,20 @@ impl<M: Model> Instance<M> {
     fn calculate_initial(&mut self) -> Result<(), String> {
         save_block(&mut self.previous, &self.values[self.calculated.clone()]);
         self.model.calculate_initial(self.time, &mut self.values);
-        if any_non_finite(&self.values[self.calculated.clone()]) {
-            return Err(self.reject_calculation());
+        if let Some(k) = first_non_finite(&self.values[self.calculated.clone()]) {
+            return Err(self.reject_calculation(k));
         }
         Ok(())
     }
 
-    /// Puts the calculated values back as they were and says which one was not finite.
+    /// Puts the calculated values back as they were and says that the `k`-th of them was
+    /// not finite.
     #[cold]
     #[inline(never)]
-    fn reject_calculation(&mut self) -> String {
-        let bad = self
-            .calculated
-            .clone()
-            .map(|vr| (vr as u32, self.values[vr]))
-            .find(|(_, value)| !value.is_finite());
+    fn reject_calculation(&mut self, k: usize) -> String {
+        let vr = (self.calculated.start + k) as u32;
+        let value = self.values[vr as usize];
         self.values[self.calculated.clone()].copy_from_slice(&self.previous);
-        let Some((vr, value)) = bad else {
-            return "inconsistent non-finite check".into();
-        };
         let name = self
             .model
             .variables()
@@ -673,71 +570,33 @@ impl<M: Model> Instance<M> {
         })
     }
 
-    fn variable(&self, vr: u32) -> Result<&Variable, String> {
-        self.model.variables().get(vr).ok_or_else(|| {
-            format!(
-                "unknown value reference {vr} (the model has {} Real variables)",
-                self.model.variables().len()
-            )
-        })
-    }
-
-    /// A known variable whose values are accessed through `fmi2Get<access>`/`fmi2Set<access>`.
-    fn typed_variable(&self, vr: u32, access: &str) -> Result<&Variable, String> {
-        let v = self.variable(vr)?;
-        if v.ty.access_name() != access {
-            return Err(format!(
-                "{} (vr {vr}) is a {} variable, not {access}",
-                v.name,
-                v.ty.access_name()
-            ));
-        }
-        Ok(v)
-    }
-
-    /// The access flags of `vr` if it is a variable of `kind`; otherwise the error
-    /// [`Instance::typed_variable`] gives.
-    #[inline]
-    fn access_of(&self, vr: u32, kind: Kind) -> Result<Access, String> {
-        match self.access.get(vr as usize) {
-            Some(&a) if a.flags & kind.flag() != 0 => Ok(a),
-            _ => Err(self.access_error(vr, kind)),
-        }
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn access_error(&self, vr: u32, kind: Kind) -> String {
-        match self.typed_variable(vr, kind.name()) {
-            Err(message) => message,
-            // The table is built from the same variables: not reached.
-            Ok(v) => format!("{} (vr {vr}): inconsistent access table", v.name),
-        }
-    }
-
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get_values(Function::GetReal, Kind::Real, vrs, out, |v| v)
+        self.get_values(Function::GetReal, Family::Real, vrs, out, |v| v)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        self.get_values(Function::GetInteger, Kind::Integer, vrs, out, |v| v as i32)
+        self.get_values(Function::GetInteger, Family::Integer, vrs, out, |v| {
+            v as i32
+        })
     }
 
     #[inline(always)]
     fn get_values<T>(
         &mut self,
         function: Function,
-        kind: Kind,
+        family: Family,
         vrs: &[u32],
         out: &mut [T],
         from_f64: impl Fn(f64) -> T,
     ) -> Status {
-        // A valid request goes straight through; anything else is refused by
-        // `refuse_get`, which says what is wrong.
-        let len = out.len();
-        if self.state as u16 & function.allowed_states() == 0 || vrs.len() != len {
-            return self.refuse_get(function, kind, vrs, len);
+        // Each rule is decided once, here; a refusal is worded on the cold path from that
+        // decision.
+        if self.state as u16 & function.allowed_states() == 0 {
+            return self.illegal_call(function);
+        }
+        if vrs.len() != out.len() {
+            return self.length_mismatch(function);
         }
         // In Error/Terminated the last consistent values are returned as they are.
         if self.state == State::StepComplete {
@@ -751,38 +610,22 @@ impl<M: Model> Instance<M> {
         }
         // Each value reference is checked as it is copied (one pass); the output array's
         // content is unspecified when the call fails.
-        let flag = kind.flag();
-        let values = &self.values[..self.access.len()];
-        let copied = vrs.iter().zip(out).all(|(&vr, out)| {
-            let readable = self
-                .access
-                .get(vr as usize)
-                .is_some_and(|a| a.flags & flag != 0);
-            if readable {
-                *out = from_f64(values[vr as usize]);
+        let access = &self.access[..];
+        let values = &self.values[..access.len()];
+        let mut refused = None;
+        for (&vr, out) in vrs.iter().zip(out) {
+            match readable(access, vr, family) {
+                Ok(_) => *out = from_f64(values[vr as usize]),
+                Err(refusal) => {
+                    refused = Some((vr, refusal));
+                    break;
+                }
             }
-            readable
-        });
-        if !copied {
-            return self.refuse_get(function, kind, vrs, len);
         }
-        Status::Ok
-    }
-
-    /// Why a `fmi2Get*` request is refused, in the order of the checks: state, lengths,
-    /// each value reference.
-    #[cold]
-    #[inline(never)]
-    fn refuse_get(&mut self, function: Function, kind: Kind, vrs: &[u32], len: usize) -> Status {
-        self.call(function, |inst| {
-            if vrs.len() != len {
-                return Err(LENGTH_MISMATCH.into());
-            }
-            for &vr in vrs {
-                inst.access_of(vr, kind)?;
-            }
-            Err("inconsistent access checks".into())
-        })
+        match refused {
+            None => Status::Ok,
+            Some((vr, refusal)) => self.refuse_value(function, family, vr, refusal),
+        }
     }
 
     #[inline]
@@ -790,16 +633,23 @@ impl<M: Model> Instance<M> {
         if vrs.len() != values.len() {
             return self.length_mismatch(Function::SetReal);
         }
-        self.set_values(Function::SetReal, Kind::Real, vrs, values, |v| v)
+        self.set_values(Function::SetReal, Family::Real, vrs, values, |v| v)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         if vrs.len() != values.len() {
             return self.length_mismatch(Function::SetInteger);
         }
-        self.set_values(Function::SetInteger, Kind::Integer, vrs, values, f64::from)
+        self.set_values(
+            Function::SetInteger,
+            Family::Integer,
+            vrs,
+            values,
+            f64::from,
+        )
     }
 
+    /// The arrays of a Get/Set call differ in length (the state is checked first).
     #[cold]
     #[inline(never)]
     fn length_mismatch(&mut self, function: Function) -> Status {
@@ -811,33 +661,30 @@ impl<M: Model> Instance<M> {
     fn set_values<T: Copy>(
         &mut self,
         function: Function,
-        kind: Kind,
+        family: Family,
         vrs: &[u32],
         values: &[T],
         to_f64: impl Fn(T) -> f64,
     ) -> Status {
-        // As in `get_values`: a valid request goes straight in (checked whole first, so
-        // that a refused one changes nothing); `refuse_set` says what is wrong.
+        // As in `get_values`, each rule decided once; the request is checked whole first, so
+        // that a refused one changes nothing.
+        if self.state as u16 & function.allowed_states() == 0 {
+            return self.illegal_call(function);
+        }
         let settable = if self.state == State::StepComplete {
             Access::SET_AFTER_INIT
         } else {
             Access::SET_BEFORE_INIT
         };
-        let required = kind.flag() | settable;
-        let valid = self.state as u16 & function.allowed_states() != 0
-            && vrs.iter().zip(values).all(|(&vr, &value)| {
-                let value = to_f64(value);
-                self.access.get(vr as usize).is_some_and(|a| {
-                    a.flags & required == required
-                        && value.is_finite()
-                        // Only Integer variables are enumerations.
-                        && (kind == Kind::Real
-                            || a.flags & Access::ENUMERATION == 0
-                            || self.is_item(a.enumeration as usize, value))
-                })
-            });
-        if !valid {
-            return self.refuse_set(function, kind, vrs, |k| to_f64(values[k]));
+        let enumerations = self.model.variables().enumerations();
+        let refused = vrs.iter().zip(values).find_map(|(&vr, &value)| {
+            let value = to_f64(value);
+            writable(&self.access, enumerations, vr, family, settable, value)
+                .err()
+                .map(|refusal| (vr, refusal))
+        });
+        if let Some((vr, refusal)) = refused {
+            return self.refuse_value(function, family, vr, refusal);
         }
         let (mut parameters, mut changed) = (false, false);
         let store = &mut self.values[..self.access.len()];
@@ -854,92 +701,79 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    /// Why a `fmi2Set*` request is refused: the state, then the first value reference that
-    /// is unknown, of another type, not settable now, not finite, or not an item.
+    /// A call in a state the standard does not allow it in.
     #[cold]
     #[inline(never)]
-    fn refuse_set(
-        &mut self,
-        function: Function,
-        kind: Kind,
-        vrs: &[u32],
-        value_at: impl Fn(usize) -> f64,
-    ) -> Status {
-        self.call(function, |inst| {
-            let initialized = inst.state == State::StepComplete;
-            let settable = if initialized {
-                Access::SET_AFTER_INIT
-            } else {
-                Access::SET_BEFORE_INIT
-            };
-            for (k, &vr) in vrs.iter().enumerate() {
-                let value = value_at(k);
-                let a = inst.access_of(vr, kind)?;
-                if a.flags & settable == 0 || !value.is_finite() {
-                    return Err(inst.set_error(vr, value, initialized));
-                }
-                if a.flags & Access::ENUMERATION != 0 {
-                    inst.check_item(vr, a.enumeration as usize, value)?;
-                }
-            }
-            Err("inconsistent access checks".into())
-        })
+    fn illegal_call(&mut self, function: Function) -> Status {
+        let message = format!("illegal call in state {}", self.state.name());
+        self.fail(function, &message)
     }
 
-    /// Why `value` cannot be set at the known, correctly typed `vr`: not settable in this
-    /// state, or not finite (checked in that order).
+    /// A value reference of a Get/Set call that the rules refused, worded from the refusal.
     #[cold]
     #[inline(never)]
-    fn set_error(&self, vr: u32, value: f64, initialized: bool) -> String {
-        let Some(v) = self.model.variables().get(vr) else {
-            return format!("unknown value reference {vr}");
+    fn refuse_value(
+        &mut self,
+        function: Function,
+        family: Family,
+        vr: u32,
+        refusal: Refusal,
+    ) -> Status {
+        let message = self.refusal_message(family, vr, refusal);
+        self.fail(function, &message)
+    }
+
+    /// The words for a refusal of [`readable`] or [`writable`] at `vr`.
+    fn refusal_message(&self, family: Family, vr: u32, refusal: Refusal) -> String {
+        let variables = self.model.variables();
+        let unknown = || {
+            format!(
+                "unknown value reference {vr} (the model has {} Real variables)",
+                variables.len()
+            )
         };
-        let allowed = if initialized {
-            v.settable_after_init()
-        } else {
-            v.settable_before_init()
+        // An unknown value reference is not in the table (the access table is made from it).
+        let Some(v) = variables.get(vr) else {
+            return unknown();
         };
-        if !allowed {
-            return format!(
+        match refusal {
+            Refusal::Unknown => unknown(),
+            Refusal::OtherType => format!(
+                "{} (vr {vr}) is a {} variable, not {}",
+                v.name,
+                v.ty.access_name(),
+                family.name()
+            ),
+            Refusal::NotSettable => format!(
                 "{} (vr {vr}) is a {} {} variable and cannot be set in state {}",
                 v.name,
                 v.variability.as_str(),
                 v.causality.as_str(),
                 self.state.name()
-            );
+            ),
+            Refusal::NotFinite(value) => {
+                format!("{} (vr {vr}): value {value} is not finite", v.name)
+            }
+            Refusal::NotAnItem(e, value) => {
+                let enumeration = &variables.enumerations()[e];
+                let items: Vec<String> = enumeration
+                    .items
+                    .iter()
+                    .map(|(name, item, _)| format!("{name} = {item}"))
+                    .collect();
+                format!(
+                    "{} (vr {vr}): {value} is not an item of {} ({})",
+                    v.name,
+                    enumeration.name,
+                    items.join(", ")
+                )
+            }
         }
-        format!("{} (vr {vr}): value {value} is not finite", v.name)
     }
 
     /// `value` is an item of enumeration `e`.
     fn is_item(&self, e: usize, value: f64) -> bool {
-        self.model.variables().enumerations()[e]
-            .items
-            .iter()
-            .any(|(_, item, _)| *item as f64 == value)
-    }
-
-    /// `value` must be an item of enumeration `e` (the type of `vr`).
-    fn check_item(&self, vr: u32, e: usize, value: f64) -> Result<(), String> {
-        if self.is_item(e, value) {
-            return Ok(());
-        }
-        let enumeration = &self.model.variables().enumerations()[e];
-        let name = self
-            .model
-            .variables()
-            .get(vr)
-            .map_or("?", |v| v.name.as_str());
-        let items: Vec<String> = enumeration
-            .items
-            .iter()
-            .map(|(name, item, _)| format!("{name} = {item}"))
-            .collect();
-        Err(format!(
-            "{name} (vr {vr}): {value} is not an item of {} ({})",
-            enumeration.name,
-            items.join(", ")
-        ))
+        is_item(self.model.variables().enumerations(), e, value)
     }
 
     /// Get/Set for types this layer has no variables of: an empty request succeeds, any value

@@ -6,6 +6,7 @@ pub mod fmu_state;
 pub mod handles;
 pub mod instance;
 pub mod model;
+pub mod state_machine;
 pub mod time;
 pub mod uri;
 pub mod variables;
