@@ -379,6 +379,18 @@ fn crafted_fmu_states_are_refused_and_change_nothing() {
             Box::new(move |b| put_f64(b, m + 48, 2.0)),
         ),
         (
+            "a sample clock started long after the start time",
+            Box::new(move |b| put_f64(b, m + 32, 1000.0)),
+        ),
+        (
+            "a sample clock started a sample period early",
+            Box::new(move |b| put_f64(b, m + 32, -0.01)),
+        ),
+        (
+            "a sample counter that does not belong to the time",
+            Box::new(move |b| put_f64(b, m + 40, 3.0)),
+        ),
+        (
             "a held output NaN",
             Box::new(move |b| put_f64(b, m + 56, f64::NAN)),
         ),

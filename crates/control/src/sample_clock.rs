@@ -175,6 +175,46 @@ impl SampleClock {
     }
 }
 
+impl SampleClock {
+    /// Checks a restored clock against the times of the instance it is restored into: a clock
+    /// that has not started belongs to an instance that has not stepped (`time ==
+    /// start_time`); a started one began at the start time (within `tolerance`, the time
+    /// tolerance of the steps), and its counter is the one the steps up to `time` leave: the
+    /// next sample not before `time` (minus half a period) and no more than a period after
+    /// it, the last one taken before it, a due sample at `time`.
+    pub fn check_times(&self, start_time: f64, time: f64, tolerance: f64) -> Result<(), String> {
+        let Some(start) = self.start else {
+            return if time == start_time {
+                Ok(())
+            } else {
+                Err(format!(
+                    "sample clock not started at time {time:e}, after the start time {start_time:e}"
+                ))
+            };
+        };
+        if time == start_time || (start - start_time).abs() > tolerance {
+            return Err(format!(
+                "sample clock started at {start:e}, but the instance started at {start_time:e} (time {time:e})"
+            ));
+        }
+        let half = 0.5 * self.period;
+        let next = Self::instant(start, self.period, self.next);
+        let last = Self::instant(start, self.period, self.next.saturating_sub(1));
+        let counted = self.next >= 1
+            && next >= time - half - tolerance
+            && next <= time + self.period + tolerance
+            && last < time + tolerance
+            && (!self.due || (next - time).abs() <= half);
+        if !counted {
+            return Err(format!(
+                "sample counter {} (next sample at {next:e}, due: {}) does not belong to time {time:e}",
+                self.next, self.due
+            ));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

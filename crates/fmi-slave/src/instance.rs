@@ -3,7 +3,7 @@
 //! `ffi.rs` turns C pointers into slices and calls these methods.
 
 use super::fmu_state::Snapshot;
-use super::model::{Log, Model, Step};
+use super::model::{Log, Model, RestoredTimes, Step};
 pub use super::state_machine::{Function, State};
 use super::time;
 use super::variables::{Causality, EnumerationType, VarType, Variable, VariableTable};
@@ -885,7 +885,13 @@ impl<M: Model> Instance<M> {
             .configure(&snapshot.values, &mut log)
             .map_err(|e| format!("the FMU state's parameters are invalid: {e}"))?;
         self.model
-            .restore_state(&snapshot.model_state)
+            .restore_state(
+                &snapshot.model_state,
+                RestoredTimes {
+                    start: snapshot.start_time,
+                    time: snapshot.time,
+                },
+            )
             .map_err(|e| format!("cannot restore the model state: {e}"))?;
         if !snapshot.outputs_stale {
             let mut computed = snapshot.values.clone();
@@ -931,7 +937,15 @@ impl<M: Model> Instance<M> {
         let reloaded = self
             .model
             .configure(&current.values, &mut quiet)
-            .and_then(|()| self.model.restore_state(&current.model_state));
+            .and_then(|()| {
+                self.model.restore_state(
+                    &current.model_state,
+                    RestoredTimes {
+                        start: current.start_time,
+                        time: current.time,
+                    },
+                )
+            });
         if reloaded.is_err() {
             self.config_stale = true;
             self.outputs_stale = true;
@@ -1085,7 +1099,7 @@ mod tests {
         fn save_state(&self, out: &mut Vec<f64>) {
             out.push(self.s);
         }
-        fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+        fn restore_state(&mut self, state: &[f64], _times: RestoredTimes) -> Result<(), String> {
             self.s = state[0];
             Ok(())
         }
@@ -1300,7 +1314,7 @@ mod tests {
             values[2] = values[1] + self.p;
         }
         fn save_state(&self, _out: &mut Vec<f64>) {}
-        fn restore_state(&mut self, _state: &[f64]) -> Result<(), String> {
+        fn restore_state(&mut self, _state: &[f64], _times: RestoredTimes) -> Result<(), String> {
             Ok(())
         }
         fn do_step(

@@ -13,7 +13,7 @@ pub mod variables;
 
 pub use handles::{Matrix, Scalar, Vector};
 pub use instance::{Function, Instance, LOG_CATEGORIES, LogSink, State, Status};
-pub use model::{Log, Model, ModelFactory, Step};
+pub use model::{Log, Model, ModelFactory, RestoredTimes, Step};
 pub use variables::{
     Causality, DependencyKind, Initial, Unit, Variability, Variable, VariableTable,
 };

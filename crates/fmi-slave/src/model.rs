@@ -61,8 +61,11 @@ pub trait Model: Send {
     /// `out` as numbers, for FMU state snapshots and their serialization.
     fn save_state(&self, out: &mut Vec<f64>);
 
-    /// Restores a state written by `save_state`, after `configure` with the same parameters.
-    fn restore_state(&mut self, state: &[f64]) -> Result<(), String>;
+    /// Restores a state written by `save_state`, after `configure` with the same parameters,
+    /// for an instance at `times`. The state comes from the host and may be forged: it must
+    /// be checked as strictly as the model checks its own inputs (and against `times`: a
+    /// state that the steps from the start time to the time cannot have produced is refused).
+    fn restore_state(&mut self, state: &[f64], times: RestoredTimes) -> Result<(), String>;
 
     /// Advances the internal state over `step` (from `time` to `time + h`) with the inputs
     /// in `values`. `calculated` is true when the last [`Model::calculate`] ran at this state
@@ -76,6 +79,15 @@ pub trait Model: Send {
         calculated: bool,
         log: &mut dyn Log,
     ) -> Result<(), String>;
+}
+
+/// The times of the instance whose FMU state is restored.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RestoredTimes {
+    /// The start time of `fmi2SetupExperiment`.
+    pub start: f64,
+    /// The time the state was saved at (the start time before the first step).
+    pub time: f64,
 }
 
 /// Creates models at `fmi2Instantiate`: checks the GUID against the resources it reads.

@@ -5,7 +5,7 @@
 
 #![forbid(unsafe_code)]
 
-use fsmc_fmi_slave::{Log, Model, Step, VariableTable};
+use fsmc_fmi_slave::{Log, Model, RestoredTimes, Step, VariableTable};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -155,8 +155,8 @@ impl Model for AnyModel {
     fn save_state(&self, out: &mut Vec<f64>) {
         each_model!(self, m => m.save_state(out))
     }
-    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
-        each_model!(self, m => m.restore_state(state))
+    fn restore_state(&mut self, state: &[f64], times: RestoredTimes) -> Result<(), String> {
+        each_model!(self, m => m.restore_state(state, times))
     }
     #[inline]
     fn do_step(

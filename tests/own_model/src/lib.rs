@@ -3,7 +3,9 @@
 
 #![forbid(unsafe_code)]
 
-use fsmc_fmi_slave::{DependencyKind, Log, Model, Step, Unit, Variable, VariableTable};
+use fsmc_fmi_slave::{
+    DependencyKind, Log, Model, RestoredTimes, Step, Unit, Variable, VariableTable,
+};
 use std::path::Path;
 
 /// The GUID of this model's modelDescription.xml (fixed: the model has no design file).
@@ -79,7 +81,7 @@ impl Model for Lag {
         out.push(self.y);
     }
 
-    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+    fn restore_state(&mut self, state: &[f64], _times: RestoredTimes) -> Result<(), String> {
         match state {
             [y] if y.is_finite() => {
                 self.y = *y;

@@ -29,7 +29,8 @@ use fsmc_control::numbers::{readable, readable_roots};
 use fsmc_control::{BaselineGains, Controller, Design, Gains, Law, Readable, SampleClock, Signals};
 use fsmc_fmi_slave::variables::EnumerationType;
 use fsmc_fmi_slave::{
-    DependencyKind, Log, Matrix, Model, Scalar, Step, Unit, Variable, VariableTable, Vector,
+    DependencyKind, Log, Matrix, Model, RestoredTimes, Scalar, Step, Unit, Variable, VariableTable,
+    Vector,
 };
 use nalgebra::{DMatrix, DVector, RowDVector};
 
@@ -561,7 +562,7 @@ impl Model for FsmcModel {
         }
     }
 
-    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+    fn restore_state(&mut self, state: &[f64], times: RestoredTimes) -> Result<(), String> {
         let Some(r) = &mut self.running else {
             return if state.is_empty() {
                 Ok(())
@@ -577,7 +578,18 @@ impl Model for FsmcModel {
         };
         let [a, b, c, d, start, next, due, u, omega, sigma_hat, d_hat] = *state;
         let clock = match r.clock {
-            Some(clock) => Some(SampleClock::from_state(clock.period(), [start, next, due])?),
+            Some(clock) => {
+                let clock = SampleClock::from_state(clock.period(), [start, next, due])?;
+                // As strictly as a clock the steps made: it started at the start time and
+                // counted the samples up to the time.
+                let elapsed = times.time - times.start;
+                clock.check_times(
+                    times.start,
+                    times.time,
+                    fsmc_fmi_slave::time::tolerance(times.start, elapsed),
+                )?;
+                Some(clock)
+            }
             None if start.is_nan() && next == 0.0 && due == 1.0 => None,
             None => return Err("FSMC state has a sample clock, but sample_period = 0".into()),
         };
@@ -886,9 +898,85 @@ mod tests {
             .unwrap();
         model.calculate(0.5, &mut values);
         assert!((l.u.get(&values) - (u0 - 0.5 * 5.5)).abs() < 1e-12);
-        model.restore_state(&saved).unwrap();
+        model
+            .restore_state(
+                &saved,
+                RestoredTimes {
+                    start: 0.0,
+                    time: 0.5,
+                },
+            )
+            .unwrap();
         model.calculate(0.0, &mut values);
         assert_eq!(l.u.get(&values), u0);
         assert_eq!(l.d_hat.get(&values), 0.0);
+    }
+
+    /// A restored sample clock is checked against the instance's times, as strictly as the
+    /// clock the steps made: its start time and its counter.
+    #[test]
+    fn a_forged_sample_clock_is_refused() {
+        let design = Design::paper_example();
+        let mut model = FsmcModel::new(&design);
+        let mut values = model.variables().start_values();
+        model.configure(&values, &mut Quiet).unwrap();
+        for k in 0..20 {
+            model.calculate(0.0, &mut values);
+            model
+                .do_step(Step::new(k as f64 * 1e-3, 1e-3), &values, true, &mut Quiet)
+                .unwrap();
+        }
+        let mut saved = Vec::new();
+        model.save_state(&mut saved);
+        let times = RestoredTimes {
+            start: 0.0,
+            time: 0.02,
+        };
+        model.restore_state(&saved, times).unwrap();
+        // start, counter, due follow the controller's four numbers.
+        let forged = |at: usize, value: f64| {
+            let mut state = saved.clone();
+            state[at] = value;
+            state
+        };
+        for (what, state, times) in [
+            ("start", forged(4, 1000.0), times),
+            ("start", forged(4, -1e-3), times),
+            ("counter", forged(5, 3.0), times),
+            ("counter", forged(5, 40.0), times),
+            (
+                "time",
+                saved.clone(),
+                RestoredTimes {
+                    start: 0.0,
+                    time: 0.5,
+                },
+            ),
+            (
+                "start time",
+                saved.clone(),
+                RestoredTimes {
+                    start: 1.0,
+                    time: 1.02,
+                },
+            ),
+        ] {
+            let Err(e) = model.restore_state(&state, times) else {
+                panic!("a forged {what} is accepted: {state:?} at {times:?}");
+            };
+            assert!(e.contains("sample c"), "{what}: {e}");
+        }
+        // The clock of an instance that has not stepped has not started.
+        let mut fresh = FsmcModel::new(&design);
+        fresh.configure(&values, &mut Quiet).unwrap();
+        let mut unstarted = Vec::new();
+        fresh.save_state(&mut unstarted);
+        let at_start = RestoredTimes {
+            start: 0.0,
+            time: 0.0,
+        };
+        fresh.restore_state(&unstarted, at_start).unwrap();
+        assert!(fresh.restore_state(&unstarted, times).is_err());
+        assert!(fresh.restore_state(&saved, at_start).is_err());
     }
 }

@@ -11,7 +11,8 @@ pub const ABOUT: &str = "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> 
 
 use fsmc_control::{LinearPlant, Readable, Sinusoid};
 use fsmc_fmi_slave::{
-    DependencyKind, Log, Matrix, Model, Scalar, Step, Unit, Variable, VariableTable, Vector,
+    DependencyKind, Log, Matrix, Model, RestoredTimes, Scalar, Step, Unit, Variable, VariableTable,
+    Vector,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -203,7 +204,7 @@ impl Model for PlantModel {
         }
     }
 
-    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+    fn restore_state(&mut self, state: &[f64], _times: RestoredTimes) -> Result<(), String> {
         let Some(plant) = &mut self.plant else {
             return if state.is_empty() {
                 Ok(())

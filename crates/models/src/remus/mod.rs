@@ -17,7 +17,7 @@ pub const ABOUT: &str = "<p>The horizontal-plane model of the REMUS 100 AUV (Pre
 use fsmc_control::Readable;
 use fsmc_control::remus::{SteeringParameters, SteeringPlant};
 use fsmc_fmi_slave::{
-    DependencyKind, Log, Model, Scalar, Step, Unit, Variable, VariableTable, Vector,
+    DependencyKind, Log, Model, RestoredTimes, Scalar, Step, Unit, Variable, VariableTable, Vector,
 };
 
 /// The parameters: one line each declares the FMU parameter (name, unit, description) and
@@ -189,7 +189,7 @@ impl Model for RemusModel {
         }
     }
 
-    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+    fn restore_state(&mut self, state: &[f64], _times: RestoredTimes) -> Result<(), String> {
         let Some(plant) = &mut self.plant else {
             return if state.is_empty() {
                 Ok(())
