@@ -110,14 +110,15 @@ FSMC_RELEASE_FMUS="$release_fmus" "$venv/bin/python" -m pytest tests/python -q
 # include/fsmc.h is checked against a fresh cbindgen run by `cargo test` (tests/header.rs).
 step "C ABI: header, C programs under valgrind, ABI proof"
 bash tests/c/run.sh
-# A target directory of its own: tests/abi has its own Cargo.lock, and two lock files in one
+# --locked: the checked-in lock files are the ones used (a stale one fails here, instead of
+# being rewritten). A target directory of its own: tests/abi has its own Cargo.lock, and two lock files in one
 # target directory make rustc see two builds of the same crate (nalgebra) in one graph.
 # Debug profile: the proof is the compilation, and a debug build of the dependencies is quicker.
 step "C ABI proof against fmi-sys (tests/abi)"
-CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --manifest-path tests/abi/Cargo.toml
+CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --locked --manifest-path tests/abi/Cargo.toml
 # rust-fmi hosts FSMC.fmu + Plant.fmu (its fmi-sys needs libclang too); target/abi shares bindgen.
 step "rust-fmi hosts the FMUs (tests/rust_fmi_host)"
-FSMC_CLI="${CARGO_TARGET_DIR:-$root/target}/release/fsmc" CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --manifest-path tests/rust_fmi_host/Cargo.toml
+FSMC_CLI="${CARGO_TARGET_DIR:-$root/target}/release/fsmc" CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --locked --manifest-path tests/rust_fmi_host/Cargo.toml
 
 # The closing line: every "N passed" the runners printed, added up (set -e stopped the run
 # already at the first failure).
