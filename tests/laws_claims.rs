@@ -19,7 +19,7 @@ use laws_support::{COS_2T, fmus, run};
 
 const DELTA: f64 = 16.08;
 
-fn tv(s: &fsmc::report::Signals) -> f64 {
+fn tv(s: &fsmc::report::CaseSignals) -> f64 {
     metrics::total_variation_per_second(&s.time, &s.u, WINDOW.0, WINDOW.1).unwrap()
 }
 
@@ -45,7 +45,7 @@ fn classic_smc_chatters_at_least_100_times_more_than_the_fsmc() {
             d.label
         );
         // The high-frequency content tells the same story.
-        let hf = |s: &fsmc::report::Signals| {
+        let hf = |s: &fsmc::report::CaseSignals| {
             metrics::high_frequency_rms(&s.time, &s.u, WINDOW.0, WINDOW.1, 20.0).unwrap()
         };
         assert!(hf(&smc) >= 100.0 * hf(&fsmc), "{}", d.label);

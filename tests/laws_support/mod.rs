@@ -4,7 +4,7 @@
 
 use fsmc::control::Law;
 use fsmc::export::{Shipped, export_shipped, find_library};
-use fsmc::report::{Case, Disturbance, Signals};
+use fsmc::report::{Case, CaseSignals, Disturbance};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -41,7 +41,7 @@ pub fn fmus() -> &'static (PathBuf, PathBuf) {
 pub const COS_2T: Disturbance = fsmc::report::DISTURBANCES[1];
 
 /// One run through the FMUs and the master.
-pub fn run(law: Law, disturbance: Disturbance, step: f64, x0: Option<(f64, f64)>) -> Signals {
+pub fn run(law: Law, disturbance: Disturbance, step: f64, x0: Option<(f64, f64)>) -> CaseSignals {
     let (controller, plant) = fmus();
     let case = Case {
         law,

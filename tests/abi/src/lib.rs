@@ -207,6 +207,6 @@ mod tests {
         assert_eq!(o::fmi2Status_fmi2OK, 0);
         assert_eq!(o::fmi2Status_fmi2Error, 3);
         assert_eq!(o::fmi2Type_fmi2CoSimulation, 1);
-        assert_eq!(ours::FMI2_TRUE, 1);
+        assert_eq!(super::ours::FMI2_TRUE, 1);
     }
 }
