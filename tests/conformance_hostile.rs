@@ -248,7 +248,7 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     hash
 }
 
-/// Offsets in the serialized form (src/fmi2/fmu_state.rs documents the layout).
+/// Offsets in the serialized form (crates/fmi-slave/src/fmu_state.rs documents the layout).
 const STATE_AT: usize = 20;
 const FLAGS_AT: usize = 22;
 const TIME_AT: usize = 31;

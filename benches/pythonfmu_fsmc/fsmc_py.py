@@ -23,7 +23,7 @@ class FSMCpy(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        # Design: A, B, C and gains of fmu/FSMC.toml, precomputed rows as in src/control/fsmc.rs.
+        # Design: A, B, C and gains of fmu/FSMC.toml, precomputed rows as in crates/control/src/fsmc.rs.
         a = [[2.0, 0.0], [1.0, 0.0]]
         b = [1.0, 0.0]
         c = [1.0, 1.0]

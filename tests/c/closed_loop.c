@@ -4,7 +4,7 @@
  *   closed_loop [master.csv PLANT_DIR]
  *
  * The plant is the same integration as the plant FMU (LinearPlant::advance in
- * src/control/plant.rs: classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|))
+ * crates/control/src/plant.rs: classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|))
  * substeps, d(t) at the stage times, same order of floating-point operations), and the loop is
  * the master's Jacobi scheme: at t_k the controller sees x(t_k), the plant then runs over
  * [t_k, t_k + h] with u(t_k). So with the CSV written by

@@ -1,7 +1,7 @@
 /* A tiny FMI 2.0 Co-Simulation model for the master's tests: x+ = a*x + b*u, y = x, with
  * parameters that make it misbehave on purpose (fail, log a lot, hand out NaN, warn, hang,
  * exit the process, fail at fmi2Terminate). Its modelDescription.xml is written by the tests
- * (model_xml in src/master/tests.rs and tests/master_cli.rs). */
+ * (model_xml in crates/master/src/tests.rs and tests/master_cli.rs). */
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>

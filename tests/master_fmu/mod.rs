@@ -1,4 +1,4 @@
-//! The C model `lin.c` as FMUs for the master's tests (the unit tests of `src/master` include
+//! The C model `lin.c` as FMUs for the master's tests (the unit tests of `crates/master` include
 //! this file too): compiled with `cc`, zipped with a modelDescription.xml written here.
 #![allow(dead_code)]
 

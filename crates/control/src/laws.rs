@@ -203,6 +203,7 @@ impl Baseline {
         Ok(())
     }
 
+    #[inline]
     pub fn law(&self) -> Law {
         self.law
     }
@@ -328,6 +329,7 @@ impl Controller {
         }
     }
 
+    #[inline]
     pub fn law(&self) -> Law {
         match self {
             Controller::Fsmc(_) => Law::Fsmc,

@@ -66,6 +66,7 @@ impl SampleClock {
         }
     }
 
+    #[inline]
     pub fn period(&self) -> f64 {
         self.period
     }

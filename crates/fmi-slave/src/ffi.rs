@@ -1,9 +1,9 @@
 //! The `extern "C"` shell: the 34 functions of the FMI 2.0 common and Co-Simulation API.
 //! The only file of the FMI layer with `unsafe`: every pointer and length is checked here,
-//! every entry point catches panics, and the safe [`Instance`] does the rest. The library
-//! that goes into every FMU has three more FFI shells with `unsafe`: the direct C API
-//! (`src/capi.rs`) and the master's side of FMI (`src/master/fmi2.rs`, `src/master/fmu.rs`,
-//! which load other FMUs and call them; an FMU host never reaches them).
+//! every entry point catches panics, and the safe [`Instance`] does the rest. The entry
+//! points are generic over the [`Model`]; [`export_fmu!`] instantiates them for one model type
+//! as the `#[no_mangle]` functions, in the crate that builds the FMU binary (`crates/fmu`).
+//! That binary has one more FFI shell, the direct C API (`crates/capi`).
 // The safety contract of every function here is the FMI 2.0 standard's, not repeated per item.
 #![allow(clippy::missing_safety_doc)]
 

@@ -15,6 +15,7 @@ pub struct Step {
 }
 
 impl Step {
+    #[inline]
     pub fn new(time: f64, h: f64) -> Step {
         Step {
             time,

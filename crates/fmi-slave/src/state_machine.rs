@@ -117,6 +117,8 @@ impl Function {
     }
 
     /// The states in which the standard allows the call (FMI 2.0.4, section 4.2.4).
+    /// `#[inline]`: checked on every call of the hot path, from another crate.
+    #[inline]
     pub fn allowed_states(self) -> u16 {
         let free =
             INSTANTIATED | INIT | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR;
