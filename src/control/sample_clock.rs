@@ -36,10 +36,20 @@ pub struct SampleClock {
 pub struct TooManySamples {
     pub h: f64,
     pub period: f64,
+    /// The clock's next sample lies more than that many samples before the step's start:
+    /// a clock restored from an FMU state that belongs to another time.
+    pub behind: bool,
 }
 
 impl std::fmt::Display for TooManySamples {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.behind {
+            return write!(
+                f,
+                "the sample clock's next sample lies more than {:e} samples of {:e} s before the step's start (was the FMU state set from another run?)",
+                MAX_SAMPLES_PER_STEP as f64, self.period
+            );
+        }
         write!(
             f,
             "a communication step of {:e} s spans {:e} samples of {:e} s, more than the {:e} one call may take (use shorter steps or a longer sample_period)",
@@ -103,6 +113,7 @@ impl SampleClock {
             return Err(TooManySamples {
                 h,
                 period: self.period,
+                behind: false,
             });
         }
         // Comparisons, not the NaN-aware `min`/`max` (h and the period are finite here).
@@ -117,6 +128,15 @@ impl SampleClock {
         let end = t + h;
         let mut k = self.next + self.due as u64;
         let mut at = Self::instant(start, self.period, k);
+        // A restored clock may lag the step arbitrarily far: bound the catch-up as well, so
+        // that the loop below takes at most twice the samples of the longest step.
+        if at < t - self.longest_step {
+            return Err(TooManySamples {
+                h,
+                period: self.period,
+                behind: true,
+            });
+        }
         while at < end - tolerance {
             k += 1;
             at = Self::instant(start, self.period, k);
@@ -331,6 +351,22 @@ mod tests {
         assert!(e.to_string().contains("1e11 samples"), "{e}");
         assert_eq!(clock.next(), 5, "a refused step changes nothing");
         assert!(clock.step(t0 + 0.05, f64::NAN, 0.0).is_err());
+    }
+
+    #[test]
+    fn a_clock_far_behind_the_step_is_refused_at_once() {
+        // A finite start 10¹² samples before the step: a restored state may carry it.
+        let mut clock = SampleClock::from_state(1e-3, [-1e9, 0.0, 1.0]).unwrap();
+        let before = clock;
+        let err = clock.step(0.0, 1e-3, 1e-9).unwrap_err();
+        assert!(err.behind, "{err}");
+        assert!(err.to_string().contains("before the step's start"), "{err}");
+        assert_eq!(clock, before, "a refused step changes nothing");
+        // Just within the bound it catches up (and terminates).
+        let lag = MAX_SAMPLES_PER_STEP as f64 * 1e-3 * 0.5;
+        let mut clock = SampleClock::from_state(1e-3, [-lag, 0.0, 1.0]).unwrap();
+        let taken = clock.step(0.0, 1e-3, 1e-9).unwrap();
+        assert!(taken as f64 >= lag / 1e-3, "{taken}");
     }
 
     #[test]
