@@ -379,6 +379,8 @@ pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
 
+/// The arguments of `fmi2Instantiate`, and the factory of the model type.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub unsafe fn instantiate<M: Model>(
     factory: ModelFactory<M>,
