@@ -9,10 +9,11 @@
 //! results are not finite.
 
 use super::fsmc::Fsmc;
-use fsmc_numbers::readable;
+use crate::storage::{DMatrix, DVector, List, RowDVector, Text, filled};
+use core::fmt;
 use fsmc_numbers::Readable;
-use nalgebra::{Complex, DMatrix, DVector, RowDVector};
-use std::fmt;
+use fsmc_numbers::Six;
+use nalgebra::Complex;
 
 /// The scalar tuning parameters of the FSMC.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -62,11 +63,11 @@ pub enum DesignError {
     /// A matrix or vector has the wrong size.
     SizeMismatch {
         field: &'static str,
-        expected: String,
-        found: String,
+        expected: Text,
+        found: Text,
     },
     /// An entry is NaN or infinite.
-    NotFinite { field: String },
+    NotFinite { field: Text },
     /// A gain that must be positive is not.
     NonPositiveGain { name: &'static str, value: f64 },
     /// `CB = 0`: the surface has relative degree > 1. `relative` is `|CB| / Σ|Cᵢ Bᵢ|`, the
@@ -79,9 +80,9 @@ pub enum DesignError {
     /// The law is not finite at the set point (`x = x_ref`) with `u = u0`.
     NotFiniteAtSetPoint { signal: &'static str, value: f64 },
     /// Transmission zeros of `(A, B, C)` not in the open left half plane.
-    NonMinimumPhase { zeros: Vec<Complex<f64>> },
+    NonMinimumPhase { zeros: List<Complex<f64>> },
     /// The zeros of `(A, B, C)` could not be computed.
-    ZerosNotComputed { reason: String },
+    ZerosNotComputed { reason: Text },
     /// `(A, B)` is not controllable: the controllable subspace has dimension `rank < n`;
     /// `relative` is the step out of it that the test found negligible, relative to `|A|`.
     NotControllable {
@@ -157,9 +158,9 @@ impl fmt::Display for DesignError {
             DesignError::EstimatorUnstable { ts, terms } => write!(
                 f,
                 "sample period {} s is too long for the disturbance estimator: {} >= 2, the discrete estimator diverges (use a sample period below {} s, or smaller beta or rho/epsilon)",
-                readable(*ts),
+                Six(*ts),
                 terms.product_text(*ts),
-                readable(2.0 / terms.bandwidth())
+                Six(2.0 / terms.bandwidth())
             ),
             DesignError::BadSamplePeriod { ts } => {
                 write!(
@@ -172,7 +173,7 @@ impl fmt::Display for DesignError {
     }
 }
 
-impl std::error::Error for DesignError {}
+impl core::error::Error for DesignError {}
 
 /// The terms of the estimator's bandwidth `a = β + |CB|ρ/ε`, kept so that a message about
 /// `Ts·a` can name every value it comes from.
@@ -192,15 +193,15 @@ impl EstimatorTerms {
     }
 
     /// `Ts*(beta + |CB|*rho/epsilon) = <Ts>*(<beta> + <|CB|>*<rho>/<epsilon>) = <Ts·a>`.
-    fn product_text(&self, ts: f64) -> String {
-        format!(
+    fn product_text(&self, ts: f64) -> Text {
+        text!(
             "Ts*(beta + |CB|*rho/epsilon) = {}*({} + {}*{}/{}) = {}",
-            readable(ts),
-            readable(self.beta),
-            readable(self.cb),
-            readable(self.rho),
-            readable(self.epsilon),
-            readable(ts * self.bandwidth())
+            Six(ts),
+            Six(self.beta),
+            Six(self.cb),
+            Six(self.rho),
+            Six(self.epsilon),
+            Six(ts * self.bandwidth())
         )
     }
 }
@@ -214,9 +215,9 @@ impl fmt::Display for PowerOfTwo {
         if mantissa == 0.0 {
             return write!(f, "0");
         }
-        let log10 = mantissa.abs().log10() + exponent as f64 * std::f64::consts::LOG10_2;
-        let decade = log10.floor();
-        let digits = 10f64.powf(log10 - decade);
+        let log10 = libm::log10(mantissa.abs()) + exponent as f64 * core::f64::consts::LOG10_2;
+        let decade = libm::floor(log10);
+        let digits = libm::pow(10.0, log10 - decade);
         let sign = if mantissa < 0.0 { "-" } else { "" };
         write!(f, "{sign}{digits:.3}e{decade}")
     }
@@ -250,9 +251,9 @@ impl fmt::Display for SampleWarning {
             SampleWarning::EstimatorOscillates { ts, terms } => write!(
                 f,
                 "sample period {} s: {} >= 1, the discrete estimator oscillates: its error changes sign from sample to sample (stable below 2, smooth below 1, i.e. with a sample period below {} s)",
-                readable(*ts),
+                Six(*ts),
                 terms.product_text(*ts),
-                readable(1.0 / terms.bandwidth())
+                Six(1.0 / terms.bandwidth())
             ),
         }
     }
@@ -284,7 +285,7 @@ pub struct Design {
     gains: Gains,
     u0: f64,
     terms: LawTerms,
-    zeros: Vec<Complex<f64>>,
+    zeros: List<Complex<f64>>,
 }
 
 /// Relative tolerance of the decisions: `CB` against its terms, zeros' real parts and the
@@ -308,30 +309,30 @@ impl Design {
         if a.ncols() != n {
             return Err(DesignError::SizeMismatch {
                 field: "A",
-                expected: format!("{n}x{n} (square)"),
-                found: format!("{}x{}", a.nrows(), a.ncols()),
+                expected: text!("{n}x{n} (square)"),
+                found: text!("{}x{}", a.nrows(), a.ncols()),
             });
         }
         if b.len() != n {
             return Err(DesignError::SizeMismatch {
                 field: "B",
-                expected: format!("{n}x1"),
-                found: format!("{}x1", b.len()),
+                expected: text!("{n}x1"),
+                found: text!("{}x1", b.len()),
             });
         }
         if c.len() != n {
             return Err(DesignError::SizeMismatch {
                 field: "C",
-                expected: format!("1x{n}"),
-                found: format!("1x{}", c.len()),
+                expected: text!("1x{n}"),
+                found: text!("1x{}", c.len()),
             });
         }
         check_finite_matrix("A", &a)?;
         for (i, v) in b.iter().enumerate() {
-            check_finite(&format!("B[{}]", i + 1), *v)?;
+            check_finite(&text!("B[{}]", i + 1), *v)?;
         }
         for (i, v) in c.iter().enumerate() {
-            check_finite(&format!("C[{}]", i + 1), *v)?;
+            check_finite(&text!("C[{}]", i + 1), *v)?;
         }
         for (name, value) in gains.named() {
             check_finite(name, value)?;
@@ -436,7 +437,7 @@ impl Design {
     /// The FSMC at its first sample at the set point: every signal must be finite, or the
     /// controller would produce NaN from its very first sample whatever the plant does.
     fn check_set_point(&self) -> Result<(), DesignError> {
-        let zero = vec![0.0; self.order()];
+        let zero = filled(0.0, self.order());
         let evaluation = Fsmc::new(self).evaluate(&zero, &zero);
         let s = evaluation.signals;
         for (signal, value) in [
@@ -469,7 +470,7 @@ fn check_finite(field: &str, v: f64) -> Result<(), DesignError> {
         Ok(())
     } else {
         Err(DesignError::NotFinite {
-            field: field.to_string(),
+            field: Text::from(field),
         })
     }
 }
@@ -477,7 +478,7 @@ fn check_finite(field: &str, v: f64) -> Result<(), DesignError> {
 fn check_finite_matrix(name: &str, m: &DMatrix<f64>) -> Result<(), DesignError> {
     for i in 0..m.nrows() {
         for j in 0..m.ncols() {
-            check_finite(&format!("{name}[{},{}]", i + 1, j + 1), m[(i, j)])?;
+            check_finite(&text!("{name}[{},{}]", i + 1, j + 1), m[(i, j)])?;
         }
     }
     Ok(())
@@ -638,13 +639,13 @@ fn law_terms(
 }
 
 /// The zeros of `(A, B, C)`, all in the open left half plane, or why not.
-fn minimum_phase_zeros(scaled: &Scaled) -> Result<Vec<Complex<f64>>, DesignError> {
+fn minimum_phase_zeros(scaled: &Scaled) -> Result<List<Complex<f64>>, DesignError> {
     let zeros_scaled =
         transmission_zeros(scaled).map_err(|reason| DesignError::ZerosNotComputed { reason })?;
     let unscale = |z: &Complex<f64>| Complex::new(ldexp(z.re, scaled.ea), ldexp(z.im, scaled.ea));
     // Decided on the scaled zeros, where `|Ã|` is of order 1.
     let tolerance = RANK_TOL * scaled.a_norm;
-    let bad: Vec<_> = zeros_scaled
+    let bad: List<_> = zeros_scaled
         .iter()
         .filter(|z| z.re >= -tolerance)
         .map(unscale)
@@ -674,25 +675,25 @@ const EIGENVALUE_ATTEMPTS: usize = 4;
 /// whose eigenvalues are well determined once it is balanced (diagonal scaling by powers of
 /// two); an orthonormal basis of `ker C` would smear the graded entries over the whole matrix
 /// and lose them (zeros off by orders of magnitude at n = 40).
-fn transmission_zeros(s: &Scaled) -> Result<Vec<Complex<f64>>, String> {
+fn transmission_zeros(s: &Scaled) -> Result<List<Complex<f64>>, Text> {
     let n = s.a.nrows();
     if n < 2 {
-        return Ok(Vec::new());
+        return Ok(List::new());
     }
     let cb = s.cb();
     let ca = &s.c * &s.a;
     let a_eq = &s.a - &s.b * (ca / cb);
     if a_eq.iter().any(|v| !v.is_finite()) {
-        return Err(format!(
+        return Err(text!(
             "A - B (C*B)^-1 C*A overflows: C*B is too small against |C| |B| ({} of it)",
             Readable(cb.abs() / (s.c.norm() * s.b.norm()))
         ));
     }
     let p = (0..n)
         .max_by(|&i, &j| s.c[i].abs().total_cmp(&s.c[j].abs()))
-        .expect("n >= 2");
-    let others: Vec<usize> = (0..n).filter(|&j| j != p).collect();
-    let coefficient: Vec<f64> = others.iter().map(|&j| s.c[j] / s.c[p]).collect();
+        .unwrap_or(0);
+    let others: List<usize> = (0..n).filter(|&j| j != p).collect();
+    let coefficient: List<f64> = others.iter().map(|&j| s.c[j] / s.c[p]).collect();
     let restricted = DMatrix::from_fn(n - 1, n - 1, |i, k| {
         let (row, col) = (others[i], others[k]);
         a_eq[(row, col)] - a_eq[(row, p)] * coefficient[k]
@@ -707,7 +708,7 @@ fn transmission_zeros(s: &Scaled) -> Result<Vec<Complex<f64>>, String> {
 /// iteration, with every iteration bounded. Before balancing, `m` is only scaled down, and only
 /// if its row sums could overflow: scaling it to unit size would push its small entries, which
 /// balancing brings back into range, below the smallest double.
-fn eigenvalues(m: DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
+fn eigenvalues(m: DMatrix<f64>) -> Result<List<Complex<f64>>, Text> {
     let dim = m.nrows();
     let headroom = 1000 - (usize::BITS - dim.leading_zeros()) as i32 * 2;
     let e = (unit_exponent(m.iter()) - headroom).max(0);
@@ -725,7 +726,7 @@ fn eigenvalues(m: DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
             &h * &m * &h
         };
         if let Some(schur) = candidate.try_schur(f64::EPSILON, sweeps) {
-            let values: Vec<Complex<f64>> = schur
+            let values: List<Complex<f64>> = schur
                 .complex_eigenvalues()
                 .iter()
                 .map(|z| Complex::new(ldexp(z.re, e), ldexp(z.im, e)))
@@ -739,7 +740,7 @@ fn eigenvalues(m: DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
             return Ok(values);
         }
     }
-    Err(format!(
+    Err(text!(
         "the eigenvalue iteration did not converge ({EIGENVALUE_ATTEMPTS} attempts of {sweeps} QR sweeps)"
     ))
 }
@@ -748,7 +749,7 @@ fn eigenvalues(m: DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
 /// `seed`-th): an orthogonal similarity that moves a stalled matrix off its symmetry.
 fn reflection(n: usize, seed: usize) -> DMatrix<f64> {
     let v = DVector::from_fn(n, |i, _| {
-        ((i * 7 + seed * 13 + 1) as f64 * 0.754_877_666).sin()
+        libm::sin((i * 7 + seed * 13 + 1) as f64 * 0.754_877_666)
     });
     let v = &v / v.norm();
     DMatrix::identity(n, n) - 2.0 * &v * v.transpose()
@@ -767,7 +768,7 @@ fn balance(m: &mut DMatrix<f64>) {
     let n = m.nrows();
     // The exponent range of doubles bounds every useful scaling (and each loop below).
     const MAX_SHIFT: i32 = 2200;
-    let mut scale = vec![0_i32; n];
+    let mut scale = filled(0_i32, n);
     for _ in 0..BALANCE_SWEEPS {
         let mut changed = false;
         for i in 0..n {
@@ -810,11 +811,12 @@ fn balance(m: &mut DMatrix<f64>) {
 /// is measured on its own.
 fn check_controllable(s: &Scaled) -> Result<(), DesignError> {
     let n = s.a.nrows();
-    let mut basis: Vec<DVector<f64>> = Vec::with_capacity(n);
+    let mut basis: List<DVector<f64>> = List::with_capacity(n);
     basis.push(&s.b / s.b.norm());
     let tolerance = RANK_TOL * s.a_norm;
     while basis.len() < n {
-        let mut w = &s.a * basis.last().expect("not empty");
+        let Some(last) = basis.last() else { break };
+        let mut w = &s.a * last;
         // Twice: one Gram-Schmidt pass loses orthogonality when w is nearly in the span.
         for _ in 0..2 {
             for q in &basis {

@@ -6,6 +6,7 @@
 //! `u ← u + Ts ω`, `ẑ ← ẑ + Ts (CAξ + βe + CB(u + v))`.
 
 use super::design::Design;
+use crate::storage::{Row, Text};
 use fsmc_numbers::Readable;
 
 /// What the controller produces at one sample.
@@ -37,13 +38,13 @@ pub struct Evaluation {
 #[derive(Clone, Debug)]
 pub struct Fsmc {
     /// `C`
-    c: Vec<f64>,
+    c: Row,
     /// `C A`
-    ca: Vec<f64>,
+    ca: Row,
     /// `C A + λ C`
-    surface: Vec<f64>,
+    surface: Row,
     /// `C A² + λ C A`
-    surface_rate: Vec<f64>,
+    surface_rate: Row,
     cb: f64,
     /// `C A B + λ C B`
     surface_rate_u: f64,
@@ -63,11 +64,11 @@ pub struct Fsmc {
 }
 
 /// `u_min < u_max`, neither NaN (infinite bounds mean no limit).
-pub fn check_limits(u_min: f64, u_max: f64) -> Result<(), String> {
+pub fn check_limits(u_min: f64, u_max: f64) -> Result<(), Text> {
     if u_min < u_max {
         Ok(())
     } else {
-        Err(format!(
+        Err(text!(
             "the actuator limits u_min = {}, u_max = {} need u_min < u_max",
             Readable(u_min),
             Readable(u_max)
@@ -77,11 +78,11 @@ pub fn check_limits(u_min: f64, u_max: f64) -> Result<(), String> {
 
 /// `u_min ≤ u0 ≤ u_max`: the integrator starts where the actuator can be (a `u0` outside
 /// would be sent to the plant as it is at the first sample, beyond the limit).
-pub fn check_u0_within(u0: f64, u_min: f64, u_max: f64) -> Result<(), String> {
+pub fn check_u0_within(u0: f64, u_min: f64, u_max: f64) -> Result<(), Text> {
     if (u_min..=u_max).contains(&u0) {
         Ok(())
     } else {
-        Err(format!(
+        Err(text!(
             "u0 = {} lies outside the actuator limits [u_min, u_max] = [{}, {}]",
             Readable(u0),
             Readable(u_min),
@@ -137,7 +138,7 @@ impl Fsmc {
     /// stops at a limit (no wind-up) and leaves it as soon as `ω` points back inside. The
     /// estimator sees the clamped `u`, which is what the plant receives. `u0` must lie within
     /// the limits.
-    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), Text> {
         check_limits(u_min, u_max)?;
         check_u0_within(self.u0, u_min, u_max)?;
         self.u_min = u_min;
@@ -175,17 +176,17 @@ impl Fsmc {
     /// Restores a state taken with [`Fsmc::state`]; refuses one this controller cannot be in
     /// (`u` outside the limits, a non-finite number, `started` not 0 or 1, `ẑ ≠ 0` before
     /// the first sample) and then changes nothing.
-    pub fn set_state(&mut self, state: [f64; 3]) -> Result<(), String> {
+    pub fn set_state(&mut self, state: [f64; 3]) -> Result<(), Text> {
         let [u, z_hat, started] = state;
         if !(u.is_finite() && z_hat.is_finite()) {
-            return Err(format!(
+            return Err(text!(
                 "FSMC state u = {}, z_hat = {} is not finite",
                 Readable(u),
                 Readable(z_hat)
             ));
         }
         if !(self.u_min..=self.u_max).contains(&u) {
-            return Err(format!(
+            return Err(text!(
                 "FSMC state u = {} lies outside [u_min, u_max] = [{}, {}]",
                 Readable(u),
                 Readable(self.u_min),
@@ -193,7 +194,7 @@ impl Fsmc {
             ));
         }
         if !(started == 0.0 || started == 1.0) || (started == 0.0 && z_hat != 0.0) {
-            return Err(format!(
+            return Err(text!(
                 "FSMC state started = {}, z_hat = {} is not one the controller can be in",
                 Readable(started),
                 Readable(z_hat)

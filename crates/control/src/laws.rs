@@ -18,8 +18,9 @@
 
 use super::design::Design;
 use super::fsmc::{Evaluation, Fsmc, Signals, sgn};
+use crate::storage::{Row, Text};
+use core::fmt;
 use fsmc_numbers::Readable;
-use std::fmt;
 
 /// Which law a controller runs; the discriminant is the FMI enumeration value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -106,7 +107,7 @@ impl BaselineGains {
     }
 
     /// `k ≥ 0`, the others `> 0`, all finite; the error names the gain.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Text> {
         for (name, value) in self.named() {
             let ok = value.is_finite()
                 && if name == "k" {
@@ -115,7 +116,7 @@ impl BaselineGains {
                     value > 0.0
                 };
             if !ok {
-                return Err(format!(
+                return Err(text!(
                     "{name} = {value}: must be finite and {}",
                     if name == "k" { ">= 0" } else { "> 0" }
                 ));
@@ -125,7 +126,7 @@ impl BaselineGains {
     }
 
     pub fn k1(&self) -> f64 {
-        1.5 * self.sta_l.sqrt()
+        1.5 * libm::sqrt(self.sta_l)
     }
 
     pub fn k2(&self) -> f64 {
@@ -148,8 +149,8 @@ pub fn sat(v: f64) -> f64 {
 #[derive(Clone, Debug)]
 pub struct Baseline {
     law: Law,
-    c: Vec<f64>,
-    ca: Vec<f64>,
+    c: Row,
+    ca: Row,
     cb: f64,
     gains: BaselineGains,
     /// Super-twisting integral state.
@@ -195,7 +196,7 @@ impl Baseline {
     /// Actuator limits: `u` is clamped to `[u_min, u_max]`. The design's `u0` must lie within
     /// them (the rule of the FSMC, whose integrator starts there: one parameter set, one rule
     /// for every law).
-    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), Text> {
         crate::fsmc::check_limits(u_min, u_max)?;
         crate::fsmc::check_u0_within(self.u0, u_min, u_max)?;
         self.u_min = u_min;
@@ -227,14 +228,14 @@ impl Baseline {
     /// Restores a state taken with [`Baseline::state`]; refuses one this law cannot be in
     /// (a non-finite number, `u_prev` outside the limits, a negative period, `started` not 0
     /// or 1, anything but zeros before the first sample) and then changes nothing.
-    pub fn set_state(&mut self, state: [f64; 4]) -> Result<(), String> {
+    pub fn set_state(&mut self, state: [f64; 4]) -> Result<(), Text> {
         let [w, u_prev, ts_prev, started] = state;
         let consistent = state.iter().all(|v| v.is_finite())
             && (self.u_min..=self.u_max).contains(&u_prev)
             && ts_prev >= 0.0
             && (started == 1.0 || (started == 0.0 && w == 0.0 && u_prev == 0.0 && ts_prev == 0.0));
         if !consistent {
-            return Err(format!(
+            return Err(text!(
                 "{} state (w, u_prev, ts_prev, started) = ({}, {}, {}, {}) is not one the law can be in",
                 self.law,
                 Readable(w),
@@ -264,7 +265,7 @@ impl Baseline {
             Law::Smc => -(cax + g.k * s + g.delta_c * sgn(s)) / self.cb,
             Law::BoundaryLayer => -(cax + g.k * s + g.delta_c * sat(s / g.phi)) / self.cb,
             Law::SuperTwisting => {
-                (-cax - g.k * s - g.k1() * s.abs().sqrt() * sgn(s) + self.w) / self.cb
+                (-cax - g.k * s - g.k1() * libm::sqrt(s.abs()) * sgn(s) + self.w) / self.cb
             }
             Law::Fsmc => unreachable!("checked in Baseline::new"),
         }
@@ -395,11 +396,11 @@ impl Controller {
 
     /// Restores a state taken with [`Controller::state`], or refuses one this controller
     /// cannot be in (and changes nothing).
-    pub fn set_state(&mut self, state: [f64; 4]) -> Result<(), String> {
+    pub fn set_state(&mut self, state: [f64; 4]) -> Result<(), Text> {
         match self {
             Controller::Fsmc(c) => {
                 if state[3] != 0.0 {
-                    return Err(format!(
+                    return Err(text!(
                         "FSMC state has {} in its unused fourth number (0 expected)",
                         Readable(state[3])
                     ));
@@ -412,7 +413,7 @@ impl Controller {
 
     /// Actuator limits on `u`. The FSMC's integrator and the super-twisting `w` stop at a
     /// limit (no wind-up); the static laws clamp their output.
-    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
+    pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), Text> {
         match self {
             Controller::Fsmc(c) => c.set_u_limits(u_min, u_max),
             Controller::Baseline(c) => c.set_u_limits(u_min, u_max),

@@ -1,17 +1,43 @@
 //! Control maths: pure Rust, no FFI, no allocation per step.
+//!
+//! Without the default feature `std` (a microcontroller's build: `#![no_std]`, no heap) the
+//! FSMC, the baseline laws and the design checks remain, on fixed-capacity storage for at
+//! most [`MAX_ORDER`] states (see `storage`); the plants and the sample clock need `std`.
+// Tests run with std either way: `--no-default-features` tests the fixed storage.
+#![cfg_attr(not(any(feature = "std", test)), no_std)]
+
+/// `format!` into the build's [`Text`] (a `String` with `std`, a fixed buffer without).
+macro_rules! text {
+    ($($arg:tt)*) => {{
+        #[allow(unused_imports)]
+        use core::fmt::Write as _;
+        let mut text = $crate::storage::Text::new();
+        let _ = write!(text, $($arg)*);
+        text
+    }};
+}
 
 pub mod design;
+pub mod fixed;
 pub mod fsmc;
 pub mod laws;
+#[cfg(feature = "std")]
 pub mod plant;
+#[cfg(feature = "std")]
 pub mod remus;
+#[cfg(feature = "std")]
 pub mod sample_clock;
+pub mod storage;
 
 pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
+pub use fixed::MAX_ORDER;
 pub use fsmc::{Fsmc, Signals};
-pub use laws::{Baseline, BaselineGains, Controller, Law};
-pub use plant::{LinearPlant, PlantError, Sinusoid};
-pub use fsmc_numbers::Readable;
 /// Numbers in messages (re-exported: the maths' messages use them).
 pub use fsmc_numbers as numbers;
+pub use fsmc_numbers::Readable;
+pub use laws::{Baseline, BaselineGains, Controller, Law};
+#[cfg(feature = "std")]
+pub use plant::{LinearPlant, PlantError, Sinusoid};
+#[cfg(feature = "std")]
 pub use sample_clock::{SampleClock, TooManySamples};
+pub use storage::{Row, Text};

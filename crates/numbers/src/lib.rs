@@ -1,9 +1,14 @@
 //! Numbers for people: messages and logs print at most six significant digits, in plain
 //! notation for magnitudes from 1e-4 to 1e6 and `{:e}`-style outside (never 300 digits).
 
-mod readable;
-pub use readable::Readable;
+#![cfg_attr(not(feature = "std"), no_std)]
 
+mod readable;
+mod six;
+pub use readable::Readable;
+pub use six::Six;
+
+#[cfg(feature = "std")]
 /// `x` with at most six significant digits: `-1.0000000000000002` → `-1`, `102.4` → `102.4`,
 /// `1e-300` → `1e-300`, `1.23456789e9` → `1.23457e9`; `-0` → `0`.
 pub fn readable(x: f64) -> String {
@@ -27,6 +32,7 @@ pub fn readable(x: f64) -> String {
     format!("{mantissa}e{exponent}")
 }
 
+#[cfg(feature = "std")]
 /// Complex numbers as a list for people: real ones as numbers, a conjugate pair once as
 /// `re ± im i` (an imaginary part below 1e-12 of the magnitude counts as zero).
 pub fn readable_roots(roots: &[(f64, f64)]) -> String {
@@ -46,7 +52,7 @@ pub fn readable_roots(roots: &[(f64, f64)]) -> String {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
 
@@ -73,5 +79,32 @@ mod tests {
             "-1 ± 2i, -0.4"
         );
         assert_eq!(readable_roots(&[]), "none");
+    }
+
+    #[test]
+    fn six_is_readable_without_allocation() {
+        // Powers, decades, rounding boundaries and a spread of mantissas and exponents.
+        let mut values = vec![0.0, -0.0, 1.0, -1.0, 0.5, 999999.5, 1e6, 1e-4, 9.999995e-5];
+        values.extend([
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ]);
+        let mut bits: u64 = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..20_000 {
+            bits = bits
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let v = f64::from_bits(bits);
+            if v.is_finite() {
+                values.push(v);
+                values.push(v.fract() * 10f64.powi((bits % 24) as i32 - 12));
+            }
+        }
+        for v in values {
+            assert_eq!(Six(v).to_string(), readable(v), "{v:e}");
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! Numbers in messages as a person reads them: `0.25`, `16.08`, `-1e-12`, `1e300`, never 300
 //! digits (Rust's `{}` writes every digit of `1e300`) nor `-0.000000` (`{:.6}` of `-1e-12`).
 
-use std::fmt;
+use core::fmt;
 
 /// Formats an `f64` with `{}` between 1e-3 and 1e6 in magnitude and with `{:e}` outside
 /// (and for 0, NaN and the infinities as Rust writes them).
