@@ -8,15 +8,35 @@
 //! warning call (`fsmc_message`); every failing or warning call also leaves its message in a
 //! per-thread buffer (`fsmc_last_error`), which is the only way to learn why `fsmc_create`
 //! failed. There is no process-global mutable state.
+//!
+//! Two builds of one source: with the default feature `std` (libfsmc.so, the FMU binaries:
+//! controllers on the heap, panics caught, module `hosted`) and with `embedded` instead (a
+//! static library for a microcontroller: `#![no_std]`, at most `FSMC_MAX_ORDER` states,
+//! controllers in a static pool, a fault handler, module `embedded`; docs/embedded.md).
 // The safety contract of every function here is the one documented in the header.
 #![allow(clippy::missing_safety_doc)]
+#![cfg_attr(not(any(feature = "std", test)), no_std)]
 
+#[cfg(all(feature = "std", feature = "embedded"))]
+compile_error!("fsmc-capi: choose `std` (the default) or `embedded`, not both");
+#[cfg(not(any(feature = "std", feature = "embedded")))]
+compile_error!("fsmc-capi: build with `std` (the default) or `embedded`");
+
+#[cfg(not(feature = "std"))]
+mod embedded;
+#[cfg(not(feature = "std"))]
+use embedded as shell;
+#[cfg(not(feature = "std"))]
+pub use embedded::{FSMC_MAX_ORDER, FSMC_POOL_SIZE, fsmc_controller_size, fsmc_last_fault};
+#[cfg(feature = "std")]
+mod hosted;
+#[cfg(feature = "std")]
+use hosted as shell;
+
+use core::ffi::c_char;
+use core::fmt::Write as _;
+use fsmc_control::storage::{DMatrix, DVector, Row, RowDVector, filled};
 use fsmc_control::{Design, Fsmc, Gains, Signals};
-use nalgebra::{DMatrix, DVector, RowDVector};
-use std::cell::RefCell;
-use std::ffi::c_char;
-use std::fmt::Write as _;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// Status of every `fsmc_*` call that can fail.
 #[repr(C)]
@@ -121,7 +141,7 @@ impl Message {
         self.bytes[0] = 0;
     }
 
-    fn set(&mut self, args: std::fmt::Arguments<'_>) {
+    fn set(&mut self, args: core::fmt::Arguments<'_>) {
         self.clear();
         let _ = self.write_fmt(args);
     }
@@ -135,47 +155,42 @@ impl Message {
         self.bytes.as_ptr() as *const c_char
     }
 
-    #[cfg(test)]
     fn as_str(&self) -> &str {
-        std::str::from_utf8(&self.bytes[..self.len]).unwrap_or("")
+        let bytes = self.bytes.get(..self.len).unwrap_or(&[]);
+        core::str::from_utf8(bytes).unwrap_or("")
     }
 }
 
-impl std::fmt::Write for Message {
-    fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        let room = MESSAGE_CAPACITY - 1 - self.len;
+impl core::fmt::Write for Message {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        // Checked accesses only: no panic path (the embedded build has no unwinding).
+        let room = (MESSAGE_CAPACITY - 1).saturating_sub(self.len);
         let mut take = s.len().min(room);
-        while !s.is_char_boundary(take) {
+        while take > 0 && !s.is_char_boundary(take) {
             take -= 1;
         }
+        let end = self.len + take;
+        let Some(dst) = self.bytes.get_mut(self.len..end) else {
+            return Err(core::fmt::Error);
+        };
         // A NUL inside the text would cut the C string short: replace it.
-        for (dst, src) in self.bytes[self.len..self.len + take]
-            .iter_mut()
-            .zip(s.as_bytes())
-        {
+        for (dst, src) in dst.iter_mut().zip(s.as_bytes()) {
             *dst = if *src == 0 { b' ' } else { *src };
         }
-        self.len += take;
-        self.bytes[self.len] = 0;
+        self.len = end;
+        if let Some(nul) = self.bytes.get_mut(end) {
+            *nul = 0;
+        }
         Ok(())
     }
 }
 
-thread_local! {
-    /// The message of the last failing or warning `fsmc_*` call on this thread.
-    static LAST_ERROR: RefCell<Message> = const { RefCell::new(Message::new()) };
-}
-
 fn set_last_error(message: &Message) {
-    let _ = LAST_ERROR.try_with(|m| {
-        if let Ok(mut m) = m.try_borrow_mut() {
-            m.copy_from(message);
-        }
-    });
+    shell::set_last_error(message);
 }
 
 /// Reports a failure that has no controller to keep it.
-fn fail(status: FsmcStatus, args: std::fmt::Arguments<'_>) -> FsmcStatus {
+fn fail(status: FsmcStatus, args: core::fmt::Arguments<'_>) -> FsmcStatus {
     let mut m = Message::new();
     m.set(args);
     set_last_error(&m);
@@ -207,7 +222,7 @@ pub struct FsmcController {
     fsmc: Fsmc,
     sample_period: f64,
     /// `n` zeros: the set point when the caller passes `x_ref = NULL`.
-    zeros: Vec<f64>,
+    zeros: Row,
     /// The signals of the last successful step (zeros and `u = u0` before the first).
     last: FsmcSignals,
     /// A step panicked: refuse to step until reset.
@@ -216,21 +231,22 @@ pub struct FsmcController {
 }
 
 /// Records a failure (or warning) of a controller in its message and in the thread's buffer.
-fn report(message: &mut Message, status: FsmcStatus, args: std::fmt::Arguments<'_>) -> FsmcStatus {
+fn report(message: &mut Message, status: FsmcStatus, args: core::fmt::Arguments<'_>) -> FsmcStatus {
     message.set(args);
     set_last_error(message);
     status
 }
 
+impl FsmcController {
+    fn is_live(&self) -> bool {
+        self.magic == MAGIC
+    }
+}
+
 /// The controller behind `c`, if `c` is one of ours.
 unsafe fn controller<'a>(c: *mut FsmcController) -> Option<&'a mut FsmcController> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<FsmcController>() != 0 {
-        return None;
-    }
-    // SAFETY: non-NULL and aligned; the caller promises it came from fsmc_create and was not
-    // freed. The magic number catches some violations of that promise.
-    let ctrl = unsafe { &mut *c };
-    (ctrl.magic == MAGIC).then_some(ctrl)
+    // SAFETY: the shell checks the pointer as `FsmcController` documents.
+    unsafe { shell::controller(c) }
 }
 
 /// A C array as a slice: NULL is only accepted for length 0.
@@ -241,25 +257,16 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize) -> Result<&'a [T], &'static st
     if ptr.is_null() {
         return Err("is NULL");
     }
-    if (ptr as usize) % std::mem::align_of::<T>() != 0 {
+    if (ptr as usize) % core::mem::align_of::<T>() != 0 {
         return Err("is not aligned");
     }
-    if len > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+    if len > isize::MAX as usize / core::mem::size_of::<T>().max(1) {
         return Err("is too long");
     }
     // SAFETY: non-NULL, aligned, size in range; the caller promises `len` valid elements.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
+    Ok(unsafe { core::slice::from_raw_parts(ptr, len) })
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        s
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s
-    } else {
-        "panic"
-    }
-}
 
 /// The library's version, e.g. `"0.1.0"`: a static string.
 #[unsafe(no_mangle)]
@@ -272,12 +279,7 @@ pub extern "C" fn fsmc_version() -> *const c_char {
 /// none). Valid until the next `fsmc_*` call on this thread; never NULL.
 #[unsafe(no_mangle)]
 pub extern "C" fn fsmc_last_error() -> *const c_char {
-    // The pointer stays valid after the borrow ends: the buffer lives as long as the thread.
-    LAST_ERROR
-        .try_with(|m| m.try_borrow().map(|m| m.as_ptr()).ok())
-        .ok()
-        .flatten()
-        .unwrap_or(c"(the thread's error buffer is unavailable)".as_ptr())
+    shell::last_error()
 }
 
 /// The message of the last failing or warning call on controller `c` (`""` if none). Valid
@@ -302,7 +304,7 @@ pub unsafe extern "C" fn fsmc_create(
     out: *mut *mut FsmcController,
 ) -> FsmcStatus {
     use FsmcStatus::*;
-    if out.is_null() || (out as usize) % std::mem::align_of::<*mut FsmcController>() != 0 {
+    if out.is_null() || (out as usize) % core::mem::align_of::<*mut FsmcController>() != 0 {
         return fail(
             FSMC_INVALID_ARGUMENT,
             format_args!("fsmc_create: out is NULL or not aligned"),
@@ -310,90 +312,137 @@ pub unsafe extern "C" fn fsmc_create(
     }
     // SAFETY: non-NULL and aligned; the caller promises a writable pointer.
     let out = unsafe { &mut *out };
-    *out = std::ptr::null_mut();
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: NULL-checked by `as_ref`; the caller promises a valid struct.
-        let Some(d) = (unsafe { design.as_ref() }) else {
-            return Err((FSMC_INVALID_ARGUMENT, "design is NULL".to_string()));
-        };
-        let n = d.n;
-        if n == 0 {
-            return Err((
-                FSMC_INVALID_DESIGN,
-                "design.n is 0: the plant has no states".into(),
-            ));
-        }
-        let Some(nn) = n.checked_mul(n) else {
-            return Err((
-                FSMC_INVALID_ARGUMENT,
-                format!("design.n = {n} is too large"),
-            ));
-        };
-        let arrays = [
-            ("design.a", d.a, nn),
-            ("design.b", d.b, n),
-            ("design.c", d.c, n),
-        ];
-        let mut slices: [&[f64]; 3] = [&[], &[], &[]];
-        for (k, (name, ptr, len)) in arrays.into_iter().enumerate() {
-            // SAFETY: checked in `slice`; the caller promises `len` readable doubles.
-            slices[k] = unsafe { slice(ptr, len) }
-                .map_err(|e| (FSMC_INVALID_ARGUMENT, format!("{name} {e} (length {len})")))?;
-        }
-        let [a, b, c] = slices;
-        let gains = Gains {
-            lambda: d.lambda,
-            gamma: d.gamma,
-            delta: d.delta,
-            beta: d.beta,
-            rho: d.rho,
-            epsilon: d.epsilon,
-        };
-        let design = Design::new(
-            DMatrix::from_row_slice(n, n, a),
-            DVector::from_column_slice(b),
-            RowDVector::from_row_slice(c),
-            gains,
-            d.u0,
-        )
-        .map_err(|e| (FSMC_INVALID_DESIGN, e.to_string()))?;
-        let warning = design
-            .check_sample_period(sample_period)
-            .map_err(|e| (FSMC_INVALID_DESIGN, e.to_string()))?;
-        let fsmc = Fsmc::new(&design);
-        let mut ctrl = Box::new(FsmcController {
-            magic: MAGIC,
-            last: FsmcSignals {
-                u: fsmc.u(),
-                ..FsmcSignals::default()
-            },
-            fsmc,
-            sample_period,
-            zeros: vec![0.0; n],
-            poisoned: false,
-            message: Message::new(),
-        });
-        let status = match warning {
-            Some(w) => report(
-                &mut ctrl.message,
-                FSMC_WARNING,
-                format_args!("fsmc_create: {w}"),
-            ),
-            None => FSMC_OK,
-        };
-        Ok((ctrl, status))
-    }));
-    match result {
-        Ok(Ok((ctrl, status))) => {
-            *out = Box::into_raw(ctrl);
+    *out = core::ptr::null_mut();
+    // SAFETY: NULL-checked by `as_ref`; the caller promises a valid struct.
+    let Some(d) = (unsafe { design.as_ref() }) else {
+        return fail(
+            FSMC_INVALID_ARGUMENT,
+            format_args!("fsmc_create: design is NULL"),
+        );
+    };
+    let mut why = Message::new();
+    // SAFETY: `create`'s contract is this function's (the arrays of `d`).
+    match shell::guarded(|| unsafe { create(d, sample_period, &mut why) }) {
+        Ok(Ok(ctrl)) => {
+            let Some(ctrl) = shell::store(ctrl) else {
+                return fail(
+                    FSMC_INVALID_ARGUMENT,
+                    format_args!(
+                        "fsmc_create: all {} controllers of this build are in use (fsmc_free one)",
+                        POOL_SIZE
+                    ),
+                );
+            };
+            let status = if why.len > 0 {
+                report(
+                    &mut ctrl.message,
+                    FSMC_WARNING,
+                    format_args!("fsmc_create: {}", why.as_str()),
+                )
+            } else {
+                FSMC_OK
+            };
+            *out = ctrl;
             status
         }
-        Ok(Err((status, message))) => fail(status, format_args!("fsmc_create: {message}")),
-        Err(payload) => fail(
+        Ok(Err(status)) => fail(status, format_args!("fsmc_create: {}", why.as_str())),
+        Err(panic) => fail(
             FSMC_INTERNAL_ERROR,
-            format_args!("fsmc_create: panic: {}", panic_message(payload.as_ref())),
+            format_args!("fsmc_create: panic: {panic}"),
         ),
     }
+}
+
+/// How many controllers can exist at once (only the embedded build has a limit).
+#[cfg(feature = "std")]
+const POOL_SIZE: usize = usize::MAX;
+#[cfg(not(feature = "std"))]
+const POOL_SIZE: usize = FSMC_POOL_SIZE;
+
+/// The checks of `fsmc_create` and the new controller; on failure (the status) and on a
+/// warning, `why` says what.
+unsafe fn create(
+    d: &FsmcDesign,
+    sample_period: f64,
+    why: &mut Message,
+) -> Result<FsmcController, FsmcStatus> {
+    use FsmcStatus::*;
+    let n = d.n;
+    if n == 0 {
+        why.set(format_args!("design.n is 0: the plant has no states"));
+        return Err(FSMC_INVALID_DESIGN);
+    }
+    #[cfg(not(feature = "std"))]
+    if n > FSMC_MAX_ORDER {
+        why.set(format_args!(
+            "design.n = {n} exceeds FSMC_MAX_ORDER = {FSMC_MAX_ORDER} of this build"
+        ));
+        return Err(FSMC_INVALID_ARGUMENT);
+    }
+    let Some(nn) = n.checked_mul(n) else {
+        why.set(format_args!("design.n = {n} is too large"));
+        return Err(FSMC_INVALID_ARGUMENT);
+    };
+    let arrays = [
+        ("design.a", d.a, nn),
+        ("design.b", d.b, n),
+        ("design.c", d.c, n),
+    ];
+    let mut slices: [&[f64]; 3] = [&[], &[], &[]];
+    for ((name, ptr, len), slot) in arrays.into_iter().zip(slices.iter_mut()) {
+        // SAFETY: checked in `slice`; the caller promises `len` readable doubles.
+        match unsafe { slice(ptr, len) } {
+            Ok(s) => *slot = s,
+            Err(e) => {
+                why.set(format_args!("{name} {e} (length {len})"));
+                return Err(FSMC_INVALID_ARGUMENT);
+            }
+        }
+    }
+    let [a, b, c] = slices;
+    let gains = Gains {
+        lambda: d.lambda,
+        gamma: d.gamma,
+        delta: d.delta,
+        beta: d.beta,
+        rho: d.rho,
+        epsilon: d.epsilon,
+    };
+    let design = Design::new(
+        DMatrix::from_row_slice(n, n, a),
+        DVector::from_column_slice(b),
+        RowDVector::from_row_slice(c),
+        gains,
+        d.u0,
+    );
+    let design = match design {
+        Ok(design) => design,
+        Err(e) => {
+            why.set(format_args!("{e}"));
+            return Err(FSMC_INVALID_DESIGN);
+        }
+    };
+    match design.check_sample_period(sample_period) {
+        Ok(Some(warning)) => why.set(format_args!("{warning}")),
+        Ok(None) => why.clear(),
+        Err(e) => {
+            why.set(format_args!("{e}"));
+            return Err(FSMC_INVALID_DESIGN);
+        }
+    }
+    let fsmc = Fsmc::new(&design);
+    Ok(FsmcController {
+        magic: MAGIC,
+        last: FsmcSignals {
+            u: fsmc.u(),
+            ..FsmcSignals::default()
+        },
+        fsmc,
+        sample_period,
+        zeros: filled(0.0, n),
+        poisoned: false,
+        message: Message::new(),
+    })
 }
 
 /// One sample: computes the signals for the measured state `x` (`n` entries) and set point
@@ -432,7 +481,7 @@ pub unsafe extern "C" fn fsmc_step(
             format_args!("fsmc_step: n = {n}, but the controller has {order} states"),
         );
     }
-    if !out.is_null() && (out as usize) % std::mem::align_of::<FsmcSignals>() != 0 {
+    if !out.is_null() && (out as usize) % core::mem::align_of::<FsmcSignals>() != 0 {
         return report(
             &mut ctrl.message,
             FSMC_INVALID_ARGUMENT,
@@ -466,18 +515,16 @@ pub unsafe extern "C" fn fsmc_step(
         }
     };
     for (name, values) in [("x", x), ("x_ref", x_ref)] {
-        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return report(
                 &mut ctrl.message,
                 FSMC_INVALID_ARGUMENT,
-                format_args!("fsmc_step: {name}[{i}] = {} is not finite", values[i]),
+                format_args!("fsmc_step: {name}[{i}] = {v} is not finite"),
             );
         }
     }
     let ts = ctrl.sample_period;
-    match catch_unwind(AssertUnwindSafe(|| {
-        checked_step(&mut ctrl.fsmc, x, x_ref, ts)
-    })) {
+    match shell::guarded(|| checked_step(&mut ctrl.fsmc, x, x_ref, ts)) {
         Ok(Ok(signals)) => {
             ctrl.last = signals.into();
             ctrl.message.clear();
@@ -492,12 +539,12 @@ pub unsafe extern "C" fn fsmc_step(
             FSMC_OUT_OF_RANGE,
             format_args!("fsmc_step: {overflow}; nothing changed"),
         ),
-        Err(payload) => {
+        Err(panic) => {
             ctrl.poisoned = true;
             report(
                 &mut ctrl.message,
                 FSMC_INTERNAL_ERROR,
-                format_args!("fsmc_step: panic: {}", panic_message(payload.as_ref())),
+                format_args!("fsmc_step: panic: {panic}"),
             )
         }
     }
@@ -509,8 +556,8 @@ struct Overflow {
     value: f64,
 }
 
-impl std::fmt::Display for Overflow {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl core::fmt::Display for Overflow {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(
             f,
             "the law gives {} = {} at this measurement (it overflows double precision for this design)",
@@ -540,8 +587,9 @@ fn checked_step(fsmc: &mut Fsmc, x: &[f64], x_ref: &[f64], ts: f64) -> Result<Si
     let [u, z_hat, _] = fsmc.state();
     for (what, value) in [("the next u", u), ("the next z_hat", z_hat)] {
         if !value.is_finite() {
-            fsmc.set_state(before)
-                .expect("the state before the step is one the controller was in");
+            // Cannot fail: the controller was in that state.
+            let restored = fsmc.set_state(before);
+            debug_assert!(restored.is_ok());
             return Err(Overflow { what, value });
         }
     }
@@ -562,7 +610,7 @@ pub unsafe extern "C" fn fsmc_signals(
             format_args!("fsmc_signals: not a controller (NULL, freed or foreign pointer)"),
         );
     };
-    if out.is_null() || (out as usize) % std::mem::align_of::<FsmcSignals>() != 0 {
+    if out.is_null() || (out as usize) % core::mem::align_of::<FsmcSignals>() != 0 {
         return fail(
             FSMC_INVALID_ARGUMENT,
             format_args!("fsmc_signals: out is NULL or not aligned"),
@@ -585,7 +633,7 @@ pub unsafe extern "C" fn fsmc_reset(c: *mut FsmcController) -> FsmcStatus {
             format_args!("fsmc_reset: not a controller (NULL, freed or foreign pointer)"),
         );
     };
-    match catch_unwind(AssertUnwindSafe(|| ctrl.fsmc.reset())) {
+    match shell::guarded(|| ctrl.fsmc.reset()) {
         Ok(()) => {
             ctrl.poisoned = false;
             ctrl.last = FsmcSignals {
@@ -595,12 +643,12 @@ pub unsafe extern "C" fn fsmc_reset(c: *mut FsmcController) -> FsmcStatus {
             ctrl.message.clear();
             FSMC_OK
         }
-        Err(payload) => {
+        Err(panic) => {
             ctrl.poisoned = true;
             report(
                 &mut ctrl.message,
                 FSMC_INTERNAL_ERROR,
-                format_args!("fsmc_reset: panic: {}", panic_message(payload.as_ref())),
+                format_args!("fsmc_reset: panic: {panic}"),
             )
         }
     }
@@ -631,9 +679,8 @@ pub unsafe extern "C" fn fsmc_free(c: *mut FsmcController) {
         return;
     };
     ctrl.magic = 0;
-    // SAFETY: `c` was produced by Box::into_raw in fsmc_create and is freed once (magic reset).
-    let boxed = unsafe { Box::from_raw(c) };
-    let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
+    // SAFETY: accepted by `controller` just now, and its magic number is cleared.
+    unsafe { shell::release(c) };
 }
 
 #[cfg(test)]
