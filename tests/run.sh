@@ -110,6 +110,10 @@ FSMC_RELEASE_FMUS="$release_fmus" "$venv/bin/python" -m pytest tests/python -q
 # include/fsmc.h is checked against a fresh cbindgen run by `cargo test` (tests/header.rs).
 step "C ABI: header, C programs under valgrind, ABI proof"
 bash tests/c/run.sh
+# The same C API as a static library for Cortex-M4F, in C firmware on QEMU's mps2-an386,
+# against linux64 (installs its Debian packages itself: tests/embedded/setup.sh).
+step "embedded: the fsmc_* library on an emulated Cortex-M4F against linux64"
+bash tests/embedded/run.sh
 # A target directory of its own: tests/abi has its own Cargo.lock, and two lock files in one
 # target directory make rustc see two builds of the same crate (nalgebra) in one graph.
 # Debug profile: the proof is the compilation, and a debug build of the dependencies is quicker.

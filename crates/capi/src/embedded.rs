@@ -150,9 +150,11 @@ impl fmt::Write for FaultWriter {
 
 #[cfg(target_os = "none")]
 unsafe extern "C" {
-    /// Provided by the firmware: called with the fault record's text when the library hits a
-    /// bug. It should not return (put the actuator in its safe state, then reset); if it
-    /// does, the library executes a permanently undefined instruction (a HardFault).
+    /// Provided by the firmware (a link error otherwise): called with the fault record's text
+    /// ("fsmc: panicked at FILE:LINE: MESSAGE") when the library hits a bug. It should not
+    /// return: put the actuator in its safe state and reset (the record survives the reset,
+    /// see `fsmc_last_fault`). If it returns, the library executes a permanently undefined
+    /// instruction (a HardFault).
     fn fsmc_fault_hook(message: *const c_char);
 }
 
