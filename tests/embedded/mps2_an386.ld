@@ -9,7 +9,7 @@ MEMORY
 }
 ENTRY(reset_handler)
 _stack_top = ORIGIN(RAM) + LENGTH(RAM);
-_stack_size = 16K;  /* reserved below _stack_top; the link fails if data+bss leave less */
+_stack_size = 24K;  /* reserved below _stack_top (fsmc_create needs about 18 KB); the link fails if data+bss leave less */
 
 SECTIONS
 {

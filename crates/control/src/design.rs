@@ -695,8 +695,11 @@ fn transmission_zeros(s: &Scaled) -> Result<List<Complex<f64>>, Text> {
     let others: List<usize> = (0..n).filter(|&j| j != p).collect();
     let coefficient: List<f64> = others.iter().map(|&j| s.c[j] / s.c[p]).collect();
     let restricted = DMatrix::from_fn(n - 1, n - 1, |i, k| {
-        let (row, col) = (others[i], others[k]);
-        a_eq[(row, col)] - a_eq[(row, p)] * coefficient[k]
+        // `get`: no panic path (i, k < n - 1 = the lists' length).
+        match (others.get(i), others.get(k), coefficient.get(k)) {
+            (Some(&row), Some(&col), Some(&ck)) => a_eq[(row, col)] - a_eq[(row, p)] * ck,
+            _ => f64::NAN,
+        }
     });
     if restricted.iter().any(|v| !v.is_finite()) {
         return Err("the zero dynamics restricted to ker C overflow".into());
@@ -768,29 +771,29 @@ fn balance(m: &mut DMatrix<f64>) {
     let n = m.nrows();
     // The exponent range of doubles bounds every useful scaling (and each loop below).
     const MAX_SHIFT: i32 = 2200;
-    let mut scale = filled(0_i32, n);
+    let mut scales = filled(0_i32, n);
     for _ in 0..BALANCE_SWEEPS {
         let mut changed = false;
-        for i in 0..n {
+        for (i, scale) in scales.iter_mut().enumerate() {
             let column: f64 = (0..n).filter(|&k| k != i).map(|k| m[(k, i)].abs()).sum();
             let row: f64 = (0..n).filter(|&k| k != i).map(|k| m[(i, k)].abs()).sum();
             if column == 0.0 || row == 0.0 {
                 continue;
             }
             let (mut c, mut r, mut k) = (column, row, 0_i32);
-            while c < r / 2.0 && scale[i] + k < MAX_SHIFT {
+            while c < r / 2.0 && *scale + k < MAX_SHIFT {
                 c *= 2.0;
                 r /= 2.0;
                 k += 1;
             }
-            while c >= r * 2.0 && scale[i] + k > -MAX_SHIFT {
+            while c >= r * 2.0 && *scale + k > -MAX_SHIFT {
                 c /= 2.0;
                 r *= 2.0;
                 k -= 1;
             }
             if k != 0 && c + r < 0.95 * (column + row) {
                 changed = true;
-                scale[i] += k;
+                *scale += k;
                 for j in 0..n {
                     m[(j, i)] = ldexp(m[(j, i)], k);
                     m[(i, j)] = ldexp(m[(i, j)], -k);
