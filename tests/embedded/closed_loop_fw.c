@@ -1,4 +1,4 @@
-/* The paper's closed loop through the fsmc_* C API, the plant integrated in C (paper_plant.h),
+/* The paper's closed loop through the fsmc_* C API, the plant integrated in C (tests/c/paper_plant.h),
  * for the Cortex-M firmware (out.h = semihost.c, the static library, -DFSMC_EMBEDDED) and for
  * linux64 (out.h = host_out.c, libfsmc.so). Prints machine-readable lines that run.sh
  * compares between the two builds:

@@ -44,7 +44,7 @@ echo "build: the linux64 library ($((SECONDS - t)) s): $host_lib/libfsmc.so"
 t=$SECONDS
 ARM_CFLAGS=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2 -g -std=c99
   -Wall -Wextra -Werror -ffunction-sections -fdata-sections -DFSMC_EMBEDDED
-  -I"$here" -I"$root/include")
+  -I"$here" -I"$root/tests/c" -I"$root/include")
 ARM_LDFLAGS=(-nostartfiles -T "$here/mps2_an386.ld" -Wl,--gc-sections -Wl,-z,noexecstack)
 fw() { # name library sources-and-flags...
   local name=$1 library=$2
@@ -61,7 +61,7 @@ fw closed_loop_clibs "$lib" "$here/closed_loop_fw.c" "$here/fault_hook_exit.c" -
 fw fault "$probe_lib" "$here/fault_fw.c"
 fw fault_hook_returns "$probe_lib" "$here/fault_fw.c" -DHOOK_RETURNS
 fw clock "$lib" "$here/clock_fw.c" "$here/fault_hook_exit.c"
-cc -O2 -g -std=c99 -Wall -Wextra -Werror -I"$here" -I"$root/include" \
+cc -O2 -g -std=c99 -Wall -Wextra -Werror -I"$here" -I"$root/tests/c" -I"$root/include" \
   "$here/closed_loop_fw.c" "$here/host_out.c" -L "$host_lib" -lfsmc -Wl,-rpath,"$host_lib" -lm \
   -o "$o/host_closed_loop"
 echo "build: firmware and the linux64 program ($((SECONDS - t)) s)"

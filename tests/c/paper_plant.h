@@ -1,7 +1,9 @@
-/* The paper's plant, integrated exactly as tests/c/closed_loop.c does (the plant FMU's
- * LinearPlant::advance: classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|))
- * substeps, d(t) at the stage times, the same order of floating-point operations), with
- * internal_step = 1e-3 (fmu/Plant.toml). One copy for the host and the firmware. */
+/* The paper's plant, dx/dt = A x + B (u + d(t)), d(t) = AMP sin(FREQ t + PHASE) = cos 2t,
+ * integrated exactly as the plant FMU's LinearPlant::advance (crates/control/src/plant.rs):
+ * classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|)) substeps, d(t) at the
+ * stage times, the same order of floating-point operations. One copy for the C test
+ * programs: tests/c/closed_loop.c (linux64) and tests/embedded/closed_loop_fw.c (linux64 and
+ * the Cortex-M firmware). */
 #ifndef PAPER_PLANT_H
 #define PAPER_PLANT_H
 #include <math.h>
@@ -11,14 +13,13 @@ static const double A[N][N] = {{2.0, 0.0}, {1.0, 0.0}};
 static const double B[N] = {1.0, 0.0};
 static const double X0[N] = {1.0, 1.0};
 static const double AMP = 1.0, FREQ = 2.0, PHASE = 1.5707963267948966;
-static const double internal_step = 1e-3;
+/* The upper bound of the RK4 substep: fmu/Plant.toml's value (closed_loop.c takes Plant.fmu's
+ * when it is given one). */
+static double internal_step = 1e-3;
 
-/* The C library's sin unless the program names another (the bit-identity experiment). */
-#ifndef PLANT_SIN
-#define PLANT_SIN sin
-#endif
-static double disturbance(double t) { return AMP == 0.0 ? 0.0 : AMP * PLANT_SIN(FREQ * t + PHASE); }
+static double disturbance(double t) { return AMP == 0.0 ? 0.0 : AMP * sin(FREQ * t + PHASE); }
 
+/* out = A x + B input, summed like nalgebra's gemv then axpy. */
 static void rate(const double x[N], double input, double out[N]) {
     int i, j;
     for (i = 0; i < N; i++) {
