@@ -27,8 +27,9 @@ struct Global<T>(UnsafeCell<T>);
 unsafe impl<T> Sync for Global<T> {}
 
 static LAST_ERROR: Global<Message> = Global(UnsafeCell::new(Message::new()));
-static POOL: Global<[MaybeUninit<FsmcController>; FSMC_POOL_SIZE]> =
-    Global(UnsafeCell::new([const { MaybeUninit::uninit() }; FSMC_POOL_SIZE]));
+static POOL: Global<[MaybeUninit<FsmcController>; FSMC_POOL_SIZE]> = Global(UnsafeCell::new(
+    [const { MaybeUninit::uninit() }; FSMC_POOL_SIZE],
+));
 static CLAIMED: [AtomicBool; FSMC_POOL_SIZE] = [const { AtomicBool::new(false) }; FSMC_POOL_SIZE];
 
 pub fn set_last_error(message: &Message) {

@@ -267,7 +267,6 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize) -> Result<&'a [T], &'static st
     Ok(unsafe { core::slice::from_raw_parts(ptr, len) })
 }
 
-
 /// The library's version, e.g. `"0.1.0"`: a static string.
 #[unsafe(no_mangle)]
 pub extern "C" fn fsmc_version() -> *const c_char {
