@@ -79,6 +79,74 @@ static void bad_designs(void) {
     design_case("n_zero", &d, H, FSMC_INVALID_DESIGN);
 }
 
+/* Higher orders: chain-form designs whose zeros are the roots of C's polynomial, and dense
+ * pseudo-random designs (exact binary fractions from an integer generator: the same bits on
+ * both platforms). A refused design's message prints its unstable zeros with every digit, so
+ * equal messages mean equal eigenvalue computations. A design that is accepted is stepped
+ * 200 times on x' = A x + B u (explicit Euler, + and * only) and prints the final u's bits. */
+#define MAX_N 8
+static uint32_t lcg_state = 12345u;
+static double entry(void) {
+    lcg_state = lcg_state * 1664525u + 1013904223u;
+    return (double)((int32_t)((lcg_state >> 8) % 2001u) - 1000) / 256.0;
+}
+
+static void order_case(const char *name, size_t n, const double *a, const double *b, const double *c) {
+    FsmcDesign d = {n, a, b, c, 2.0, 2.0, 16.08, 100.0, 1.2, 0.5, 0.0};
+    FsmcController *ctrl = NULL;
+    FsmcSignals s = {0.0, 0.0, 0.0, 0.0};
+    double x[MAX_N], dx[MAX_N];
+    size_t i, j;
+    int k;
+    FsmcStatus st = fsmc_create(&d, 1e-4, &ctrl);
+    out_str("design ");
+    out_str(name);
+    out_str(" ");
+    out_uint((uint32_t)st);
+    out_str(" ");
+    if (st != FSMC_OK) {
+        out_str(fsmc_last_error());
+        out_str("\n");
+        return;
+    }
+    for (i = 0; i < n; i++) x[i] = 0.01 * (double)(i + 1);
+    for (k = 0; k < 200 && st == FSMC_OK; k++) {
+        st = fsmc_step(ctrl, x, NULL, n, &s);
+        for (i = 0; i < n; i++) {
+            dx[i] = b[i] * s.u;
+            for (j = 0; j < n; j++) dx[i] += a[i * n + j] * x[j];
+        }
+        for (i = 0; i < n; i++) x[i] += 1e-4 * dx[i];
+    }
+    out_str("after 200 steps: status ");
+    out_uint((uint32_t)st);
+    out_str(", u bits ");
+    out_bits(s.u);
+    out_str("\n");
+    fsmc_free(ctrl);
+}
+
+static void higher_orders(void) {
+    static const double a3[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0}, b3[3] = {1, 0, 0};
+    static const double c3_stable[3] = {2, 3, 1}, c3_complex_unstable[3] = {1, -1, 1};
+    static const double a4[16] = {0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0}, b4[4] = {1, 0, 0, 0};
+    static const double c4_zeros_123[4] = {1, -6, 11, -6};
+    static double a[MAX_N * MAX_N], b[MAX_N], c[MAX_N];
+    static const size_t dense[] = {4, 6, 8};
+    static const char *const dense_names[] = {"dense_n4", "dense_n6", "dense_n8"};
+    size_t k, i;
+    order_case("chain_n3_stable", 3, a3, b3, c3_stable);
+    order_case("chain_n3_complex_unstable", 3, a3, b3, c3_complex_unstable);
+    order_case("chain_n4_zeros_1_2_3", 4, a4, b4, c4_zeros_123);
+    for (k = 0; k < 3; k++) {
+        size_t n = dense[k];
+        for (i = 0; i < n * n; i++) a[i] = entry();
+        for (i = 0; i < n; i++) b[i] = entry();
+        for (i = 0; i < n; i++) c[i] = entry();
+        order_case(dense_names[k], n, a, b, c);
+    }
+}
+
 #ifdef FSMC_EMBEDDED
 /* What only the embedded build has: the order limit, the pool, exact pointer checks. */
 static void embedded_checks(void) {
@@ -129,6 +197,7 @@ int main(void) {
     out_str("\n");
     stack_paint(); /* measured after the paper's design: every fsmc_create of this program */
     bad_designs();
+    higher_orders();
 #ifdef FSMC_EMBEDDED
     embedded_checks();
 #endif

@@ -258,7 +258,7 @@ impl Mul<&DMatrix<f64>> for &DMatrix<f64> {
 impl Mul<&DMatrix<f64>> for DMatrix<f64> {
     type Output = DMatrix<f64>;
     fn mul(self, rhs: &DMatrix<f64>) -> DMatrix<f64> {
-        &self * rhs
+        <&DMatrix<f64> as Mul<&DMatrix<f64>>>::mul(&self, rhs)
     }
 }
 
@@ -285,7 +285,7 @@ impl Sub<DMatrix<f64>> for &DMatrix<f64> {
 impl Sub<DMatrix<f64>> for DMatrix<f64> {
     type Output = DMatrix<f64>;
     fn sub(self, rhs: DMatrix<f64>) -> DMatrix<f64> {
-        &self - rhs
+        <&DMatrix<f64> as Sub<DMatrix<f64>>>::sub(&self, rhs)
     }
 }
 
@@ -419,7 +419,7 @@ macro_rules! vector {
         impl Add<$name<f64>> for $name<f64> {
             type Output = $name<f64>;
             fn add(self, rhs: $name<f64>) -> $name<f64> {
-                &self + rhs
+                <&$name<f64> as Add<$name<f64>>>::add(&self, rhs)
             }
         }
     };
@@ -495,7 +495,7 @@ impl Mul<RowDVector<f64>> for &DVector<f64> {
 impl Mul<RowDVector<f64>> for DVector<f64> {
     type Output = DMatrix<f64>;
     fn mul(self, rhs: RowDVector<f64>) -> DMatrix<f64> {
-        &self * rhs
+        <&DVector<f64> as Mul<RowDVector<f64>>>::mul(&self, rhs)
     }
 }
 

@@ -1,7 +1,7 @@
 //! Numbers for people: messages and logs print at most six significant digits, in plain
 //! notation for magnitudes from 1e-4 to 1e6 and `{:e}`-style outside (never 300 digits).
 
-#![cfg_attr(not(feature = "std"), no_std)]
+#![cfg_attr(not(any(feature = "std", test)), no_std)]
 
 mod readable;
 mod six;
