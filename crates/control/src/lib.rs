@@ -5,6 +5,18 @@
 //! most [`MAX_ORDER`] states (see `storage`); the plants and the sample clock need `std`.
 // Tests run with std either way: `--no-default-features` tests the fixed storage.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
+// Without a heap the errors carry their texts inline (a few hundred bytes): they are built
+// by the design checks at `fsmc_create`, never per sample. The fixed-capacity matrices are
+// `Copy`; the source is shared with the heap types, which need the `&` and the `clone`.
+#![cfg_attr(
+    not(feature = "std"),
+    allow(
+        clippy::large_enum_variant,
+        clippy::result_large_err,
+        clippy::op_ref,
+        clippy::clone_on_copy
+    )
+)]
 
 /// `format!` into the build's [`Text`] (a `String` with `std`, a fixed buffer without).
 macro_rules! text {
