@@ -136,7 +136,8 @@ check "clock: SysTick counts one tick per 40 instructions under -icount shift=0"
 # The C API's unit tests (crates/capi) on the embedded shell, on this machine: one thread, as
 # that shell requires.
 check "the C API's unit tests with the embedded shell (pool, static buffers), on linux64" \
-  cargo test --release -q -p fsmc-capi --no-default-features --features embedded -- --test-threads=1
+  expect_status 0 "$o/capi_embedded_tests.txt" \
+  cargo test --release -p fsmc-capi --no-default-features --features embedded -- --test-threads=1
 check "no panic call site in the project's own code (crates/) in the linked firmware" \
   python3 "$here/panic_sites.py" "$o/closed_loop.elf" crates/
 echo "(QEMU runs and comparisons: $((SECONDS - t)) s)"
