@@ -5,6 +5,7 @@
 //! most [`MAX_ORDER`] states (see `storage`); the plants and the sample clock need `std`.
 // Tests run with std either way: `--no-default-features` tests the fixed storage.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
+#![forbid(unsafe_code)]
 // Without a heap the errors carry their texts inline (a few hundred bytes): they are built
 // by the design checks at `fsmc_create`, never per sample. The fixed-capacity matrices are
 // `Copy`; the source is shared with the heap types, which need the `&` and the `clone`.

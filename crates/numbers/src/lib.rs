@@ -2,6 +2,7 @@
 //! notation for magnitudes from 1e-4 to 1e6 and `{:e}`-style outside (never 300 digits).
 
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
+#![forbid(unsafe_code)]
 
 mod readable;
 mod six;

@@ -4,10 +4,11 @@ pub mod model_description;
 pub mod platforms;
 pub mod ssp;
 
+use crate::{DESIGN_RESOURCE, DesignFile, build_model, guid};
 use fsmc_fmi_slave::variables::VarType;
 use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable};
-use crate::{DESIGN_RESOURCE, DesignFile, Kind, build_model, guid};
-use model_description::{FmuInfo, model_description, xml_double};
+pub use model_description::FmuInfo;
+use model_description::{model_description, xml_double};
 pub use platforms::{Binaries, Platform};
 use quick_xml::escape::escape;
 use std::io::Write;
@@ -83,8 +84,7 @@ pub fn export_shipped_with(
         .collect();
     let experiment = pair[0]
         .0
-        .experiment
-        .as_ref()
+        .experiment()
         .map_or((0.0, 10.0), |e| (e.start, e.stop));
     let ssp_path = out_dir.join("ClosedLoop.ssp");
     ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
@@ -381,38 +381,15 @@ pub fn export_fmu_with(
     binaries: &Binaries,
     out: &Path,
 ) -> Result<Exported, String> {
-    let roles: Vec<String> = binaries
-        .iter()
-        .map(|(p, _)| format!("the {} FMU binary", p.folder()))
-        .collect();
-    let inputs: Vec<fsmc_files::Role> = binaries
-        .iter()
-        .zip(&roles)
-        .map(|((_, path), role)| fsmc_files::Role::new(role, path))
-        .collect();
-    fsmc_files::check_outputs(&inputs, &[fsmc_files::Role::new("the FMU", out)])?;
+    check_binaries_are_not(binaries, out)?;
     let model = build_model(design)?;
     let table = model.variables();
     let design_toml = design.to_toml();
     let guid = guid(&design_toml, table);
     let id = design.model_identifier();
-    let description = design
-        .description
-        .clone()
-        .unwrap_or_else(|| match design.kind {
-            Kind::Fsmc => format!(
-                "Filtered sliding mode controller for a {}-state plant",
-                design.order()
-            ),
-            Kind::Plant => format!(
-                "Linear plant dx/dt = A x + B (u + d), {} states",
-                design.order()
-            ),
-            Kind::Remus => "REMUS 100 AUV steering plant (sway, yaw rate, heading)".to_string(),
-        });
+    let description = design.description();
     let experiment = design
-        .experiment
-        .as_ref()
+        .experiment()
         .map(|e| (e.start, e.stop, e.step))
         .or(Some((0.0, 10.0, 1e-3)));
     let info = FmuInfo {
@@ -422,9 +399,33 @@ pub fn export_fmu_with(
         description: &description,
         default_experiment: experiment,
     };
-    let xml = model_description(&info, table);
-    let platforms = binaries.platforms();
-    let html = documentation(&info, design, table, &platforms);
+    let packed = read_binaries(binaries, &id)?;
+    let warnings = trial_run(design, experiment.expect("a default experiment"))?;
+    let design_toml_bytes = design_toml.as_bytes();
+    let platforms = write_fmu(
+        &info,
+        table,
+        design.about(),
+        &packed,
+        &[(DESIGN_RESOURCE, design_toml_bytes)],
+        out,
+    )?;
+    Ok(Exported {
+        path: out.to_path_buf(),
+        model_identifier: id,
+        guid,
+        variables: table.len(),
+        warnings,
+        platforms,
+    })
+}
+
+/// A binary read for packing: its platform, its name in the archive
+/// (`binaries/<folder>/<id>.<extension>`) and its bytes.
+pub type PackedBinary = (Platform, String, Vec<u8>);
+
+/// The binaries of an FMU, read and checked, one per platform of `binaries`.
+pub fn read_binaries(binaries: &Binaries, id: &str) -> Result<Vec<PackedBinary>, String> {
     let mut packed = Vec::new();
     for (platform, library) in binaries.iter() {
         let bytes = std::fs::read(library)
@@ -435,34 +436,79 @@ pub fn export_fmu_with(
             platform.folder(),
             platform.extension()
         );
-        packed.push((name, bytes));
+        packed.push((platform, name, bytes));
     }
-    let warnings = trial_run(design, experiment.expect("a default experiment"))?;
+    Ok(packed)
+}
 
+/// Writes the FMU `out` of any [`Model`]'s variable table: modelDescription.xml from `table`
+/// and `info`, the binaries ([`read_binaries`]), `resources/<name>` for each of `resources`,
+/// and documentation/index.html (`about`, an HTML paragraph, then the table of variables).
+/// The archive is assembled in a temporary file and renamed into place. Returns the
+/// platforms packed.
+pub fn write_fmu(
+    info: &FmuInfo,
+    table: &VariableTable,
+    about: &str,
+    binaries: &[PackedBinary],
+    resources: &[(&str, &[u8])],
+    out: &Path,
+) -> Result<Vec<Platform>, String> {
+    let xml = model_description(info, table);
+    let platforms: Vec<Platform> = binaries.iter().map(|(platform, _, _)| *platform).collect();
+    let html = documentation(info, about, table, &platforms);
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
-    let design_entry = format!("resources/{DESIGN_RESOURCE}");
+    let resource_names: Vec<String> = resources
+        .iter()
+        .map(|(name, _)| format!("resources/{name}"))
+        .collect();
     let mut entries: Vec<(&str, &[u8], u32)> =
         vec![("modelDescription.xml", xml.as_bytes(), 0o644)];
-    for (name, bytes) in &packed {
+    for (_, name, bytes) in binaries {
         entries.push((name, bytes, 0o755));
     }
-    entries.push((&design_entry, design_toml.as_bytes(), 0o644));
+    for (name, (_, bytes)) in resource_names.iter().zip(resources) {
+        entries.push((name, bytes, 0o644));
+    }
     entries.push(("documentation/index.html", html.as_bytes(), 0o644));
     let result = fsmc_files::write_via_temporary(out, |partial| write_zip(partial, &entries));
     if let Err(e) = result {
         return Err(format!("cannot write {}: {e}", out.display()));
     }
-    Ok(Exported {
-        path: out.to_path_buf(),
-        model_identifier: id,
-        guid,
-        variables: table.len(),
-        warnings,
-        platforms,
-    })
+    Ok(platforms)
+}
+
+/// [`read_binaries`] and [`write_fmu`], after checking that `out` is none of the binaries:
+/// the exporter of a user's own [`Model`] (whose binary invokes
+/// `fsmc_fmi_slave::export_fmu!`).
+pub fn export_model(
+    info: &FmuInfo,
+    table: &VariableTable,
+    about: &str,
+    binaries: &Binaries,
+    resources: &[(&str, &[u8])],
+    out: &Path,
+) -> Result<Vec<Platform>, String> {
+    check_binaries_are_not(binaries, out)?;
+    let packed = read_binaries(binaries, info.model_identifier)?;
+    write_fmu(info, table, about, &packed, resources, out)
+}
+
+/// Refuses an output path that is one of the input binaries.
+fn check_binaries_are_not(binaries: &Binaries, out: &Path) -> Result<(), String> {
+    let roles: Vec<String> = binaries
+        .iter()
+        .map(|(p, _)| format!("the {} FMU binary", p.folder()))
+        .collect();
+    let inputs: Vec<fsmc_files::Role> = binaries
+        .iter()
+        .zip(&roles)
+        .map(|((_, path), role)| fsmc_files::Role::new(role, path))
+        .collect();
+    fsmc_files::check_outputs(&inputs, &[fsmc_files::Role::new("the FMU", out)])
 }
 
 fn write_zip(path: &Path, entries: &[(&str, &[u8], u32)]) -> std::io::Result<()> {
@@ -483,7 +529,7 @@ fn write_zip(path: &Path, entries: &[(&str, &[u8], u32)]) -> std::io::Result<()>
 /// `documentation/index.html`: what the FMU is and a table of its variables.
 fn documentation(
     info: &FmuInfo,
-    design: &DesignFile,
+    about: &str,
     table: &VariableTable,
     platforms: &[Platform],
 ) -> String {
@@ -499,46 +545,6 @@ fn documentation(
             escape(v.description.as_str()),
         ));
     }
-    let about = match design.kind {
-        Kind::Fsmc => {
-            "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
-            (<code>du/dt = omega</code>) acts as a low-pass filter: the switching law drives <code>omega</code>, the \
-            plant receives the continuous <code>u</code>. A disturbance estimator gives <code>d_hat</code> and the \
-            estimated sliding variable <code>sigma_hat = (CA + lambda C)(x - x_ref) + CB (u + d_hat)</code>.</p>\
-            <p>The controller keeps its own sample clock: it samples at <code>t_start + k*sample_period</code> \
-            whatever communication step the host takes (finer, coarser, non-multiples, variable), each \
-            sample with the inputs as set at the communication point before it, and its outputs hold \
-            between samples. <code>sample_period = 0</code> makes every communication step one sample. \
-            Connect the plant's <code>x[i]</code> to <code>x[i]</code> and <code>u</code> to the plant's input. \
-            At a sample instant <code>omega</code>, <code>sigma_hat</code> and <code>d_hat</code> depend on the \
-            inputs set there; under <code>law = fsmc</code> (1, the default) <code>u</code> is the integrator \
-            state and does not. The baseline laws <code>smc</code> (2), <code>boundary_layer</code> (3) and \
-            <code>super_twisting</code> (4), chosen with fmi2SetInteger before initialization, compute \
-            <code>u</code> from <code>x</code> at the sample, so the ModelStructure declares <code>u</code> as \
-            depending on <code>x</code> and <code>x_ref</code> for every law. In Initialization Mode \
-            <code>u = u0</code> and the other outputs are 0. <code>u_min</code>/<code>u_max</code> limit \
-            <code>u</code> (the FSMC stops integrating at a limit). The parameters are checked at \
-            fmi2ExitInitializationMode (CB != 0, minimum phase, controllable, positive gains, and the \
-            estimator's limit Ts*(beta + |CB| rho/epsilon) &lt; 2 at the sample period; at 1 or more a \
-            message is logged). fmi2DoStep, fmi2Get* and fmi2Set* return fmi2OK or fmi2Error.</p>"
-        }
-        Kind::Plant => {
-            "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> with the matched disturbance \
-            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
-            with classic RK4 on substeps no longer than <code>internal_step</code> and short against the fastest \
-            mode of A and the disturbance (<code>||A||inf dt &lt;= 0.1</code>, <code>|d_frequency| dt &lt;= 0.1</code>), \
-            with <code>u</code> and <code>d_ext</code> held constant.</p>"
-        }
-        Kind::Remus => {
-            "<p>The horizontal-plane model of the REMUS 100 AUV (Prestero, MIT/WHOI 2001): sway velocity \
-            <code>x[1]</code> = v, yaw rate <code>x[2]</code> = r, heading <code>x[3]</code> = psi at constant surge \
-            speed <code>U</code>, with nonlinear cross-flow drag. The commanded rudder <code>rudder</code> is saturated \
-            at <code>rudder_limit</code> and followed at no more than <code>rate_limit</code>; \
-            <code>rudder_applied</code> is the angle acting on the vehicle. External sway force and yaw moment \
-            (constant + sinusoid) are disturbances. Each communication step is integrated with RK4 on substeps \
-            no longer than <code>internal_step</code>.</p>"
-        }
-    };
     format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title>\
         <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}\

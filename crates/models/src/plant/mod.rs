@@ -1,0 +1,259 @@
+//! The linear plant behind the FMI layer: its variable table and the [`Model`] adapter.
+
+pub mod design;
+
+/// What documentation/index.html says about the model, before its table of variables.
+pub const ABOUT: &str = "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> with the matched disturbance \
+            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
+            with classic RK4 on substeps no longer than <code>internal_step</code> and short against the fastest \
+            mode of A and the disturbance (<code>||A||inf dt &lt;= 0.1</code>, <code>|d_frequency| dt &lt;= 0.1</code>), \
+            with <code>u</code> and <code>d_ext</code> held constant.</p>";
+
+use fsmc_control::{LinearPlant, Readable, Sinusoid};
+use fsmc_fmi_slave::{
+    DependencyKind, Log, Matrix, Model, Scalar, Step, Variable, VariableTable, Vector,
+};
+use nalgebra::{DMatrix, DVector};
+
+/// The plant's variables, each declared once in [`variable_table`].
+#[derive(Clone, Copy, Debug)]
+pub struct PlantVariables {
+    pub n: usize,
+    pub x: Vector,
+    pub d: Scalar,
+    pub u: Scalar,
+    pub d_ext: Scalar,
+    pub a: Matrix,
+    pub b: Vector,
+    pub x0: Vector,
+    pub d_amplitude: Scalar,
+    pub d_frequency: Scalar,
+    pub d_phase: Scalar,
+    pub internal_step: Scalar,
+}
+
+impl PlantVariables {
+    /// The disturbance the parameters in `values` describe.
+    fn disturbance(&self, values: &[f64]) -> Sinusoid {
+        Sinusoid {
+            amplitude: self.d_amplitude.get(values),
+            frequency: self.d_frequency.get(values),
+            phase: self.d_phase.get(values),
+        }
+    }
+}
+
+pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantVariables) {
+    let (a, b, x0) = (plant.a(), plant.b(), plant.x0());
+    let n = plant.order();
+    let mut t = VariableTable::new();
+    // The outputs come first; their dependencies name the inputs and parameters declared
+    // after them. x = x0 in Initialization Mode; the plant integrates, so no input reaches x
+    // directly.
+    let x = t.vector(n, |i| {
+        Variable::output(
+            format!("x[{}]", i + 1),
+            format!("plant state {}", i + 1),
+            vec![],
+        )
+    });
+    let d = t.scalar(Variable::output(
+        "d",
+        "matched disturbance acting now: d_amplitude*sin(d_frequency*t + d_phase) + d_ext",
+        vec![],
+    ));
+    let u = t.scalar(Variable::input("u", 0.0, "control input"));
+    let d_ext = t.scalar(Variable::input(
+        "d_ext",
+        0.0,
+        "additional matched disturbance from outside",
+    ));
+    let a = t.matrix(n, n, |i, j| {
+        Variable::parameter(
+            format!("A[{},{}]", i + 1, j + 1),
+            a[(i, j)],
+            "plant matrix A",
+        )
+    });
+    let b = t.vector(n, |i| {
+        Variable::parameter(format!("B[{}]", i + 1), b[i], "plant input vector B")
+    });
+    let x0 = t.vector(n, |i| {
+        Variable::parameter(
+            format!("x0[{}]", i + 1),
+            x0[i],
+            format!("initial value of x[{}]", i + 1),
+        )
+    });
+    let s = plant.disturbance;
+    let d_amplitude = t.scalar(Variable::parameter(
+        "d_amplitude",
+        s.amplitude,
+        "disturbance amplitude",
+    ));
+    let d_frequency = t.scalar(
+        Variable::parameter("d_frequency", s.frequency, "disturbance angular frequency")
+            .with_unit("rad/s"),
+    );
+    let d_phase =
+        t.scalar(Variable::parameter("d_phase", s.phase, "disturbance phase").with_unit("rad"));
+    let internal_step = t.scalar(
+        Variable::parameter(
+            "internal_step",
+            plant.internal_step(),
+            "upper bound of the RK4 substep inside each communication step",
+        )
+        .with_unit("s"),
+    );
+    for i in 0..n {
+        t.set_initial_dependencies(x.at(i), vec![(x0.at(i).vr(), DependencyKind::Constant)]);
+    }
+    t.set_dependencies(d, vec![d_ext.vr()]);
+    t.set_initial_dependencies(
+        d,
+        vec![
+            (d_ext.vr(), DependencyKind::Constant),
+            (d_amplitude.vr(), DependencyKind::Dependent),
+            (d_frequency.vr(), DependencyKind::Dependent),
+            (d_phase.vr(), DependencyKind::Dependent),
+        ],
+    );
+    let vars = PlantVariables {
+        n,
+        x,
+        d,
+        u,
+        d_ext,
+        a,
+        b,
+        x0,
+        d_amplitude,
+        d_frequency,
+        d_phase,
+        internal_step,
+    };
+    (t, vars)
+}
+
+pub struct PlantModel {
+    table: VariableTable,
+    vars: PlantVariables,
+    plant: Option<LinearPlant>,
+    /// The state before the step in progress (allocated at `configure`), put back if the
+    /// step leaves the finite range.
+    before_step: Vec<f64>,
+}
+
+impl PlantModel {
+    pub fn new(plant: &LinearPlant) -> PlantModel {
+        let (table, vars) = variable_table(plant);
+        PlantModel {
+            table,
+            vars,
+            plant: None,
+            before_step: Vec::new(),
+        }
+    }
+
+    pub fn vars(&self) -> &PlantVariables {
+        &self.vars
+    }
+}
+
+impl Model for PlantModel {
+    fn variables(&self) -> &VariableTable {
+        &self.table
+    }
+
+    fn configure(&mut self, values: &[f64], _log: &mut dyn Log) -> Result<(), String> {
+        let v = &self.vars;
+        let n = v.n;
+        let a = DMatrix::from_fn(n, n, |i, j| v.a.get(values, i, j));
+        let b = DVector::from_column_slice(v.b.get(values));
+        let x0 = DVector::from_column_slice(v.x0.get(values));
+        let plant = LinearPlant::new(a, b, x0, v.disturbance(values), v.internal_step.get(values))
+            .map_err(|e| e.to_string())?;
+        self.before_step = vec![0.0; n];
+        self.plant = Some(plant);
+        Ok(())
+    }
+
+    /// `x = x0` and `d` at the start time, from the parameters and `d_ext` alone.
+    fn calculate_initial(&mut self, time: f64, values: &mut [f64]) {
+        let v = &self.vars;
+        for i in 0..v.n {
+            v.x.at(i).set(values, v.x0.at(i).get(values));
+        }
+        let d = v.disturbance(values).at(time) + v.d_ext.get(values);
+        v.d.set(values, d);
+    }
+
+    fn calculate(&mut self, time: f64, values: &mut [f64]) {
+        let Some(plant) = &self.plant else { return };
+        let v = &self.vars;
+        v.x.get_mut(values).copy_from_slice(plant.state());
+        let d = plant.disturbance_at(time, v.d_ext.get(values));
+        v.d.set(values, d);
+    }
+
+    fn save_state(&self, out: &mut Vec<f64>) {
+        if let Some(plant) = &self.plant {
+            out.extend_from_slice(plant.state());
+        }
+    }
+
+    fn restore_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let Some(plant) = &mut self.plant else {
+            return if state.is_empty() {
+                Ok(())
+            } else {
+                Err("the plant is not configured".into())
+            };
+        };
+        if state.len() != plant.order() {
+            return Err(format!(
+                "plant state has {} numbers, expected {}",
+                state.len(),
+                plant.order()
+            ));
+        }
+        if let Some(i) = state.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "plant state x[{}] = {} is not finite",
+                i + 1,
+                Readable(state[i])
+            ));
+        }
+        plant.set_state(state);
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        Step { time, h, .. }: Step,
+        values: &[f64],
+        _calculated: bool,
+        _log: &mut dyn Log,
+    ) -> Result<(), String> {
+        let Some(plant) = &mut self.plant else {
+            return Err("the plant is not configured".into());
+        };
+        let v = &self.vars;
+        self.before_step.copy_from_slice(plant.state());
+        plant
+            .advance(time, h, v.u.get(values), v.d_ext.get(values))
+            .map_err(|e| e.to_string())?;
+        if let Some(i) = plant.state().iter().position(|v| !v.is_finite()) {
+            let value = plant.state()[i];
+            plant.set_state(&self.before_step);
+            return Err(format!(
+                "x[{}] became {} in the step from t = {} s to {} s: the step is refused, the state is as before it",
+                i + 1,
+                Readable(value),
+                Readable(time),
+                Readable(time + h)
+            ));
+        }
+        Ok(())
+    }
+}
