@@ -1,7 +1,7 @@
 //! `unsafe` lives only in the FFI shells (README's code map): the FMU's `extern "C"` functions
-//! (`crates/fmi-slave/src/ffi.rs`), the direct C API (`crates/capi/src/lib.rs` and its two storage shells, `hosted.rs` and
-//! `embedded.rs`) and the
-//! master's calls into loaded FMUs (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`).
+//! (`crates/fmi-slave/src/ffi.rs`), the direct C API (`crates/capi/src/lib.rs` and where it
+//! keeps controllers, `hosted.rs` or `embedded.rs`) and the master's calls into loaded FMUs
+//! (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`).
 //! The crates without FFI say `#![forbid(unsafe_code)]`; this test also reads every Rust file
 //! under `src/` and `crates/` and fails on the word `unsafe` anywhere else, outside comments.
 
