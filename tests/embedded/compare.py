@@ -5,6 +5,9 @@
       the `design` lines (status and message) must be equal, case by case; the `u` and `x`
       lines agree to --tol (absolute); prints how many are bit-identical and the largest
       difference in ulps. Lines only one side has (`embedded ...`, `ticks ...`) are ignored.
+  compare.py probe TARGET.txt HOST.txt
+      per operation, how many of the results differ and by how many ulps at most; + - * /
+      and sqrt must be bit-identical (IEEE 754 rounds them correctly on both platforms).
 Exit status 0 when every "must" holds."""
 import struct
 import sys
@@ -65,6 +68,29 @@ def closed(target, host, tol):
     return ok
 
 
+OPS = ["a+b", "a-b", "a*b", "a/b", "sqrt", "sin", "cos", "exp", "log", "log10", "pow", "atan2", "hypot"]
+EXACT = {0, 1, 2, 3, 4}
+
+
+def probe(target, host):
+    t = [l.split() for l in lines(target, "p")]
+    h = [l.split() for l in lines(host, "p")]
+    if len(t) != len(h) or not t or any(a[:3] != b[:3] for a, b in zip(t, h)):
+        print(f"FAILED: the cases differ ({len(t)} on the target, {len(h)} on the host)")
+        return False
+    ok = True
+    report = []
+    for op, name in enumerate(OPS):
+        rows = [(a[3], b[3]) for a, b in zip(t, h) if int(a[0]) == op]
+        diff = [ulps(x, y) for x, y in rows if x != y]
+        report.append(f"{name} {len(diff)}/{len(rows)}" + (f" (max {max(diff)} ulp)" if diff else ""))
+        if op in EXACT and diff:
+            print(f"FAILED: {name} is correctly rounded in IEEE 754, yet {len(diff)} results differ")
+            ok = False
+    print("results that differ from linux64's: " + ", ".join(report))
+    return ok
+
+
 def main():
     args = sys.argv[1:]
     tol = 1e-12
@@ -72,10 +98,10 @@ def main():
         i = args.index("--tol")
         tol = float(args[i + 1])
         del args[i:i + 2]
-    if len(args) != 3 or args[0] != "closed":
+    if len(args) != 3 or args[0] not in ("closed", "probe"):
         print(__doc__)
         return 2
-    ok = closed(args[1], args[2], tol)
+    ok = closed(args[1], args[2], tol) if args[0] == "closed" else probe(args[1], args[2])
     return 0 if ok else 1
 
 

@@ -61,6 +61,9 @@ fw closed_loop_clibs "$lib" "$here/closed_loop_fw.c" "$here/fault_hook_exit.c" -
 fw fault "$probe_lib" "$here/fault_fw.c"
 fw fault_hook_returns "$probe_lib" "$here/fault_fw.c" -DHOOK_RETURNS
 fw clock "$lib" "$here/clock_fw.c" "$here/fault_hook_exit.c"
+fw probe "$lib" "$here/probe_fw.c" "$here/fault_hook_exit.c"
+fw probe_clibs "$lib" "$here/probe_fw.c" "$here/fault_hook_exit.c" -lm -lc -lgcc
+cc -O2 -g -std=c99 -Wall -Wextra -Werror -I"$here" "$here/probe_fw.c" "$here/host_out.c" -lm -o "$o/host_probe"
 cc -O2 -g -std=c99 -Wall -Wextra -Werror -I"$here" -I"$root/tests/c" -I"$root/include" \
   "$here/closed_loop_fw.c" "$here/host_out.c" -L "$host_lib" -lfsmc -Wl,-rpath,"$host_lib" -lm \
   -o "$o/host_closed_loop"
@@ -133,6 +136,15 @@ clock_case() {
     awk '/^calibration/ { d = $3 - 40 * $5; ok = (d >= 0 && d < 40) } END { exit !ok }' "$o/target_clock.txt"
 }
 check "clock: SysTick counts one tick per 40 instructions under -icount shift=0" clock_case
+probe_case() { # firmware
+  expect_status 0 "$o/target_$1.txt" "${QEMU[@]}" -no-reboot -kernel "$o/$1.elf" &&
+    expect_status 0 "$o/host_probe.txt" "$o/host_probe" &&
+    compare probe "$o/target_$1.txt" "$o/host_probe.txt"
+}
+check "double precision, 300 cases per function: + - * / sqrt bit-identical; newlib's libm against glibc counted" \
+  probe_case probe_clibs
+check "the same with the Rust libm crate's functions (compiler_builtins' copies, library first on the link line)" \
+  probe_case probe
 # The C API's unit tests (crates/capi) on the embedded shell, on this machine: one thread, as
 # that shell requires.
 check "the C API's unit tests with the embedded shell (pool, static buffers), on linux64" \
