@@ -1,14 +1,18 @@
 //! `unsafe` lives only in the FFI shells (README's code map): the FMU's `extern "C"` functions
-//! (`crates/fmi-slave/src/ffi.rs`), the direct C API (`crates/capi/src/lib.rs`) and the
-//! master's calls into loaded FMUs (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`).
+//! (`crates/fmi-slave/src/ffi.rs`), the direct C API (`crates/capi/src/lib.rs` and where it
+//! keeps controllers, `hosted.rs` or `embedded.rs`) and the master's calls into loaded FMUs
+//! (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`).
 //! The crates without FFI say `#![forbid(unsafe_code)]`; this test also reads every Rust file
 //! under `src/` and `crates/` and fails on the word `unsafe` anywhere else, outside comments.
 
 use std::path::{Path, PathBuf};
 
-const FFI_SHELLS: [&str; 4] = [
+const FFI_SHELLS: [&str; 6] = [
     "crates/fmi-slave/src/ffi.rs",
     "crates/capi/src/lib.rs",
+    // Where the C API keeps its controllers: the heap (std) or a static pool (Cortex-M).
+    "crates/capi/src/hosted.rs",
+    "crates/capi/src/embedded.rs",
     "crates/master/src/fmi2.rs",
     "crates/master/src/fmu.rs",
 ];
