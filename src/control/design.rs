@@ -490,7 +490,7 @@ fn pow2(k: i32) -> f64 {
 }
 
 /// `x · 2^k` without intermediate overflow: exact unless the result is subnormal or overflows.
-fn ldexp(mut x: f64, mut k: i32) -> f64 {
+pub(crate) fn ldexp(mut x: f64, mut k: i32) -> f64 {
     while k > 1000 {
         x *= pow2(1000);
         k -= 1000;
@@ -514,7 +514,7 @@ fn exponent(x: f64) -> i32 {
 }
 
 /// The power of two that brings the largest magnitude in `values` into `[0.5, 1)` (0 for none).
-fn unit_exponent<'a>(values: impl IntoIterator<Item = &'a f64>) -> i32 {
+pub(crate) fn unit_exponent<'a>(values: impl IntoIterator<Item = &'a f64>) -> i32 {
     let amax = values.into_iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     if amax == 0.0 { 0 } else { exponent(amax) }
 }
@@ -655,6 +655,21 @@ fn minimum_phase_zeros(scaled: &Scaled) -> Result<Vec<Complex<f64>>, DesignError
     Ok(zeros_scaled.iter().map(unscale).collect())
 }
 
+/// The zeros of `(A, B, C)` (`CB ≠ 0`) in the units of `A`, without the other checks of
+/// [`Design::new`]: the surface synthesis recomputes the zeros it placed.
+pub(crate) fn zeros_of(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    c: &RowDVector<f64>,
+) -> Result<Vec<Complex<f64>>, String> {
+    let scaled = Scaled::new(a, b, c);
+    let zeros = transmission_zeros(&scaled)?;
+    Ok(zeros
+        .iter()
+        .map(|z| Complex::new(ldexp(z.re, scaled.ea), ldexp(z.im, scaled.ea)))
+        .collect())
+}
+
 /// How many QR sweeps one eigenvalue may take (LAPACK's `dlahqr` allows 30).
 const SWEEPS_PER_EIGENVALUE: usize = 30;
 
@@ -707,7 +722,7 @@ fn transmission_zeros(s: &Scaled) -> Result<Vec<Complex<f64>>, String> {
 /// iteration, with every iteration bounded. Before balancing, `m` is only scaled down, and only
 /// if its row sums could overflow: scaling it to unit size would push its small entries, which
 /// balancing brings back into range, below the smallest double.
-fn eigenvalues(m: DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
+pub(crate) fn eigenvalues(m: DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
     let dim = m.nrows();
     let headroom = 1000 - (usize::BITS - dim.leading_zeros()) as i32 * 2;
     let e = (unit_exponent(m.iter()) - headroom).max(0);

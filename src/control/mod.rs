@@ -8,6 +8,7 @@ pub mod plant;
 pub mod readable;
 pub mod remus;
 pub mod sample_clock;
+pub mod synthesis;
 
 pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
 pub use fsmc::{Fsmc, Signals};
