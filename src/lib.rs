@@ -8,6 +8,7 @@
 
 pub mod capi;
 pub mod control;
+pub mod design;
 pub mod experiments;
 pub mod export;
 pub mod files;

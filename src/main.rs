@@ -175,6 +175,11 @@ enum Command {
         #[arg(long)]
         library: Option<PathBuf>,
     },
+    /// From a plant FMU (or matrices) to a tuned FSMC: identify the plant through FMI, place
+    /// the sliding-mode zeros, choose the gains, write the design file (every number with its
+    /// reason), export the controller FMU and verify it against the plant FMU (docs/design.md).
+    /// Exit status 2: input refused; 1: the verification does not meet the specification.
+    Design(Box<fsmc::design::cli::DesignArgs>),
     /// Export FMUs. Without --design: every design in fmu/ to target/fmu/<id>.fmu.
     Export {
         /// A design file (TOML) to export instead of the shipped ones.
@@ -202,7 +207,11 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = match Cli::parse().command {
+        Command::Design(args) => return design(&args),
+        command => Cli { command },
+    };
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
@@ -211,6 +220,18 @@ fn main() -> ExitCode {
                 Some(signal) => ExitCode::from(128 + signal as u8),
                 None => ExitCode::FAILURE,
             }
+        }
+    }
+}
+
+/// `fsmc design`, with its own exit statuses (2: refused input, 1: specification not met).
+fn design(args: &fsmc::design::cli::DesignArgs) -> ExitCode {
+    let command: Vec<String> = std::env::args().collect();
+    match fsmc::design::cli::run_design(args, &command.join(" ")) {
+        Ok(_) => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("error: {failure}");
+            ExitCode::from(failure.exit_status())
         }
     }
 }
@@ -627,6 +648,10 @@ fn run(cli: Cli) -> Result<(), String> {
             );
             Ok(())
         }
+        // main() runs it for its exit statuses; here with the plain one.
+        Command::Design(args) => fsmc::design::cli::run_design(&args, "fsmc design")
+            .map(|_| ())
+            .map_err(|e| e.to_string()),
         Command::Export {
             design,
             output,
