@@ -99,3 +99,6 @@ pub(crate) fn readable_list(values: &[Complex<f64>]) -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
+
+#[cfg(test)]
+mod tests;
