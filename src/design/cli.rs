@@ -398,7 +398,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
                 op.u,
                 matching,
                 &specification,
-                ModelSource::Identified(summary),
+                ModelSource::Identified(Box::new(summary)),
             )?;
             designed.warnings.extend(warning);
             plant = Some((p, op));

@@ -56,7 +56,7 @@ pub enum ModelSource {
     /// Given as matrices (`--A`, `--B`).
     Matrices,
     /// Identified through FMI.
-    Identified(IdentifiedSummary),
+    Identified(Box<IdentifiedSummary>),
 }
 
 /// The numbers of an identification a reader of the design file needs to trust it.

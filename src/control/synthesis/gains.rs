@@ -422,7 +422,7 @@ pub fn tune(
         });
     }
     if let (Some(lo), Some(hi)) = (spec.u_min, spec.u_max) {
-        if !(lo < hi) {
+        if lo.is_nan() || hi.is_nan() || lo >= hi {
             return Err(GainError::BadValue {
                 entry: SpecEntry::InputLimits,
                 name: "u_min",

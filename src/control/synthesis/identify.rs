@@ -490,7 +490,7 @@ pub fn fit(records: &Records) -> Result<Fit, IdentifyError> {
     } else {
         f64::INFINITY
     };
-    if !(condition <= MAX_CONDITION) {
+    if condition.is_nan() || condition > MAX_CONDITION {
         return Err(IdentifyError::RankDeficient { condition });
     }
     let theta_s_t = svd
@@ -701,7 +701,8 @@ impl AmplitudeSearch {
     /// fit, `Ok(None)` to go on, or why the plant cannot be identified.
     pub fn push(&mut self, fit: Fit) -> Result<Option<Identified>, IdentifyError> {
         let expected = self.next_amplitude().unwrap_or(f64::NAN);
-        if !((fit.amplitude - expected).abs() <= 1e-9 * expected) {
+        let off = (fit.amplitude - expected).abs();
+        if off.is_nan() || off > 1e-9 * expected {
             return Err(IdentifyError::WrongAmplitude {
                 expected,
                 found: fit.amplitude,
@@ -712,7 +713,7 @@ impl AmplitudeSearch {
             Linearity::Linear { index, difference } => {
                 self.done = true;
                 let fit = self.fits[index].clone();
-                if !(fit.residual <= MAX_RESIDUAL) {
+                if fit.residual.is_nan() || fit.residual > MAX_RESIDUAL {
                     let worst = (0..fit.residual_per_state.len())
                         .max_by(|&i, &j| {
                             fit.residual_per_state[i].total_cmp(&fit.residual_per_state[j])

@@ -346,7 +346,7 @@ fn match_zeros(requested: &[Complex<f64>], achieved: &[Complex<f64>]) -> (Vec<Co
 
 /// The warning or refusal for a placement error (relative).
 pub fn judge_placement(error: f64) -> Result<Option<String>, SurfaceError> {
-    if !(error <= PLACEMENT_REFUSAL) {
+    if error.is_nan() || error > PLACEMENT_REFUSAL {
         return Err(SurfaceError::IllConditioned { error });
     }
     Ok((error > PLACEMENT_WARNING).then(|| {
