@@ -602,6 +602,55 @@ fn bad_inputs_are_refused_with_their_reason() {
         &env,
         &["--states: 'k'", "not a Real output"],
     );
+    // Dry friction: not linear at any amplitude.
+    refused(
+        &dir,
+        &[
+            "design",
+            "--plant",
+            msd,
+            "--input",
+            "u",
+            "--states",
+            "x[1],x[2]",
+            "--param",
+            "coulomb=0.5",
+            "--sample-period",
+            "0.001",
+            "-o",
+            o,
+        ],
+        &env,
+        &[
+            "MassSpringDamper.fmu",
+            "identification",
+            "not linear in the input at any amplitude",
+        ],
+    );
+    // The project's own plant with its built-in disturbance d = cos 2t left on.
+    let own = shipped(&dir, "Plant");
+    refused(
+        &dir,
+        &[
+            "design",
+            "--plant",
+            own.to_str().unwrap(),
+            "--input",
+            "u",
+            "--states",
+            "x[1],x[2]",
+            "--sample-period",
+            "0.001",
+            "-o",
+            o,
+        ],
+        &[],
+        &[
+            "Plant.fmu",
+            "not linear in the input",
+            "built-in disturbance",
+        ],
+    );
     let hidden = python.build("bad/position_only.py", &dir, "PositionOnly");
     refused(
         &dir,

@@ -519,7 +519,13 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
             .map_err(|e| format!("{}: {e}", csv[k].display()))?;
         verify::figure(
             &svg[k],
-            &format!("{} on {} ({name})", id, plant.shown()),
+            &format!(
+                "{id} on {} ({name})",
+                plant
+                    .path
+                    .file_name()
+                    .map_or(plant.shown(), |f| f.to_string_lossy().to_string())
+            ),
             &run,
             &check,
             &plant.states,
