@@ -23,6 +23,12 @@ fn numbers<'a>(values: impl IntoIterator<Item = &'a f64>) -> String {
     format!("[{}]", list.join(", "))
 }
 
+/// A list for people (comments): six significant digits.
+fn readable_numbers(values: &[f64]) -> String {
+    let list: Vec<String> = values.iter().map(|v| readable(*v)).collect();
+    format!("[{}]", list.join(", "))
+}
+
 fn comment(out: &mut String, text: &str) {
     for line in text.lines() {
         let _ = writeln!(out, "# {line}");
@@ -87,7 +93,7 @@ pub fn design_toml(designed: &Designed, model_identifier: &str, command: &str) -
                 text,
                 "\nOperating point: {} = {}, {} = {}",
                 id.states.join(", "),
-                numbers(&id.x_op),
+                readable_numbers(&id.x_op),
                 id.input,
                 readable(id.u_op)
             );
@@ -102,7 +108,7 @@ pub fn design_toml(designed: &Designed, model_identifier: &str, command: &str) -
             let _ = write!(
                 text,
                 "; drift there {} (0 at an equilibrium).\nThe controller acts on x - x_ref: set its inputs x_ref to the operating point (or the set point).",
-                numbers(&id.drift)
+                readable_numbers(&id.drift)
             );
             if let (Some(name), Some((k, unmatched))) = (&id.disturbance, id.matching) {
                 let _ = write!(
