@@ -519,6 +519,41 @@ fn third_party_plants_are_identified_designed_and_verified() {
             );
         }
     }
+    // Beyond what the linear design and a 20 N actuator can catch: the cart-pole from 0.5 rad
+    // saturates and falls; the verification says so and exits with status 1.
+    let fmu = dir.join("CartPole.fmu");
+    let out = dir.join("designs/fall.toml");
+    let o = fsmc(
+        &dir,
+        &[
+            "design",
+            "--plant",
+            fmu.to_str().unwrap(),
+            "--input",
+            "u",
+            "--states",
+            "x[1],x[2],x[3],x[4]",
+            "--u-min=-20",
+            "--u-max=20",
+            "--step-param",
+            "x0[3]=0.5",
+            "--sample-period",
+            "0.001",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &env,
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    for words in [
+        "does not meet the specification",
+        "calm run: not settled (|x[1] - 0| <=",
+        "u is at an actuator limit in 100 % of the samples",
+    ] {
+        assert!(stderr.contains(words), "no '{words}' in\n{stderr}");
+    }
+    assert!(out.is_file() && dir.join("designs/fall_calm.csv").is_file());
 }
 
 /// Runs `fsmc design` expecting refusal (exit status 2) with every one of `words`.

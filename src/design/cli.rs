@@ -620,6 +620,7 @@ fn verification_check(
     let t = &s.tuning;
     let k_r = t.d_rate_bound;
     Ok(Check {
+        states: plant.states.clone(),
         sample_period: designed.spec.sample_period,
         duration,
         settle_by,

@@ -17,6 +17,8 @@ use std::sync::Arc;
 /// What the verification checks, and from where.
 #[derive(Clone, Debug)]
 pub struct Check {
+    /// The plant's state names (for messages).
+    pub states: Vec<String>,
     pub sample_period: f64,
     pub duration: f64,
     pub settle_by: f64,
@@ -239,7 +241,16 @@ pub fn judge(run: &Run, check: &Check) -> Metrics {
             .bands
             .iter()
             .enumerate()
-            .filter_map(|(i, b)| b.map(|b| format!("|x[{}] - x_ref| <= {}", i + 1, readable(b))))
+            .filter_map(|(i, b)| {
+                b.map(|b| {
+                    format!(
+                        "|{} - {}| <= {}",
+                        check.states[i],
+                        readable(check.x_ref[i]),
+                        readable(b)
+                    )
+                })
+            })
             .collect::<Vec<_>>()
             .join(", ")
     };
