@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from cosim import closed_loop
+from cosim import Slave
 
 PLANTS = ROOT / "tests" / "plants"
 
@@ -29,6 +29,33 @@ def master_env():
     lib = os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME"))
     assert os.path.isfile(lib), f"{lib}: this Python has no shared libpython"
     return dict(os.environ, LD_PRELOAD=lib, PYTHONPATH=site.getsitepackages()[0])
+
+
+def disturbed_loop(controller, plant, start, bound, frequency, stop, step=1e-3):
+    """Jacobi coupling in fmpy (plant x -> controller x, controller u -> plant u) with
+    d = bound sin(frequency t) held over each step on the plant's disturbance input d."""
+    ctrl, pl = Slave(controller, "FSMC"), Slave(plant, "Plant")
+    ctrl.start()
+    pl.start(parameters=start)
+    states = [n for n in pl.outputs if n in ctrl.inputs]
+    rows = []
+    n_steps = int(round(stop / step))
+    for k in range(n_steps + 1):
+        t = k * step
+        x = pl.get(states)
+        ctrl.fmu.setReal([ctrl.vr[n] for n in states], x)
+        u = ctrl.get(["u"])[0]
+        d = bound * np.sin(frequency * t)
+        pl.fmu.setReal([pl.vr["u"], pl.vr["d"]], [u, d])
+        rows.append([t, u, *x])
+        if k == n_steps:
+            break
+        ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+        pl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+    ctrl.close()
+    pl.close()
+    data = np.array(rows)
+    return data[:, 0], data[:, 1], data[:, 2:]
 
 
 CASES = [
@@ -55,16 +82,16 @@ def test_designed_controller_converges_in_fmpy(cli, tmp_path, model, source, sta
                        capture_output=True, text=True, cwd=ROOT, env=master_env())
     assert r.returncode == 0, r.stdout + r.stderr
     controller = design.with_suffix(".fmu")
-    run = closed_loop(controller, plant, stop=stop, step=1e-3, plant_parameters=start)
-    t = run["time"]
+    bound, rate = float(flags[flags.index("--disturbance-bound") + 1]), float(flags[flags.index("--disturbance-rate-bound") + 1])
     name, step = stepped
-    assert abs(run[f"Plant.{name}"][0] - step) < 1e-12
+    index = int(name[2:-1]) - 1
     u_max = float(flags[-1].split("=")[1])
-    assert np.all(np.abs(run["FSMC.u"]) <= u_max)
-    n = len(states.split(","))
-    for i in range(1, n + 1):
-        x = run[f"Plant.x[{i}]"]
+    for d_bound in (0.0, bound):
+        # Calm, then under the bounding disturbance (both bounds attained).
+        t, u, x = disturbed_loop(controller, plant, start, d_bound, rate / bound, stop)
+        assert abs(x[0, index] - step) < 1e-12
+        assert np.all(np.abs(u) <= u_max)
         assert np.all(np.isfinite(x))
         # Back within 2 % of the step over the last 20 % of the run.
-        late = np.abs(x[t >= 0.8 * stop]).max()
-        assert late < 0.02 * step, (model, i, late)
+        late = np.abs(x[t >= 0.8 * stop]).max(axis=0)
+        assert np.all(late < 0.02 * step), (model, d_bound, late)
