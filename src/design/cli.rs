@@ -658,3 +658,42 @@ fn input_scale(u_min: Option<f64>, u_max: Option<f64>, u_op: f64) -> f64 {
     .input_scale()
     .value
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zeros_parse_real_and_complex() {
+        let z = parse_zeros("-2, -1+1i,-1-1i, -1e-3+2e-1i, -3j").unwrap();
+        assert_eq!(
+            z,
+            vec![
+                Complex::new(-2.0, 0.0),
+                Complex::new(-1.0, 1.0),
+                Complex::new(-1.0, -1.0),
+                Complex::new(-1e-3, 0.2),
+                Complex::new(0.0, -3.0),
+            ]
+        );
+        for bad in ["abc", "nan", "-1+i2", "inf"] {
+            let e = parse_zeros(bad).unwrap_err();
+            assert!(e.starts_with("--zeros: '"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn matrices_parse_and_are_checked() {
+        let (a, b) = parse_matrices("[[0, 1], [-4, -0.4]]", "[0, 1]").unwrap();
+        assert_eq!(a, DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.4]));
+        assert_eq!(b, DVector::from_column_slice(&[0.0, 1.0]));
+        let e = parse_matrices("[[0, 1], [0]]", "[0, 1]").unwrap_err();
+        assert!(e.contains("row 2 has 1 entries"), "{e}");
+        let e = parse_matrices("[[0, 1], [0, 0]]", "[0]").unwrap_err();
+        assert!(e.contains("--B: 1 entries, A has 2 rows"), "{e}");
+        let e = parse_matrices("[[0, nan], [0, 0]]", "[0, 1]").unwrap_err();
+        assert!(e.contains("A[1,2] is not a finite number"), "{e}");
+        let e = parse_matrices("zero", "[0, 1]").unwrap_err();
+        assert!(e.starts_with("--A: 'zero' is not a TOML list"), "{e}");
+    }
+}

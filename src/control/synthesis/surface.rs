@@ -59,7 +59,8 @@ pub enum SurfaceError {
         rank: usize,
         n: usize,
         relative: f64,
-        eigenvalues: Vec<Complex<f64>>,
+        /// `None` when they could not be computed.
+        eigenvalues: Option<Vec<Complex<f64>>>,
     },
     /// The recomputed zeros miss the requested ones by more than [`PLACEMENT_REFUSAL`].
     IllConditioned { error: f64 },
@@ -114,7 +115,9 @@ impl fmt::Display for SurfaceError {
                 "(A, B) is not controllable: the controllable subspace has dimension {rank} < n = {n} (A moves it out of itself by only {} of |A|, at most {} counts as not at all); no sliding surface can steer every state (eigenvalues of A: {})",
                 readable(*relative),
                 readable(RANK_TOL),
-                readable_list(eigenvalues)
+                eigenvalues
+                    .as_deref()
+                    .map_or("not computed".to_string(), readable_list)
             ),
             SurfaceError::IllConditioned { error } => write!(
                 f,
@@ -281,7 +284,7 @@ fn not_controllable(a: &DMatrix<f64>, rank: usize, n: usize, relative: f64) -> S
         rank,
         n,
         relative,
-        eigenvalues: eigenvalues(a.clone()).unwrap_or_default(),
+        eigenvalues: eigenvalues(a.clone()).ok(),
     }
 }
 
