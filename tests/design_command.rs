@@ -365,6 +365,34 @@ fn own_plant_fmu_gives_the_papers_surface_and_converges() {
     // Identified to rounding (an LTI plant integrated by RK4 on 1 ms steps).
     assert_matrix_close("A", &d.a, &[&[2.0, 0.0], &[1.0, 0.0]], 1e-7);
     assert!(max_abs_diff(&d.c, &[1.0, 1.0]) < 1e-6, "C = {:?}", d.c);
+    // The command prints the `fsmc cosim` run that repeats the calm run in the master's
+    // co-simulation loop (run_jacobi): it gives the same numbers.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("fsmc cosim "))
+        .unwrap_or_else(|| panic!("no fsmc cosim command in\n{stdout}"));
+    let words = shell_words(line.trim());
+    let again = fsmc(
+        &dir,
+        &words[1..].iter().map(String::as_str).collect::<Vec<_>>(),
+        &[],
+    );
+    assert!(again.status.success(), "{line}: {}", text(&again));
+    let ours = dir.join("paper_calm.csv");
+    let theirs = dir.join("paper_calm_cosim.csv");
+    for (a, b) in [
+        ("plant.x[1]", "Plant.x[1]"),
+        ("plant.x[2]", "Plant.x[2]"),
+        ("controller.u", "FSMC_paper.u"),
+    ] {
+        let (x, y) = (csv_column(&ours, a), csv_column(&theirs, b));
+        assert_eq!(x.len(), y.len());
+        assert!(
+            max_abs_diff(&x, &y) <= 1e-12,
+            "{a} differs from fsmc cosim's {b}"
+        );
+    }
     // As the paper's loop does (|x| < 0.05 from about 5 s): here under d = sin(2t), |x| small
     // at the end of the run.
     for run in ["calm", "disturbed"] {
@@ -375,6 +403,35 @@ fn own_plant_fmu_gives_the_papers_surface_and_converges() {
             assert!(max_after(&time, &x, 8.0) < 0.02, "{run}: {s} after 8 s");
         }
     }
+}
+
+/// Splits a command line the way a POSIX shell does for plain and single-quoted words.
+fn shell_words(line: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    let mut word = String::new();
+    let (mut quoted, mut started) = (false, false);
+    for c in line.chars() {
+        match c {
+            '\'' => {
+                quoted = !quoted;
+                started = true;
+            }
+            ' ' if !quoted => {
+                if started {
+                    words.push(std::mem::take(&mut word));
+                    started = false;
+                }
+            }
+            _ => {
+                word.push(c);
+                started = true;
+            }
+        }
+    }
+    if started {
+        words.push(word);
+    }
+    words
 }
 
 struct ThirdParty {

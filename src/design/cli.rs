@@ -544,6 +544,15 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
             .collect::<Vec<_>>()
             .join(", ")
     );
+    println!(
+        "the calm run in the project's co-simulation loop (the same values, without the disturbance):\n  {}",
+        verify::cosim_command(
+            &controller,
+            &plant,
+            &check,
+            &beside(&args.output, "_calm_cosim.csv")
+        )
+    );
     if failures.is_empty() {
         println!("verification passed");
         Ok(written)

@@ -338,3 +338,58 @@ pub fn figure(
     ));
     time_panels(path, title, &run.time, &panels)
 }
+
+/// A shell word: single-quoted when it holds anything but `[A-Za-z0-9_./=:+-]`.
+fn shell_word(word: &str) -> String {
+    let plain = word
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || "_./=:+-".contains(c));
+    if plain && !word.is_empty() {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', r"'\''"))
+    }
+}
+
+/// The `fsmc cosim` command that repeats the calm run in the project's co-simulation loop
+/// (`run_jacobi`), writing `csv`.
+pub fn cosim_command(controller: &Fmu, plant: &PlantFmu, check: &Check, csv: &Path) -> String {
+    let c = &controller.description().model_identifier;
+    let p = &plant.fmu.description().model_identifier;
+    let mut words: Vec<String> = vec![
+        "fsmc".into(),
+        "cosim".into(),
+        controller.path().display().to_string(),
+        plant.path.display().to_string(),
+        "--start".into(),
+        "0".into(),
+        "--stop".into(),
+        format!(
+            "{:?}",
+            (check.duration / check.sample_period).round() * check.sample_period
+        ),
+        "--step".into(),
+        format!("{:?}", check.sample_period),
+    ];
+    for (i, s) in plant.states.iter().enumerate() {
+        words.push("--connect".into());
+        words.push(format!("{p}.{s}={c}.x[{}]", i + 1));
+    }
+    words.push("--connect".into());
+    words.push(format!("{c}.u={p}.{}", plant.input));
+    for (i, v) in check.x_ref.iter().enumerate() {
+        words.push("--param".into());
+        words.push(format!("{c}.x_ref[{}]={v:?}", i + 1));
+    }
+    for q in plant.parameters.iter().chain(&check.step) {
+        words.push("--param".into());
+        words.push(format!("{p}.{}={:?}", q.name, q.value));
+    }
+    words.push("-o".into());
+    words.push(csv.display().to_string());
+    words
+        .iter()
+        .map(|w| shell_word(w))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
