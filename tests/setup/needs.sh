@@ -8,6 +8,8 @@
 #   valgrind, unzip                  the C-level checks and the C host's FMU extraction
 #   libclang (libclang-dev)          bindgen in fmi-sys, built for the crates under tests/
 #   python3 with venv (python3-venv) the virtual environment of the Python test hosts
+#   python3's shared libpython         pythonfmu plant FMUs inside the Rust master (their binary
+#     (libpython3-dev)                 does not link it; tests/design_command.rs preloads it)
 #
 # libclang: clang-sys (bindgen's loader) accepts libclang.so, libclang.so.N, libclang-N.so and
 # libclang-N.so.M, and nothing else: libclang-cpp.so.N (Debian's libclang-cpp14, present on
@@ -59,6 +61,15 @@ needs_python_venv() { # root
   "$py" -c 'import ensurepip, venv' >/dev/null 2>&1
 }
 
+# Succeeds when the shared libpython of the python3 on PATH under root exists (Debian's
+# python3 is linked statically; libpython3-dev brings libpython3.N.so.1.0 beside it).
+needs_shared_libpython() { # root
+  local py lib
+  py=$(needs_find_command "$1" python3) || return 1
+  lib=$("$py" -c 'import os, sysconfig; print(os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")))' 2>/dev/null) || return 1
+  [ -n "$lib" ] && [ -f "$1$lib" ]
+}
+
 # Prints, one per line, the Debian packages the test command needs that root lacks.
 needs_missing_packages() { # [root]
   local root=${1:-}
@@ -75,5 +86,6 @@ needs_missing_packages() { # [root]
   needs_find_command "$root" unzip >/dev/null || echo unzip
   needs_find_libclang "$root" >/dev/null || echo libclang-dev
   needs_python_venv "$root" || echo python3-venv
+  needs_shared_libpython "$root" || echo libpython3-dev
   return 0
 }

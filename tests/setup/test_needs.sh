@@ -24,16 +24,20 @@ tool() { # root name
   printf '#!/bin/sh\n' >"$1/usr/bin/$2"
   chmod +x "$1/usr/bin/$2"
 }
-# A python3 whose `import ensurepip, venv` succeeds (status 0) or fails (status 1).
+# A python3 whose `import ensurepip, venv` succeeds (status 0) or fails (status 1); asked
+# for its shared libpython it names /usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0, which
+# all_tools creates.
 python() { # root status
   mkdir -p "$1/usr/bin"
-  printf '#!/bin/sh\nexit %s\n' "$2" >"$1/usr/bin/python3"
+  printf '#!/bin/sh\ncase "$2" in *INSTSONAME*) echo /usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0; exit 0 ;; esac\nexit %s\n' "$2" >"$1/usr/bin/python3"
   chmod +x "$1/usr/bin/python3"
 }
 all_tools() {
   local t
   for t in nm readelf objdump cc valgrind unzip; do tool "$1" "$t"; done
   python "$1" 0
+  mkdir -p "$1/usr/lib/x86_64-linux-gnu"
+  touch "$1/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0"
 }
 
 PATH=/usr/local/bin:/usr/bin:/bin
@@ -68,7 +72,7 @@ expect "libclang in LIBCLANG_PATH" "" "$(LIBCLANG_PATH=/opt/llvm/lib missing "$r
 # An empty root lacks everything; each tool alone is missed by name.
 r="$work/empty"
 mkdir -p "$r"
-expect "an empty root" "binutils gcc valgrind unzip libclang-dev python3-venv" "$(missing "$r")"
+expect "an empty root" "binutils gcc valgrind unzip libclang-dev python3-venv libpython3-dev" "$(missing "$r")"
 for t in nm readelf objdump cc valgrind unzip; do
   r="$work/without-$t"
   all_tools "$r"
@@ -86,9 +90,22 @@ for case in no-venv no-python; do
   all_tools "$r"
   mkdir -p "$r/usr/lib/llvm-14/lib"
   touch "$r/usr/lib/llvm-14/lib/libclang.so.1"
-  if [ "$case" = no-venv ]; then python "$r" 1; else rm "$r/usr/bin/python3"; fi
-  expect "$case" "python3-venv" "$(missing "$r")"
+  if [ "$case" = no-venv ]; then
+    python "$r" 1
+    expect "$case" "python3-venv" "$(missing "$r")"
+  else
+    rm "$r/usr/bin/python3"
+    expect "$case" "python3-venv libpython3-dev" "$(missing "$r")"
+  fi
 done
+
+# A python3 linked statically (Debian's without libpython3-dev): no shared libpython.
+r="$work/static-python"
+all_tools "$r"
+mkdir -p "$r/usr/lib/llvm-14/lib"
+touch "$r/usr/lib/llvm-14/lib/libclang.so.1"
+rm "$r/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0"
+expect "no shared libpython" "libpython3-dev" "$(missing "$r")"
 
 # A directory named like a tool is not the tool; a file that is not executable is not either.
 r="$work/not-executable"
