@@ -401,6 +401,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
                 ModelSource::Identified(Box::new(summary)),
             )?;
             designed.warnings.extend(warning);
+            designed.warnings.extend(drift_warning(&fit.model, &op.x));
             plant = Some((p, op));
             designed
         }
@@ -562,6 +563,30 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
             failures.join("\n  ")
         )))
     }
+}
+
+/// A warning when the operating point is not an equilibrium and the drift there is not
+/// matched: the controller then cannot hold `x_ref = x_op` (the estimator absorbs only a
+/// constant drift along B).
+fn drift_warning(
+    model: &crate::control::synthesis::identify::Continuous,
+    x_op: &DVector<f64>,
+) -> Option<String> {
+    let b = &model.b;
+    let f0 = &model.f0;
+    let bb = b.dot(b);
+    if bb == 0.0 {
+        return None;
+    }
+    let unmatched = f0 - b * (f0.dot(b) / bb);
+    let scale = model.a.norm() * x_op.norm().max(1.0) + b.norm();
+    (unmatched.norm() > 1e-6 * scale).then(|| {
+        format!(
+            "the operating point is not an equilibrium: the state drifts there by {:?} per second, {} of it not along B; the controller cannot hold x_ref = the operating point against it (start the plant at an equilibrium with --param)",
+            f0.iter().map(|v| readable(*v)).collect::<Vec<_>>(),
+            readable(unmatched.norm())
+        )
+    })
 }
 
 /// Default bands: `max(2 % of the state's peak error in the calm run, 2 × the predicted

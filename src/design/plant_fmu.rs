@@ -7,6 +7,7 @@
 //! quicker but are optional in FMI 2.0, and a reset that forgets some internal state would
 //! bias the fit without a trace.
 
+use crate::control::numbers::readable;
 use crate::control::synthesis::identify::{
     self, AmplitudeSearch, Channels, Excitation, Experiment, Fit, Identified, OperatingPoint,
     PILOT_AMPLITUDE, Plan, Records,
@@ -342,6 +343,20 @@ impl PlantFmu {
             let records = self.records(op, step, amplitude, plan)?;
             steps += plan.experiments * plan.length;
             let fit = identify::fit(&records).map_err(|e| format!("{file}: {e}"))?;
+            // Progress: one line per amplitude (a slow FMU takes seconds per fit).
+            let against = search
+                .fits()
+                .last()
+                .map(|previous| identify::difference(previous, &fit));
+            println!(
+                "  amplitude {}: one-step residual {}{}",
+                readable(amplitude),
+                readable(fit.residual),
+                against.map_or(String::new(), |d| format!(
+                    ", differs from the fit at 10x by {}",
+                    readable(d)
+                ))
+            );
             if let Some(identified) = search.push(fit).map_err(|e| format!("{file}: {e}"))? {
                 return Ok(Identification {
                     identified,
