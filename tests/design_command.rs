@@ -260,6 +260,8 @@ fn remus_through_fmi_matches_the_analytic_linearisation_and_steers() {
             "x[1],x[2],x[3]",
             "--param",
             "psi0=0",
+            "--state-start",
+            "x[1]=v0,x[2]=r0,x[3]=psi0",
             "--step-param",
             &format!("psi0={psi0}"),
             &format!("--u-min={}", -limit),
@@ -279,6 +281,18 @@ fn remus_through_fmi_matches_the_analytic_linearisation_and_steers() {
         &[],
     );
     assert!(o.status.success(), "{}", text(&o));
+    // The second method, start values perturbed by +-h, agrees (and is written down).
+    assert!(
+        String::from_utf8_lossy(&o.stdout)
+            .contains("cross-check by start-value perturbation: agrees"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .contains("Cross-checked by re-initialising")
+    );
     // The analytic linearisation at v = r = 0, rudder 0, U = 1.5 m/s (the [plant] of
     // fmu/FSMC_Heading.toml, derived from the equations of motion): eigenvalues +0.995270,
     // -2.273745, 0. Tolerances: the rudder's rate limiter makes the fit's error proportional
@@ -717,6 +731,30 @@ fn bad_inputs_are_refused_with_their_reason() {
             "MassSpringDamper.fmu",
             "identification",
             "not linear in the input at any amplitude",
+        ],
+    );
+    // Start parameters that do not set the states they are named for.
+    refused(
+        &dir,
+        &[
+            "design",
+            "--plant",
+            msd,
+            "--input",
+            "u",
+            "--states",
+            "x[1],x[2]",
+            "--state-start",
+            "x[1]=x0[2],x[2]=x0[1]",
+            "--sample-period",
+            "0.001",
+            "-o",
+            o,
+        ],
+        &env,
+        &[
+            "MassSpringDamper.fmu: --state-start",
+            "check that each named parameter sets the start value of its state",
         ],
     );
     // The project's own plant with its built-in disturbance d = cos 2t left on.

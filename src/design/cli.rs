@@ -37,6 +37,11 @@ pub struct DesignArgs {
     /// (where the plant starts), for the identification and the verification.
     #[arg(long = "param", requires = "plant")]
     pub params: Vec<String>,
+    /// The Real parameter that sets each state's start value, e.g. 'x[1]=x0[1],x[2]=x0[2]':
+    /// then the least-squares fit is cross-checked by re-initialising with perturbed start
+    /// values, and refused if the two disagree by more than 1e-3.
+    #[arg(long, requires = "plant")]
+    pub state_start: Option<String>,
     /// A start value of the plant changed for the verification only (repeatable), e.g.
     /// 'x0[1]=0.5': the step away from the operating point the closed loop must recover from.
     #[arg(long = "step-param", requires = "plant")]
@@ -360,6 +365,43 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
             );
             let identification = p.identify(&op, args.sample_period, scale)?;
             let fit = &identification.identified.fit;
+            let perturbation = match &args.state_start {
+                None => None,
+                Some(text) => {
+                    let starts = super::plant_fmu::parse_state_starts(&p, text)?;
+                    let model = p.perturbation_model(&op, args.sample_period, &starts)?;
+                    let mut other = fit.clone();
+                    other.model = model;
+                    let difference = crate::control::synthesis::identify::difference(&other, fit);
+                    let tolerance = crate::control::synthesis::identify::LTI_TOLERANCE;
+                    if difference.is_nan() || difference >= tolerance {
+                        let rows = |m: &DMatrix<f64>| {
+                            m.row_iter()
+                                .map(|r| {
+                                    r.iter()
+                                        .map(|v| readable(*v))
+                                        .collect::<Vec<_>>()
+                                        .join(", ")
+                                })
+                                .collect::<Vec<_>>()
+                                .join("; ")
+                        };
+                        return Err(DesignFailure::Refused(format!(
+                            "{}: --state-start: the start-value perturbation and the least-squares fit disagree by {} (accepted below {}): A = [{}] by perturbation, [{}] by least squares; a start parameter that does not set its state, or a hidden state initialised from the start values",
+                            p.shown(),
+                            readable(difference),
+                            readable(tolerance),
+                            rows(&other.model.a),
+                            rows(&fit.model.a)
+                        )));
+                    }
+                    println!(
+                        "  cross-check by start-value perturbation: agrees with the least-squares fit to {}",
+                        readable(difference)
+                    );
+                    Some(difference)
+                }
+            };
             let (matching, warning) = identified_model(&fit.model, args.disturbance.as_deref());
             let summary = IdentifiedSummary {
                 plant: path.display().to_string(),
@@ -382,6 +424,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
                 steps: identification.steps,
                 matching: fit.model.matching().map(|m| (m.factor, m.unmatched)),
                 drift: fit.model.f0.iter().copied().collect(),
+                perturbation,
             };
             println!(
                 "  accepted amplitude {} ({} fits, {} fmi2DoStep): relative one-step residual {}, consecutive fits agree to {}, condition number {}",

@@ -110,6 +110,13 @@ pub fn design_toml(designed: &Designed, model_identifier: &str, command: &str) -
                 "; drift there {} (0 at an equilibrium).\nThe controller acts on x - x_ref: set its inputs x_ref to the operating point (or the set point).",
                 readable_numbers(&id.drift)
             );
+            if let Some(d) = id.perturbation {
+                let _ = write!(
+                    text,
+                    "\nCross-checked by re-initialising with perturbed start values (--state-start, central differences of one step): agrees to {d_text}.",
+                    d_text = readable(d)
+                );
+            }
             if let (Some(name), Some((k, unmatched))) = (&id.disturbance, id.matching) {
                 let _ = write!(
                     text,

@@ -79,6 +79,8 @@ pub struct IdentifiedSummary {
     /// `k` with `B_d ≈ k B`, and the unmatched part.
     pub matching: Option<(f64, f64)>,
     pub drift: Vec<f64>,
+    /// The difference to the start-value perturbation model (`--state-start`), if it ran.
+    pub perturbation: Option<f64>,
 }
 
 /// The design: the model it was made for and the synthesis.

@@ -8,6 +8,7 @@
 //! bias the fit without a trace.
 
 use crate::control::numbers::readable;
+use crate::control::synthesis::identify::Continuous;
 use crate::control::synthesis::identify::{
     self, AmplitudeSearch, Channels, Excitation, Experiment, Fit, Identified, OperatingPoint,
     PILOT_AMPLITUDE, Plan, Records,
@@ -15,7 +16,7 @@ use crate::control::synthesis::identify::{
 use crate::master::{
     Fmu, Instance, LogLevel, LogOutput, ModelDescription, VariableKind, parameter_value,
 };
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -382,4 +383,122 @@ pub struct Identification {
     pub growth: f64,
     /// `fmi2DoStep` calls in all.
     pub steps: usize,
+}
+
+/// `--state-start 'x[1]=x0[1],x[2]=x0[2]'`: the Real parameter that sets each state's start
+/// value, for every state.
+pub fn parse_state_starts(plant: &PlantFmu, text: &str) -> Result<Vec<Parameter>, String> {
+    let md = plant.fmu.description();
+    let shown = plant.shown();
+    let mut starts: Vec<Option<Parameter>> = vec![None; plant.states.len()];
+    for pair in text.split(',').filter(|s| !s.trim().is_empty()) {
+        let (state, parameter) = pair
+            .split_once('=')
+            .ok_or_else(|| format!("--state-start {pair}: expected state=parameter"))?;
+        let (state, parameter) = (state.trim(), parameter.trim());
+        let i = plant
+            .states
+            .iter()
+            .position(|s| s == state)
+            .ok_or_else(|| {
+                format!(
+                    "--state-start {pair}: '{state}' is not one of --states ({})",
+                    plant.states.join(", ")
+                )
+            })?;
+        let v = md
+            .variable(parameter)
+            .filter(|v| v.kind == VariableKind::Real && v.causality == "parameter")
+            .ok_or_else(|| {
+                format!("{shown}: --state-start {pair}: '{parameter}' is not a Real parameter of the FMU")
+            })?;
+        starts[i] = Some(Parameter {
+            name: parameter.to_string(),
+            vr: v.value_reference,
+            kind: VariableKind::Real,
+            value: 0.0,
+        });
+    }
+    starts
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| {
+            s.ok_or_else(|| {
+                format!(
+                    "--state-start: no start parameter for '{}' (every state needs one)",
+                    plant.states[i]
+                )
+            })
+        })
+        .collect()
+}
+
+impl PlantFmu {
+    fn one_step(
+        &self,
+        extra: &[Parameter],
+        u: f64,
+        d: f64,
+        step: f64,
+    ) -> Result<DVector<f64>, String> {
+        let mut instance = self.start("perturbation", extra, u)?;
+        if let Some((_, vr)) = &self.disturbance {
+            instance.set_real(&[*vr], &[d]).map_err(|e| e.to_string())?;
+        }
+        instance.do_step(0.0, step).map_err(|e| e.to_string())?;
+        self.read_states(&mut instance)
+    }
+
+    /// The one-step map by central differences: each state's start parameter at
+    /// `x_op ± h` (a fresh instance each), the input and the disturbance input at `± h`, one
+    /// step of `step` each; then the same logarithm as the least-squares fit. Exact up to
+    /// O(h²) where the start parameters set exactly the named states.
+    pub fn perturbation_model(
+        &self,
+        op: &OperatingPoint,
+        step: f64,
+        starts: &[Parameter],
+    ) -> Result<Continuous, String> {
+        let n = self.states.len();
+        let h_of = |x: f64| (1e-6 * x.abs()).max(1e-7);
+        let mut phi = DMatrix::zeros(n, n);
+        for j in 0..starts.len() {
+            let h = h_of(op.x[j]);
+            let mut ends = Vec::new();
+            for sign in [1.0, -1.0] {
+                let mut moved: Vec<Parameter> = starts
+                    .iter()
+                    .zip(op.x.iter())
+                    .map(|(p, x)| Parameter {
+                        value: *x,
+                        ..p.clone()
+                    })
+                    .collect();
+                moved[j].value = op.x[j] + sign * h;
+                ends.push(self.one_step(&moved, op.u, 0.0, step)?);
+            }
+            phi.set_column(j, &((&ends[0] - &ends[1]) / (2.0 * h)));
+        }
+        let inputs = if self.disturbance.is_some() { 2 } else { 1 };
+        let mut gammas = DMatrix::zeros(n, inputs + 1);
+        let hu = h_of(op.u);
+        let up = self.one_step(&[], op.u + hu, 0.0, step)?;
+        let down = self.one_step(&[], op.u - hu, 0.0, step)?;
+        gammas.set_column(0, &((up - down) / (2.0 * hu)));
+        if inputs == 2 {
+            let hd = 1e-7;
+            let up = self.one_step(&[], op.u, hd, step)?;
+            let down = self.one_step(&[], op.u, -hd, step)?;
+            gammas.set_column(1, &((up - down) / (2.0 * hd)));
+        }
+        let drift = self.one_step(&[], op.u, 0.0, step)? - &op.x;
+        gammas.set_column(inputs, &drift);
+        identify::continuous(&phi, &gammas, step)
+            .map_err(|e| {
+                format!(
+                    "{}: --state-start: {e} (check that each named parameter sets the start value of its state)",
+                    self.shown()
+                )
+            })
+    }
 }
