@@ -781,6 +781,56 @@ fn bad_inputs_are_refused_with_their_reason() {
             "built-in disturbance",
         ],
     );
+    // A verification run too long to record, and a band for a state that is not one: refused
+    // before anything is written.
+    let own = own.to_str().unwrap();
+    refused(
+        &dir,
+        &[
+            "design",
+            "--plant",
+            own,
+            "--input",
+            "u",
+            "--states",
+            "x[1],x[2]",
+            "--param",
+            "d_amplitude=0",
+            "--duration",
+            "1e9",
+            "--sample-period",
+            "0.001",
+            "-o",
+            o,
+        ],
+        &[],
+        &[
+            "--duration/--settle-by",
+            "would take 1e12 samples, more than 1e7",
+        ],
+    );
+    refused(
+        &dir,
+        &[
+            "design",
+            "--plant",
+            own,
+            "--input",
+            "u",
+            "--states",
+            "x[1],x[2]",
+            "--param",
+            "d_amplitude=0",
+            "--band",
+            "y=0.1",
+            "--sample-period",
+            "0.001",
+            "-o",
+            o,
+        ],
+        &[],
+        &["--band y=0.1: 'y' is not one of --states (x[1], x[2])"],
+    );
     let hidden = python.build("bad/position_only.py", &dir, "PositionOnly");
     refused(
         &dir,

@@ -466,6 +466,11 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         eprintln!("warning: {w}");
     }
 
+    // The verification's specification is checked before anything is written.
+    let check = match &plant {
+        Some((p, op)) if verifying => Some(verification_check(args, &designed, p, &op.x)?),
+        _ => None,
+    };
     // The file must pass the project's own design checks before it is written.
     let text = design_text::design_toml(&designed, &id, command);
     let shown = args.output.display().to_string();
@@ -513,10 +518,9 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         csv: Vec::new(),
         svg: Vec::new(),
     };
-    let Some((plant, op)) = plant.filter(|_| verifying) else {
+    let (Some((plant, _)), Some(check)) = (plant.filter(|_| verifying), check) else {
         return Ok(written);
     };
-    let check = verification_check(args, &designed, &plant, &op.x)?;
     let controller = Fmu::load(&fmu_out).map_err(|e| e.to_string())?;
     let mut failures = Vec::new();
     println!(
@@ -654,6 +658,9 @@ fn apply_default_bands(check: &mut Check, args: &DesignArgs, designed: &Designed
         .collect();
 }
 
+/// The most samples a verification run records (each row a few dozen bytes).
+const MAX_VERIFICATION_SAMPLES: f64 = 1e7;
+
 fn verification_check(
     args: &DesignArgs,
     designed: &Designed,
@@ -676,6 +683,17 @@ fn verification_check(
         Some(t) => positive("--duration", t)?,
         None => (3.0 * 4.6 / p_min).max(10.0).max(1.5 * settle_by),
     };
+    // Each run keeps its samples in memory: refuse a run that would not fit, before it starts.
+    let samples = duration / designed.spec.sample_period;
+    if samples > MAX_VERIFICATION_SAMPLES {
+        return Err(format!(
+            "--duration/--settle-by: the verification run of {} s at Ts = {} s would take {} samples, more than {} (use a shorter --duration or --settle-by)",
+            readable(duration),
+            readable(designed.spec.sample_period),
+            readable(samples.ceil()),
+            readable(MAX_VERIFICATION_SAMPLES)
+        ));
+    }
     let mut bands = vec![None; plant.states.len()];
     for spec in &args.bands {
         let (name, value) = spec
