@@ -721,7 +721,11 @@ fn verification_check(
         settle_by,
         bands,
         x_ref: x_op.iter().copied().collect(),
-        step: parse_parameters(plant.fmu.description(), "--step-param", &args.step_params)?,
+        step_parameters: parse_parameters(
+            plant.fmu.description(),
+            "--step-param",
+            &args.step_params,
+        )?,
         disturbance: match (&plant.disturbance, designed.spec.disturbance) {
             (Some(_), Some(b)) => Some((b.bound, b.rate_bound)),
             _ => None,

@@ -27,7 +27,7 @@ pub struct Check {
     /// The controller's set point (the operating point).
     pub x_ref: Vec<f64>,
     /// The step: start values of the plant changed for the run.
-    pub step: Vec<Parameter>,
+    pub step_parameters: Vec<Parameter>,
     /// `(D, R)` on the plant's disturbance input, for the disturbed run.
     pub disturbance: Option<(f64, f64)>,
     pub u_limits: (Option<f64>, Option<f64>),
@@ -92,7 +92,7 @@ pub fn run(
     ];
     let ts = check.sample_period;
     let steps = (check.duration / ts).round() as usize;
-    let mut p = plant.start("plant", &check.step, plant.u_op)?;
+    let mut p = plant.start("plant", &check.step_parameters, plant.u_op)?;
     let log = Arc::new(LogOutput::stderr(LogLevel::Warning));
     let mut c = controller
         .instantiate("controller", log)
@@ -381,7 +381,7 @@ pub fn cosim_command(controller: &Fmu, plant: &PlantFmu, check: &Check, csv: &Pa
         words.push("--param".into());
         words.push(format!("{c}.x_ref[{}]={v:?}", i + 1));
     }
-    for q in plant.parameters.iter().chain(&check.step) {
+    for q in plant.parameters.iter().chain(&check.step_parameters) {
         words.push("--param".into());
         words.push(format!("{p}.{}={:?}", q.name, q.value));
     }
