@@ -30,6 +30,10 @@ pub struct Evaluation {
     pub z_hat: f64,
     /// `ẑ̇` at this sample.
     pub z_hat_rate: f64,
+    /// `implicit_fsmc`: the predictor's next `(p, r, c, d_p)`.
+    pub predictor: [f64; 4],
+    /// The sample period the evaluation is for (laws that need it; 0 for the others).
+    pub period: f64,
 }
 
 /// Controller state and the row vectors precomputed from the design, so that a sample
@@ -226,6 +230,7 @@ impl Fsmc {
             signals,
             z_hat,
             z_hat_rate,
+            ..
         } = *evaluation;
         self.u = (self.u + ts * signals.omega).clamp(self.u_min, self.u_max);
         self.z_hat = z_hat + ts * z_hat_rate;
@@ -260,6 +265,7 @@ impl Fsmc {
             },
             z_hat,
             z_hat_rate,
+            ..Evaluation::default()
         }
     }
 }

@@ -4,7 +4,9 @@
 //! * `smc`: classic first-order SMC, `u = −(CB)⁻¹ (CAξ + k s + δc sgn s)`;
 //! * `boundary_layer`: the same with `sat(s/φ)` in place of `sgn s`;
 //! * `super_twisting`: `u = (CB)⁻¹ (−CAξ − k s − k₁ |s|^½ sgn s + w)`, `ẇ = −k₂ sgn s`,
-//!   `k₁ = 1.5 √L`, `k₂ = 1.1 L` (explicit Euler for `w` over each sample).
+//!   `k₁ = 1.5 √L`, `k₂ = 1.1 L` (explicit Euler for `w` over each sample);
+//! * `implicit_super_twisting`: the same gains, discretised implicitly
+//!   ([`super::implicit::implicit_sta_solve`]).
 //!
 //! These laws are static in `x` (except `w`): `u` at a sample is computed from `x` at that
 //! sample and held over it. [`Controller`] puts them and the [`Fsmc`] behind one interface
@@ -18,6 +20,7 @@
 
 use super::design::Design;
 use super::fsmc::{Evaluation, Fsmc, Signals, sgn};
+use super::implicit::{ImplicitFsmc, PredictorGains, implicit_sta_solve};
 use super::readable::Readable;
 use std::fmt;
 
@@ -29,10 +32,19 @@ pub enum Law {
     Smc = 2,
     BoundaryLayer = 3,
     SuperTwisting = 4,
+    ImplicitFsmc = 5,
+    ImplicitSuperTwisting = 6,
 }
 
 impl Law {
-    pub const ALL: [Law; 4] = [Law::Fsmc, Law::Smc, Law::BoundaryLayer, Law::SuperTwisting];
+    pub const ALL: [Law; 6] = [
+        Law::Fsmc,
+        Law::Smc,
+        Law::BoundaryLayer,
+        Law::SuperTwisting,
+        Law::ImplicitFsmc,
+        Law::ImplicitSuperTwisting,
+    ];
 
     /// The enumeration item name.
     pub fn name(self) -> &'static str {
@@ -41,6 +53,8 @@ impl Law {
             Law::Smc => "smc",
             Law::BoundaryLayer => "boundary_layer",
             Law::SuperTwisting => "super_twisting",
+            Law::ImplicitFsmc => "implicit_fsmc",
+            Law::ImplicitSuperTwisting => "implicit_super_twisting",
         }
     }
 
@@ -52,7 +66,24 @@ impl Law {
             Law::SuperTwisting => {
                 "super-twisting: u = (-CA x - k s - k1 |s|^0.5 sgn s + w)/CB, dw/dt = -k2 sgn s"
             }
+            Law::ImplicitFsmc => {
+                "FSMC with the switching term discretised implicitly (proj[-1,1] of the next \
+                 sigma_hat) and a lag-compensating disturbance predictor"
+            }
+            Law::ImplicitSuperTwisting => {
+                "super-twisting discretised implicitly (s, w and sgn s at the next sample)"
+            }
         }
+    }
+
+    /// Does the law run the FSMC's disturbance estimator (and so its sample period check)?
+    pub fn has_estimator(self) -> bool {
+        matches!(self, Law::Fsmc | Law::ImplicitFsmc)
+    }
+
+    /// The names of all laws, for messages: `fsmc, smc, ...`.
+    pub fn names() -> String {
+        Law::ALL.map(|l| l.name()).join(", ")
     }
 
     pub fn value(self) -> i32 {
@@ -163,6 +194,8 @@ pub struct Baseline {
     u_prev: f64,
     ts_prev: f64,
     started: bool,
+    /// `implicit_super_twisting`: the period of the coming sample (see [`Baseline::prepare`]).
+    period: f64,
 }
 
 fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
@@ -173,9 +206,9 @@ fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
 }
 
 impl Baseline {
-    /// `law` must not be [`Law::Fsmc`] (use [`Controller::new`]).
+    /// `law` must not be an FSMC (use [`Controller::new`]).
     pub fn new(design: &Design, law: Law, gains: BaselineGains) -> Baseline {
-        assert_ne!(law, Law::Fsmc, "the FSMC is not a baseline law");
+        assert!(!law.has_estimator(), "{law} is not a baseline law");
         Baseline {
             law,
             c: design.c().iter().copied().collect(),
@@ -189,6 +222,15 @@ impl Baseline {
             u_prev: 0.0,
             ts_prev: 0.0,
             started: false,
+            period: 1e-3,
+        }
+    }
+
+    /// The period of the coming sample (`implicit_super_twisting` computes `u` for it);
+    /// ignored unless finite and > 0.
+    pub fn prepare(&mut self, ts: f64) {
+        if ts.is_finite() && ts > 0.0 {
+            self.period = ts;
         }
     }
 
@@ -266,7 +308,12 @@ impl Baseline {
             Law::SuperTwisting => {
                 (-cax - g.k * s - g.k1() * s.abs().sqrt() * sgn(s) + self.w) / self.cb
             }
-            Law::Fsmc => unreachable!("checked in Baseline::new"),
+            Law::ImplicitSuperTwisting => {
+                let t = self.period;
+                let (s_plus, _) = implicit_sta_solve(s + t * self.w, t, g.k, g.k1(), g.k2());
+                (-cax + (s_plus - s) / t) / self.cb
+            }
+            Law::Fsmc | Law::ImplicitFsmc => unreachable!("checked in Baseline::new"),
         }
         .clamp(self.u_min, self.u_max);
         let omega = if self.started && self.ts_prev > 0.0 {
@@ -295,8 +342,17 @@ impl Baseline {
     #[inline]
     pub fn advance(&mut self, signals: &Signals, ts: f64) -> Signals {
         let signals = *signals;
-        if self.law == Law::SuperTwisting {
-            let dw = -ts * self.gains.k2() * sgn(signals.sigma_hat);
+        let dw = match self.law {
+            Law::SuperTwisting => Some(-ts * self.gains.k2() * sgn(signals.sigma_hat)),
+            Law::ImplicitSuperTwisting => {
+                let g = &self.gains;
+                let q = signals.sigma_hat + ts * self.w;
+                let (_, nu) = implicit_sta_solve(q, ts, g.k, g.k1(), g.k2());
+                Some(-ts * g.k2() * nu)
+            }
+            _ => None,
+        };
+        if let Some(dw) = dw {
             // `w` enters `u` as `w / CB`: at a limit, stop integrating towards the outside,
             // so that `u` leaves the limit as soon as `s` changes sign.
             let du = dw / self.cb;
@@ -313,10 +369,11 @@ impl Baseline {
     }
 }
 
-/// Any of the four laws behind one interface.
+/// Any of the laws behind one interface.
 #[derive(Clone, Debug)]
 pub enum Controller {
     Fsmc(Fsmc),
+    Implicit(Box<ImplicitFsmc>),
     Baseline(Baseline),
 }
 
@@ -324,13 +381,33 @@ impl Controller {
     pub fn new(design: &Design, law: Law, gains: BaselineGains) -> Controller {
         match law {
             Law::Fsmc => Controller::Fsmc(Fsmc::new(design)),
+            Law::ImplicitFsmc => Controller::Implicit(Box::new(ImplicitFsmc::new(design))),
             _ => Controller::Baseline(Baseline::new(design, law, gains)),
+        }
+    }
+
+    /// The predictor of `implicit_fsmc` (ignored by the other laws).
+    pub fn set_predictor(&mut self, predictor: PredictorGains) {
+        if let Controller::Implicit(c) = self {
+            c.set_predictor(predictor);
+        }
+    }
+
+    /// The period of the coming sample, for the laws whose result depends on it (the
+    /// implicit ones); [`Controller::step`] calls it itself.
+    #[inline]
+    pub fn prepare(&mut self, ts: f64) {
+        match self {
+            Controller::Fsmc(_) => {}
+            Controller::Implicit(c) => c.prepare(ts),
+            Controller::Baseline(c) => c.prepare(ts),
         }
     }
 
     pub fn law(&self) -> Law {
         match self {
             Controller::Fsmc(_) => Law::Fsmc,
+            Controller::Implicit(_) => Law::ImplicitFsmc,
             Controller::Baseline(b) => b.law(),
         }
     }
@@ -338,6 +415,7 @@ impl Controller {
     pub fn signals(&self, x: &[f64], x_ref: &[f64]) -> Signals {
         match self {
             Controller::Fsmc(c) => c.signals(x, x_ref),
+            Controller::Implicit(c) => c.signals(x, x_ref),
             Controller::Baseline(c) => c.signals(x, x_ref),
         }
     }
@@ -345,7 +423,11 @@ impl Controller {
     pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
         match self {
             Controller::Fsmc(c) => c.step(x, x_ref, ts),
-            Controller::Baseline(c) => c.step(x, x_ref, ts),
+            Controller::Implicit(c) => c.step(x, x_ref, ts),
+            Controller::Baseline(c) => {
+                c.prepare(ts);
+                c.step(x, x_ref, ts)
+            }
         }
     }
 
@@ -356,8 +438,14 @@ impl Controller {
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         match self {
             Controller::Fsmc(c) => c.evaluate(x, x_ref),
+            Controller::Implicit(c) => c.evaluate(x, x_ref),
             Controller::Baseline(c) => Evaluation {
                 signals: c.signals(x, x_ref),
+                period: if c.law() == Law::ImplicitSuperTwisting {
+                    c.period
+                } else {
+                    0.0
+                },
                 ..Evaluation::default()
             },
         }
@@ -370,6 +458,7 @@ impl Controller {
     pub fn advance(&mut self, evaluation: &Evaluation, ts: f64) -> Signals {
         match self {
             Controller::Fsmc(c) => c.advance(evaluation, ts),
+            Controller::Implicit(c) => c.advance(evaluation, ts),
             Controller::Baseline(c) => c.advance(&evaluation.signals, ts),
         }
     }
@@ -377,36 +466,45 @@ impl Controller {
     pub fn reset(&mut self) {
         match self {
             Controller::Fsmc(c) => c.reset(),
+            Controller::Implicit(c) => c.reset(),
             Controller::Baseline(c) => c.reset(),
         }
     }
 
-    /// The dynamic state as four numbers (FSMC: `u, ẑ, started, 0`; baselines:
+    /// The dynamic state as [`Controller::STATE_LEN`] numbers, unused ones 0 (FSMC:
+    /// `u, ẑ, started`; implicit FSMC: `u, ẑ, started, p, r, c, d_p, elapsed`; baselines:
     /// `w, u_prev, ts_prev, started`).
-    pub fn state(&self) -> [f64; 4] {
+    pub fn state(&self) -> [f64; Self::STATE_LEN] {
+        let mut out = [0.0; Self::STATE_LEN];
         match self {
-            Controller::Fsmc(c) => {
-                let [u, z, s] = c.state();
-                [u, z, s, 0.0]
-            }
-            Controller::Baseline(c) => c.state(),
+            Controller::Fsmc(c) => out[..3].copy_from_slice(&c.state()),
+            Controller::Implicit(c) => out.copy_from_slice(&c.state()),
+            Controller::Baseline(c) => out[..4].copy_from_slice(&c.state()),
         }
+        out
     }
+
+    pub const STATE_LEN: usize = 8;
 
     /// Restores a state taken with [`Controller::state`], or refuses one this controller
     /// cannot be in (and changes nothing).
-    pub fn set_state(&mut self, state: [f64; 4]) -> Result<(), String> {
+    pub fn set_state(&mut self, state: [f64; Self::STATE_LEN]) -> Result<(), String> {
+        let used = match self {
+            Controller::Fsmc(_) => 3,
+            Controller::Implicit(_) => Self::STATE_LEN,
+            Controller::Baseline(_) => 4,
+        };
+        if let Some(unused) = state[used..].iter().find(|v| **v != 0.0) {
+            return Err(format!(
+                "{} state has {} in an unused number (0 expected)",
+                self.law(),
+                Readable(*unused)
+            ));
+        }
         match self {
-            Controller::Fsmc(c) => {
-                if state[3] != 0.0 {
-                    return Err(format!(
-                        "FSMC state has {} in its unused fourth number (0 expected)",
-                        Readable(state[3])
-                    ));
-                }
-                c.set_state([state[0], state[1], state[2]])
-            }
-            Controller::Baseline(c) => c.set_state(state),
+            Controller::Fsmc(c) => c.set_state([state[0], state[1], state[2]]),
+            Controller::Implicit(c) => c.set_state(state),
+            Controller::Baseline(c) => c.set_state([state[0], state[1], state[2], state[3]]),
         }
     }
 
@@ -415,13 +513,14 @@ impl Controller {
     pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), String> {
         match self {
             Controller::Fsmc(c) => c.set_u_limits(u_min, u_max),
+            Controller::Implicit(c) => c.set_u_limits(u_min, u_max),
             Controller::Baseline(c) => c.set_u_limits(u_min, u_max),
         }
     }
 
     /// Does `u` at a sample depend directly on `x` at that sample?
     pub fn has_feedthrough(&self) -> bool {
-        !matches!(self, Controller::Fsmc(_))
+        matches!(self, Controller::Baseline(_))
     }
 }
 
@@ -436,7 +535,7 @@ mod tests {
             assert_eq!(Law::from_name(law.name()), Some(law));
         }
         assert_eq!(Law::from_value(0), None);
-        assert_eq!(Law::from_value(5), None);
+        assert_eq!(Law::from_value(7), None);
         assert_eq!(Law::default(), Law::Fsmc);
     }
 

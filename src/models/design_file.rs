@@ -1,7 +1,7 @@
 //! The TOML design files of `fmu/` (and of users), and their checks. The exporter writes the
 //! normalised file to `resources/design.toml`; the FMU binary reads it back at instantiation.
 
-use crate::control::{BaselineGains, Design, Gains, Law, LinearPlant, Sinusoid};
+use crate::control::{BaselineGains, Design, Gains, Law, LinearPlant, PredictorGains, Sinusoid};
 use crate::models::fsmc::DEFAULT_SAMPLE_PERIOD;
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::{Deserialize, Serialize};
@@ -182,6 +182,13 @@ pub struct ControllerSection {
     /// communication step is one sample. Default: the `[experiment] step`, else 1 ms.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sample_period: Option<f64>,
+    /// `implicit_fsmc`: the disturbance predictor's observer bandwidth, rad/s (default 80).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub predictor_bandwidth: Option<f64>,
+    /// `implicit_fsmc`: the bound on the predicted disturbance's rate, per s (default 10;
+    /// `inf`: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d_rate_max: Option<f64>,
 }
 
 mod paper {
@@ -350,7 +357,7 @@ impl DesignFile {
             Some(name) => Law::from_name(name).ok_or_else(|| {
                 (
                     "controller.law".to_string(),
-                    format!("\"{name}\" is not a law (fsmc, smc, boundary_layer, super_twisting)"),
+                    format!("\"{name}\" is not a law ({})", Law::names()),
                 )
             })?,
         };
@@ -366,6 +373,22 @@ impl DesignFile {
             (format!("controller.{name}"), e)
         })?;
         Ok((law, gains))
+    }
+
+    /// The predictor of `implicit_fsmc` (kind = "fsmc"): the design's values, else the
+    /// defaults.
+    pub fn controller_predictor(&self) -> Result<PredictorGains, (String, String)> {
+        let d = PredictorGains::DEFAULT;
+        let c = self.controller.as_ref();
+        let gains = PredictorGains {
+            bandwidth: c.and_then(|c| c.predictor_bandwidth).unwrap_or(d.bandwidth),
+            rate_max: c.and_then(|c| c.d_rate_max).unwrap_or(d.rate_max),
+        };
+        gains.validate().map_err(|e| {
+            let name = e.split(' ').next().unwrap_or_default().to_string();
+            (format!("controller.{name}"), e)
+        })?;
+        Ok(gains)
     }
 
     /// The controller's sample period (kind = "fsmc"): `controller.sample_period`, else the
@@ -408,7 +431,7 @@ impl DesignFile {
             (0.0, None) => return Ok(None),
             _ => (ts, field),
         };
-        if self.controller_law()?.0 != Law::Fsmc {
+        if !self.controller_law()?.0.has_estimator() {
             return Ok(None);
         }
         let design = self.controller_design()?;
@@ -578,6 +601,7 @@ impl DesignFile {
                 self.controller_design()?;
                 self.controller_law()?;
                 self.controller_limits()?;
+                self.controller_predictor()?;
             }
             Kind::Plant => {
                 self.linear_plant()?;

@@ -3,7 +3,7 @@
 use crate::control::fsmc::Evaluation;
 use crate::control::numbers::{readable, readable_roots};
 use crate::control::{
-    BaselineGains, Controller, Design, Gains, Law, Readable, SampleClock, Signals,
+    BaselineGains, Controller, Design, Gains, Law, PredictorGains, Readable, SampleClock, Signals,
 };
 use crate::fmi2::variables::EnumerationType;
 use crate::fmi2::{DependencyKind, Log, Model, Step, Variable, VariableTable};
@@ -51,6 +51,15 @@ pub fn law_enumeration() -> EnumerationType {
             .map(|l| (l.name().to_string(), l.value(), l.description().to_string()))
             .collect(),
     }
+}
+
+/// `control law: fsmc = 1, smc = 2, ... (fmi2SetInteger)`.
+fn law_parameter_description() -> String {
+    let items: Vec<String> = Law::ALL
+        .iter()
+        .map(|l| format!("{} = {}", l.name(), l.value()))
+        .collect();
+    format!("control law: {} (fmi2SetInteger)", items.join(", "))
 }
 
 /// The start value of `u_min`/`u_max` that stands for "no limit" (XML has no infinity).
@@ -200,7 +209,7 @@ pub fn variable_table_with(
         "law",
         enumeration,
         law.value(),
-        "control law: fsmc = 1, smc = 2, boundary_layer = 3, super_twisting = 4 (fmi2SetInteger)",
+        &law_parameter_description(),
     ));
     let baseline_vr = t.len() as u32;
     for ((name, value), description) in baseline.named().into_iter().zip(BASELINE_DESCRIPTIONS) {
@@ -263,6 +272,8 @@ pub struct FsmcModel {
     /// inputs) evaluates the law once, not twice. Any change of the controller's state, and a
     /// calculation between samples, clears it.
     last_evaluation: Option<Evaluation>,
+    /// `implicit_fsmc`'s predictor (from the design file: not an FMU variable).
+    predictor: PredictorGains,
 }
 
 /// The controller as configured, with its clock.
@@ -282,9 +293,9 @@ struct Running {
     told_estimator: bool,
 }
 
-/// How many numbers [`Model::save_state`] writes: the controller's 4, the clock's 3, the held
+/// How many numbers [`Model::save_state`] writes: the controller's 8, the clock's 3, the held
 /// signals' 4.
-const STATE_LEN: usize = 11;
+const STATE_LEN: usize = Controller::STATE_LEN + 7;
 
 impl FsmcModel {
     pub fn new(design: &Design) -> FsmcModel {
@@ -312,7 +323,14 @@ impl FsmcModel {
             layout,
             running: None,
             last_evaluation: None,
+            predictor: PredictorGains::DEFAULT,
         }
+    }
+
+    /// The predictor `implicit_fsmc` runs with (validated by the caller).
+    pub fn with_predictor(mut self, predictor: PredictorGains) -> FsmcModel {
+        self.predictor = predictor;
+        self
     }
 
     pub fn layout(&self) -> &FsmcLayout {
@@ -379,7 +397,7 @@ fn check_sample_period(
             readable(ts)
         ));
     }
-    if ts > 0.0 && law == Law::Fsmc {
+    if ts > 0.0 && law.has_estimator() {
         estimator_check(design, ts, log)?;
     }
     Ok(())
@@ -428,6 +446,10 @@ impl Model for FsmcModel {
         ));
         let mut controller = Controller::new(&design, law, baseline);
         controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
+        controller.set_predictor(self.predictor);
+        if ts > 0.0 {
+            controller.prepare(ts);
+        }
         let held = Signals {
             u: values[l.gains as usize + 6],
             ..Signals::default()
@@ -505,7 +527,10 @@ impl Model for FsmcModel {
                 state.len()
             ));
         };
-        let [a, b, c, d, start, next, due, u, omega, sigma_hat, d_hat] = *state;
+        let (controller_state, rest) = state.split_at(Controller::STATE_LEN);
+        let [start, next, due, u, omega, sigma_hat, d_hat] = *rest else {
+            unreachable!("STATE_LEN")
+        };
         let clock = match r.clock {
             Some(clock) => Some(SampleClock::from_state(clock.period(), [start, next, due])?),
             None if start.is_nan() && next == 0.0 && due == 1.0 => None,
@@ -515,7 +540,7 @@ impl Model for FsmcModel {
         if let Some(bad) = held.iter().find(|v| !v.is_finite()) {
             return Err(format!("FSMC state: a held output is {bad}"));
         }
-        r.controller.set_state([a, b, c, d])?;
+        r.controller.set_state(controller_state.try_into().expect("STATE_LEN"))?;
         r.clock = clock;
         r.held = Signals {
             u,
@@ -548,7 +573,7 @@ impl Model for FsmcModel {
             None => {
                 // sample_period = 0: the step is the sample period; the estimator's limit
                 // concerns the FSMC only, checked once per step size.
-                if h != r.checked_step && r.controller.law() == Law::Fsmc {
+                if h != r.checked_step && r.controller.law().has_estimator() {
                     step_size_check(r, h, log)?;
                 }
                 r.checked_step = h;
@@ -557,13 +582,18 @@ impl Model for FsmcModel {
         };
         let mut stepped = Ok(());
         if samples != 0 {
+            // The implicit laws compute for the period of the sample (with a clock, set at
+            // configuration; unchanged, this costs a comparison).
+            r.controller.prepare(ts);
             // The first sample may be the one `calculate` evaluated at this state for these
             // inputs: either way `advance(evaluate(..))` is `step(..)`, bit for bit.
             // A reference to the stored evaluation, not a copy (a copy read back in wider
             // loads than it was written stalls the law's result; docs/performance.md).
             let fresh;
             let first = match (calculated, &self.last_evaluation) {
-                (true, Some(evaluation)) => evaluation,
+                (true, Some(evaluation)) if evaluation.period == 0.0 || evaluation.period == ts => {
+                    evaluation
+                }
                 _ => {
                     let (x, x_ref) = inputs(values, &self.layout);
                     fresh = r.controller.evaluate(x, x_ref);

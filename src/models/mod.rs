@@ -103,13 +103,11 @@ pub fn build_model(design: &DesignFile) -> Result<AnyModel, String> {
             let (law, gains) = design.controller_law().map_err(err)?;
             let limits = design.controller_limits().map_err(err)?;
             let sample_period = design.sample_period();
-            Ok(AnyModel::Fsmc(fsmc::FsmcModel::with_options(
-                &d,
-                law,
-                &gains,
-                limits,
-                sample_period,
-            )))
+            let predictor = design.controller_predictor().map_err(err)?;
+            Ok(AnyModel::Fsmc(
+                fsmc::FsmcModel::with_options(&d, law, &gains, limits, sample_period)
+                    .with_predictor(predictor),
+            ))
         }
         Kind::Plant => {
             let p = design.linear_plant().map_err(err)?;
