@@ -64,7 +64,11 @@ impl Plant {
                 let k1 = 1.5 * L.sqrt();
                 (-cax - K * s - k1 * s.abs().sqrt() * sgn(s) + w) / cb
             }
-            Law::Fsmc => unreachable!("the FSMC has its own reference (maths_reference.rs)"),
+            Law::Fsmc | Law::ImplicitFsmc | Law::ImplicitSuperTwisting => {
+                unreachable!(
+                    "these laws have their own references (maths_reference.rs, implicit_targets.rs)"
+                )
+            }
         }
     }
 
@@ -186,7 +190,7 @@ fn band(law: Law) -> f64 {
         Law::Smc => 4e-3,
         Law::BoundaryLayer => 4e-3,
         Law::SuperTwisting => 4e-3,
-        Law::Fsmc => unreachable!(),
+        Law::Fsmc | Law::ImplicitFsmc | Law::ImplicitSuperTwisting => unreachable!(),
     }
 }
 

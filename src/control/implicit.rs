@@ -159,6 +159,32 @@ fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
         .sum()
 }
 
+/// `ψ(AT) = Σ_k (AT)^k/(k+1)!` (so that `e^{AT} = I + ATψ` and `∫₀^T e^{As} ds = Tψ`):
+/// Taylor series at `AT/2^s` with `|AT/2^s| ≤ 1/2`, then `s` doublings
+/// `ψ(2X) = ψ(X)(I + e^X)/2`, `e^{2X} = (e^X)²`.
+fn phi_function(a: &DMatrix<f64>, ts: f64) -> DMatrix<f64> {
+    let n = a.nrows();
+    let norm = a.abs().row_sum().max() * ts;
+    let mut doublings = 0;
+    while norm / 2f64.powi(doublings) > 0.5 && doublings < 1000 {
+        doublings += 1;
+    }
+    let x = a * (ts / 2f64.powi(doublings));
+    let identity = DMatrix::<f64>::identity(n, n);
+    let mut term = identity.clone();
+    let mut psi = identity.clone();
+    for k in 1..30 {
+        term = &term * &x / (k as f64 + 1.0);
+        psi += &term;
+    }
+    let mut exp = &identity + &x * &psi;
+    for _ in 0..doublings {
+        psi = &psi * (&identity + &exp) * 0.5;
+        exp = &exp * &exp;
+    }
+    psi
+}
+
 /// The period the law assumes before it is told one (the FMU's default sample period).
 const DEFAULT_PERIOD: f64 = 1e-3;
 
@@ -230,22 +256,15 @@ impl ImplicitFsmc {
             return;
         }
         self.period = ts;
-        let n = self.c.len();
         if self.variant.exact_model {
-            // exp([[A, B], [0, 0]] T) = [[Φ, Γ], [0, 1]].
-            let mut m = DMatrix::zeros(n + 1, n + 1);
-            m.view_mut((0, 0), (n, n)).copy_from(&self.a);
-            for i in 0..n {
-                m[(i, n)] = self.b[i];
-            }
-            let e = (m * ts).exp();
-            for j in 0..n {
-                let phi_minus_i: f64 = (0..n)
-                    .map(|i| self.surface[i] * (e[(i, j)] - if i == j { 1.0 } else { 0.0 }))
-                    .sum();
-                self.step_row[j] = phi_minus_i / ts;
-            }
-            self.step_u = (0..n).map(|i| self.surface[i] * e[(i, n)]).sum::<f64>() / ts;
+            // Φ − I = A T ψ(AT) and Γ = T ψ(AT) B: the rows are S A ψ and S ψ B, without
+            // the cancellation of forming Φ − I.
+            let psi = phi_function(&self.a, ts);
+            let surface = nalgebra::RowDVector::from_row_slice(&self.surface);
+            let row = &surface * &self.a * &psi;
+            self.step_row.copy_from_slice(row.as_slice());
+            let b = nalgebra::DVector::from_row_slice(&self.b);
+            self.step_u = (&surface * &psi * &b)[0];
         } else {
             self.step_row.copy_from_slice(&self.surface_rate);
             self.step_u = self.surface_rate_u;
@@ -480,7 +499,8 @@ mod tests {
     #[test]
     fn switching_closed_form_solves_the_implicit_relation() {
         let mut rng = Lcg(7);
-        let (mut worst, mut inside, mut worst_explicit, mut worst_doubled) = (0.0f64, 0, 0.0f64, 0.0f64);
+        let (mut worst, mut inside, mut worst_explicit, mut worst_doubled) =
+            (0.0f64, 0, 0.0f64, 0.0f64);
         for case in 0..5000 {
             let ts = 10f64.powf(rng.range(-4.0, -1.3));
             let delta = 10f64.powf(rng.range(-1.0, 2.0));
@@ -497,7 +517,9 @@ mod tests {
             let scale_free = |y: f64| (y - reference).abs() / (1.0 + sigma_hat.abs());
             worst = worst.max(scale_free(next));
             // The relation itself, and s ∈ Sgn(σ⁺).
-            assert!((growth * next - (sigma_hat - band * s)).abs() <= 1e-14 * (1.0 + sigma_hat.abs()));
+            assert!(
+                (growth * next - (sigma_hat - band * s)).abs() <= 1e-14 * (1.0 + sigma_hat.abs())
+            );
             if sigma_hat.abs() <= band {
                 inside += 1;
                 assert_eq!(next, 0.0);
@@ -507,11 +529,19 @@ mod tests {
             }
             let explicit = (sigma_hat - band * sgn(sigma_hat)) / growth;
             worst_explicit = worst_explicit.max(scale_free(explicit));
-            worst_doubled = worst_doubled.max(scale_free(implicit_switching(sigma_hat, 2.0 * band, growth).1));
+            worst_doubled = worst_doubled.max(scale_free(
+                implicit_switching(sigma_hat, 2.0 * band, growth).1,
+            ));
         }
         assert!(worst <= 1e-13, "closed form vs root finder: {worst:e}");
-        assert!(inside > 1000 && inside < 4000, "{inside} of 5000 inside the band");
-        assert!(worst_explicit > 1e-6 && worst_doubled > 1e-6, "{worst_explicit:e} {worst_doubled:e}");
+        assert!(
+            inside > 1000 && inside < 4000,
+            "{inside} of 5000 inside the band"
+        );
+        assert!(
+            worst_explicit > 1e-6 && worst_doubled > 1e-6,
+            "{worst_explicit:e} {worst_doubled:e}"
+        );
     }
 
     /// The implicit super-twisting relation solved by bisection on its projection form:
@@ -531,8 +561,13 @@ mod tests {
             let nu_of = |y: f64| (q - (1.0 + ts * k) * y - ts * k1 * y.abs().sqrt() * sgn(y)) / c2;
             let reference = bisect_decreasing(|y| nu_of(y) - proj(nu_of(y) + y));
             worst = worst.max((s_plus - reference).abs() / (1.0 + q.abs()));
-            let nu_error = (nu - proj(nu_of(reference))).abs() * c2 / (1.0 + q.abs());
-            assert!(nu_error <= 1e-13, "nu: {nu_error:e}");
+            // ν at the closed form's s⁺ (|s|^½ is not Lipschitz at 0: the bisection's last
+            // bracket around an exact 0 would not do).
+            let nu_error = (nu - proj(nu_of(s_plus))).abs() * c2 / (1.0 + q.abs());
+            assert!(
+                nu_error <= 1e-13,
+                "nu: {nu_error:e} at q = {q:e}, T = {ts:e}"
+            );
             if s_plus == 0.0 {
                 inside += 1;
                 assert!(nu.abs() <= 1.0);
@@ -592,7 +627,11 @@ mod tests {
         assert_eq!(law.signals(&[0.4, 0.2], &[0.0; 2]), next);
         let mut bad = saved;
         bad[7] = -1.0;
-        assert!(law.set_state(bad).unwrap_err().contains("implicit_fsmc state"));
+        assert!(
+            law.set_state(bad)
+                .unwrap_err()
+                .contains("implicit_fsmc state")
+        );
         bad = saved;
         bad[4] = f64::NAN;
         assert!(law.set_state(bad).is_err());
@@ -607,6 +646,10 @@ mod tests {
             bandwidth: 0.0,
             ..PredictorGains::DEFAULT
         };
-        assert!(bad.validate().unwrap_err().starts_with("predictor_bandwidth"));
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .starts_with("predictor_bandwidth")
+        );
     }
 }

@@ -540,7 +540,8 @@ impl Model for FsmcModel {
         if let Some(bad) = held.iter().find(|v| !v.is_finite()) {
             return Err(format!("FSMC state: a held output is {bad}"));
         }
-        r.controller.set_state(controller_state.try_into().expect("STATE_LEN"))?;
+        r.controller
+            .set_state(controller_state.try_into().expect("STATE_LEN"))?;
         r.clock = clock;
         r.held = Signals {
             u,
