@@ -187,6 +187,11 @@ pub fn run_case(
         plant_parameters.extend([("x0[1]".to_string(), a), ("x0[2]".to_string(), b)]);
     }
     let mut controller_parameters = vec![("law".into(), case.law.value() as f64)];
+    // The implicit FSMC runs with its own surface and reaching gains (docs/implicit.md).
+    if case.law == Law::ImplicitFsmc {
+        let (lambda, gamma) = crate::control::implicit::BENCHMARK_SURFACE;
+        controller_parameters.extend([("lambda".into(), lambda), ("gamma".into(), gamma)]);
+    }
     // The case's step is the controller's sample period (the report compares sampled laws
     // at two sample periods), if the controller has a clock of its own.
     if controller_fmu

@@ -60,6 +60,11 @@ impl Default for PredictorGains {
     }
 }
 
+/// `(λ, γ)` of the benchmark of docs/implicit.md (the paper's design has 2, 2): the implicit
+/// law's transient targets need the faster surface and reaching; `report` runs
+/// `implicit_fsmc` with them.
+pub const BENCHMARK_SURFACE: (f64, f64) = (15.0, 20.0);
+
 /// The closed form of the implicit switching step: with the band `band = Tδ > 0` and
 /// `growth = 1 + Tγ ≥ 1`, the unique `(s, σ⁺)` with `s ∈ Sgn(σ⁺)` and
 /// `growth·σ⁺ = σ̂ − band·s`. Inside the band `σ⁺` is exactly 0.
