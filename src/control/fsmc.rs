@@ -34,6 +34,8 @@ pub struct Evaluation {
     pub predictor: [f64; 4],
     /// The sample period the evaluation is for (laws that need it; 0 for the others).
     pub period: f64,
+    /// Integral action: the clipped integrand of this sample.
+    pub integrand: f64,
 }
 
 /// Controller state and the row vectors precomputed from the design, so that a sample

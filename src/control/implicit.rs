@@ -390,6 +390,7 @@ impl ImplicitFsmc {
             z_hat_rate,
             predictor,
             period: t,
+            ..Evaluation::default()
         }
     }
 

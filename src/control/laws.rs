@@ -21,6 +21,7 @@
 use super::design::Design;
 use super::fsmc::{Evaluation, Fsmc, Signals, sgn};
 use super::implicit::{ImplicitFsmc, PredictorGains, implicit_sta_solve};
+use super::integral::{IntegralAction, IntegralFsmc};
 use super::readable::Readable;
 use std::fmt;
 
@@ -374,6 +375,8 @@ impl Baseline {
 pub enum Controller {
     Fsmc(Fsmc),
     Implicit(Box<ImplicitFsmc>),
+    /// The FSMC with integral action.
+    Integral(Box<IntegralFsmc>),
     Baseline(Baseline),
 }
 
@@ -384,6 +387,17 @@ impl Controller {
             Law::ImplicitFsmc => Controller::Implicit(Box::new(ImplicitFsmc::new(design))),
             _ => Controller::Baseline(Baseline::new(design, law, gains)),
         }
+    }
+
+    /// The FSMC with integral action ([`IntegralAction`]); the error says why the augmented
+    /// design is refused.
+    pub fn fsmc_with_integral(
+        design: &Design,
+        action: IntegralAction,
+    ) -> Result<Controller, String> {
+        Ok(Controller::Integral(Box::new(IntegralFsmc::new(
+            design, action,
+        )?)))
     }
 
     /// The predictor of `implicit_fsmc` (ignored by the other laws).
@@ -400,6 +414,7 @@ impl Controller {
         match self {
             Controller::Fsmc(_) => {}
             Controller::Implicit(c) => c.prepare(ts),
+            Controller::Integral(_) => {}
             Controller::Baseline(c) => c.prepare(ts),
         }
     }
@@ -408,6 +423,7 @@ impl Controller {
         match self {
             Controller::Fsmc(_) => Law::Fsmc,
             Controller::Implicit(_) => Law::ImplicitFsmc,
+            Controller::Integral(_) => Law::Fsmc,
             Controller::Baseline(b) => b.law(),
         }
     }
@@ -416,6 +432,7 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.signals(x, x_ref),
             Controller::Implicit(c) => c.signals(x, x_ref),
+            Controller::Integral(c) => c.signals(x, x_ref),
             Controller::Baseline(c) => c.signals(x, x_ref),
         }
     }
@@ -424,6 +441,7 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.step(x, x_ref, ts),
             Controller::Implicit(c) => c.step(x, x_ref, ts),
+            Controller::Integral(c) => c.step(x, x_ref, ts),
             Controller::Baseline(c) => {
                 c.prepare(ts);
                 c.step(x, x_ref, ts)
@@ -439,6 +457,7 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.evaluate(x, x_ref),
             Controller::Implicit(c) => c.evaluate(x, x_ref),
+            Controller::Integral(c) => c.evaluate(x, x_ref),
             Controller::Baseline(c) => Evaluation {
                 signals: c.signals(x, x_ref),
                 period: if c.law() == Law::ImplicitSuperTwisting {
@@ -459,6 +478,7 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.advance(evaluation, ts),
             Controller::Implicit(c) => c.advance(evaluation, ts),
+            Controller::Integral(c) => c.advance(evaluation, ts),
             Controller::Baseline(c) => c.advance(&evaluation.signals, ts),
         }
     }
@@ -467,18 +487,21 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.reset(),
             Controller::Implicit(c) => c.reset(),
+            Controller::Integral(c) => c.reset(),
             Controller::Baseline(c) => c.reset(),
         }
     }
 
     /// The dynamic state as [`Controller::STATE_LEN`] numbers, unused ones 0 (FSMC:
-    /// `u, ẑ, started`; implicit FSMC: `u, ẑ, started, p, r, c, d_p, elapsed`; baselines:
+    /// `u, ẑ, started`; with integral action `u, ẑ, started, q`; implicit FSMC:
+    /// `u, ẑ, started, p, r, c, d_p, elapsed`; baselines:
     /// `w, u_prev, ts_prev, started`).
     pub fn state(&self) -> [f64; Self::STATE_LEN] {
         let mut out = [0.0; Self::STATE_LEN];
         match self {
             Controller::Fsmc(c) => out[..3].copy_from_slice(&c.state()),
             Controller::Implicit(c) => out.copy_from_slice(&c.state()),
+            Controller::Integral(c) => out[..4].copy_from_slice(&c.state()),
             Controller::Baseline(c) => out[..4].copy_from_slice(&c.state()),
         }
         out
@@ -492,7 +515,7 @@ impl Controller {
         let used = match self {
             Controller::Fsmc(_) => 3,
             Controller::Implicit(_) => Self::STATE_LEN,
-            Controller::Baseline(_) => 4,
+            Controller::Integral(_) | Controller::Baseline(_) => 4,
         };
         if let Some(unused) = state[used..].iter().find(|v| **v != 0.0) {
             return Err(format!(
@@ -504,6 +527,7 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.set_state([state[0], state[1], state[2]]),
             Controller::Implicit(c) => c.set_state(state),
+            Controller::Integral(c) => c.set_state([state[0], state[1], state[2], state[3]]),
             Controller::Baseline(c) => c.set_state([state[0], state[1], state[2], state[3]]),
         }
     }
@@ -514,6 +538,7 @@ impl Controller {
         match self {
             Controller::Fsmc(c) => c.set_u_limits(u_min, u_max),
             Controller::Implicit(c) => c.set_u_limits(u_min, u_max),
+            Controller::Integral(c) => c.set_u_limits(u_min, u_max),
             Controller::Baseline(c) => c.set_u_limits(u_min, u_max),
         }
     }

@@ -3,6 +3,7 @@
 pub mod design;
 pub mod fsmc;
 pub mod implicit;
+pub mod integral;
 pub mod laws;
 pub mod numbers;
 pub mod plant;
@@ -13,6 +14,7 @@ pub mod sample_clock;
 pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
 pub use fsmc::{Fsmc, Signals};
 pub use implicit::{ImplicitFsmc, PredictorGains};
+pub use integral::{IntegralAction, IntegralFsmc};
 pub use laws::{Baseline, BaselineGains, Controller, Law};
 pub use plant::{LinearPlant, PlantError, Sinusoid};
 pub use readable::Readable;

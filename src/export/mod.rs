@@ -37,7 +37,13 @@ pub struct Exported {
 }
 
 /// The designs in `fmu/` that `export` ships, by file stem (= modelIdentifier).
-pub const SHIPPED: [&str; 4] = ["FSMC", "Plant", "RemusSteering", "FSMC_Heading"];
+pub const SHIPPED: [&str; 5] = [
+    "FSMC",
+    "Plant",
+    "RemusSteering",
+    "FSMC_Heading",
+    "FSMC_Heading_Integral",
+];
 
 /// Exports every shipped design from `design_dir` into `out_dir` as `<id>.fmu`, and the
 /// FSMC + Plant closed loop as `ClosedLoop.ssp` (wired by name, for SSP hosts), with the

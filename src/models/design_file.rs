@@ -1,7 +1,10 @@
 //! The TOML design files of `fmu/` (and of users), and their checks. The exporter writes the
 //! normalised file to `resources/design.toml`; the FMU binary reads it back at instantiation.
 
-use crate::control::{BaselineGains, Design, Gains, Law, LinearPlant, PredictorGains, Sinusoid};
+use crate::control::{
+    BaselineGains, Design, Gains, IntegralAction, IntegralFsmc, Law, LinearPlant, PredictorGains,
+    Sinusoid,
+};
 use crate::models::fsmc::DEFAULT_SAMPLE_PERIOD;
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::{Deserialize, Serialize};
@@ -189,6 +192,16 @@ pub struct ControllerSection {
     /// `inf`: none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d_rate_max: Option<f64>,
+    /// Integral action of the `fsmc` law: the state whose error is integrated (1-based);
+    /// absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integral_state: Option<usize>,
+    /// The coefficient of the integral in `z` (with `integral_state`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integral_gain: Option<f64>,
+    /// The bound on the integrand (with `integral_state`; default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integral_limit: Option<f64>,
 }
 
 mod paper {
@@ -373,6 +386,50 @@ impl DesignFile {
             (format!("controller.{name}"), e)
         })?;
         Ok((law, gains))
+    }
+
+    /// The integral action of the `fsmc` law (kind = "fsmc"), checked on the augmented design.
+    pub fn controller_integral(&self) -> Result<Option<IntegralAction>, (String, String)> {
+        let Some(c) = self.controller.as_ref() else {
+            return Ok(None);
+        };
+        let Some(state) = c.integral_state else {
+            if c.integral_gain.is_some() || c.integral_limit.is_some() {
+                return Err((
+                    "controller.integral_state".into(),
+                    "missing: integral_gain and integral_limit need it".into(),
+                ));
+            }
+            return Ok(None);
+        };
+        let gain = c.integral_gain.ok_or_else(|| {
+            (
+                "controller.integral_gain".to_string(),
+                "missing: integral_state needs it".to_string(),
+            )
+        })?;
+        if state == 0 {
+            return Err((
+                "controller.integral_state".into(),
+                "0: states are numbered from 1".into(),
+            ));
+        }
+        let action = IntegralAction {
+            state: state - 1,
+            gain,
+            limit: c.integral_limit.unwrap_or(f64::INFINITY),
+        };
+        let design = self.controller_design()?;
+        IntegralFsmc::new(&design, action).map_err(|e| {
+            let field = e.split(' ').next().unwrap_or_default();
+            let field = if field.starts_with("integral_") {
+                format!("controller.{field}")
+            } else {
+                "controller.integral_gain".into()
+            };
+            (field, e)
+        })?;
+        Ok(Some(action))
     }
 
     /// The predictor of `implicit_fsmc` (kind = "fsmc"): the design's values, else the
@@ -602,6 +659,7 @@ impl DesignFile {
                 self.controller_law()?;
                 self.controller_limits()?;
                 self.controller_predictor()?;
+                self.controller_integral()?;
             }
             Kind::Plant => {
                 self.linear_plant()?;

@@ -3,7 +3,8 @@
 use crate::control::fsmc::Evaluation;
 use crate::control::numbers::{readable, readable_roots};
 use crate::control::{
-    BaselineGains, Controller, Design, Gains, Law, PredictorGains, Readable, SampleClock, Signals,
+    BaselineGains, Controller, Design, Gains, IntegralAction, Law, PredictorGains, Readable,
+    SampleClock, Signals,
 };
 use crate::fmi2::variables::EnumerationType;
 use crate::fmi2::{DependencyKind, Log, Model, Step, Variable, VariableTable};
@@ -274,6 +275,8 @@ pub struct FsmcModel {
     last_evaluation: Option<Evaluation>,
     /// `implicit_fsmc`'s predictor (from the design file: not an FMU variable).
     predictor: PredictorGains,
+    /// The FSMC's integral action (from the design file: not an FMU variable).
+    integral: Option<IntegralAction>,
 }
 
 /// The controller as configured, with its clock.
@@ -324,7 +327,15 @@ impl FsmcModel {
             running: None,
             last_evaluation: None,
             predictor: PredictorGains::DEFAULT,
+            integral: None,
         }
+    }
+
+    /// Integral action for the `fsmc` law (checked by the caller on the design; checked
+    /// again on the parameters at configuration).
+    pub fn with_integral(mut self, integral: Option<IntegralAction>) -> FsmcModel {
+        self.integral = integral;
+        self
     }
 
     /// The predictor `implicit_fsmc` runs with (validated by the caller).
@@ -444,7 +455,10 @@ impl Model for FsmcModel {
             readable(design.estimator_bandwidth()),
             readable_roots(&zeros)
         ));
-        let mut controller = Controller::new(&design, law, baseline);
+        let mut controller = match (law, self.integral) {
+            (Law::Fsmc, Some(action)) => Controller::fsmc_with_integral(&design, action)?,
+            _ => Controller::new(&design, law, baseline),
+        };
         controller.set_u_limits(values[l.limits as usize], values[l.limits as usize + 1])?;
         controller.set_predictor(self.predictor);
         if ts > 0.0 {

@@ -106,7 +106,8 @@ pub fn build_model(design: &DesignFile) -> Result<AnyModel, String> {
             let predictor = design.controller_predictor().map_err(err)?;
             Ok(AnyModel::Fsmc(
                 fsmc::FsmcModel::with_options(&d, law, &gains, limits, sample_period)
-                    .with_predictor(predictor),
+                    .with_predictor(predictor)
+                    .with_integral(design.controller_integral().map_err(err)?),
             ))
         }
         Kind::Plant => {
