@@ -55,6 +55,21 @@ typedef enum {
 } FsmcStatus;
 
 /**
+ * The laws of `fsmc_create_law`, with the values of the FMUs' `law` enumeration
+ * (docs/fmus.md): the paper's FSMC, the baseline laws (their gains at the FMU's defaults
+ * `k = 2`, `delta_c = 1.5`, `phi = 0.05`, `sta_L = 5`) and the implicit laws
+ * (docs/implicit.md; `implicit_fsmc` with its predictor's defaults, 80 rad/s and 10 per s).
+ */
+typedef enum {
+  FSMC_LAW_FSMC = 1,
+  FSMC_LAW_SMC = 2,
+  FSMC_LAW_BOUNDARY_LAYER = 3,
+  FSMC_LAW_SUPER_TWISTING = 4,
+  FSMC_LAW_IMPLICIT_FSMC = 5,
+  FSMC_LAW_IMPLICIT_SUPER_TWISTING = 6,
+} FsmcLaw;
+
+/**
  * An FSMC for one plant and one sample period. Opaque in C.
  *
  * What every function checks about a `FsmcController *` before it uses it: that it is not
@@ -244,6 +259,15 @@ const char *fsmc_message(const FsmcController *c);
 FsmcStatus fsmc_create(const FsmcDesign *design,
                        double sample_period,
                        FsmcController **out);
+
+/**
+ * `fsmc_create` for any law: `law` is one of the `FsmcLaw` values (an `int`, so that a
+ * wrong value is refused with `FSMC_INVALID_ARGUMENT`, not undefined behaviour).
+ */
+FsmcStatus fsmc_create_law(const FsmcDesign *design,
+                           int32_t law,
+                           double sample_period,
+                           FsmcController **out);
 
 /**
  * One sample: computes the signals for the measured state `x` (`n` entries) and set point

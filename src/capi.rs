@@ -2,7 +2,7 @@
 //! stepped with a measured state, without an FMI host. See `docs/use-from-c.md` and the
 //! generated header `include/fsmc.h`.
 //!
-//! A thin shell over [`Design`] and [`Fsmc`]: every pointer and length is checked here, every
+//! A thin shell over [`Design`] and [`Controller`]: every pointer and length is checked here, every
 //! entry point catches panics, and nothing allocates after `fsmc_create` (messages go to
 //! fixed-size buffers). Messages: the controller keeps the message of its last failing or
 //! warning call (`fsmc_message`); every failing or warning call also leaves its message in a
@@ -11,7 +11,7 @@
 // The safety contract of every function here is the one documented in the header.
 #![allow(clippy::missing_safety_doc)]
 
-use crate::control::{Design, Fsmc, Gains, Signals};
+use crate::control::{BaselineGains, Controller, Design, Gains, Law, Signals};
 use nalgebra::{DMatrix, DVector, RowDVector};
 use std::cell::RefCell;
 use std::ffi::c_char;
@@ -204,7 +204,9 @@ const MAGIC: u64 = 0x4653_4d43_4341_5049; // "FSMCCAPI"
 /// library checks NULL, alignment and that the length fits in memory, not the memory itself).
 pub struct FsmcController {
     magic: u64,
-    fsmc: Fsmc,
+    controller: Controller,
+    /// The design's `u0`: `u` before the first step.
+    u0: f64,
     sample_period: f64,
     /// `n` zeros: the set point when the caller passes `x_ref = NULL`.
     zeros: Vec<f64>,
@@ -301,17 +303,72 @@ pub unsafe extern "C" fn fsmc_create(
     sample_period: f64,
     out: *mut *mut FsmcController,
 ) -> FsmcStatus {
+    // SAFETY: the caller's promises are those of fsmc_create_law.
+    unsafe {
+        create_controller(
+            design,
+            FsmcLaw::FSMC_LAW_FSMC as i32,
+            sample_period,
+            out,
+            "fsmc_create",
+        )
+    }
+}
+
+/// The laws of `fsmc_create_law`, with the values of the FMUs' `law` enumeration
+/// (docs/fmus.md): the paper's FSMC, the baseline laws (their gains at the FMU's defaults
+/// `k = 2`, `delta_c = 1.5`, `phi = 0.05`, `sta_L = 5`) and the implicit laws
+/// (docs/implicit.md; `implicit_fsmc` with its predictor's defaults, 80 rad/s and 10 per s).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[allow(non_camel_case_types)]
+pub enum FsmcLaw {
+    FSMC_LAW_FSMC = 1,
+    FSMC_LAW_SMC = 2,
+    FSMC_LAW_BOUNDARY_LAYER = 3,
+    FSMC_LAW_SUPER_TWISTING = 4,
+    FSMC_LAW_IMPLICIT_FSMC = 5,
+    FSMC_LAW_IMPLICIT_SUPER_TWISTING = 6,
+}
+
+/// `fsmc_create` for any law: `law` is one of the `FsmcLaw` values (an `int`, so that a
+/// wrong value is refused with `FSMC_INVALID_ARGUMENT`, not undefined behaviour).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fsmc_create_law(
+    design: *const FsmcDesign,
+    law: i32,
+    sample_period: f64,
+    out: *mut *mut FsmcController,
+) -> FsmcStatus {
+    // SAFETY: the caller's promises are passed on.
+    unsafe { create_controller(design, law, sample_period, out, "fsmc_create_law") }
+}
+
+/// Creates a controller of any law (`function` names the entry point in messages).
+unsafe fn create_controller(
+    design: *const FsmcDesign,
+    law: i32,
+    sample_period: f64,
+    out: *mut *mut FsmcController,
+    function: &str,
+) -> FsmcStatus {
     use FsmcStatus::*;
     if out.is_null() || (out as usize) % std::mem::align_of::<*mut FsmcController>() != 0 {
         return fail(
             FSMC_INVALID_ARGUMENT,
-            format_args!("fsmc_create: out is NULL or not aligned"),
+            format_args!("{function}: out is NULL or not aligned"),
         );
     }
     // SAFETY: non-NULL and aligned; the caller promises a writable pointer.
     let out = unsafe { &mut *out };
     *out = std::ptr::null_mut();
     let result = catch_unwind(AssertUnwindSafe(|| {
+        let Some(law) = Law::from_value(law) else {
+            return Err((
+                FSMC_INVALID_ARGUMENT,
+                format!("law = {law}: expected one of {}", law_values()),
+            ));
+        };
         // SAFETY: NULL-checked by `as_ref`; the caller promises a valid struct.
         let Some(d) = (unsafe { design.as_ref() }) else {
             return Err((FSMC_INVALID_ARGUMENT, "design is NULL".to_string()));
@@ -357,17 +414,31 @@ pub unsafe extern "C" fn fsmc_create(
             d.u0,
         )
         .map_err(|e| (FSMC_INVALID_DESIGN, e.to_string()))?;
-        let warning = design
-            .check_sample_period(sample_period)
-            .map_err(|e| (FSMC_INVALID_DESIGN, e.to_string()))?;
-        let fsmc = Fsmc::new(&design);
+        let warning = if law.has_estimator() {
+            design
+                .check_sample_period(sample_period)
+                .map_err(|e| (FSMC_INVALID_DESIGN, e.to_string()))?
+        } else if sample_period.is_finite() && sample_period > 0.0 {
+            None
+        } else {
+            return Err((
+                FSMC_INVALID_DESIGN,
+                format!(
+                    "sample_period = {}: must be a positive number of seconds",
+                    crate::control::Readable(sample_period)
+                ),
+            ));
+        };
+        let mut controller = Controller::new(&design, law, BaselineGains::DEFAULT);
+        controller.prepare(sample_period);
         let mut ctrl = Box::new(FsmcController {
             magic: MAGIC,
             last: FsmcSignals {
-                u: fsmc.u(),
+                u: design.u0(),
                 ..FsmcSignals::default()
             },
-            fsmc,
+            controller,
+            u0: design.u0(),
             sample_period,
             zeros: vec![0.0; n],
             poisoned: false,
@@ -377,7 +448,7 @@ pub unsafe extern "C" fn fsmc_create(
             Some(w) => report(
                 &mut ctrl.message,
                 FSMC_WARNING,
-                format_args!("fsmc_create: {w}"),
+                format_args!("{function}: {w}"),
             ),
             None => FSMC_OK,
         };
@@ -388,10 +459,10 @@ pub unsafe extern "C" fn fsmc_create(
             *out = Box::into_raw(ctrl);
             status
         }
-        Ok(Err((status, message))) => fail(status, format_args!("fsmc_create: {message}")),
+        Ok(Err((status, message))) => fail(status, format_args!("{function}: {message}")),
         Err(payload) => fail(
             FSMC_INTERNAL_ERROR,
-            format_args!("fsmc_create: panic: {}", panic_message(payload.as_ref())),
+            format_args!("{function}: panic: {}", panic_message(payload.as_ref())),
         ),
     }
 }
@@ -424,7 +495,7 @@ pub unsafe extern "C" fn fsmc_step(
             format_args!("fsmc_step: an earlier step failed internally; call fsmc_reset first"),
         );
     }
-    let order = ctrl.fsmc.order();
+    let order = ctrl.zeros.len();
     if n != order {
         return report(
             &mut ctrl.message,
@@ -476,7 +547,7 @@ pub unsafe extern "C" fn fsmc_step(
     }
     let ts = ctrl.sample_period;
     match catch_unwind(AssertUnwindSafe(|| {
-        checked_step(&mut ctrl.fsmc, x, x_ref, ts)
+        checked_step(&mut ctrl.controller, x, x_ref, ts)
     })) {
         Ok(Ok(signals)) => {
             ctrl.last = signals.into();
@@ -520,9 +591,23 @@ impl std::fmt::Display for Overflow {
     }
 }
 
-/// [`Fsmc::step`], refused (and the controller left as it was) if a signal or the new state
-/// is not finite. No allocation.
-fn checked_step(fsmc: &mut Fsmc, x: &[f64], x_ref: &[f64], ts: f64) -> Result<Signals, Overflow> {
+/// `law = 1, 2, ...` as text, for messages.
+fn law_values() -> String {
+    Law::ALL
+        .iter()
+        .map(|l| format!("{} = {}", l.name(), l.value()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// [`Controller::step`], refused (and the controller left as it was) if a signal or the new
+/// state is not finite. No allocation.
+fn checked_step(
+    fsmc: &mut Controller,
+    x: &[f64],
+    x_ref: &[f64],
+    ts: f64,
+) -> Result<Signals, Overflow> {
     let evaluation = fsmc.evaluate(x, x_ref);
     let s = evaluation.signals;
     for (what, value) in [
@@ -537,8 +622,18 @@ fn checked_step(fsmc: &mut Fsmc, x: &[f64], x_ref: &[f64], ts: f64) -> Result<Si
     }
     let before = fsmc.state();
     let signals = fsmc.advance(&evaluation, ts);
-    let [u, z_hat, _] = fsmc.state();
-    for (what, value) in [("the next u", u), ("the next z_hat", z_hat)] {
+    let after = fsmc.state();
+    let names = match fsmc {
+        Controller::Baseline(_) => ["the next w", "u", "the period", "started"],
+        _ => [
+            "the next u",
+            "the next z_hat",
+            "started",
+            "the next predictor state",
+        ],
+    };
+    for (k, value) in after.into_iter().enumerate() {
+        let what = names[k.min(3)];
         if !value.is_finite() {
             fsmc.set_state(before)
                 .expect("the state before the step is one the controller was in");
@@ -585,11 +680,11 @@ pub unsafe extern "C" fn fsmc_reset(c: *mut FsmcController) -> FsmcStatus {
             format_args!("fsmc_reset: not a controller (NULL, freed or foreign pointer)"),
         );
     };
-    match catch_unwind(AssertUnwindSafe(|| ctrl.fsmc.reset())) {
+    match catch_unwind(AssertUnwindSafe(|| ctrl.controller.reset())) {
         Ok(()) => {
             ctrl.poisoned = false;
             ctrl.last = FsmcSignals {
-                u: ctrl.fsmc.u(),
+                u: ctrl.u0,
                 ..FsmcSignals::default()
             };
             ctrl.message.clear();
@@ -610,7 +705,7 @@ pub unsafe extern "C" fn fsmc_reset(c: *mut FsmcController) -> FsmcStatus {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fsmc_order(c: *const FsmcController) -> usize {
     // SAFETY: validated by `controller`; only read.
-    unsafe { controller(c as *mut FsmcController) }.map_or(0, |ctrl| ctrl.fsmc.order())
+    unsafe { controller(c as *mut FsmcController) }.map_or(0, |ctrl| ctrl.zeros.len())
 }
 
 /// The sample period given to `fsmc_create` (NaN if `c` is not a controller).
@@ -684,11 +779,50 @@ mod tests {
         assert_eq!(v.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
     }
 
+    /// Every law through `fsmc_create_law` steps like the Rust controller of that law, bit
+    /// for bit; a value that is no law is refused.
+    #[test]
+    fn every_law_steps_like_the_rust_controller() {
+        for law in Law::ALL {
+            let mut c = std::ptr::dangling_mut();
+            // SAFETY: valid pointers.
+            let status = unsafe { fsmc_create_law(&paper(), law.value(), 1e-3, &mut c) };
+            assert_eq!(status, FSMC_OK, "{law}");
+            let mut reference =
+                Controller::new(&Design::paper_example(), law, BaselineGains::DEFAULT);
+            let mut x = [1.0, 1.0];
+            let mut out = FsmcSignals::default();
+            for _ in 0..300 {
+                // SAFETY: valid controller and arrays.
+                let st = unsafe { fsmc_step(c, x.as_ptr(), std::ptr::null(), 2, &mut out) };
+                assert_eq!(st, FSMC_OK);
+                let expected: FsmcSignals = reference.step(&x, &[0.0, 0.0], 1e-3).into();
+                assert_eq!(out, expected, "{law}");
+                x = [x[0] + 1e-3 * (2.0 * x[0] + out.u), x[1] + 1e-3 * x[0]];
+            }
+            // SAFETY: created above.
+            unsafe { fsmc_free(c) };
+        }
+        let mut c = std::ptr::dangling_mut();
+        // SAFETY: valid pointers.
+        let status = unsafe { fsmc_create_law(&paper(), 7, 1e-3, &mut c) };
+        assert_eq!(status, FSMC_INVALID_ARGUMENT);
+        assert!(c.is_null());
+        // SAFETY: a static NUL-terminated string.
+        let message = unsafe { CStr::from_ptr(fsmc_last_error()) }
+            .to_str()
+            .unwrap();
+        assert!(
+            message.contains("law = 7") && message.contains("implicit_fsmc = 5"),
+            "{message}"
+        );
+    }
+
     #[test]
     fn steps_like_the_rust_controller() {
         let (status, c) = create(&paper(), 1e-3);
         assert_eq!(status, FSMC_OK);
-        let mut reference = Fsmc::new(&Design::paper_example());
+        let mut reference = crate::control::Fsmc::new(&Design::paper_example());
         let mut x = [1.0, 1.0];
         let mut out = FsmcSignals::default();
         for k in 0..200 {

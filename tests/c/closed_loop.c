@@ -211,6 +211,31 @@ static void bad_design_is_reported(void) {
     fsmc_free(NULL);
 }
 
+/* fsmc_create_law: a value that is no law is refused; the implicit FSMC steps. */
+static void laws_by_value(void) {
+    const double a[4] = {2.0, 0.0, 1.0, 0.0}, b[2] = {1.0, 0.0}, c[2] = {1.0, 1.0};
+    FsmcDesign d = {2, a, b, c, 15.0, 20.0, 16.08, 100.0, 1.2, 0.5, 0.0};
+    FsmcController *ctrl = NULL;
+    FsmcStatus st = fsmc_create_law(&d, 99, H, &ctrl);
+    CHECK(st == FSMC_INVALID_ARGUMENT && ctrl == NULL, "law 99: status %d", (int)st);
+    CHECK(strstr(fsmc_last_error(), "law = 99") != NULL, "message: %s", fsmc_last_error());
+    st = fsmc_create_law(&d, FSMC_LAW_IMPLICIT_FSMC, H, &ctrl);
+    CHECK(st == FSMC_OK && ctrl != NULL, "implicit_fsmc: status %d", (int)st);
+    double x[2] = {1.0, 1.0};
+    FsmcSignals s;
+    for (int k = 0; k < 10000; k++) {
+        st = fsmc_step(ctrl, x, NULL, 2, &s);
+        CHECK(st == FSMC_OK, "implicit_fsmc step %d: status %d", k, (int)st);
+        /* Euler on the paper plant, d = 0. */
+        const double x1 = x[0];
+        x[0] += H * (2.0 * x1 + s.u);
+        x[1] += H * x1;
+    }
+    CHECK(fabs(x[0]) < 1e-3 && fabs(x[1]) < 1e-3, "implicit_fsmc: x = (%g, %g) after 10 s", x[0], x[1]);
+    printf("implicit_fsmc through fsmc_create_law: x = (%g, %g) after 10 s\n", x[0], x[1]);
+    fsmc_free(ctrl);
+}
+
 int main(int argc, char **argv) {
     const double a[N * N] = {2.0, 0.0, 1.0, 0.0}, b[N] = {1.0, 0.0}, c[N] = {1.0, 1.0};
     const FsmcDesign design = {N, a, b, c, 2.0, 2.0, 16.08, 100.0, 1.2, 0.5, 0.0};
@@ -224,6 +249,7 @@ int main(int argc, char **argv) {
 
     printf("fsmc %s\n", fsmc_version());
     bad_design_is_reported();
+    laws_by_value();
 
     if (argc == 2 || argc > 3) {
         fprintf(stderr, "usage: closed_loop [master.csv PLANT_DIR]\n");
