@@ -60,10 +60,8 @@ impl Reference {
         let p = file.plant.clone();
         let c = file.controller.clone().unwrap();
         let mut a = [[0.0; 4]; 4];
-        for i in 0..3 {
-            for j in 0..3 {
-                a[i][j] = p.A[i][j];
-            }
+        for (row, plant_row) in a.iter_mut().zip(&p.A) {
+            row[..3].copy_from_slice(&plant_row[..3]);
         }
         a[3][2] = 1.0;
         Reference {

@@ -14,6 +14,8 @@
 //! The tables of docs/implicit.md are printed by the ignored tests:
 //! `cargo test --release --test implicit_targets -- --ignored --nocapture`.
 
+mod laws_support;
+
 use fsmc::control::design::{paper_a, paper_b};
 use fsmc::control::implicit::{ImplicitFsmc, PredictorGains, Variant};
 use fsmc::control::{BaselineGains, Controller, Design, Gains, Law};
@@ -462,10 +464,9 @@ fn implicit_super_twisting_is_chattering_free_and_first_order() {
 fn state_round_trip_mid_run() {
     let (mut c, _) = implicit_fsmc();
     let mut x = [1.0, 1.0];
-    for k in 0..300 {
+    for _ in 0..300 {
         let u = c.step(&x, &[0.0; 2], 1e-3).u;
         x = [x[0] + 1e-3 * (2.0 * x[0] + u), x[1] + 1e-3 * x[0]];
-        let _ = k;
     }
     let saved = c.state();
     let a = c.step(&x, &[0.0; 2], 1e-3);
@@ -473,6 +474,37 @@ fn state_round_trip_mid_run() {
     let b = c.step(&x, &[0.0; 2], 1e-3);
     assert_eq!(a, b);
     assert_eq!(c.state().len(), Controller::STATE_LEN);
+}
+
+/// The shipped FSMC.fmu and Plant.fmu through the project's master (as `report` runs them:
+/// `law` set, and for `implicit_fsmc` `lambda = 15`, `gamma = 20`) against the monolithic loop:
+/// x and u agree to 1e-8 at every communication point (the Plant FMU integrates by RK4 on its
+/// 1 ms internal step, the loop at 1e-5 s; the FMU state, the sample clock and the law's
+/// period handling are the FMU's own).
+#[test]
+fn fmus_through_the_master_agree_with_the_loop() {
+    for law in [Law::ImplicitFsmc, Law::ImplicitSuperTwisting] {
+        let fmu = laws_support::run(law, laws_support::COS_2T, 1e-3, None);
+        let mut controller = match law {
+            Law::ImplicitFsmc => implicit_fsmc().0,
+            _ => Controller::new(&Design::paper_example(), law, BaselineGains::DEFAULT),
+        };
+        let mine = run(&mut controller, &mut Reference::None, NOMINAL);
+        assert_eq!(fmu.time.len(), mine.t.len(), "{law}");
+        let mut worst: f64 = 0.0;
+        for k in 0..mine.t.len() {
+            assert!((fmu.time[k] - mine.t[k]).abs() < 1e-12);
+            for i in 0..2 {
+                worst = worst.max((fmu.states[i][k] - mine.x[k][i]).abs());
+            }
+            worst = worst.max((fmu.u[k] - mine.u[k]).abs() / (1.0 + mine.u[k].abs()));
+        }
+        println!("{law}: FMUs against the loop: {worst:e}");
+        assert!(
+            worst <= 1e-8,
+            "{law}: FMUs differ from the loop by {worst:e}"
+        );
+    }
 }
 
 // ----------------------------------------------------------------------------- tables
@@ -485,37 +517,18 @@ fn e(v: f64) -> String {
 #[test]
 #[ignore = "prints the benchmark table of docs/implicit.md (about a minute)"]
 fn benchmark_table() {
-    let paper = Design::paper_example();
-    let laws: [(&str, Box<dyn Fn() -> Controller>); 4] = [
-        (
-            "fsmc (paper)",
-            Box::new(|| {
-                Controller::new(&Design::paper_example(), Law::Fsmc, BaselineGains::DEFAULT)
-            }),
-        ),
-        (
-            "super_twisting",
-            Box::new(|| {
-                Controller::new(
-                    &Design::paper_example(),
-                    Law::SuperTwisting,
-                    BaselineGains::DEFAULT,
-                )
-            }),
-        ),
-        (
-            "implicit_super_twisting",
-            Box::new(|| {
-                Controller::new(
-                    &Design::paper_example(),
-                    Law::ImplicitSuperTwisting,
-                    BaselineGains::DEFAULT,
-                )
-            }),
-        ),
-        ("implicit_fsmc (λ 15, γ 20)", Box::new(|| implicit_fsmc().0)),
+    fn paper(law: Law) -> Controller {
+        Controller::new(&Design::paper_example(), law, BaselineGains::DEFAULT)
+    }
+    type Make = fn() -> Controller;
+    let laws: [(&str, Make); 4] = [
+        ("fsmc (paper)", || paper(Law::Fsmc)),
+        ("super_twisting", || paper(Law::SuperTwisting)),
+        ("implicit_super_twisting", || {
+            paper(Law::ImplicitSuperTwisting)
+        }),
+        ("implicit_fsmc (λ 15, γ 20)", || implicit_fsmc().0),
     ];
-    let _ = paper;
     println!(
         "| law | TV(u)/s | max\\|x\\| 9–10 s | 19–20 s | \\|x\\|<0.01 from [s] | grid (of 80) | TV d = 0 | TV 0.9 sin 628t | 10 ms: 9–10 s | peak \\|u\\| | noise: 9–10 s | noise: 19–20 s | noise: TV | CB×0.5: 19–20 s | TV | CB×2: 19–20 s | TV |"
     );

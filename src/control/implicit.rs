@@ -44,7 +44,7 @@ impl PredictorGains {
                 Readable(self.bandwidth)
             ));
         }
-        if !(self.rate_max > 0.0) {
+        if self.rate_max.is_nan() || self.rate_max <= 0.0 {
             return Err(format!(
                 "d_rate_max = {}: must be > 0 (units of d per second; inf: no bound)",
                 Readable(self.rate_max)

@@ -60,7 +60,7 @@ impl IntegralFsmc {
                 Readable(action.gain)
             ));
         }
-        if !(action.limit > 0.0) {
+        if action.limit.is_nan() || action.limit <= 0.0 {
             return Err(format!(
                 "integral_limit = {}: must be > 0 (inf: no clipping)",
                 Readable(action.limit)

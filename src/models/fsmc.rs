@@ -210,7 +210,7 @@ pub fn variable_table_with(
         "law",
         enumeration,
         law.value(),
-        &law_parameter_description(),
+        law_parameter_description(),
     ));
     let baseline_vr = t.len() as u32;
     for ((name, value), description) in baseline.named().into_iter().zip(BASELINE_DESCRIPTIONS) {
