@@ -189,6 +189,9 @@ mod tests {
         let frozen = law.q();
         law.step(&[5.0, 3.0], &[0.0; 2], ts);
         assert_eq!(law.q(), frozen, "q integrates while u is at a limit");
+        // The saved u lies outside these limits: refused, then accepted without them.
+        assert!(law.set_state(saved).is_err());
+        law.set_u_limits(f64::NEG_INFINITY, f64::INFINITY).unwrap();
         law.set_state(saved).unwrap();
         assert_eq!(law.state(), saved);
         let bad = [saved[0], saved[1], saved[2], f64::NAN];
