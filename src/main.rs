@@ -144,7 +144,8 @@ enum Command {
         /// Communication steps of the law comparison.
         #[arg(long, value_delimiter = ',', default_value = "0.001,0.01")]
         steps: Vec<f64>,
-        /// Laws to compare (fsmc, smc, boundary_layer, super_twisting).
+        /// Laws to compare (fsmc, smc, boundary_layer, super_twisting, implicit_fsmc,
+        /// implicit_super_twisting).
         #[arg(
             long,
             value_delimiter = ',',
@@ -543,9 +544,8 @@ fn run(cli: Cli) -> Result<(), String> {
             let laws = laws
                 .iter()
                 .map(|name| {
-                    Law::from_name(name.trim()).ok_or_else(|| {
-                        format!("--laws: unknown law {name:?} (fsmc, smc, boundary_layer, super_twisting)")
-                    })
+                    Law::from_name(name.trim())
+                        .ok_or_else(|| format!("--laws: unknown law {name:?} ({})", Law::names()))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             // The user's FMUs where given, else the shipped ones in target/fmu; a missing one

@@ -98,7 +98,7 @@ fn designs() -> Vec<(String, DesignFile)> {
             out.push((design.model_identifier(), design));
         }
     }
-    assert_eq!(out.len(), 6, "the shipped designs and the two examples");
+    assert_eq!(out.len(), 7, "the shipped designs and the two examples");
     out
 }
 

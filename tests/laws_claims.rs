@@ -93,7 +93,7 @@ fn reduced_report_writes_table_and_figures() {
         ..ReportRequest::full(controller.clone(), plant.clone(), out.clone())
     };
     let report = run_report(&request).unwrap();
-    assert_eq!(report.cases.len(), 3 * 4);
+    assert_eq!(report.cases.len(), 3 * Law::ALL.len());
     assert_eq!(report.grid.len(), 8);
     let table = std::fs::read_to_string(&report.table).unwrap();
     for law in Law::ALL {

@@ -11,7 +11,8 @@ from fmpy.validation import validate_fmu
 
 from cosim import Slave
 
-LAWS = {"fsmc": 1, "smc": 2, "boundary_layer": 3, "super_twisting": 4}
+LAWS = {"fsmc": 1, "smc": 2, "boundary_layer": 3, "super_twisting": 4, "implicit_fsmc": 5,
+        "implicit_super_twisting": 6}
 
 
 def test_law_is_an_enumeration_in_type_definitions(fmu_dir):
@@ -110,13 +111,13 @@ def test_cosim_param_takes_law_item_names(cli, fmu_dir, tmp_path):
     assert f"--param FSMC.law=foo: {fmu_dir / 'FSMC.fmu'}" in bad.stderr, bad.stderr
     assert 'variable "law"' in bad.stderr, bad.stderr
     assert ('"foo" is not an item of Law (fsmc = 1, smc = 2, boundary_layer = 3, '
-            'super_twisting = 4)') in bad.stderr, bad.stderr
+            'super_twisting = 4, implicit_fsmc = 5, implicit_super_twisting = 6)') in bad.stderr, bad.stderr
     assert not (tmp_path / "bad.csv").exists()
     # A number that is no item's value is refused the same way, before the FMU sees it.
     seven = _cosim(cli, fmu_dir, tmp_path / "seven.csv", "--param", "FSMC.law=7")
     assert seven.returncode != 0
     assert ("7 is not the value of an item of Law (fsmc = 1, smc = 2, boundary_layer = 3, "
-            "super_twisting = 4)") in seven.stderr, seven.stderr
+            "super_twisting = 4, implicit_fsmc = 5, implicit_super_twisting = 6)") in seven.stderr, seven.stderr
     assert not (tmp_path / "seven.csv").exists()
 
 
