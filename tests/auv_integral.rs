@@ -276,7 +276,8 @@ fn heading_criteria_of_the_shipped_autopilot_hold() {
 }
 
 /// Anti-windup: a rudder limited to 5° against a 5 N sway force (which needs about 5.3°) for
-/// 30 s, then the force goes: with q frozen at the limit the heading recovers.
+/// 30 s, then the force goes: with q frozen at the limit the heading recovers (< 0.5° from
+/// 60 s; with q integrating at the limit it is 2.9° off then).
 #[test]
 fn integral_does_not_wind_up_at_the_rudder_limit() {
     let file = shipped("FSMC_Heading_Integral.toml");
