@@ -149,7 +149,7 @@ enum Command {
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "fsmc,smc,boundary_layer,super_twisting"
+            default_value = "fsmc,smc,boundary_layer,super_twisting,implicit_fsmc,implicit_super_twisting"
         )]
         laws: Vec<String>,
         #[arg(long, default_value_t = 10.0)]

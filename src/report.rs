@@ -152,7 +152,7 @@ impl Signals {
             u: &self.u,
             d: Some(&self.d),
             // The static laws have no estimator: their d_hat output is 0.
-            d_hat: (law == Law::Fsmc).then_some(self.d_hat.as_slice()),
+            d_hat: law.has_estimator().then_some(self.d_hat.as_slice()),
         })
     }
 }
