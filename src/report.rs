@@ -152,7 +152,7 @@ impl Signals {
             u: &self.u,
             d: Some(&self.d),
             // The static laws have no estimator: their d_hat output is 0.
-            d_hat: (law == Law::Fsmc).then_some(self.d_hat.as_slice()),
+            d_hat: law.has_estimator().then_some(self.d_hat.as_slice()),
         })
     }
 }
@@ -187,6 +187,11 @@ pub fn run_case(
         plant_parameters.extend([("x0[1]".to_string(), a), ("x0[2]".to_string(), b)]);
     }
     let mut controller_parameters = vec![("law".into(), case.law.value() as f64)];
+    // The implicit FSMC runs with its own surface and reaching gains (docs/implicit.md).
+    if case.law == Law::ImplicitFsmc {
+        let (lambda, gamma) = crate::control::implicit::BENCHMARK_SURFACE;
+        controller_parameters.extend([("lambda".into(), lambda), ("gamma".into(), gamma)]);
+    }
     // The case's step is the controller's sample period (the report compares sampled laws
     // at two sample periods), if the controller has a clock of its own.
     if controller_fmu

@@ -2,6 +2,8 @@
 
 pub mod design;
 pub mod fsmc;
+pub mod implicit;
+pub mod integral;
 pub mod laws;
 pub mod numbers;
 pub mod plant;
@@ -12,6 +14,8 @@ pub mod synthesis;
 
 pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
 pub use fsmc::{Fsmc, Signals};
+pub use implicit::{ImplicitFsmc, PredictorGains};
+pub use integral::{IntegralAction, IntegralFsmc};
 pub use laws::{Baseline, BaselineGains, Controller, Law};
 pub use plant::{LinearPlant, PlantError, Sinusoid};
 pub use readable::Readable;

@@ -1,7 +1,10 @@
 //! The TOML design files of `fmu/` (and of users), and their checks. The exporter writes the
 //! normalised file to `resources/design.toml`; the FMU binary reads it back at instantiation.
 
-use crate::control::{BaselineGains, Design, Gains, Law, LinearPlant, Sinusoid};
+use crate::control::{
+    BaselineGains, Design, Gains, IntegralAction, IntegralFsmc, Law, LinearPlant, PredictorGains,
+    Sinusoid,
+};
 use crate::models::fsmc::DEFAULT_SAMPLE_PERIOD;
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::{Deserialize, Serialize};
@@ -182,6 +185,23 @@ pub struct ControllerSection {
     /// communication step is one sample. Default: the `[experiment] step`, else 1 ms.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sample_period: Option<f64>,
+    /// `implicit_fsmc`: the disturbance predictor's observer bandwidth, rad/s (default 80).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub predictor_bandwidth: Option<f64>,
+    /// `implicit_fsmc`: the bound on the predicted disturbance's rate, per s (default 10;
+    /// `inf`: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d_rate_max: Option<f64>,
+    /// Integral action of the `fsmc` law: the state whose error is integrated (1-based);
+    /// absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integral_state: Option<usize>,
+    /// The coefficient of the integral in `z` (with `integral_state`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integral_gain: Option<f64>,
+    /// The bound on the integrand (with `integral_state`; default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integral_limit: Option<f64>,
 }
 
 mod paper {
@@ -350,7 +370,7 @@ impl DesignFile {
             Some(name) => Law::from_name(name).ok_or_else(|| {
                 (
                     "controller.law".to_string(),
-                    format!("\"{name}\" is not a law (fsmc, smc, boundary_layer, super_twisting)"),
+                    format!("\"{name}\" is not a law ({})", Law::names()),
                 )
             })?,
         };
@@ -366,6 +386,66 @@ impl DesignFile {
             (format!("controller.{name}"), e)
         })?;
         Ok((law, gains))
+    }
+
+    /// The integral action of the `fsmc` law (kind = "fsmc"), checked on the augmented design.
+    pub fn controller_integral(&self) -> Result<Option<IntegralAction>, (String, String)> {
+        let Some(c) = self.controller.as_ref() else {
+            return Ok(None);
+        };
+        let Some(state) = c.integral_state else {
+            if c.integral_gain.is_some() || c.integral_limit.is_some() {
+                return Err((
+                    "controller.integral_state".into(),
+                    "missing: integral_gain and integral_limit need it".into(),
+                ));
+            }
+            return Ok(None);
+        };
+        let gain = c.integral_gain.ok_or_else(|| {
+            (
+                "controller.integral_gain".to_string(),
+                "missing: integral_state needs it".to_string(),
+            )
+        })?;
+        if state == 0 {
+            return Err((
+                "controller.integral_state".into(),
+                "0: states are numbered from 1".into(),
+            ));
+        }
+        let action = IntegralAction {
+            state: state - 1,
+            gain,
+            limit: c.integral_limit.unwrap_or(f64::INFINITY),
+        };
+        let design = self.controller_design()?;
+        IntegralFsmc::new(&design, action).map_err(|e| {
+            let field = e.split(' ').next().unwrap_or_default();
+            let field = if field.starts_with("integral_") {
+                format!("controller.{field}")
+            } else {
+                "controller.integral_gain".into()
+            };
+            (field, e)
+        })?;
+        Ok(Some(action))
+    }
+
+    /// The predictor of `implicit_fsmc` (kind = "fsmc"): the design's values, else the
+    /// defaults.
+    pub fn controller_predictor(&self) -> Result<PredictorGains, (String, String)> {
+        let d = PredictorGains::DEFAULT;
+        let c = self.controller.as_ref();
+        let gains = PredictorGains {
+            bandwidth: c.and_then(|c| c.predictor_bandwidth).unwrap_or(d.bandwidth),
+            rate_max: c.and_then(|c| c.d_rate_max).unwrap_or(d.rate_max),
+        };
+        gains.validate().map_err(|e| {
+            let name = e.split(' ').next().unwrap_or_default().to_string();
+            (format!("controller.{name}"), e)
+        })?;
+        Ok(gains)
     }
 
     /// The controller's sample period (kind = "fsmc"): `controller.sample_period`, else the
@@ -408,7 +488,7 @@ impl DesignFile {
             (0.0, None) => return Ok(None),
             _ => (ts, field),
         };
-        if self.controller_law()?.0 != Law::Fsmc {
+        if !self.controller_law()?.0.has_estimator() {
             return Ok(None);
         }
         let design = self.controller_design()?;
@@ -578,6 +658,8 @@ impl DesignFile {
                 self.controller_design()?;
                 self.controller_law()?;
                 self.controller_limits()?;
+                self.controller_predictor()?;
+                self.controller_integral()?;
             }
             Kind::Plant => {
                 self.linear_plant()?;
