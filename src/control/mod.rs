@@ -1,6 +1,7 @@
 //! Control maths: pure Rust, no FFI, no allocation per step.
 
 pub mod design;
+pub mod exact_plant;
 pub mod fsmc;
 pub mod laws;
 pub mod numbers;

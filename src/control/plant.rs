@@ -1,6 +1,9 @@
-//! The linear plant `ẋ = A x + B (u + d)` with a sinusoidal matched disturbance, integrated with
-//! classic RK4 on internal substeps of each communication step (`u` and `d_ext` held constant).
+//! The linear plant `ẋ = A x + B (u + d)` with a sinusoidal matched disturbance. Each
+//! communication step (`u` and `d_ext` held constant) is exact ([`super::exact_plant`]); the
+//! classic RK4 on internal substeps it replaced stays as [`LinearPlant::advance_rk4`], the
+//! baseline of the benchmarks and a cross-check in the tests.
 
+use super::exact_plant::{ExactStep, ExactStepError, Phase};
 use nalgebra::{DMatrix, DVector};
 
 /// `d(t) = amplitude · sin(frequency · t + phase)`.
@@ -168,6 +171,10 @@ pub struct LinearPlant {
     x: Vec<f64>,
     /// k1, k2, k3, k4 and the stage state, `n` each.
     work: Vec<f64>,
+    /// The terms of the exact step for the last step size.
+    exact: Option<ExactStep>,
+    /// The disturbance's `sin`/`cos` carried from step to step.
+    phase: Phase,
 }
 
 impl LinearPlant {
@@ -230,6 +237,8 @@ impl LinearPlant {
             a_norm,
             substep_flops: 8.0 * (n * n) as f64 + 22.0 * n as f64 + 60.0,
             work: vec![0.0; 5 * n],
+            exact: None,
+            phase: Phase::NONE,
         })
     }
 
@@ -260,11 +269,48 @@ impl LinearPlant {
 
     pub fn reset(&mut self) {
         self.x.copy_from_slice(self.x0.as_slice());
+        self.phase = Phase::NONE;
     }
 
-    /// Total matched disturbance `d(t) + d_ext`.
+    /// The disturbance's carried phase (part of a snapshot with [`Self::state`]).
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Puts back a phase from [`Self::phase`] after checking it against `d_frequency` and
+    /// `d_phase`: carried values more than 1e-9 away from `sin`/`cos` of `ω t + φ` are not
+    /// this plant's (a snapshot of other parameters, or corrupted).
+    pub fn set_phase(&mut self, phase: Phase) -> Result<(), String> {
+        if phase.time.is_nan() {
+            self.phase = Phase::NONE;
+            return Ok(());
+        }
+        let d = self.disturbance;
+        let (sin, cos) = (d.frequency * phase.time + d.phase).sin_cos();
+        let off = (phase.sin - sin).abs().max((phase.cos - cos).abs());
+        // NaN-safe: a NaN entry fails the comparison.
+        if phase.time.is_finite() && off <= 1e-9 {
+            self.phase = phase;
+            Ok(())
+        } else {
+            Err(format!(
+                "the disturbance's phase (sin, cos) = ({}, {}) at t = {} s does not match sin/cos(d_frequency*t + d_phase) = ({}, {})",
+                super::Readable(phase.sin),
+                super::Readable(phase.cos),
+                super::Readable(phase.time),
+                super::Readable(sin),
+                super::Readable(cos)
+            ))
+        }
+    }
+
+    /// Total matched disturbance `d(t) + d_ext` (from the carried phase when it is for `t`).
     pub fn disturbance_at(&self, t: f64, d_ext: f64) -> f64 {
-        self.disturbance.at(t) + d_ext
+        if self.phase.time == t && self.disturbance.amplitude != 0.0 {
+            self.disturbance.amplitude * self.phase.sin + d_ext
+        } else {
+            self.disturbance.at(t) + d_ext
+        }
     }
 
     /// The longest RK4 substep: at most `internal_step`, and short enough against the fastest
@@ -299,9 +345,53 @@ impl LinearPlant {
         count_substeps(h, substep, bound, self.substep_flops(), 1)
     }
 
-    /// Advances the state from `t` to `t + h` with `u` and `d_ext` held constant; a step
-    /// that would take more than [`WORK_BUDGET`] operations is refused and changes nothing.
-    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), TooManySubsteps> {
+    /// Advances the state exactly from `t` to `t + h` with `u` and `d_ext` held constant. The
+    /// step's terms are computed on the first step of each size `h` (or after a change of
+    /// the disturbance); a step whose terms cannot be computed (more work than
+    /// [`WORK_BUDGET`], or not finite) is refused and changes nothing.
+    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), ExactStepError> {
+        let d = self.disturbance;
+        if !self
+            .exact
+            .as_ref()
+            .is_some_and(|e| e.is_for(h, d.amplitude, d.frequency))
+        {
+            self.exact = Some(ExactStep::new(
+                &self.a_rows,
+                self.b.as_slice(),
+                d.amplitude,
+                d.frequency,
+                h,
+            )?);
+        }
+        let Some(exact) = &self.exact else {
+            unreachable!("set above")
+        };
+        let (sin, cos) = if d.amplitude == 0.0 {
+            (0.0, 0.0)
+        } else {
+            self.phase.at(t, d.frequency, d.phase)
+        };
+        let n = self.x.len();
+        let next = &mut self.work[..n];
+        exact.apply(&self.x, u + d_ext, sin, cos, next);
+        self.x.copy_from_slice(next);
+        if d.amplitude != 0.0 {
+            self.phase.rotate(exact.rotation, t + h);
+        }
+        Ok(())
+    }
+
+    /// Advances the state from `t` to `t + h` with classic RK4 on substeps of at most
+    /// [`Self::substep_length`]; a step that would take more than [`WORK_BUDGET`] operations
+    /// is refused and changes nothing.
+    pub fn advance_rk4(
+        &mut self,
+        t: f64,
+        h: f64,
+        u: f64,
+        d_ext: f64,
+    ) -> Result<(), TooManySubsteps> {
         let m = self.substeps(h)?;
         let dt = h / m as f64;
         for k in 0..m {

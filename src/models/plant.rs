@@ -1,5 +1,6 @@
 //! The linear plant behind the FMI layer: its variable table and the [`Model`] adapter.
 
+use crate::control::exact_plant::{Phase, ROTATIONS_BEFORE_RESYNC};
 use crate::control::{LinearPlant, Readable, Sinusoid};
 use crate::fmi2::{DependencyKind, Log, Model, Step, Variable, VariableTable};
 use nalgebra::{DMatrix, DVector};
@@ -124,6 +125,9 @@ pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantLayout) {
     (t, layout)
 }
 
+/// The numbers after `x` in the saved state: the disturbance's carried phase.
+const PHASE_NUMBERS: usize = 5;
+
 pub struct PlantModel {
     table: VariableTable,
     layout: PlantLayout,
@@ -194,9 +198,20 @@ impl Model for PlantModel {
         values[l.d as usize] = plant.disturbance_at(time, values[l.d_ext as usize]);
     }
 
+    /// `x`, then the disturbance's carried phase: whether there is one (1 or 0), its time,
+    /// `sin`, `cos` and rotations, so that a restored run continues bit for bit.
     fn save_state(&self, out: &mut Vec<f64>) {
         if let Some(plant) = &self.plant {
             out.extend_from_slice(plant.state());
+            let p = plant.phase();
+            let carried = !p.time.is_nan();
+            out.extend_from_slice(&[
+                f64::from(u8::from(carried)),
+                if carried { p.time } else { 0.0 },
+                p.sin,
+                p.cos,
+                f64::from(p.rotations),
+            ]);
         }
     }
 
@@ -208,11 +223,12 @@ impl Model for PlantModel {
                 Err("the plant is not configured".into())
             };
         };
-        if state.len() != plant.order() {
+        let n = plant.order();
+        if state.len() != n + PHASE_NUMBERS {
             return Err(format!(
                 "plant state has {} numbers, expected {}",
                 state.len(),
-                plant.order()
+                n + PHASE_NUMBERS
             ));
         }
         if let Some(i) = state.iter().position(|v| !v.is_finite()) {
@@ -222,7 +238,31 @@ impl Model for PlantModel {
                 Readable(state[i])
             ));
         }
-        plant.set_state(state);
+        let (x, phase) = state.split_at(n);
+        let rotations = phase[4];
+        let phase = match phase[0] {
+            0.0 => Phase::NONE,
+            1.0 if rotations >= 0.0
+                && rotations <= f64::from(ROTATIONS_BEFORE_RESYNC)
+                && rotations.fract() == 0.0 =>
+            {
+                Phase {
+                    time: phase[1],
+                    sin: phase[2],
+                    cos: phase[3],
+                    rotations: rotations as u32,
+                }
+            }
+            _ => {
+                return Err(format!(
+                    "plant state: the disturbance's phase record ({}, rotations {}) is malformed",
+                    Readable(phase[0]),
+                    Readable(rotations)
+                ));
+            }
+        };
+        plant.set_phase(phase)?;
+        plant.set_state(x);
         Ok(())
     }
 

@@ -1,0 +1,338 @@
+//! The exact step of the linear plant `ẋ = A x + B (u + d_ext + a·sin(ω t + φ))` over a
+//! communication step of length `h` with `u` and `d_ext` held (docs/maths.md, the plant).
+//!
+//! The sinusoid is the first entry of the rotation `ṗ = ω q`, `q̇ = −ω p`, so the plant and
+//! its disturbance form one linear system with state `z = [x; p; q; c]` (`c = u + d_ext`,
+//! `ċ = 0`) and `z(t + h) = exp(M h) z(t)`. From the first `n` rows of `exp(M h)`:
+//!
+//! `x(t + h) = Φ x + Γ c + S_p sin(ω t + φ) + S_q cos(ω t + φ)`,
+//!
+//! and the phase moves on by the rotation by `ω h`. The terms depend only on `A`, `B`, `a`,
+//! `ω` and `h`: they are computed once per step size, and the step is `n² + 3n` multiply-adds
+//! and a rotation, with no `sin` per step. The augmented form also covers resonance
+//! (`±iω` an eigenvalue of `A`) and `ω = 0` without special cases.
+
+use super::plant::WORK_BUDGET;
+use super::readable::Readable;
+
+/// Why a step cannot be taken exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ExactStepError {
+    /// The matrix exponential needs more than [`WORK_BUDGET`] operations (a huge `‖M‖·h`
+    /// on a large plant).
+    TooMuchWork { h: f64, norm: f64, flops: f64 },
+    /// `exp(M h)` leaves the range of `f64` (an unstable plant over a long step), or
+    /// `M h` itself does.
+    Overflow { h: f64, norm: f64 },
+}
+
+impl std::fmt::Display for ExactStepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            ExactStepError::TooMuchWork { h, norm, flops } => write!(
+                f,
+                "communication step size {} s: the plant's exact step exp(M*h) (|M*h|1 = {}) needs about {:e} floating-point operations, more than the {WORK_BUDGET:e} one fmi2DoStep may take: use a shorter communication step",
+                Readable(h),
+                Readable(norm),
+                flops
+            ),
+            ExactStepError::Overflow { h, norm } => write!(
+                f,
+                "communication step size {} s: the plant's exact step exp(M*h) (|M*h|1 = {}) is not finite in double precision: use a shorter communication step",
+                Readable(h),
+                Readable(norm)
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ExactStepError {}
+
+/// Degree of the Taylor polynomial on the scaled matrix (`‖X‖₁ ≤ 1/2`): the first term left
+/// out is below `0.5¹⁹/19! ≈ 1.6e-23`, far below rounding.
+const TAYLOR_DEGREE: u32 = 18;
+
+/// Floating-point operations of [`expm`] for an `m×m` matrix after `squarings` squarings.
+pub fn expm_flops(m: usize, squarings: u32) -> f64 {
+    let product = 2.0 * (m as f64).powi(3);
+    (TAYLOR_DEGREE + squarings) as f64 * product
+}
+
+/// `exp(X)` of the row-major `m×m` matrix `x` by scaling and squaring: `X / 2^s` with
+/// `‖X / 2^s‖₁ ≤ 1/2`, its Taylor polynomial of degree [`TAYLOR_DEGREE`] (Horner), squared `s`
+/// times. Every loop is bounded: `s ≤ 1100` for any finite `‖X‖₁`, and the work is checked
+/// against `budget` before it starts. `h` only names the step in the errors.
+pub fn expm(x: &[f64], m: usize, h: f64, budget: f64) -> Result<Vec<f64>, ExactStepError> {
+    debug_assert_eq!(x.len(), m * m);
+    let norm = norm1(x, m);
+    if !norm.is_finite() {
+        return Err(ExactStepError::Overflow { h, norm });
+    }
+    let mut squarings = 0u32;
+    let mut scaled = norm;
+    // Bounded: a finite norm is below 2^1024, so this ends after at most 1025 halvings.
+    while scaled > 0.5 && squarings < 1100 {
+        scaled *= 0.5;
+        squarings += 1;
+    }
+    let flops = expm_flops(m, squarings);
+    // NaN-safe: false for a NaN count.
+    if !(flops <= budget) {
+        return Err(ExactStepError::TooMuchWork { h, norm, flops });
+    }
+    // 2^-s in two factors, each a normal number (2^-1100 alone would be subnormal).
+    let half = squarings / 2;
+    let (f1, f2) = (0.5f64.powi(half as i32), 0.5f64.powi((squarings - half) as i32));
+    let xs: Vec<f64> = x.iter().map(|v| v * f1 * f2).collect();
+    // Horner: T = I + X(I + X/2(I + X/3(... (I + X/18)))).
+    let mut t = identity(m);
+    let mut product = vec![0.0; m * m];
+    for k in (1..=TAYLOR_DEGREE).rev() {
+        matmul(&xs, &t, &mut product, m);
+        let inv_k = 1.0 / k as f64;
+        for (i, (ti, pi)) in t.iter_mut().zip(&product).enumerate() {
+            *ti = pi * inv_k + if i % (m + 1) == 0 { 1.0 } else { 0.0 };
+        }
+    }
+    for _ in 0..squarings {
+        matmul(&t, &t, &mut product, m);
+        std::mem::swap(&mut t, &mut product);
+    }
+    if t.iter().all(|v| v.is_finite()) {
+        Ok(t)
+    } else {
+        Err(ExactStepError::Overflow { h, norm })
+    }
+}
+
+fn norm1(x: &[f64], m: usize) -> f64 {
+    (0..m)
+        .map(|j| (0..m).map(|i| x[i * m + j].abs()).sum::<f64>())
+        .fold(0.0, |a: f64, b| if b > a || b.is_nan() { b } else { a })
+}
+
+fn identity(m: usize) -> Vec<f64> {
+    let mut e = vec![0.0; m * m];
+    for i in 0..m {
+        e[i * m + i] = 1.0;
+    }
+    e
+}
+
+/// `out = a·b`, all row-major `m×m`.
+fn matmul(a: &[f64], b: &[f64], out: &mut [f64], m: usize) {
+    out.fill(0.0);
+    for i in 0..m {
+        for k in 0..m {
+            let aik = a[i * m + k];
+            let (row_out, row_b) = (&mut out[i * m..(i + 1) * m], &b[k * m..(k + 1) * m]);
+            for (o, bkj) in row_out.iter_mut().zip(row_b) {
+                *o += aik * bkj;
+            }
+        }
+    }
+}
+
+/// The terms of the exact step for one step size and one set of parameters.
+#[derive(Clone, Debug)]
+pub struct ExactStep {
+    /// The step size and the parameters the terms were computed for: a step with any other
+    /// computes them again.
+    pub h: f64,
+    pub amplitude: f64,
+    pub frequency: f64,
+    /// `[Φ | Γ | S_p | S_q]` row by row: `n + 3` numbers per row, so that one pass over a row
+    /// gives one entry of the new state.
+    rows: Vec<f64>,
+    /// `cos(ω h)`, `sin(ω h)`: the rotation of the phase over one step.
+    pub rotation: (f64, f64),
+}
+
+impl ExactStep {
+    /// The terms for `A` (row-major `n×n`), `B`, `a·sin(ω t + φ)` and a step of `h`.
+    pub fn new(
+        a_rows: &[f64],
+        b: &[f64],
+        amplitude: f64,
+        frequency: f64,
+        h: f64,
+    ) -> Result<ExactStep, ExactStepError> {
+        let n = b.len();
+        let m = n + 3;
+        let (p, q, c) = (n, n + 1, n + 2);
+        let mut mh = vec![0.0; m * m];
+        for i in 0..n {
+            for j in 0..n {
+                mh[i * m + j] = a_rows[i * n + j] * h;
+            }
+            mh[i * m + p] = b[i] * amplitude * h;
+            mh[i * m + c] = b[i] * h;
+        }
+        mh[p * m + q] = frequency * h;
+        mh[q * m + p] = -frequency * h;
+        let e = expm(&mh, m, h, WORK_BUDGET)?;
+        let mut rows = Vec::with_capacity(n * m);
+        for i in 0..n {
+            let row = &e[i * m..(i + 1) * m];
+            // [Φ | Γ | S_p | S_q]
+            rows.extend_from_slice(&row[..n]);
+            rows.extend_from_slice(&[row[c], row[p], row[q]]);
+        }
+        let (sin, cos) = (frequency * h).sin_cos();
+        Ok(ExactStep {
+            h,
+            amplitude,
+            frequency,
+            rows,
+            rotation: (cos, sin),
+        })
+    }
+
+    /// Whether these terms are the ones for a step of `h` with this disturbance.
+    pub fn is_for(&self, h: f64, amplitude: f64, frequency: f64) -> bool {
+        self.h == h && self.amplitude == amplitude && self.frequency == frequency
+    }
+
+    /// `out = Φ x + Γ c + S_p sin + S_q cos`.
+    #[inline]
+    pub fn apply(&self, x: &[f64], c: f64, sin: f64, cos: f64, out: &mut [f64]) {
+        let n = x.len();
+        for (o, row) in out.iter_mut().zip(self.rows.chunks_exact(n + 3)) {
+            let (phi, rest) = row.split_at(n);
+            let ax = phi.iter().zip(x).fold(0.0, |acc, (a, x)| acc + a * x);
+            *o = ax + rest[0] * c + rest[1] * sin + rest[2] * cos;
+        }
+    }
+}
+
+/// After this many rotations the phase is taken from `sin_cos` again, so that rounding cannot
+/// build up: a rotation by `ω h` adds about 1e-16, and the host's time, summed step by step,
+/// moves by up to half an ulp of `t` per step more or less than `h` (at t = 10 s: 8.9e-16 s).
+/// Over 100 steps that is at most `ω · 100 · ulp(t) / 2` (1.8e-13 for the paper's ω = 2 at
+/// 10 s), and one `sin_cos` per 100 steps costs under 1 ns a step.
+pub const ROTATIONS_BEFORE_RESYNC: u32 = 100;
+
+/// `sin` and `cos` of the disturbance's argument `ω t + φ` at `time`, carried from step to
+/// step by the rotation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Phase {
+    /// The time these values are for; NaN: none yet.
+    pub time: f64,
+    pub sin: f64,
+    pub cos: f64,
+    /// Rotations since the last `sin_cos`.
+    pub rotations: u32,
+}
+
+impl Phase {
+    pub const NONE: Phase = Phase {
+        time: f64::NAN,
+        sin: 0.0,
+        cos: 1.0,
+        rotations: 0,
+    };
+
+    /// `sin`, `cos` of `ω t + φ`: the carried values when they are for `t`, else computed.
+    #[inline]
+    pub fn at(&mut self, t: f64, frequency: f64, phase: f64) -> (f64, f64) {
+        if self.time != t || self.rotations >= ROTATIONS_BEFORE_RESYNC {
+            let (sin, cos) = (frequency * t + phase).sin_cos();
+            *self = Phase {
+                time: t,
+                sin,
+                cos,
+                rotations: 0,
+            };
+        }
+        (self.sin, self.cos)
+    }
+
+    /// Moves the phase from its time to `time_after` by the rotation `(cos ωh, sin ωh)`.
+    #[inline]
+    pub fn rotate(&mut self, (cos_h, sin_h): (f64, f64), time_after: f64) {
+        let (s, c) = (self.sin, self.cos);
+        self.sin = s * cos_h + c * sin_h;
+        self.cos = c * cos_h - s * sin_h;
+        self.time = time_after;
+        self.rotations += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+        a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1.0))
+    }
+
+    #[test]
+    fn expm_of_diagonal_and_rotation() {
+        // diag(1, -3) and the rotation by 0.7 rad: closed forms.
+        let e = expm(&[1.0, 0.0, 0.0, -3.0], 2, 1.0, 1e9).unwrap();
+        assert!(close(&e, &[1f64.exp(), 0.0, 0.0, (-3f64).exp()], 1e-15));
+        let e = expm(&[0.0, 0.7, -0.7, 0.0], 2, 1.0, 1e9).unwrap();
+        let (s, c) = 0.7f64.sin_cos();
+        assert!(close(&e, &[c, s, -s, c], 1e-15), "{e:?}");
+        // A nilpotent Jordan block: exp([[0, 5], [0, 0]]) = [[1, 5], [0, 1]].
+        let e = expm(&[0.0, 5.0, 0.0, 0.0], 2, 1.0, 1e9).unwrap();
+        assert!(close(&e, &[1.0, 5.0, 0.0, 1.0], 1e-15), "{e:?}");
+        // Large norm, many squarings: exp(-40 I) and exp(30 I).
+        let e = expm(&[-40.0, 0.0, 0.0, -40.0], 2, 1.0, 1e9).unwrap();
+        assert!((e[0] - (-40f64).exp()).abs() <= 1e-13 * (-40f64).exp());
+        let e = expm(&[30.0, 0.0, 0.0, 30.0], 2, 1.0, 1e9).unwrap();
+        assert!((e[0] - 30f64.exp()).abs() <= 1e-13 * 30f64.exp());
+    }
+
+    #[test]
+    fn expm_terminates_and_refuses_on_any_finite_input() {
+        // Overflowing result: exp(1000).
+        let e = expm(&[1000.0], 1, 5.0, 1e9).unwrap_err();
+        assert!(matches!(e, ExactStepError::Overflow { .. }), "{e:?}");
+        // The largest finite entries: a finite matrix whose norm overflows.
+        let e = expm(&[f64::MAX, f64::MAX, f64::MAX, f64::MAX], 2, 1.0, 1e9).unwrap_err();
+        assert!(matches!(e, ExactStepError::Overflow { .. }), "{e:?}");
+        // f64::MAX alone: 1025 squarings, within the budget for a 1×1 matrix, overflows.
+        let e = expm(&[f64::MAX], 1, 1.0, 1e9).unwrap_err();
+        assert!(matches!(e, ExactStepError::Overflow { .. }), "{e:?}");
+        // -f64::MAX: exp is 0, finite.
+        let e = expm(&[-f64::MAX], 1, 1.0, 1e9).unwrap();
+        assert_eq!(e, vec![0.0]);
+        // A stable rotation over a huge step stays bounded (an orthogonal matrix).
+        let e = expm(&[0.0, 1e12, -1e12, 0.0], 2, 1.0, 1e9).unwrap();
+        assert!(e.iter().all(|v| v.abs() <= 1.0 + 1e-3), "{e:?}");
+        // The budget: a 53×53 matrix with norm 1e300 needs ~1000 squarings.
+        let big = vec![1e300 / 53.0; 53 * 53];
+        let e = expm(&big, 53, 2.0, WORK_BUDGET).unwrap_err();
+        assert!(matches!(e, ExactStepError::TooMuchWork { .. }), "{e:?}");
+        let text = e.to_string();
+        assert!(text.contains("2 s") && text.contains("e"), "{text}");
+        // Tiny and zero matrices: no squaring at all.
+        assert_eq!(expm(&[0.0], 1, 1.0, 1e9).unwrap(), vec![1.0]);
+        assert_eq!(expm(&[5e-324], 1, 1.0, 1e9).unwrap(), vec![1.0]);
+    }
+
+    #[test]
+    fn phase_rotation_follows_sin() {
+        let (w, phi, h): (f64, f64, f64) = (2.0, 0.3, 1e-3);
+        let mut phase = Phase::NONE;
+        let rotation = {
+            let (s, c) = (w * h).sin_cos();
+            (c, s)
+        };
+        let mut t = 0.0;
+        let mut worst = 0.0f64;
+        for _ in 0..10_000 {
+            let (s, c) = phase.at(t, w, phi);
+            worst = worst
+                .max((s - (w * t + phi).sin()).abs())
+                .max((c - (w * t + phi).cos()).abs());
+            let next = t + h;
+            phase.rotate(rotation, next);
+            t = next;
+        }
+        // ω · ROTATIONS_BEFORE_RESYNC · ulp(10 s) / 2 = 1.8e-13 (see the constant), plus the
+        // rotations' own rounding.
+        assert!(worst < 3e-13, "{worst:e}");
+    }
+}
