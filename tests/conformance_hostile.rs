@@ -61,10 +61,11 @@ fn assert_refused(inst: &Inst, status: u32, needles: &[&str]) {
     }
 }
 
-/// The same number of RK4 substeps is cheap at n = 2 and 530 times dearer at n = 50: a step of
-/// 100 s (10⁵ substeps of 1 ms) runs for the paper's plant and is refused for the order-50
-/// plant, with the remedies; a larger internal_step makes the same step acceptable. REMUS with
-/// internal_step = 1e-9 (10⁷ substeps per 10 ms step) is refused.
+/// The linear plant's exact step costs one matrix exponential per step size, whose work grows
+/// with the order (`(18 + s)·2(n+3)³` for `s` squarings): a step of 100 s runs for the paper's
+/// plant and for the order-50 plant, a step of 1e300 s (about 1000 squarings) is cheap at n = 2
+/// and refused at n = 50, with the remedy. REMUS (RK4) with internal_step = 1e-9 (10⁷ substeps
+/// per 10 ms step) is refused.
 #[test]
 fn work_per_step_is_bounded_by_a_budget_that_grows_with_the_order() {
     let small = Fixture::new("Plant");
@@ -74,10 +75,22 @@ fn work_per_step_is_bounded_by_a_budget_that_grows_with_the_order() {
     });
     assert_eq!(status, OK);
 
+    let stable_small = plant_of_order(2);
+    let (_, status) = within_30_s("n = 2, 1e300 s", stable_small.instantiate("n2 huge"), |i| {
+        i.init(0.0);
+        i.step(0.0, 1e300)
+    });
+    assert_eq!(status, OK);
+
     let large = plant_of_order(50);
-    let (inst, status) = within_30_s("n = 50", large.instantiate("n50"), |i| {
+    let (_, status) = within_30_s("n = 50", large.instantiate("n50"), |i| {
         i.init(0.0);
         i.step(0.0, 100.0)
+    });
+    assert_eq!(status, OK);
+    let (inst, status) = within_30_s("n = 50, 1e300 s", large.instantiate("n50 huge"), |i| {
+        i.init(0.0);
+        i.step(0.0, 1e300)
     });
     assert_refused(
         &inst,
@@ -86,13 +99,8 @@ fn work_per_step_is_bounded_by_a_budget_that_grows_with_the_order() {
             "fmi2DoStep",
             "floating-point operations",
             "shorter communication step",
-            "larger internal_step",
         ],
     );
-    let mut inst = large.instantiate("n50 coarse");
-    assert_eq!(inst.set(&[large.vr("internal_step")], &[0.1]), OK);
-    inst.init(0.0);
-    assert_eq!(inst.step(0.0, 100.0), OK, "{}", inst.log_text());
 
     let remus = Fixture::new("RemusSteering");
     let mut inst = remus.instantiate("remus fine");
@@ -461,7 +469,18 @@ fn a_step_that_overflows_is_refused_and_rolled_back() {
     let plant = Fixture::new("Plant");
     let mut inst = plant.instantiate("overflow");
     inst.init(0.0);
+    // e^{2·700} overflows: the exact step's terms are refused before x is touched.
     let status = inst.step(0.0, 700.0);
+    assert_refused(
+        &inst,
+        status,
+        &["fmi2DoStep", "700 s", "not finite", "shorter communication step"],
+    );
+    // Finite terms (e^{2·10} ≈ 4.9e8) on x0 = 1e300: x leaves the range in the step.
+    let mut inst = plant.instantiate("overflow x");
+    assert_eq!(inst.set(&[plant.vr("x0[1]")], &[1e300]), OK);
+    inst.init(0.0);
+    let status = inst.step(0.0, 10.0);
     assert_refused(&inst, status, &["fmi2DoStep", "x[1] became", "as before"]);
     let saved = serialized_state(&inst);
     let fresh = plant.instantiate("fresh");
