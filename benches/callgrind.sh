@@ -50,7 +50,7 @@ ir() {
 }
 
 printf '%-12s %14s\n' case "Ir/iteration"
-for case in law2 law6 abi2 plant_abi plant_bare; do
+for case in law2 law6 abi2 plant_abi plant_bare plant_rk4; do
   a=$(ir "$case" "$n") || exit 1
   b=$(ir "$case" $((2 * n))) || exit 1
   printf '%-12s %14.1f\n' "$case" "$(echo "($b - $a) / $n" | bc -l)"

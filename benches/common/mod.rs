@@ -2,6 +2,8 @@
 //! calls an FMU's library through raw function pointers, as a C host does.
 #![allow(dead_code)]
 
+pub mod order_n;
+
 use std::ffi::{CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 
