@@ -33,18 +33,19 @@ fn export_text(dir: &Path, design: &str) -> Result<PathBuf, String> {
 #[test]
 fn parameters_the_fmu_would_refuse_at_run_time_are_refused_at_export() {
     let dir = scratch("parameters");
-    // The plant's substep budget: 1e-3 s steps of 1e-300 s substeps are refused by every
-    // fmi2DoStep.
-    let plant = shipped("Plant.toml").replace("internal_step = 1e-3", "internal_step = 1e-300");
+    // The plant's exact step: with A[1,1] = 1e6, exp(A·1 ms) = e^1000 overflows, so every
+    // fmi2DoStep of the experiment's 1 ms is refused.
+    let plant = shipped("Plant.toml").replace("A = [[2.0, 0.0]", "A = [[1e6, 0.0]");
     assert_ne!(plant, shipped("Plant.toml"));
     let err = export_text(&dir, &plant).unwrap_err();
     assert!(
-        err.contains("the FMU would fail at every run: fmi2DoStep") && err.contains("RK4 substeps"),
+        err.contains("the FMU would fail at every run: fmi2DoStep") && err.contains("exact step"),
         "{err}"
     );
     assert!(!dir.join("out.fmu").exists(), "nothing written");
-    // The same check at another experiment step passes where the FMU passes.
-    let fine = shipped("Plant.toml").replace("internal_step = 1e-3", "internal_step = 1e-6");
+    // A faster plant whose step is still finite (e^0.1 per step) passes, as the FMU does.
+    let fine = shipped("Plant.toml").replace("A = [[2.0, 0.0]", "A = [[100.0, 0.0]");
+    assert_ne!(fine, shipped("Plant.toml"));
     export_text(&dir, &fine).unwrap();
     // REMUS with the same kind of substep.
     let remus =

@@ -524,10 +524,10 @@ fn documentation(
         }
         Kind::Plant => {
             "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> with the matched disturbance \
-            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
-            with classic RK4 on substeps no longer than <code>internal_step</code> and short against the fastest \
-            mode of A and the disturbance (<code>||A||inf dt &lt;= 0.1</code>, <code>|d_frequency| dt &lt;= 0.1</code>), \
-            with <code>u</code> and <code>d_ext</code> held constant.</p>"
+            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is exact, \
+            with <code>u</code> and <code>d_ext</code> held constant: the matrix exponential of the plant augmented \
+            with the sinusoid, computed once per step size. <code>internal_step</code> is not used by the exact \
+            step.</p>"
         }
         Kind::Remus => {
             "<p>The horizontal-plane model of the REMUS 100 AUV (Prestero, MIT/WHOI 2001): sway velocity \

@@ -453,6 +453,23 @@ impl Trajectory {
         self.values.extend_from_slice(row);
     }
 
+    /// Appends a row given in pieces (one per participant), without a copy in between.
+    #[inline]
+    pub fn push_row_from<'a>(&mut self, t: f64, pieces: impl Iterator<Item = &'a [f64]>) {
+        let before = self.values.len();
+        for piece in pieces {
+            self.values.extend_from_slice(piece);
+        }
+        assert_eq!(
+            self.values.len() - before,
+            self.names.len(),
+            "a row of {} values for {} columns",
+            self.values.len() - before,
+            self.names.len()
+        );
+        self.time.push(t);
+    }
+
     /// Writes `"time","A.x",...` then one line per row, values in Rust's shortest round-trip
     /// formatting (`NaN`, `inf` and `-inf` for the non-finite ones). The names are quoted as
     /// RFC 4180 says: a quote is doubled, and a comma or a line break inside the quotes is
@@ -666,24 +683,24 @@ struct Inputs {
 
 /// Sets the inputs of `destination` to the recorded outputs they are connected to
 /// (`buffer` is reused between calls, so that a step allocates nothing).
+#[inline(always)]
 fn set_inputs(
     instance: &mut Instance<'_>,
     destination: &Inputs,
     recorded: &[Recorded],
     buffer: &mut Vec<f64>,
 ) -> Result<(), MasterError> {
-    buffer.clear();
-    buffer.extend(
-        destination
-            .sources
-            .iter()
-            .map(|&(i, at)| recorded[i].values[at]),
-    );
+    // Sized once (the same destination every step), then written in place.
+    buffer.resize(destination.sources.len(), 0.0);
+    for (value, &(i, at)) in buffer.iter_mut().zip(&destination.sources) {
+        *value = recorded[i].values[at];
+    }
     instance.set_real(&destination.vrs, buffer)
 }
 
 /// Reads the outputs of `instance` into `outputs` at time `t` and applies the policy for
 /// non-finite values.
+#[inline(always)]
 fn read_outputs(
     instance: &mut Instance<'_>,
     outputs: &mut Recorded,
@@ -692,8 +709,20 @@ fn read_outputs(
 ) -> Result<(), MasterError> {
     instance.get_real(&outputs.vrs, &mut outputs.values)?;
     if outputs.values.iter().all(|v| v.is_finite()) {
-        return Ok(());
+        Ok(())
+    } else {
+        non_finite_outputs(instance, outputs, t, policy)
     }
+}
+
+#[cold]
+#[inline(never)]
+fn non_finite_outputs(
+    instance: &mut Instance<'_>,
+    outputs: &mut Recorded,
+    t: f64,
+    policy: NonFinite,
+) -> Result<(), MasterError> {
     for (at, &value) in outputs.values.iter().enumerate() {
         if value.is_finite() {
             continue;
@@ -969,20 +998,24 @@ fn step_through(
 ) -> Result<(), MasterError> {
     let steps = grid.steps();
     let participants = instances.len();
-    let mut row = Vec::with_capacity(trajectory.names().len());
     let mut input_values = Vec::new();
     let mut previous = Vec::new();
     let mut changed = vec![false; participants];
+    // Whether a participant's inputs were set since its outputs were last read: outputs
+    // change only with the inputs between two steps, so only these are read again.
+    let mut inputs_set = vec![false; participants];
     for k in 0..=steps {
         let t = grid.time(k);
         for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
             read_outputs(instance, outputs, t, non_finite)?;
         }
-        for (instance, destination) in instances.iter_mut().zip(inputs) {
+        for ((instance, destination), set) in instances.iter_mut().zip(inputs).zip(&mut inputs_set)
+        {
             if destination.vrs.is_empty() {
                 continue;
             }
             set_inputs(instance, destination, recorded, &mut input_values)?;
+            *set = true;
         }
         // Read again after the inputs of t_k are set: outputs with direct feedthrough then
         // belong to the inputs of t_k. If a connected output changed by that (feedthrough, e.g.
@@ -991,39 +1024,43 @@ fn step_through(
         // that what a participant holds over the step is what is recorded.
         for pass in 0..participants {
             changed.iter_mut().for_each(|c| *c = false);
-            for ((instance, outputs), changed) in instances
+            for (((instance, outputs), changed), set) in instances
                 .iter_mut()
                 .zip(recorded.iter_mut())
                 .zip(&mut changed)
+                .zip(&mut inputs_set)
             {
+                if !*set {
+                    continue;
+                }
+                *set = false;
+                // Only the connected outputs are compared, so only they are kept.
                 previous.clear();
-                previous.extend_from_slice(&outputs.values);
+                previous.extend(outputs.connected.iter().map(|&at| outputs.values[at]));
                 read_outputs(instance, outputs, t, non_finite)?;
                 *changed = outputs
                     .connected
                     .iter()
-                    .any(|&at| previous[at].to_bits() != outputs.values[at].to_bits());
+                    .zip(&previous)
+                    .any(|(&at, before)| before.to_bits() != outputs.values[at].to_bits());
             }
             if pass + 1 == participants {
                 break;
             }
             let mut again = false;
-            for (instance, destination) in instances.iter_mut().zip(inputs) {
+            for (j, (instance, destination)) in instances.iter_mut().zip(inputs).enumerate() {
                 if !destination.sources.iter().any(|&(i, _)| changed[i]) {
                     continue;
                 }
                 set_inputs(instance, destination, recorded, &mut input_values)?;
+                inputs_set[j] = true;
                 again = true;
             }
             if !again {
                 break;
             }
         }
-        row.clear();
-        for outputs in recorded.iter() {
-            row.extend_from_slice(&outputs.values);
-        }
-        trajectory.push_row(t, &row);
+        trajectory.push_row_from(t, recorded.iter().map(|r| &r.values[..]));
         if let Some(progress) = progress.as_mut() {
             progress(if steps == 0 {
                 1.0

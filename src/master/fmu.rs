@@ -325,7 +325,9 @@ impl Instance<'_> {
 
     /// fmi2OK passes; fmi2Warning is reported on the log output (with the FMU's own
     /// message, which the FMU logged just before) and passes, unless warnings are errors;
-    /// anything else is an error naming the function.
+    /// anything else is an error naming the function. The test for fmi2OK is inlined into
+    /// every call; the rest is out of line.
+    #[inline]
     fn check(
         &mut self,
         function: &'static str,
@@ -333,9 +335,20 @@ impl Instance<'_> {
         context: impl FnOnce() -> String,
     ) -> Result<(), MasterError> {
         if status == fmi2::FMI2_OK {
-            return Ok(());
+            Ok(())
+        } else {
+            self.not_ok(function, status, context())
         }
-        let context = context();
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_ok(
+        &mut self,
+        function: &'static str,
+        status: fmi2::Status,
+        context: String,
+    ) -> Result<(), MasterError> {
         if status == fmi2::FMI2_WARNING && !self.warnings_are_errors {
             self.warnings += 1;
             self.environment.output.write(
@@ -406,19 +419,26 @@ impl Instance<'_> {
         }
     }
 
+    #[inline]
     fn check_lengths(&self, function: &str, vrs: usize, values: usize) -> Result<(), MasterError> {
         if vrs == values {
             Ok(())
         } else {
-            Err(MasterError::Variable {
-                origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
-                variable: format!("{vrs} value references"),
-                message: format!("{function} was given {values} values for {vrs} value references"),
-            })
+            Err(self.length_mismatch(function, vrs, values))
+        }
+    }
+
+    #[cold]
+    fn length_mismatch(&self, function: &str, vrs: usize, values: usize) -> MasterError {
+        MasterError::Variable {
+            origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
+            variable: format!("{vrs} value references"),
+            message: format!("{function} was given {values} values for {vrs} value references"),
         }
     }
 
     /// `fmi2SetReal`
+    #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), MasterError> {
         self.check_lengths("fmi2SetReal", vrs.len(), values.len())?;
         // SAFETY: both arrays have `vrs.len()` elements and live for the call.
@@ -436,6 +456,7 @@ impl Instance<'_> {
     }
 
     /// `fmi2GetReal`
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), MasterError> {
         self.check_lengths("fmi2GetReal", vrs.len(), values.len())?;
         // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
@@ -494,6 +515,7 @@ impl Instance<'_> {
     }
 
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = fmi2True)`
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), MasterError> {
         // SAFETY: a live component of this library; plain values only.
         let status =

@@ -107,7 +107,7 @@ pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantLayout) {
         Variable::parameter(
             "internal_step",
             plant.internal_step(),
-            "upper bound of the RK4 substep inside each communication step",
+            "not used by the exact step (kept so that designs that set it load unchanged)",
         )
         .with_unit("s"),
     );
