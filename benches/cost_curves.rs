@@ -132,7 +132,10 @@ fn main() {
     std::fs::create_dir_all(&out).expect("target/cost-curves");
     let mut csv = String::from("case,n,fastest_ns,median_ns\n");
     let mut medians = vec![vec![0.0; ORDERS.len()]; CASES.len()];
-    println!("{:<12} {:>4} {:>14} {:>14}", "case", "n", "fastest ns", "median ns");
+    println!(
+        "{:<12} {:>4} {:>14} {:>14}",
+        "case", "n", "fastest ns", "median ns"
+    );
     for (k, (n, c, _)) in runners.iter().enumerate() {
         let mut t = times[k].clone();
         t.sort_by(f64::total_cmp);

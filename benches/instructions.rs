@@ -122,7 +122,9 @@ fn run_order_n(case: &str, n: usize, n_iter: u64) {
                 if case == "plant" {
                     plant.advance(t, TS, u, 0.0).expect("a finite step");
                 } else {
-                    plant.advance_rk4(t, TS, u, 0.0).expect("within WORK_BUDGET");
+                    plant
+                        .advance_rk4(t, TS, u, 0.0)
+                        .expect("within WORK_BUDGET");
                 }
                 t += TS;
             }
@@ -166,7 +168,14 @@ fn main() {
     match args.as_slice() {
         [case, n] => run(case, n.parse().expect("N"), &fmus),
         _ => {
-            for case in ["law2", "law6", "abi2", "plant_abi", "plant_bare", "plant_rk4"] {
+            for case in [
+                "law2",
+                "law6",
+                "abi2",
+                "plant_abi",
+                "plant_bare",
+                "plant_rk4",
+            ] {
                 run(case, 1000, &fmus);
             }
             for n in common::order_n::ORDERS {

@@ -474,7 +474,12 @@ fn a_step_that_overflows_is_refused_and_rolled_back() {
     assert_refused(
         &inst,
         status,
-        &["fmi2DoStep", "700 s", "not finite", "shorter communication step"],
+        &[
+            "fmi2DoStep",
+            "700 s",
+            "not finite",
+            "shorter communication step",
+        ],
     );
     // Finite terms (e^{2·10} ≈ 4.9e8) on x0 = 1e300: x leaves the range in the step.
     let mut inst = plant.instantiate("overflow x");

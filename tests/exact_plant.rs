@@ -18,7 +18,7 @@
 //! 1e-11, a hundred times below the 1e-9 the RK4 integration was held to.
 
 use fsmc::control::exact_plant::{ExactStepError, Phase};
-use fsmc::control::{LinearPlant, Sinusoid};
+use fsmc::control::{LinearPlant, Sinusoid, StepError};
 use nalgebra::{DMatrix, DVector};
 
 fn sgn(v: f64) -> f64 {
@@ -136,7 +136,9 @@ fn paper_plant_open_loop_matches_closed_form() {
                 worst = worst.max((p - e).abs() / scale);
             }
         }
-        println!("paper plant, open loop, h = {h:e}: worst relative error {worst:.2e} (tolerance 1e-11)");
+        println!(
+            "paper plant, open loop, h = {h:e}: worst relative error {worst:.2e} (tolerance 1e-11)"
+        );
         assert!(worst < 1e-11, "h = {h}: {worst:e}");
     }
 }
@@ -187,7 +189,10 @@ fn steps_that_cannot_be_exact_are_refused_and_change_nothing() {
     // e^{2·1000} overflows; h = 1e300 and f64::MAX make M·h overflow.
     for h in [1e3, 1e300, f64::MAX] {
         let e = plant.advance(1e-3, h, 0.0, 0.0).unwrap_err();
-        assert!(matches!(e, ExactStepError::Overflow { .. }), "{e:?}");
+        assert!(
+            matches!(e, StepError::Exact(ExactStepError::Overflow { .. })),
+            "{e:?}"
+        );
         let text = e.to_string();
         assert!(
             text.contains("communication step size") && text.contains("shorter"),
@@ -209,7 +214,11 @@ fn steps_that_cannot_be_exact_are_refused_and_change_nothing() {
     )
     .unwrap();
     stable.advance(0.0, 1e6, 2.0, 0.0).unwrap();
-    assert!((stable.state()[0] - 2.0).abs() < 1e-12, "{}", stable.state()[0]);
+    assert!(
+        (stable.state()[0] - 2.0).abs() < 1e-12,
+        "{}",
+        stable.state()[0]
+    );
 }
 
 #[test]
@@ -242,4 +251,35 @@ fn a_phase_of_other_parameters_is_refused() {
         })
         .unwrap_err();
     assert!(e.contains("does not match"), "{e}");
+}
+
+#[test]
+fn plants_too_large_for_the_exponential_take_rk4_steps() {
+    // n = 150: exp of the 153×153 augmented matrix would take about 18·2·153³ = 1.3e8
+    // operations, more than one fmi2DoStep may take; the step is RK4's, bit for bit.
+    let n = 150;
+    let a = DMatrix::from_fn(n, n, |i, j| {
+        if i == j {
+            -1.0
+        } else if j == i + 1 {
+            0.5
+        } else {
+            0.0
+        }
+    });
+    let b = DVector::from_element(n, 1.0);
+    let x0 = DVector::from_element(n, 1.0);
+    let mut plant =
+        LinearPlant::new(a.clone(), b.clone(), x0.clone(), Sinusoid::PAPER, 1e-3).unwrap();
+    let mut rk4 = LinearPlant::new(a, b, x0, Sinusoid::PAPER, 1e-3).unwrap();
+    for k in 0..20 {
+        let t = k as f64 * 1e-3;
+        plant.advance(t, 1e-3, 0.2, 0.0).unwrap();
+        rk4.advance_rk4(t, 1e-3, 0.2, 0.0).unwrap();
+    }
+    assert_eq!(plant.state(), rk4.state());
+    // A step too long for RK4's budget as well is refused with RK4's reason.
+    let e = plant.advance(0.02, 1e6, 0.0, 0.0).unwrap_err();
+    assert!(matches!(e, StepError::Substeps(_)), "{e:?}");
+    assert!(e.to_string().contains("RK4 substeps"), "{e}");
 }

@@ -32,8 +32,14 @@ fn a_matrix(n: usize) -> DMatrix<f64> {
 
 pub fn design(n: usize) -> Design {
     let c = RowDVector::from_element(n, 1.0 / n as f64);
-    Design::new(a_matrix(n), DVector::from_element(n, 1.0), c, Gains::PAPER, 0.0)
-        .unwrap_or_else(|e| panic!("the order-{n} design: {e}"))
+    Design::new(
+        a_matrix(n),
+        DVector::from_element(n, 1.0),
+        c,
+        Gains::PAPER,
+        0.0,
+    )
+    .unwrap_or_else(|e| panic!("the order-{n} design: {e}"))
 }
 
 pub fn linear_plant(n: usize) -> LinearPlant {

@@ -82,7 +82,10 @@ pub fn expm(x: &[f64], m: usize, h: f64, budget: f64) -> Result<Vec<f64>, ExactS
     }
     // 2^-s in two factors, each a normal number (2^-1100 alone would be subnormal).
     let half = squarings / 2;
-    let (f1, f2) = (0.5f64.powi(half as i32), 0.5f64.powi((squarings - half) as i32));
+    let (f1, f2) = (
+        0.5f64.powi(half as i32),
+        0.5f64.powi((squarings - half) as i32),
+    );
     let xs: Vec<f64> = x.iter().map(|v| v * f1 * f2).collect();
     // Horner: T = I + X(I + X/2(I + X/3(... (I + X/18)))).
     let mut t = identity(m);
@@ -263,7 +266,9 @@ mod tests {
     use super::*;
 
     fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-        a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1.0))
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1.0))
     }
 
     #[test]

@@ -13,6 +13,6 @@ pub mod sample_clock;
 pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
 pub use fsmc::{Fsmc, Signals};
 pub use laws::{Baseline, BaselineGains, Controller, Law};
-pub use plant::{LinearPlant, PlantError, Sinusoid};
+pub use plant::{LinearPlant, PlantError, Sinusoid, StepError};
 pub use readable::Readable;
 pub use sample_clock::{SampleClock, TooManySamples};

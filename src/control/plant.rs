@@ -69,6 +69,26 @@ impl std::error::Error for PlantError {}
 /// 10 ms) substeps per step, 10⁵ times below the budget.
 pub const WORK_BUDGET: f64 = 1e8;
 
+/// Why [`LinearPlant::advance`] refuses a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepError {
+    /// The exact step's terms cannot be computed.
+    Exact(ExactStepError),
+    /// The RK4 step taken instead (the exact terms too costly) needs too many substeps.
+    Substeps(TooManySubsteps),
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepError::Exact(e) => e.fmt(f),
+            StepError::Substeps(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
+
 /// What bounds the RK4 substep of a plant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SubstepBound {
@@ -173,6 +193,9 @@ pub struct LinearPlant {
     work: Vec<f64>,
     /// The terms of the exact step for the last step size.
     exact: Option<ExactStep>,
+    /// The step size and disturbance (amplitude, frequency) whose exact terms would cost more
+    /// than [`WORK_BUDGET`]: those steps are taken with RK4.
+    rk4_for: Option<(f64, f64, f64)>,
     /// The disturbance's `sin`/`cos` carried from step to step.
     phase: Phase,
 }
@@ -238,6 +261,7 @@ impl LinearPlant {
             substep_flops: 8.0 * (n * n) as f64 + 22.0 * n as f64 + 60.0,
             work: vec![0.0; 5 * n],
             exact: None,
+            rk4_for: None,
             phase: Phase::NONE,
         })
     }
@@ -347,22 +371,28 @@ impl LinearPlant {
 
     /// Advances the state exactly from `t` to `t + h` with `u` and `d_ext` held constant. The
     /// step's terms are computed on the first step of each size `h` (or after a change of
-    /// the disturbance); a step whose terms cannot be computed (more work than
-    /// [`WORK_BUDGET`], or not finite) is refused and changes nothing.
-    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), ExactStepError> {
+    /// the disturbance). Where they would take more than [`WORK_BUDGET`] operations (a plant
+    /// of more than about 140 states, or a huge `‖A‖·h`), the step is taken with RK4
+    /// ([`Self::advance_rk4`]) instead; a step that neither can take (the exponential not
+    /// finite, or too many RK4 substeps) is refused and changes nothing.
+    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), StepError> {
         let d = self.disturbance;
         if !self
             .exact
             .as_ref()
             .is_some_and(|e| e.is_for(h, d.amplitude, d.frequency))
         {
-            self.exact = Some(ExactStep::new(
-                &self.a_rows,
-                self.b.as_slice(),
-                d.amplitude,
-                d.frequency,
-                h,
-            )?);
+            if self.rk4_for == Some((h, d.amplitude, d.frequency)) {
+                return self.rk4_instead(t, h, u, d_ext);
+            }
+            match ExactStep::new(&self.a_rows, self.b.as_slice(), d.amplitude, d.frequency, h) {
+                Ok(terms) => self.exact = Some(terms),
+                Err(ExactStepError::TooMuchWork { .. }) => {
+                    self.rk4_for = Some((h, d.amplitude, d.frequency));
+                    return self.rk4_instead(t, h, u, d_ext);
+                }
+                Err(e) => return Err(StepError::Exact(e)),
+            }
         }
         let Some(exact) = &self.exact else {
             unreachable!("set above")
@@ -380,6 +410,14 @@ impl LinearPlant {
             self.phase.rotate(exact.rotation, t + h);
         }
         Ok(())
+    }
+
+    /// The RK4 step where the exact terms cost too much; the carried phase is dropped.
+    #[cold]
+    fn rk4_instead(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), StepError> {
+        self.phase = Phase::NONE;
+        self.advance_rk4(t, h, u, d_ext)
+            .map_err(StepError::Substeps)
     }
 
     /// Advances the state from `t` to `t + h` with classic RK4 on substeps of at most

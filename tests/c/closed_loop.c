@@ -3,15 +3,14 @@
  *
  *   closed_loop [master.csv PLANT_DIR]
  *
- * The plant is the same integration as the plant FMU (LinearPlant::advance in
- * src/control/plant.rs: classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|))
- * substeps, d(t) at the stage times, same order of floating-point operations), and the loop is
- * the master's Jacobi scheme: at t_k the controller sees x(t_k), the plant then runs over
- * [t_k, t_k + h] with u(t_k). So with the CSV written by
+ * The plant is the exact step of this plant in closed form (the plant FMU's step is exact too,
+ * from a matrix exponential: src/control/exact_plant.rs), and the loop is the master's Jacobi
+ * scheme: at t_k the controller sees x(t_k), the plant then runs over [t_k, t_k + h] with
+ * u(t_k). So with the CSV written by
  *   fsmc cosim FSMC.fmu Plant.fmu --stop 10 --step 0.001 --out master.csv --no-plot
- * and PLANT_DIR the unzipped Plant.fmu, every recorded value must agree to 1e-12 (in practice
- * they are bit-identical). internal_step is read from PLANT_DIR/modelDescription.xml (its start
- * value), and the plant's other parameters there must equal the ones written here.
+ * and PLANT_DIR the unzipped Plant.fmu, x must agree to 1e-12 and the law's outputs to 1e-10
+ * (the two exact steps differ by rounding; see TOL_LAW). The plant's parameters in
+ * PLANT_DIR/modelDescription.xml (start values) must equal the ones written here.
  *
  * Asserts: every fsmc_* status; |x| < 0.05 from t = 6 s on; a bad design is reported with a
  * message; the FMU's plant is this one; the CSV agrees. Exit status 0 on success.
@@ -27,16 +26,19 @@
 #define N 2
 #define H 0.001
 #define STEPS 10000
+/* x to 1e-12 (the two exact steps differ by rounding, about 1e-16 per step); the law's
+ * outputs to 1e-10: they amplify a state difference by the law's gains (beta = 100, delta /
+ * epsilon = 32), and sigma_hat's switching near the surface more: rounding-level differences
+ * of x give up to 2.4e-12 in omega. A defect (a step held wrong, d at the wrong time) moves
+ * them by 1e-6 or more. */
 #define TOL 1e-12
+#define TOL_LAW 1e-10
 
 /* The plant: dx/dt = A x + B (u + d(t)), d(t) = AMP sin(FREQ t + PHASE) = cos 2t. */
 static const double A[N][N] = {{2.0, 0.0}, {1.0, 0.0}};
 static const double B[N] = {1.0, 0.0};
 static const double X0[N] = {1.0, 1.0};
 static const double AMP = 1.0, FREQ = 2.0, PHASE = 1.5707963267948966;
-/* The upper bound of the RK4 substep: fmu/Plant.toml's value when run alone, else Plant.fmu's
- * (read_plant). */
-static double internal_step = 1e-3;
 
 static int failures = 0;
 
@@ -74,8 +76,8 @@ static void expect_parameter(const char *xml, const char *name, double mine) {
         CHECK(v == mine, "Plant.fmu has %s = %.17g, this program's plant %.17g", name, v, mine);
 }
 
-/* Takes internal_step from the unzipped Plant.fmu in `dir` and checks that its plant is this
- * program's (A, B, x0, disturbance; N states). Returns 0 if the FMU cannot be used. */
+/* Checks that the plant of the unzipped Plant.fmu in `dir` is this program's (A, B, x0,
+ * disturbance; N states). Returns 0 if the FMU cannot be used. */
 static int read_plant(const char *dir) {
     char path[4096], name[32];
     char *xml;
@@ -85,9 +87,7 @@ static int read_plant(const char *dir) {
     xml = read_file(path);
     CHECK(xml != NULL, "cannot read %s", path);
     if (xml == NULL) return 0;
-    ok = start_value(xml, "internal_step", &v) && isfinite(v) && v > 0.0;
-    CHECK(ok, "%s: no positive internal_step", path);
-    if (ok) internal_step = v;
+    ok = 1;
     for (i = 0; i < N; i++) {
         for (j = 0; j < N; j++) {
             snprintf(name, sizeof name, "A[%d,%d]", i + 1, j + 1);
@@ -107,52 +107,25 @@ static int read_plant(const char *dir) {
     return ok;
 }
 
-static double disturbance(double t) { return AMP == 0.0 ? 0.0 : AMP * sin(FREQ * t + PHASE); }
-
-/* out = A x + B input, summed like nalgebra's gemv then axpy. */
-static void rate(const double x[N], double input, double out[N]) {
-    int i, j;
-    for (i = 0; i < N; i++) {
-        out[i] = A[i][0] * x[0];
-        for (j = 1; j < N; j++) out[i] = A[i][j] * x[j] + out[i];
-        out[i] = input * B[i] + out[i];
-    }
-}
-
-static void rk4(double x[N], double t, double dt, double u) {
-    double k1[N], k2[N], k3[N], k4[N], tmp[N];
-    int i;
-    rate(x, u + 0.0 + disturbance(t), k1);
-    for (i = 0; i < N; i++) tmp[i] = 0.5 * dt * k1[i] + x[i];
-    rate(tmp, u + 0.0 + disturbance(t + 0.5 * dt), k2);
-    for (i = 0; i < N; i++) tmp[i] = 0.5 * dt * k2[i] + x[i];
-    rate(tmp, u + 0.0 + disturbance(t + 0.5 * dt), k3);
-    for (i = 0; i < N; i++) tmp[i] = dt * k3[i] + x[i];
-    rate(tmp, u + 0.0 + disturbance(t + dt), k4);
-    for (i = 0; i < N; i++) x[i] = dt / 6.0 * k1[i] + x[i];
-    for (i = 0; i < N; i++) x[i] = dt / 3.0 * k2[i] + x[i];
-    for (i = 0; i < N; i++) x[i] = dt / 3.0 * k3[i] + x[i];
-    for (i = 0; i < N; i++) x[i] = dt / 6.0 * k4[i] + x[i];
-}
-
-static unsigned long substeps(double h) {
-    double dt = internal_step, a_norm = 0.0, m;
-    int i, j;
-    for (i = 0; i < N; i++) {
-        double row = 0.0;
-        for (j = 0; j < N; j++) row += fabs(A[i][j]);
-        a_norm = fmax(a_norm, row);
-    }
-    if (a_norm > 0.0) dt = fmin(dt, 0.1 / a_norm);
-    if (AMP != 0.0 && FREQ != 0.0) dt = fmin(dt, 0.1 / fabs(FREQ));
-    m = ceil(h / dt);
-    return m < 1.0 ? 1UL : (unsigned long)m;
-}
-
+/* The exact step of this plant over [t, t + h] with u held, in closed form (written out here,
+ * independently of the FMU's matrix exponential): with x1p(s) = ALPHA sin(th) + BETA cos(th),
+ * th = FREQ s + PHASE, the particular solution of dx1/dt = 2 x1 + u + AMP sin(th), and
+ * K = x1(t) + u/2 - x1p(t):
+ *   x1(t + h) = K e^{2h} - u/2 + x1p(t + h)
+ *   x2(t + h) = x2(t) + K (e^{2h} - 1)/2 - u h/2 + P(t + h) - P(t),
+ * P(s) = (-ALPHA cos(th) + BETA sin(th)) / FREQ (an antiderivative of x1p; FREQ != 0). */
 static void advance(double x[N], double t, double h, double u) {
-    unsigned long m = substeps(h), k;
-    double dt = h / (double)m;
-    for (k = 0; k < m; k++) rk4(x, t + (double)k * dt, dt, u);
+    const double den = 4.0 + FREQ * FREQ;
+    const double alpha = -2.0 * AMP / den, beta = -AMP * FREQ / den;
+    const double th0 = FREQ * t + PHASE, th1 = FREQ * (t + h) + PHASE;
+    const double x1p0 = alpha * sin(th0) + beta * cos(th0);
+    const double x1p1 = alpha * sin(th1) + beta * cos(th1);
+    const double p0 = (-alpha * cos(th0) + beta * sin(th0)) / FREQ;
+    const double p1 = (-alpha * cos(th1) + beta * sin(th1)) / FREQ;
+    const double em1 = expm1(2.0 * h); /* e^{2h} - 1 without cancellation */
+    const double k = x[0] + 0.5 * u - x1p0;
+    x[1] = x[1] + k * 0.5 * em1 - 0.5 * u * h + (p1 - p0);
+    x[0] = k * em1 + k - 0.5 * u + x1p1;
 }
 
 /* The master's CSV: the header names the columns; returns the index of `name` or -1. */
@@ -217,7 +190,7 @@ int main(int argc, char **argv) {
     FsmcController *ctrl = NULL;
     FsmcSignals s;
     FsmcStatus st;
-    double x[N], worst = 0.0, max_norm_after_6 = 0.0;
+    double x[N], worst = 0.0, worst_law = 0.0, max_norm_after_6 = 0.0;
     int where[NCOLS], k, compared = 0;
     char line[4096];
     FILE *csv = NULL;
@@ -230,7 +203,7 @@ int main(int argc, char **argv) {
         return 2;
     }
     if (argc > 2 && !read_plant(argv[2])) return 1;
-    printf("plant internal_step = %g (%s)\n", internal_step, argc > 2 ? argv[2] : "built in");
+    printf("plant: exact step, closed form (%s)\n", argc > 2 ? argv[2] : "built in");
 
     if (argc > 1) {
         csv = fopen(argv[1], "r");
@@ -272,8 +245,10 @@ int main(int argc, char **argv) {
                 diffs[4] = fabs(row[COL_DHAT] - s.d_hat);
                 diffs[5] = fabs(row[COL_X1] - x[0]) + fabs(row[COL_X2] - x[1]);
                 for (i = 0; i < 6; i++) {
-                    if (diffs[i] > worst) worst = diffs[i];
-                    if (!(diffs[i] <= TOL)) {
+                    double tol = i == 5 || i == 0 ? TOL : TOL_LAW;
+                    if (i == 5 && diffs[i] > worst) worst = diffs[i];
+                    if (i != 5 && i != 0 && diffs[i] > worst_law) worst_law = diffs[i];
+                    if (!(diffs[i] <= tol)) {
                         CHECK(0, "t = %.3f: column %d differs from the master by %.3e", t, i,
                               diffs[i]);
                         break;
@@ -291,8 +266,9 @@ int main(int argc, char **argv) {
     printf("closed loop 10 s at 1 ms: |x(10)| = %.3e, max |x| after 6 s = %.4f\n",
            sqrt(x[0] * x[0] + x[1] * x[1]), max_norm_after_6);
     if (argc > 1)
-        printf("compared %d rows with the master: largest difference %.3e (tolerance %.0e)\n",
-               compared, worst, TOL);
+        printf("compared %d rows with the master: largest difference in x %.3e (tolerance "
+               "%.0e), in u, omega, sigma_hat, d_hat %.3e (tolerance %.0e)\n",
+               compared, worst, TOL, worst_law, TOL_LAW);
     CHECK(argc <= 1 || compared == STEPS + 1, "compared %d rows, expected %d", compared,
           STEPS + 1);
 
