@@ -76,8 +76,9 @@ pub fn expm(x: &[f64], m: usize, h: f64, budget: f64) -> Result<Vec<f64>, ExactS
         squarings += 1;
     }
     let flops = expm_flops(m, squarings);
-    // NaN-safe: false for a NaN count.
-    if !(flops <= budget) {
+    // NaN-safe: a NaN count is not within the budget.
+    let within_budget = flops <= budget;
+    if !within_budget {
         return Err(ExactStepError::TooMuchWork { h, norm, flops });
     }
     // 2^-s in two factors, each a normal number (2^-1100 alone would be subnormal).

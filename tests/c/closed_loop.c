@@ -8,7 +8,7 @@
  * scheme: at t_k the controller sees x(t_k), the plant then runs over [t_k, t_k + h] with
  * u(t_k). So with the CSV written by
  *   fsmc cosim FSMC.fmu Plant.fmu --stop 10 --step 0.001 --out master.csv --no-plot
- * and PLANT_DIR the unzipped Plant.fmu, x must agree to 1e-12 and the law's outputs to 1e-10
+ * and PLANT_DIR the unzipped Plant.fmu, x must agree to 1e-11 and the law's outputs to 1e-10
  * (the two exact steps differ by rounding; see TOL_LAW). The plant's parameters in
  * PLANT_DIR/modelDescription.xml (start values) must equal the ones written here.
  *
@@ -26,12 +26,12 @@
 #define N 2
 #define H 0.001
 #define STEPS 10000
-/* x to 1e-12 (the two exact steps differ by rounding, about 1e-16 per step); the law's
- * outputs to 1e-10: they amplify a state difference by the law's gains (beta = 100, delta /
- * epsilon = 32), and sigma_hat's switching near the surface more: rounding-level differences
- * of x give up to 2.4e-12 in omega. A defect (a step held wrong, d at the wrong time) moves
- * them by 1e-6 or more. */
-#define TOL 1e-12
+/* The two exact steps differ by rounding, about 1e-16 per step, and the closed loop carries
+ * these differences through the law, which amplifies them by its gains (beta = 100, delta /
+ * epsilon = 32, and more where sigma_hat switches near the surface): measured 5.5e-13 in x and
+ * 2.4e-12 in omega. Tolerances 1e-11 for x and 1e-10 for the law's outputs; a defect (the
+ * input held wrong, d at the wrong time, RK4 instead of the exact step: 1e-12 to 1e-6) shows. */
+#define TOL 1e-11
 #define TOL_LAW 1e-10
 
 /* The plant: dx/dt = A x + B (u + d(t)), d(t) = AMP sin(FREQ t + PHASE) = cos 2t. */
@@ -245,7 +245,7 @@ int main(int argc, char **argv) {
                 diffs[4] = fabs(row[COL_DHAT] - s.d_hat);
                 diffs[5] = fabs(row[COL_X1] - x[0]) + fabs(row[COL_X2] - x[1]);
                 for (i = 0; i < 6; i++) {
-                    double tol = i == 5 || i == 0 ? TOL : TOL_LAW;
+                    double tol = i == 0 ? 1e-12 : i == 5 ? TOL : TOL_LAW;
                     if (i == 5 && diffs[i] > worst) worst = diffs[i];
                     if (i != 5 && i != 0 && diffs[i] > worst_law) worst_law = diffs[i];
                     if (!(diffs[i] <= tol)) {

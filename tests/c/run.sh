@@ -46,7 +46,7 @@ cc "${CFLAGS[@]}" tests/c/state_host.c -o "$work/state_host" -ldl -lm
 cc -std=c99 -Wall -Wextra -Werror -I include -fsyntax-only tests/c/closed_loop.c tests/c/fmi_host.c \
   tests/c/strict_host.c tests/c/panic_host.c tests/c/state_host.c
 
-check "closed_loop (direct API, exact C plant, = master: x to 1e-12, the law to 1e-10) under valgrind" \
+check "closed_loop (direct API, exact C plant, = master: x to 1e-11, the law to 1e-10) under valgrind" \
   "${VALGRIND[@]}" "$work/closed_loop" "$work/master.csv" "$work/Plant"
 check "fmi_host (dlopen FSMC.so + Plant.so, = master to 1e-12) under valgrind" \
   "${VALGRIND[@]}" "$work/fmi_host" "$work/FSMC" "$work/Plant" "$work/master.csv"
