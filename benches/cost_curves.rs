@@ -82,7 +82,10 @@ impl Runner {
                 let end = order_n::closed_loop(fsmc, plant, *n);
                 // Only sigma = C x is regulated (one input for n states): the states stay
                 // bounded, not all at 0.
-                assert!(end.is_finite() && end < 10.0, "the order-{n} loop: |x| = {end:e}");
+                assert!(
+                    end.is_finite() && end < 10.0,
+                    "the order-{n} loop: |x| = {end:e}"
+                );
                 10_000
             }
         };

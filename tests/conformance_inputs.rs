@@ -210,36 +210,38 @@ fn step_within_20_s(inst: Inst, t: f64, h: f64) -> (Inst, u32) {
         .unwrap_or_else(|_| panic!("fmi2DoStep(h = {h:e}) did not return within 20 s"))
 }
 
-/// A step that takes more than `WORK_BUDGET` operations is refused with fmi2Error and the
-/// reason, so that fmi2DoStep returns for every finite h: without the bound, ceil(h / substep)
-/// substeps for h = 4.6e93 (an input `cargo fuzz run fmi_calls` found) would never end.
+/// A step that cannot be taken within `WORK_BUDGET` operations, or whose result leaves the
+/// range of f64, is refused with fmi2Error and the reason, so that fmi2DoStep returns for every
+/// finite h: without the bound, ceil(h / substep) RK4 substeps for h = 4.6e93 (an input `cargo
+/// fuzz run fmi_calls` found) would never end. The Plant's exact step refuses these steps
+/// because exp(A·h) overflows; REMUS (RK4) because of the substeps.
 #[test]
 fn a_step_needing_too_many_substeps_is_refused() {
     let plant = Fixture::new("Plant");
     let remus = Fixture::new("RemusSteering");
-    for (fx, h) in [
-        (&plant, 4.621208783527672e93),
-        (&plant, 1e12),
-        (&plant, f64::MAX),
-        (&remus, 1e93),
-        (&remus, 1e6),
+    for (fx, h, reason) in [
+        (&plant, 4.621208783527672e93, "not finite"),
+        (&plant, 1e12, "not finite"),
+        (&plant, f64::MAX, "not finite"),
+        (&remus, 1e93, "substeps"),
+        (&remus, 1e6, "substeps"),
     ] {
         let (inst, status) = step_within_20_s(initialized(fx), 0.0, h);
-        assert_error(&inst, status, &["fmi2DoStep", "substeps", "shorter"]);
+        assert_error(&inst, status, &["fmi2DoStep", reason, "shorter"]);
         // Nothing was integrated: after a reset the instance steps normally.
         let mut inst = inst;
         assert_eq!(inst.reset(), OK);
         inst.init(0.0);
         assert_eq!(inst.step(0.0, 1e-3), OK, "{}", inst.log_text());
     }
-    // The substep length set through internal_step counts as well.
+    // The exact step does not use internal_step: a tiny one changes nothing.
     let mut inst = plant.instantiate("tiny internal step");
     assert_eq!(inst.set(&[plant.vr("internal_step")], &[1e-300]), OK);
     inst.init(0.0);
     let (inst, status) = step_within_20_s(inst, 0.0, 1e-3);
-    assert_error(&inst, status, &["fmi2DoStep", "substeps"]);
-    // Long steps within the budget still run: 10 s at the 1 ms default is 10⁴ substeps, and
-    // 100 s of the Plant is 10⁵ substeps of 136 operations, 1.4e7 of the 1e8 budget.
+    assert_eq!(status, OK, "{}", inst.log_text());
+    // Long steps still run: REMUS 10 s at the 1 ms default is 10⁴ substeps; the Plant's
+    // exact step over 10 s and 100 s is one exponential each (e^200 ≈ 7e86 is finite).
     for (fx, h) in [(&plant, 10.0), (&remus, 10.0), (&plant, 100.0)] {
         let (inst, status) = step_within_20_s(initialized(fx), 0.0, h);
         assert_eq!(status, OK, "h = {h}: {}", inst.log_text());
