@@ -22,7 +22,7 @@
  *       N samples of one FMU after its setup, nothing else: under callgrind,
  *       (Ir(2N) - Ir(N)) / N is the instruction count of one sample (callgrind.sh).
  *
- * Build: cc -std=c11 -O2 bench_host.c -o bench_host -ldl -lm (build.sh).
+ * Build: cc -std=c11 -O2 bench_host.c -o bench_host -ldl -lm (build_host.sh; run.sh does it all).
  */
 #define _XOPEN_SOURCE 700
 #include <math.h>

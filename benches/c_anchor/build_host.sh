@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the benchmark host: bash build.sh [OUT_DIR] (default ./build) -> OUT_DIR/bench_host
+# Builds the benchmark host: bash build_host.sh [OUT_DIR] (default ./build) -> OUT_DIR/bench_host
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 out=$(mkdir -p "${1:-$here/build}" && cd "${1:-$here/build}" && pwd)

@@ -5,7 +5,7 @@
  * start values: modelDescription.xml beside this file), the controller's own sample clock
  * (docs/sample-clock.md: t_k = t_0 + k*Ts from an integer counter, the membership tolerance,
  * held outputs between samples, sample_period = 0 for one sample per step) and, on every
- * call of a sample, the checks the Rust FMU makes (listed in README.md beside this file).
+ * call of a sample, the checks the Rust FMU makes (docs/fmus.md, docs/reliability.md).
  *
  * Why it exists: a benchmark anchor. The same law and the same FMI checks written directly
  * in C show what the Rust FMI layer costs against C, not only against the bare Rust law.
