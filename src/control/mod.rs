@@ -1,6 +1,7 @@
 //! Control maths: pure Rust, no FFI, no allocation per step.
 
 pub mod design;
+pub mod exact_plant;
 pub mod fsmc;
 pub mod implicit;
 pub mod integral;
@@ -17,6 +18,6 @@ pub use fsmc::{Fsmc, Signals};
 pub use implicit::{ImplicitFsmc, PredictorGains};
 pub use integral::{IntegralAction, IntegralFsmc};
 pub use laws::{Baseline, BaselineGains, Controller, Law};
-pub use plant::{LinearPlant, PlantError, Sinusoid};
+pub use plant::{LinearPlant, PlantError, Sinusoid, StepError};
 pub use readable::Readable;
 pub use sample_clock::{SampleClock, TooManySamples};

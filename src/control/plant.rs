@@ -1,6 +1,9 @@
-//! The linear plant `ẋ = A x + B (u + d)` with a sinusoidal matched disturbance, integrated with
-//! classic RK4 on internal substeps of each communication step (`u` and `d_ext` held constant).
+//! The linear plant `ẋ = A x + B (u + d)` with a sinusoidal matched disturbance. Each
+//! communication step (`u` and `d_ext` held constant) is exact ([`super::exact_plant`]); the
+//! classic RK4 on internal substeps it replaced stays as [`LinearPlant::advance_rk4`], the
+//! baseline of the benchmarks and a cross-check in the tests.
 
+use super::exact_plant::{ExactStep, ExactStepError, Phase};
 use nalgebra::{DMatrix, DVector};
 
 /// `d(t) = amplitude · sin(frequency · t + phase)`.
@@ -65,6 +68,26 @@ impl std::error::Error for PlantError {}
 /// fmi_calls`) never returns. The shipped FMUs take 1 (Plant, 1 ms) and 10 (RemusSteering,
 /// 10 ms) substeps per step, 10⁵ times below the budget.
 pub const WORK_BUDGET: f64 = 1e8;
+
+/// Why [`LinearPlant::advance`] refuses a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepError {
+    /// The exact step's terms cannot be computed.
+    Exact(ExactStepError),
+    /// The RK4 step taken instead (the exact terms too costly) needs too many substeps.
+    Substeps(TooManySubsteps),
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepError::Exact(e) => e.fmt(f),
+            StepError::Substeps(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
 
 /// What bounds the RK4 substep of a plant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -168,6 +191,13 @@ pub struct LinearPlant {
     x: Vec<f64>,
     /// k1, k2, k3, k4 and the stage state, `n` each.
     work: Vec<f64>,
+    /// The terms of the exact step for the last step size.
+    exact: Option<ExactStep>,
+    /// The step size and disturbance (amplitude, frequency) whose exact terms would cost more
+    /// than [`WORK_BUDGET`]: those steps are taken with RK4.
+    rk4_for: Option<(f64, f64, f64)>,
+    /// The disturbance's `sin`/`cos` carried from step to step.
+    phase: Phase,
 }
 
 impl LinearPlant {
@@ -230,6 +260,9 @@ impl LinearPlant {
             a_norm,
             substep_flops: 8.0 * (n * n) as f64 + 22.0 * n as f64 + 60.0,
             work: vec![0.0; 5 * n],
+            exact: None,
+            rk4_for: None,
+            phase: Phase::NONE,
         })
     }
 
@@ -260,11 +293,48 @@ impl LinearPlant {
 
     pub fn reset(&mut self) {
         self.x.copy_from_slice(self.x0.as_slice());
+        self.phase = Phase::NONE;
     }
 
-    /// Total matched disturbance `d(t) + d_ext`.
+    /// The disturbance's carried phase (part of a snapshot with [`Self::state`]).
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Puts back a phase from [`Self::phase`] after checking it against `d_frequency` and
+    /// `d_phase`: carried values more than 1e-9 away from `sin`/`cos` of `ω t + φ` are not
+    /// this plant's (a snapshot of other parameters, or corrupted).
+    pub fn set_phase(&mut self, phase: Phase) -> Result<(), String> {
+        if phase.time.is_nan() {
+            self.phase = Phase::NONE;
+            return Ok(());
+        }
+        let d = self.disturbance;
+        let (sin, cos) = (d.frequency * phase.time + d.phase).sin_cos();
+        let off = (phase.sin - sin).abs().max((phase.cos - cos).abs());
+        // NaN-safe: a NaN entry fails the comparison.
+        if phase.time.is_finite() && off <= 1e-9 {
+            self.phase = phase;
+            Ok(())
+        } else {
+            Err(format!(
+                "the disturbance's phase (sin, cos) = ({}, {}) at t = {} s does not match sin/cos(d_frequency*t + d_phase) = ({}, {})",
+                super::Readable(phase.sin),
+                super::Readable(phase.cos),
+                super::Readable(phase.time),
+                super::Readable(sin),
+                super::Readable(cos)
+            ))
+        }
+    }
+
+    /// Total matched disturbance `d(t) + d_ext` (from the carried phase when it is for `t`).
     pub fn disturbance_at(&self, t: f64, d_ext: f64) -> f64 {
-        self.disturbance.at(t) + d_ext
+        if self.phase.time == t && self.disturbance.amplitude != 0.0 {
+            self.disturbance.amplitude * self.phase.sin + d_ext
+        } else {
+            self.disturbance.at(t) + d_ext
+        }
     }
 
     /// The longest RK4 substep: at most `internal_step`, and short enough against the fastest
@@ -299,9 +369,67 @@ impl LinearPlant {
         count_substeps(h, substep, bound, self.substep_flops(), 1)
     }
 
-    /// Advances the state from `t` to `t + h` with `u` and `d_ext` held constant; a step
-    /// that would take more than [`WORK_BUDGET`] operations is refused and changes nothing.
-    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), TooManySubsteps> {
+    /// Advances the state exactly from `t` to `t + h` with `u` and `d_ext` held constant. The
+    /// step's terms are computed on the first step of each size `h` (or after a change of
+    /// the disturbance). Where they would take more than [`WORK_BUDGET`] operations (a plant
+    /// of more than about 140 states, or a huge `‖A‖·h`), the step is taken with RK4
+    /// ([`Self::advance_rk4`]) instead; a step that neither can take (the exponential not
+    /// finite, or too many RK4 substeps) is refused and changes nothing.
+    pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), StepError> {
+        let d = self.disturbance;
+        if !self
+            .exact
+            .as_ref()
+            .is_some_and(|e| e.is_for(h, d.amplitude, d.frequency))
+        {
+            if self.rk4_for == Some((h, d.amplitude, d.frequency)) {
+                return self.rk4_instead(t, h, u, d_ext);
+            }
+            match ExactStep::new(&self.a_rows, self.b.as_slice(), d.amplitude, d.frequency, h) {
+                Ok(terms) => self.exact = Some(terms),
+                Err(ExactStepError::TooMuchWork { .. }) => {
+                    self.rk4_for = Some((h, d.amplitude, d.frequency));
+                    return self.rk4_instead(t, h, u, d_ext);
+                }
+                Err(e) => return Err(StepError::Exact(e)),
+            }
+        }
+        let Some(exact) = &self.exact else {
+            unreachable!("set above")
+        };
+        let (sin, cos) = if d.amplitude == 0.0 {
+            (0.0, 0.0)
+        } else {
+            self.phase.at(t, d.frequency, d.phase)
+        };
+        let n = self.x.len();
+        let next = &mut self.work[..n];
+        exact.apply(&self.x, u + d_ext, sin, cos, next);
+        self.x.copy_from_slice(next);
+        if d.amplitude != 0.0 {
+            self.phase.rotate(exact.rotation, t + h);
+        }
+        Ok(())
+    }
+
+    /// The RK4 step where the exact terms cost too much; the carried phase is dropped.
+    #[cold]
+    fn rk4_instead(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), StepError> {
+        self.phase = Phase::NONE;
+        self.advance_rk4(t, h, u, d_ext)
+            .map_err(StepError::Substeps)
+    }
+
+    /// Advances the state from `t` to `t + h` with classic RK4 on substeps of at most
+    /// [`Self::substep_length`]; a step that would take more than [`WORK_BUDGET`] operations
+    /// is refused and changes nothing.
+    pub fn advance_rk4(
+        &mut self,
+        t: f64,
+        h: f64,
+        u: f64,
+        d_ext: f64,
+    ) -> Result<(), TooManySubsteps> {
         let m = self.substeps(h)?;
         let dt = h / m as f64;
         for k in 0..m {
