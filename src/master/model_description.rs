@@ -1031,37 +1031,62 @@ mod tests {
 
     /// Parses and returns the seconds it took (one run: the bounds below are so generous
     /// that a loaded machine passes, while a parser quadratic in the size takes minutes).
+    /// The fastest of three parses of `xml`, in seconds.
     fn seconds_to_parse(xml: &str) -> (ModelDescription, f64) {
-        let started = std::time::Instant::now();
-        let md = ModelDescription::parse(xml, "big.xml").unwrap();
-        (md, started.elapsed().as_secs_f64())
+        let mut best = f64::INFINITY;
+        let mut parsed = None;
+        for _ in 0..3 {
+            let started = std::time::Instant::now();
+            let md = ModelDescription::parse(xml, "big.xml").unwrap();
+            best = best.min(started.elapsed().as_secs_f64());
+            parsed = Some(md);
+        }
+        (parsed.unwrap(), best)
+    }
+
+    /// Parsing is linear: eight times the input takes far less than 64 times as long (the
+    /// quadratic parser this replaced took 63 s for 160k elements). A ratio, not a time, so
+    /// that a loaded machine does not fail it; 24 leaves 3x room over linear.
+    fn assert_linear(what: &str, small: &str, large: &str) {
+        let (_, t_small) = seconds_to_parse(small);
+        let (_, t_large) = seconds_to_parse(large);
+        let growth = large.len() as f64 / small.len() as f64;
+        let ratio = t_large / t_small.max(1e-4);
+        assert!(
+            ratio < 3.0 * growth,
+            "{what}: {} bytes took {t_large:.3} s, {} bytes {t_small:.3} s: {ratio:.1}x for {growth:.1}x the input",
+            large.len(),
+            small.len()
+        );
     }
 
     #[test]
-    fn ten_megabytes_parse_in_well_under_a_second() {
+    fn ten_megabytes_parse_in_linear_time() {
         // 80k variables (about 10 MB): the line index and the name sets keep this linear.
         let xml = large_description(80_000, 0);
         assert!(xml.len() > 9_000_000, "{} bytes", xml.len());
-        let (md, seconds) = seconds_to_parse(&xml);
+        let (md, _) = seconds_to_parse(&xml);
         assert_eq!(md.variables.len(), 80_000);
         assert_eq!(md.variables[79_999].name, "A[79999]");
-        assert!(seconds < 5.0, "{} bytes took {seconds:.2} s", xml.len());
+        assert_linear("variables", &large_description(10_000, 0), &xml);
         // 2.5 million empty unknown elements (10 MB).
         let xml = large_description(0, 2_500_000);
         assert!(xml.len() > 9_000_000);
-        let (_, seconds) = seconds_to_parse(&xml);
-        assert!(seconds < 5.0, "{} bytes took {seconds:.2} s", xml.len());
-        // One element with 250 000 attributes (2.5 MB): duplicates are found by a set.
-        let mut xml = String::from(
-            "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"m\" guid=\"g\">\n\
-             <CoSimulation modelIdentifier=\"m\"/>\n<Vendor",
-        );
-        for k in 0..250_000 {
-            let _ = write!(xml, " a{k}=\"\"");
-        }
-        xml.push_str("/>\n</fmiModelDescription>\n");
-        let (_, seconds) = seconds_to_parse(&xml);
-        assert!(seconds < 5.0, "{} bytes took {seconds:.2} s", xml.len());
+        assert_linear("unknowns", &large_description(0, 312_500), &xml);
+        // One element with many attributes: duplicates are found by a set.
+        let attributes = |count: usize| {
+            let mut xml = String::from(
+                "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"m\" guid=\"g\">\n\
+                 <CoSimulation modelIdentifier=\"m\"/>\n<Vendor",
+            );
+            for k in 0..count {
+                let _ = write!(xml, " a{k}=\"\"");
+            }
+            xml.push_str("/>\n</fmiModelDescription>\n");
+            xml
+        };
+        let xml = attributes(250_000);
+        assert_linear("attributes", &attributes(31_250), &xml);
         // ... and a duplicate among them is still refused, with the line.
         let duplicated = xml.replace(" a249999=", " a0=");
         let (line, message) = error_of(&duplicated);
