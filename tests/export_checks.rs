@@ -174,8 +174,10 @@ fn the_exporters_own_plant_at_n_200_loads_in_linear_time() {
         .unwrap()
         .len();
     assert!(xml_bytes > 5_000_000, "{xml_bytes} bytes");
+    // A hang detector, not a benchmark: the quadratic loader took 586 s for 7.9 MB, the linear
+    // one well under a second; 30 s leaves room for a loaded machine.
     assert!(
-        seconds < 5.0,
+        seconds < 30.0,
         "loading {xml_bytes} bytes took {seconds:.2} s"
     );
     assert!(loaded.description().variables.len() > n * n);
