@@ -14,6 +14,7 @@ pub use fsmc_master as master;
 pub use fsmc_models as models;
 pub use fsmc_models::export;
 
+pub mod design;
 pub mod experiments;
 pub mod metrics;
 pub mod plot;

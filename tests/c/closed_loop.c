@@ -3,15 +3,14 @@
  *
  *   closed_loop [master.csv PLANT_DIR]
  *
- * The plant is the same integration as the plant FMU (LinearPlant::advance in
- * crates/control/src/plant.rs: classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|))
- * substeps, d(t) at the stage times, same order of floating-point operations), and the loop is
- * the master's Jacobi scheme: at t_k the controller sees x(t_k), the plant then runs over
- * [t_k, t_k + h] with u(t_k). So with the CSV written by
+ * The plant is the exact step of this plant in closed form (the plant FMU's step is exact too,
+ * from a matrix exponential: crates/control/src/exact_plant.rs), and the loop is the master's Jacobi
+ * scheme: at t_k the controller sees x(t_k), the plant then runs over [t_k, t_k + h] with
+ * u(t_k). So with the CSV written by
  *   fsmc cosim FSMC.fmu Plant.fmu --stop 10 --step 0.001 --out master.csv --no-plot
- * and PLANT_DIR the unzipped Plant.fmu, every recorded value must agree to 1e-12 (in practice
- * they are bit-identical). internal_step is read from PLANT_DIR/modelDescription.xml (its start
- * value), and the plant's other parameters there must equal the ones written here.
+ * and PLANT_DIR the unzipped Plant.fmu, x must agree to 1e-11 and the law's outputs to 1e-10
+ * (the two exact steps differ by rounding; see TOL_LAW). The plant's parameters in
+ * PLANT_DIR/modelDescription.xml (start values) must equal the ones written here.
  *
  * Asserts: every fsmc_* status; |x| < 0.05 from t = 6 s on; a bad design is reported with a
  * message; the FMU's plant is this one; the CSV agrees. Exit status 0 on success.
@@ -26,7 +25,13 @@
 
 #define H 0.001
 #define STEPS 10000
-#define TOL 1e-12
+/* The two exact steps differ by rounding, about 1e-16 per step, and the closed loop carries
+ * these differences through the law, which amplifies them by its gains (beta = 100, delta /
+ * epsilon = 32, and more where sigma_hat switches near the surface): measured 5.5e-13 in x and
+ * 2.4e-12 in omega. Tolerances 1e-11 for x and 1e-10 for the law's outputs; a defect (the
+ * input held wrong, d at the wrong time, RK4 instead of the exact step: 1e-12 to 1e-6) shows. */
+#define TOL 1e-11
+#define TOL_LAW 1e-10
 
 /* The plant and its integration (one copy, shared with tests/embedded/closed_loop_fw.c). */
 #include "paper_plant.h"
@@ -67,8 +72,8 @@ static void expect_parameter(const char *xml, const char *name, double mine) {
         CHECK(v == mine, "Plant.fmu has %s = %.17g, this program's plant %.17g", name, v, mine);
 }
 
-/* Takes internal_step from the unzipped Plant.fmu in `dir` and checks that its plant is this
- * program's (A, B, x0, disturbance; N states). Returns 0 if the FMU cannot be used. */
+/* Checks that the plant of the unzipped Plant.fmu in `dir` is this program's (A, B, x0,
+ * disturbance; N states). Returns 0 if the FMU cannot be used. */
 static int read_plant(const char *dir) {
     char path[4096], name[32];
     char *xml;
@@ -78,9 +83,7 @@ static int read_plant(const char *dir) {
     xml = read_file(path);
     CHECK(xml != NULL, "cannot read %s", path);
     if (xml == NULL) return 0;
-    ok = start_value(xml, "internal_step", &v) && isfinite(v) && v > 0.0;
-    CHECK(ok, "%s: no positive internal_step", path);
-    if (ok) internal_step = v;
+    ok = 1;
     for (i = 0; i < N; i++) {
         for (j = 0; j < N; j++) {
             snprintf(name, sizeof name, "A[%d,%d]", i + 1, j + 1);
@@ -156,26 +159,52 @@ static void bad_design_is_reported(void) {
     fsmc_free(NULL);
 }
 
+/* fsmc_create_law: a value that is no law is refused; the implicit FSMC steps. */
+static void laws_by_value(void) {
+    const double a[4] = {2.0, 0.0, 1.0, 0.0}, b[2] = {1.0, 0.0}, c[2] = {1.0, 1.0};
+    FsmcDesign d = {2, a, b, c, 15.0, 20.0, 16.08, 100.0, 1.2, 0.5, 0.0};
+    FsmcController *ctrl = NULL;
+    FsmcStatus st = fsmc_create_law(&d, 99, H, &ctrl);
+    CHECK(st == FSMC_INVALID_ARGUMENT && ctrl == NULL, "law 99: status %d", (int)st);
+    CHECK(strstr(fsmc_last_error(), "law = 99") != NULL, "message: %s", fsmc_last_error());
+    st = fsmc_create_law(&d, FSMC_LAW_IMPLICIT_FSMC, H, &ctrl);
+    CHECK(st == FSMC_OK && ctrl != NULL, "implicit_fsmc: status %d", (int)st);
+    double x[2] = {1.0, 1.0};
+    FsmcSignals s;
+    for (int k = 0; k < 10000; k++) {
+        st = fsmc_step(ctrl, x, NULL, 2, &s);
+        CHECK(st == FSMC_OK, "implicit_fsmc step %d: status %d", k, (int)st);
+        /* Euler on the paper plant, d = 0. */
+        const double x1 = x[0];
+        x[0] += H * (2.0 * x1 + s.u);
+        x[1] += H * x1;
+    }
+    CHECK(fabs(x[0]) < 1e-3 && fabs(x[1]) < 1e-3, "implicit_fsmc: x = (%g, %g) after 10 s", x[0], x[1]);
+    printf("implicit_fsmc through fsmc_create_law: x = (%g, %g) after 10 s\n", x[0], x[1]);
+    fsmc_free(ctrl);
+}
+
 int main(int argc, char **argv) {
     const double a[N * N] = {2.0, 0.0, 1.0, 0.0}, b[N] = {1.0, 0.0}, c[N] = {1.0, 1.0};
     const FsmcDesign design = {N, a, b, c, 2.0, 2.0, 16.08, 100.0, 1.2, 0.5, 0.0};
     FsmcController *ctrl = NULL;
     FsmcSignals s;
     FsmcStatus st;
-    double x[N], worst = 0.0, max_norm_after_6 = 0.0;
+    double x[N], worst = 0.0, worst_law = 0.0, max_norm_after_6 = 0.0;
     int where[NCOLS], k, compared = 0;
     char line[4096];
     FILE *csv = NULL;
 
     printf("fsmc %s\n", fsmc_version());
     bad_design_is_reported();
+    laws_by_value();
 
     if (argc == 2 || argc > 3) {
         fprintf(stderr, "usage: closed_loop [master.csv PLANT_DIR]\n");
         return 2;
     }
     if (argc > 2 && !read_plant(argv[2])) return 1;
-    printf("plant internal_step = %g (%s)\n", internal_step, argc > 2 ? argv[2] : "built in");
+    printf("plant: exact step, closed form (%s)\n", argc > 2 ? argv[2] : "built in");
 
     if (argc > 1) {
         csv = fopen(argv[1], "r");
@@ -217,8 +246,10 @@ int main(int argc, char **argv) {
                 diffs[4] = fabs(row[COL_DHAT] - s.d_hat);
                 diffs[5] = fabs(row[COL_X1] - x[0]) + fabs(row[COL_X2] - x[1]);
                 for (i = 0; i < 6; i++) {
-                    if (diffs[i] > worst) worst = diffs[i];
-                    if (!(diffs[i] <= TOL)) {
+                    double tol = i == 0 ? 1e-12 : i == 5 ? TOL : TOL_LAW;
+                    if (i == 5 && diffs[i] > worst) worst = diffs[i];
+                    if (i != 5 && i != 0 && diffs[i] > worst_law) worst_law = diffs[i];
+                    if (!(diffs[i] <= tol)) {
                         CHECK(0, "t = %.3f: column %d differs from the master by %.3e", t, i,
                               diffs[i]);
                         break;
@@ -236,8 +267,9 @@ int main(int argc, char **argv) {
     printf("closed loop 10 s at 1 ms: |x(10)| = %.3e, max |x| after 6 s = %.4f\n",
            sqrt(x[0] * x[0] + x[1] * x[1]), max_norm_after_6);
     if (argc > 1)
-        printf("compared %d rows with the master: largest difference %.3e (tolerance %.0e)\n",
-               compared, worst, TOL);
+        printf("compared %d rows with the master: largest difference in x %.3e (tolerance "
+               "%.0e), in u, omega, sigma_hat, d_hat %.3e (tolerance %.0e)\n",
+               compared, worst, TOL, worst_law, TOL_LAW);
     CHECK(argc <= 1 || compared == STEPS + 1, "compared %d rows, expected %d", compared,
           STEPS + 1);
 

@@ -1,7 +1,6 @@
 /* The paper's plant, dx/dt = A x + B (u + d(t)), d(t) = AMP sin(FREQ t + PHASE) = cos 2t,
- * integrated exactly as the plant FMU's LinearPlant::advance (crates/control/src/plant.rs):
- * classic RK4 on ceil(h / min(internal_step, 0.1/|A|inf, 0.1/|freq|)) substeps, d(t) at the
- * stage times, the same order of floating-point operations. One copy for the C test
+ * stepped exactly in closed form (the plant FMU's step is exact too, from a matrix
+ * exponential: crates/control/src/exact_plant.rs). One copy for the C test
  * programs: tests/c/closed_loop.c (linux64) and tests/embedded/closed_loop_fw.c (linux64 and
  * the Cortex-M firmware). */
 #ifndef PAPER_PLANT_H
@@ -13,55 +12,25 @@ static const double A[N][N] = {{2.0, 0.0}, {1.0, 0.0}};
 static const double B[N] = {1.0, 0.0};
 static const double X0[N] = {1.0, 1.0};
 static const double AMP = 1.0, FREQ = 2.0, PHASE = 1.5707963267948966;
-/* The upper bound of the RK4 substep: fmu/Plant.toml's value (closed_loop.c takes Plant.fmu's
- * when it is given one). */
-static double internal_step = 1e-3;
-
-static double disturbance(double t) { return AMP == 0.0 ? 0.0 : AMP * sin(FREQ * t + PHASE); }
-
-/* out = A x + B input, summed like nalgebra's gemv then axpy. */
-static void rate(const double x[N], double input, double out[N]) {
-    int i, j;
-    for (i = 0; i < N; i++) {
-        out[i] = A[i][0] * x[0];
-        for (j = 1; j < N; j++) out[i] = A[i][j] * x[j] + out[i];
-        out[i] = input * B[i] + out[i];
-    }
-}
-
-static void rk4(double x[N], double t, double dt, double u) {
-    double k1[N], k2[N], k3[N], k4[N], tmp[N];
-    int i;
-    rate(x, u + 0.0 + disturbance(t), k1);
-    for (i = 0; i < N; i++) tmp[i] = 0.5 * dt * k1[i] + x[i];
-    rate(tmp, u + 0.0 + disturbance(t + 0.5 * dt), k2);
-    for (i = 0; i < N; i++) tmp[i] = 0.5 * dt * k2[i] + x[i];
-    rate(tmp, u + 0.0 + disturbance(t + 0.5 * dt), k3);
-    for (i = 0; i < N; i++) tmp[i] = dt * k3[i] + x[i];
-    rate(tmp, u + 0.0 + disturbance(t + dt), k4);
-    for (i = 0; i < N; i++) x[i] = dt / 6.0 * k1[i] + x[i];
-    for (i = 0; i < N; i++) x[i] = dt / 3.0 * k2[i] + x[i];
-    for (i = 0; i < N; i++) x[i] = dt / 3.0 * k3[i] + x[i];
-    for (i = 0; i < N; i++) x[i] = dt / 6.0 * k4[i] + x[i];
-}
-
-static unsigned long substeps(double h) {
-    double dt = internal_step, a_norm = 0.0, m;
-    int i, j;
-    for (i = 0; i < N; i++) {
-        double row = 0.0;
-        for (j = 0; j < N; j++) row += fabs(A[i][j]);
-        a_norm = fmax(a_norm, row);
-    }
-    if (a_norm > 0.0) dt = fmin(dt, 0.1 / a_norm);
-    if (AMP != 0.0 && FREQ != 0.0) dt = fmin(dt, 0.1 / fabs(FREQ));
-    m = ceil(h / dt);
-    return m < 1.0 ? 1UL : (unsigned long)m;
-}
-
+/* The exact step of this plant over [t, t + h] with u held, in closed form (written out here,
+ * independently of the FMU's matrix exponential): with x1p(s) = ALPHA sin(th) + BETA cos(th),
+ * th = FREQ s + PHASE, the particular solution of dx1/dt = 2 x1 + u + AMP sin(th), and
+ * K = x1(t) + u/2 - x1p(t):
+ *   x1(t + h) = K e^{2h} - u/2 + x1p(t + h)
+ *   x2(t + h) = x2(t) + K (e^{2h} - 1)/2 - u h/2 + P(t + h) - P(t),
+ * P(s) = (-ALPHA cos(th) + BETA sin(th)) / FREQ (an antiderivative of x1p; FREQ != 0). */
 static void advance(double x[N], double t, double h, double u) {
-    unsigned long m = substeps(h), k;
-    double dt = h / (double)m;
-    for (k = 0; k < m; k++) rk4(x, t + (double)k * dt, dt, u);
+    const double den = 4.0 + FREQ * FREQ;
+    const double alpha = -2.0 * AMP / den, beta = -AMP * FREQ / den;
+    const double th0 = FREQ * t + PHASE, th1 = FREQ * (t + h) + PHASE;
+    const double x1p0 = alpha * sin(th0) + beta * cos(th0);
+    const double x1p1 = alpha * sin(th1) + beta * cos(th1);
+    const double p0 = (-alpha * cos(th0) + beta * sin(th0)) / FREQ;
+    const double p1 = (-alpha * cos(th1) + beta * sin(th1)) / FREQ;
+    const double em1 = expm1(2.0 * h); /* e^{2h} - 1 without cancellation */
+    const double k = x[0] + 0.5 * u - x1p0;
+    x[1] = x[1] + k * 0.5 * em1 - 0.5 * u * h + (p1 - p0);
+    x[0] = k * em1 + k - 0.5 * u + x1p1;
 }
+
 #endif

@@ -4,7 +4,9 @@
 //! * `smc`: classic first-order SMC, `u = −(CB)⁻¹ (CAξ + k s + δc sgn s)`;
 //! * `boundary_layer`: the same with `sat(s/φ)` in place of `sgn s`;
 //! * `super_twisting`: `u = (CB)⁻¹ (−CAξ − k s − k₁ |s|^½ sgn s + w)`, `ẇ = −k₂ sgn s`,
-//!   `k₁ = 1.5 √L`, `k₂ = 1.1 L` (explicit Euler for `w` over each sample).
+//!   `k₁ = 1.5 √L`, `k₂ = 1.1 L` (explicit Euler for `w` over each sample);
+//! * `implicit_super_twisting`: the same gains, discretised implicitly
+//!   ([`super::implicit::implicit_sta_solve`]).
 //!
 //! These laws are static in `x` (except `w`): `u` at a sample is computed from `x` at that
 //! sample and held over it. [`Controller`] puts them and the [`Fsmc`] behind one interface
@@ -18,6 +20,11 @@
 
 use super::design::Design;
 use super::fsmc::{Evaluation, Fsmc, Signals, sgn};
+use super::implicit::{PredictorGains, implicit_sta_solve};
+#[cfg(feature = "std")]
+use super::implicit::ImplicitFsmc;
+#[cfg(feature = "std")]
+use super::integral::{IntegralAction, IntegralFsmc};
 use crate::storage::{Row, Text};
 use core::fmt;
 use fsmc_numbers::Readable;
@@ -30,10 +37,19 @@ pub enum Law {
     Smc = 2,
     BoundaryLayer = 3,
     SuperTwisting = 4,
+    ImplicitFsmc = 5,
+    ImplicitSuperTwisting = 6,
 }
 
 impl Law {
-    pub const ALL: [Law; 4] = [Law::Fsmc, Law::Smc, Law::BoundaryLayer, Law::SuperTwisting];
+    pub const ALL: [Law; 6] = [
+        Law::Fsmc,
+        Law::Smc,
+        Law::BoundaryLayer,
+        Law::SuperTwisting,
+        Law::ImplicitFsmc,
+        Law::ImplicitSuperTwisting,
+    ];
 
     /// The enumeration item name.
     pub fn name(self) -> &'static str {
@@ -42,6 +58,8 @@ impl Law {
             Law::Smc => "smc",
             Law::BoundaryLayer => "boundary_layer",
             Law::SuperTwisting => "super_twisting",
+            Law::ImplicitFsmc => "implicit_fsmc",
+            Law::ImplicitSuperTwisting => "implicit_super_twisting",
         }
     }
 
@@ -53,19 +71,49 @@ impl Law {
             Law::SuperTwisting => {
                 "super-twisting: u = (-CA x - k s - k1 |s|^0.5 sgn s + w)/CB, dw/dt = -k2 sgn s"
             }
+            Law::ImplicitFsmc => {
+                "FSMC with the switching term discretised implicitly (proj[-1,1] of the next \
+                 sigma_hat) and a lag-compensating disturbance predictor"
+            }
+            Law::ImplicitSuperTwisting => {
+                "super-twisting discretised implicitly (s, w and sgn s at the next sample)"
+            }
         }
+    }
+
+    /// Does the law run the FSMC's disturbance estimator (and so its sample period check)?
+    pub fn has_estimator(self) -> bool {
+        matches!(self, Law::Fsmc | Law::ImplicitFsmc)
+    }
+
+    /// The names of all laws, for messages: `fsmc, smc, ...`.
+    #[cfg(feature = "std")]
+    pub fn names() -> String {
+        Law::ALL.map(|l| l.name()).join(", ")
     }
 
     pub fn value(self) -> i32 {
         self as i32
     }
 
-    pub fn from_value(value: i32) -> Option<Law> {
-        Law::ALL.into_iter().find(|l| l.value() == value)
+    /// Whether this build runs the law: `implicit_fsmc` needs `std` (its one-step model is
+    /// a matrix function of the design's order).
+    pub fn available(self) -> bool {
+        cfg!(feature = "std") || self != Law::ImplicitFsmc
     }
 
+    /// The law of this FMI enumeration value, if this build runs it.
+    pub fn from_value(value: i32) -> Option<Law> {
+        Law::ALL
+            .into_iter()
+            .find(|l| l.value() == value && l.available())
+    }
+
+    /// The law of this name, if this build runs it.
     pub fn from_name(name: &str) -> Option<Law> {
-        Law::ALL.into_iter().find(|l| l.name() == name)
+        Law::ALL
+            .into_iter()
+            .find(|l| l.name() == name && l.available())
     }
 }
 
@@ -164,6 +212,8 @@ pub struct Baseline {
     u_prev: f64,
     ts_prev: f64,
     started: bool,
+    /// `implicit_super_twisting`: the period of the coming sample (see [`Baseline::prepare`]).
+    period: f64,
 }
 
 fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
@@ -174,9 +224,9 @@ fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
 }
 
 impl Baseline {
-    /// `law` must not be [`Law::Fsmc`] (use [`Controller::new`]).
+    /// `law` must not be an FSMC (use [`Controller::new`]).
     pub fn new(design: &Design, law: Law, gains: BaselineGains) -> Baseline {
-        assert_ne!(law, Law::Fsmc, "the FSMC is not a baseline law");
+        assert!(!law.has_estimator(), "{law} is not a baseline law");
         Baseline {
             law,
             c: design.c().iter().copied().collect(),
@@ -190,6 +240,15 @@ impl Baseline {
             u_prev: 0.0,
             ts_prev: 0.0,
             started: false,
+            period: 1e-3,
+        }
+    }
+
+    /// The period of the coming sample (`implicit_super_twisting` computes `u` for it);
+    /// ignored unless finite and > 0.
+    pub fn prepare(&mut self, ts: f64) {
+        if ts.is_finite() && ts > 0.0 {
+            self.period = ts;
         }
     }
 
@@ -268,7 +327,12 @@ impl Baseline {
             Law::SuperTwisting => {
                 (-cax - g.k * s - g.k1() * libm::sqrt(s.abs()) * sgn(s) + self.w) / self.cb
             }
-            Law::Fsmc => unreachable!("checked in Baseline::new"),
+            Law::ImplicitSuperTwisting => {
+                let t = self.period;
+                let (s_plus, _) = implicit_sta_solve(s + t * self.w, t, g.k, g.k1(), g.k2());
+                (-cax + (s_plus - s) / t) / self.cb
+            }
+            Law::Fsmc | Law::ImplicitFsmc => unreachable!("checked in Baseline::new"),
         }
         .clamp(self.u_min, self.u_max);
         let omega = if self.started && self.ts_prev > 0.0 {
@@ -297,8 +361,17 @@ impl Baseline {
     #[inline]
     pub fn advance(&mut self, signals: &Signals, ts: f64) -> Signals {
         let signals = *signals;
-        if self.law == Law::SuperTwisting {
-            let dw = -ts * self.gains.k2() * sgn(signals.sigma_hat);
+        let dw = match self.law {
+            Law::SuperTwisting => Some(-ts * self.gains.k2() * sgn(signals.sigma_hat)),
+            Law::ImplicitSuperTwisting => {
+                let g = &self.gains;
+                let q = signals.sigma_hat + ts * self.w;
+                let (_, nu) = implicit_sta_solve(q, ts, g.k, g.k1(), g.k2());
+                Some(-ts * g.k2() * nu)
+            }
+            _ => None,
+        };
+        if let Some(dw) = dw {
             // `w` enters `u` as `w / CB`: at a limit, stop integrating towards the outside,
             // so that `u` leaves the limit as soon as `s` changes sign.
             let du = dw / self.cb;
@@ -315,10 +388,15 @@ impl Baseline {
     }
 }
 
-/// Any of the four laws behind one interface.
+/// Any of the laws behind one interface.
 #[derive(Clone, Debug)]
 pub enum Controller {
     Fsmc(Fsmc),
+    #[cfg(feature = "std")]
+    Implicit(Box<ImplicitFsmc>),
+    /// The FSMC with integral action.
+    #[cfg(feature = "std")]
+    Integral(Box<IntegralFsmc>),
     Baseline(Baseline),
 }
 
@@ -326,7 +404,46 @@ impl Controller {
     pub fn new(design: &Design, law: Law, gains: BaselineGains) -> Controller {
         match law {
             Law::Fsmc => Controller::Fsmc(Fsmc::new(design)),
+            #[cfg(feature = "std")]
+            Law::ImplicitFsmc => Controller::Implicit(Box::new(ImplicitFsmc::new(design))),
+            #[cfg(not(feature = "std"))]
+            Law::ImplicitFsmc => panic!("implicit_fsmc needs the std feature (Law::available)"),
             _ => Controller::Baseline(Baseline::new(design, law, gains)),
+        }
+    }
+
+    /// The FSMC with integral action ([`IntegralAction`]); the error says why the augmented
+    /// design is refused.
+    #[cfg(feature = "std")]
+    pub fn fsmc_with_integral(
+        design: &Design,
+        action: IntegralAction,
+    ) -> Result<Controller, String> {
+        Ok(Controller::Integral(Box::new(IntegralFsmc::new(
+            design, action,
+        )?)))
+    }
+
+    /// The predictor of `implicit_fsmc` (ignored by the other laws).
+    #[allow(unused_variables)]
+    pub fn set_predictor(&mut self, predictor: PredictorGains) {
+        #[cfg(feature = "std")]
+        if let Controller::Implicit(c) = self {
+            c.set_predictor(predictor);
+        }
+    }
+
+    /// The period of the coming sample, for the laws whose result depends on it (the
+    /// implicit ones); [`Controller::step`] calls it itself.
+    #[inline]
+    pub fn prepare(&mut self, ts: f64) {
+        match self {
+            Controller::Fsmc(_) => {}
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => c.prepare(ts),
+            #[cfg(feature = "std")]
+            Controller::Integral(_) => {}
+            Controller::Baseline(c) => c.prepare(ts),
         }
     }
 
@@ -334,6 +451,10 @@ impl Controller {
     pub fn law(&self) -> Law {
         match self {
             Controller::Fsmc(_) => Law::Fsmc,
+            #[cfg(feature = "std")]
+            Controller::Implicit(_) => Law::ImplicitFsmc,
+            #[cfg(feature = "std")]
+            Controller::Integral(_) => Law::Fsmc,
             Controller::Baseline(b) => b.law(),
         }
     }
@@ -341,6 +462,10 @@ impl Controller {
     pub fn signals(&self, x: &[f64], x_ref: &[f64]) -> Signals {
         match self {
             Controller::Fsmc(c) => c.signals(x, x_ref),
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => c.signals(x, x_ref),
+            #[cfg(feature = "std")]
+            Controller::Integral(c) => c.signals(x, x_ref),
             Controller::Baseline(c) => c.signals(x, x_ref),
         }
     }
@@ -348,7 +473,14 @@ impl Controller {
     pub fn step(&mut self, x: &[f64], x_ref: &[f64], ts: f64) -> Signals {
         match self {
             Controller::Fsmc(c) => c.step(x, x_ref, ts),
-            Controller::Baseline(c) => c.step(x, x_ref, ts),
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => c.step(x, x_ref, ts),
+            #[cfg(feature = "std")]
+            Controller::Integral(c) => c.step(x, x_ref, ts),
+            Controller::Baseline(c) => {
+                c.prepare(ts);
+                c.step(x, x_ref, ts)
+            }
         }
     }
 
@@ -359,8 +491,17 @@ impl Controller {
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         match self {
             Controller::Fsmc(c) => c.evaluate(x, x_ref),
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => c.evaluate(x, x_ref),
+            #[cfg(feature = "std")]
+            Controller::Integral(c) => c.evaluate(x, x_ref),
             Controller::Baseline(c) => Evaluation {
                 signals: c.signals(x, x_ref),
+                period: if c.law() == Law::ImplicitSuperTwisting {
+                    c.period
+                } else {
+                    0.0
+                },
                 ..Evaluation::default()
             },
         }
@@ -373,6 +514,10 @@ impl Controller {
     pub fn advance(&mut self, evaluation: &Evaluation, ts: f64) -> Signals {
         match self {
             Controller::Fsmc(c) => c.advance(evaluation, ts),
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => c.advance(evaluation, ts),
+            #[cfg(feature = "std")]
+            Controller::Integral(c) => c.advance(evaluation, ts),
             Controller::Baseline(c) => c.advance(&evaluation.signals, ts),
         }
     }
@@ -380,36 +525,58 @@ impl Controller {
     pub fn reset(&mut self) {
         match self {
             Controller::Fsmc(c) => c.reset(),
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => c.reset(),
+            #[cfg(feature = "std")]
+            Controller::Integral(c) => c.reset(),
             Controller::Baseline(c) => c.reset(),
         }
     }
 
-    /// The dynamic state as four numbers (FSMC: `u, ẑ, started, 0`; baselines:
+    /// The dynamic state as [`Controller::STATE_LEN`] numbers, unused ones 0 (FSMC:
+    /// `u, ẑ, started`; with integral action `u, ẑ, started, q`; implicit FSMC:
+    /// `u, ẑ, started, p, r, c, d_p, elapsed`; baselines:
     /// `w, u_prev, ts_prev, started`).
-    pub fn state(&self) -> [f64; 4] {
+    pub fn state(&self) -> [f64; Self::STATE_LEN] {
+        let mut out = [0.0; Self::STATE_LEN];
         match self {
-            Controller::Fsmc(c) => {
-                let [u, z, s] = c.state();
-                [u, z, s, 0.0]
-            }
-            Controller::Baseline(c) => c.state(),
+            Controller::Fsmc(c) => out[..3].copy_from_slice(&c.state()),
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => out.copy_from_slice(&c.state()),
+            #[cfg(feature = "std")]
+            Controller::Integral(c) => out[..4].copy_from_slice(&c.state()),
+            Controller::Baseline(c) => out[..4].copy_from_slice(&c.state()),
         }
+        out
     }
+
+    pub const STATE_LEN: usize = 8;
 
     /// Restores a state taken with [`Controller::state`], or refuses one this controller
     /// cannot be in (and changes nothing).
-    pub fn set_state(&mut self, state: [f64; 4]) -> Result<(), Text> {
+    pub fn set_state(&mut self, state: [f64; Self::STATE_LEN]) -> Result<(), Text> {
+        let used = match self {
+            Controller::Fsmc(_) => 3,
+            #[cfg(feature = "std")]
+            Controller::Implicit(_) => Self::STATE_LEN,
+            #[cfg(feature = "std")]
+            Controller::Integral(_) => 4,
+            Controller::Baseline(_) => 4,
+        };
+        if let Some(unused) = state[used..].iter().find(|v| **v != 0.0) {
+            return Err(text!(
+                "{} state has {} in an unused number (0 expected)",
+                self.law(),
+                Readable(*unused)
+            ));
+        }
         match self {
-            Controller::Fsmc(c) => {
-                if state[3] != 0.0 {
-                    return Err(text!(
-                        "FSMC state has {} in its unused fourth number (0 expected)",
-                        Readable(state[3])
-                    ));
-                }
-                c.set_state([state[0], state[1], state[2]])
-            }
-            Controller::Baseline(c) => c.set_state(state),
+            Controller::Fsmc(c) => c.set_state([state[0], state[1], state[2]]),
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => c.set_state(state),
+            #[cfg(feature = "std")]
+            Controller::Integral(c) => c.set_state([state[0], state[1], state[2], state[3]]),
+            Controller::Baseline(c) => c.set_state([state[0], state[1], state[2], state[3]]),
         }
     }
 
@@ -418,13 +585,17 @@ impl Controller {
     pub fn set_u_limits(&mut self, u_min: f64, u_max: f64) -> Result<(), Text> {
         match self {
             Controller::Fsmc(c) => c.set_u_limits(u_min, u_max),
+            #[cfg(feature = "std")]
+            Controller::Implicit(c) => c.set_u_limits(u_min, u_max),
+            #[cfg(feature = "std")]
+            Controller::Integral(c) => c.set_u_limits(u_min, u_max),
             Controller::Baseline(c) => c.set_u_limits(u_min, u_max),
         }
     }
 
     /// Does `u` at a sample depend directly on `x` at that sample?
     pub fn has_feedthrough(&self) -> bool {
-        !matches!(self, Controller::Fsmc(_))
+        matches!(self, Controller::Baseline(_))
     }
 }
 
@@ -439,7 +610,7 @@ mod tests {
             assert_eq!(Law::from_name(law.name()), Some(law));
         }
         assert_eq!(Law::from_value(0), None);
-        assert_eq!(Law::from_value(5), None);
+        assert_eq!(Law::from_value(7), None);
         assert_eq!(Law::default(), Law::Fsmc);
     }
 

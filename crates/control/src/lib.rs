@@ -2,7 +2,8 @@
 //!
 //! Without the default feature `std` (a microcontroller's build: `#![no_std]`, no heap) the
 //! FSMC, the baseline laws and the design checks remain, on fixed-capacity storage for at
-//! most [`MAX_ORDER`] states (see `storage`); the plants and the sample clock need `std`.
+//! most [`MAX_ORDER`] states (see `storage`); the plants, the sample clock, `implicit_fsmc`,
+//! the integral action and the gain synthesis need `std`.
 // Tests run with std either way: `--no-default-features` tests the fixed storage.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
 #![forbid(unsafe_code)]
@@ -31,8 +32,14 @@ macro_rules! text {
 }
 
 pub mod design;
+#[cfg(feature = "std")]
+pub mod exact_plant;
 pub mod fixed;
 pub mod fsmc;
+/// The implicit laws; `implicit_fsmc` itself (its one-step model `ψ(AT)`) needs `std`.
+pub mod implicit;
+#[cfg(feature = "std")]
+pub mod integral;
 pub mod laws;
 #[cfg(feature = "std")]
 pub mod plant;
@@ -41,16 +48,23 @@ pub mod remus;
 #[cfg(feature = "std")]
 pub mod sample_clock;
 pub mod storage;
+#[cfg(feature = "std")]
+pub mod synthesis;
 
 pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
 pub use fixed::MAX_ORDER;
 pub use fsmc::{Fsmc, Signals};
+#[cfg(feature = "std")]
+pub use implicit::ImplicitFsmc;
+pub use implicit::PredictorGains;
+#[cfg(feature = "std")]
+pub use integral::{IntegralAction, IntegralFsmc};
 /// Numbers in messages (re-exported: the maths' messages use them).
 pub use fsmc_numbers as numbers;
 pub use fsmc_numbers::Readable;
 pub use laws::{Baseline, BaselineGains, Controller, Law};
 #[cfg(feature = "std")]
-pub use plant::{LinearPlant, PlantError, Sinusoid};
+pub use plant::{LinearPlant, PlantError, Sinusoid, StepError};
 #[cfg(feature = "std")]
 pub use sample_clock::{SampleClock, TooManySamples};
 pub use storage::{Row, Text};

@@ -26,7 +26,10 @@ pub const ABOUT: &str = "<p>A filtered sliding mode controller (FSMC). An integr
 
 use fsmc_control::fsmc::Evaluation;
 use fsmc_control::numbers::{readable, readable_roots};
-use fsmc_control::{BaselineGains, Controller, Design, Gains, Law, Readable, SampleClock, Signals};
+use fsmc_control::{
+    BaselineGains, Controller, Design, Gains, IntegralAction, Law, PredictorGains, Readable,
+    SampleClock, Signals,
+};
 use fsmc_fmi_slave::variables::EnumerationType;
 use fsmc_fmi_slave::{
     DependencyKind, Log, Matrix, Model, RestoredTimes, Scalar, Step, Unit, Variable, VariableTable,
@@ -181,6 +184,15 @@ pub fn law_enumeration() -> EnumerationType {
     }
 }
 
+/// `control law: fsmc = 1, smc = 2, ... (fmi2SetInteger)`.
+fn law_parameter_description() -> String {
+    let items: Vec<String> = Law::ALL
+        .iter()
+        .map(|l| format!("{} = {}", l.name(), l.value()))
+        .collect();
+    format!("control law: {} (fmi2SetInteger)", items.join(", "))
+}
+
 /// The start value of `u_min`/`u_max` that stands for "no limit" (XML has no infinity).
 pub const NO_LIMIT: f64 = 1e300;
 
@@ -291,7 +303,7 @@ pub fn variable_table_with(
         "law",
         enumeration,
         law.value(),
-        "control law: fsmc = 1, smc = 2, boundary_layer = 3, super_twisting = 4 (fmi2SetInteger)",
+        law_parameter_description(),
     ));
     let baseline = BaselineVariables::declare(&mut t, baseline);
     let finite = |v: f64| v.clamp(-NO_LIMIT, NO_LIMIT);
@@ -354,6 +366,10 @@ pub struct FsmcModel {
     /// inputs) evaluates the law once, not twice. Any change of the controller's state, and a
     /// calculation between samples, clears it.
     last_evaluation: Option<Evaluation>,
+    /// `implicit_fsmc`'s predictor (from the design file: not an FMU variable).
+    predictor: PredictorGains,
+    /// The FSMC's integral action (from the design file: not an FMU variable).
+    integral: Option<IntegralAction>,
 }
 
 /// The controller as configured, with its clock.
@@ -373,9 +389,9 @@ struct Running {
     told_estimator: bool,
 }
 
-/// How many numbers [`Model::save_state`] writes: the controller's 4, the clock's 3, the held
+/// How many numbers [`Model::save_state`] writes: the controller's 8, the clock's 3, the held
 /// signals' 4.
-const STATE_LEN: usize = 11;
+const STATE_LEN: usize = Controller::STATE_LEN + 7;
 
 impl FsmcModel {
     pub fn new(design: &Design) -> FsmcModel {
@@ -403,11 +419,26 @@ impl FsmcModel {
             vars,
             running: None,
             last_evaluation: None,
+            predictor: PredictorGains::DEFAULT,
+            integral: None,
         }
     }
 
     pub fn vars(&self) -> &FsmcVariables {
         &self.vars
+    }
+
+    /// Integral action for the `fsmc` law (checked by the caller on the design; checked
+    /// again on the parameters at configuration).
+    pub fn with_integral(mut self, integral: Option<IntegralAction>) -> FsmcModel {
+        self.integral = integral;
+        self
+    }
+
+    /// The predictor `implicit_fsmc` runs with (validated by the caller).
+    pub fn with_predictor(mut self, predictor: PredictorGains) -> FsmcModel {
+        self.predictor = predictor;
+        self
     }
 
     fn design_from(&self, values: &[f64]) -> Result<Design, String> {
@@ -456,7 +487,7 @@ fn check_sample_period(
             readable(ts)
         ));
     }
-    if ts > 0.0 && law == Law::Fsmc {
+    if ts > 0.0 && law.has_estimator() {
         estimator_check(design, ts, log)?;
     }
     Ok(())
@@ -503,8 +534,15 @@ impl Model for FsmcModel {
             readable(design.estimator_bandwidth()),
             readable_roots(&zeros)
         ));
-        let mut controller = Controller::new(&design, law, baseline);
+        let mut controller = match (law, self.integral) {
+            (Law::Fsmc, Some(action)) => Controller::fsmc_with_integral(&design, action)?,
+            _ => Controller::new(&design, law, baseline),
+        };
         controller.set_u_limits(v.u_min.get(values), v.u_max.get(values))?;
+        controller.set_predictor(self.predictor);
+        if ts > 0.0 {
+            controller.prepare(ts);
+        }
         let held = Signals {
             u: v.u0.get(values),
             ..Signals::default()
@@ -576,7 +614,10 @@ impl Model for FsmcModel {
                 state.len()
             ));
         };
-        let [a, b, c, d, start, next, due, u, omega, sigma_hat, d_hat] = *state;
+        let (controller_state, rest) = state.split_at(Controller::STATE_LEN);
+        let [start, next, due, u, omega, sigma_hat, d_hat] = *rest else {
+            unreachable!("STATE_LEN")
+        };
         let clock = match r.clock {
             Some(clock) => {
                 let clock = SampleClock::from_state(clock.period(), [start, next, due])?;
@@ -597,7 +638,8 @@ impl Model for FsmcModel {
         if let Some(bad) = held.iter().find(|v| !v.is_finite()) {
             return Err(format!("FSMC state: a held output is {bad}"));
         }
-        r.controller.set_state([a, b, c, d])?;
+        r.controller
+            .set_state(controller_state.try_into().expect("STATE_LEN"))?;
         r.clock = clock;
         r.held = Signals {
             u,
@@ -630,7 +672,7 @@ impl Model for FsmcModel {
             None => {
                 // sample_period = 0: the step is the sample period; the estimator's limit
                 // concerns the FSMC only, checked once per step size.
-                if h != r.checked_step && r.controller.law() == Law::Fsmc {
+                if h != r.checked_step && r.controller.law().has_estimator() {
                     step_size_check(r, h, log)?;
                 }
                 r.checked_step = h;
@@ -639,13 +681,18 @@ impl Model for FsmcModel {
         };
         let mut stepped = Ok(());
         if samples != 0 {
+            // The implicit laws compute for the period of the sample (with a clock, set at
+            // configuration; unchanged, this costs a comparison).
+            r.controller.prepare(ts);
             // The first sample may be the one `calculate` evaluated at this state for these
             // inputs: either way `advance(evaluate(..))` is `step(..)`, bit for bit.
             // A reference to the stored evaluation, not a copy (a copy read back in wider
             // loads than it was written stalls the law's result; docs/performance.md).
             let fresh;
             let first = match (calculated, &self.last_evaluation) {
-                (true, Some(evaluation)) => evaluation,
+                (true, Some(evaluation)) if evaluation.period == 0.0 || evaluation.period == ts => {
+                    evaluation
+                }
                 _ => {
                     let (x, x_ref) = inputs(values, &self.vars);
                     fresh = r.controller.evaluate(x, x_ref);

@@ -4,11 +4,12 @@ pub mod design;
 
 /// What documentation/index.html says about the model, before its table of variables.
 pub const ABOUT: &str = "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> with the matched disturbance \
-            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is integrated \
-            with classic RK4 on substeps no longer than <code>internal_step</code> and short against the fastest \
-            mode of A and the disturbance (<code>||A||inf dt &lt;= 0.1</code>, <code>|d_frequency| dt &lt;= 0.1</code>), \
-            with <code>u</code> and <code>d_ext</code> held constant.</p>";
+            <code>d = d_amplitude sin(d_frequency t + d_phase) + d_ext</code>. Each communication step is exact, \
+            with <code>u</code> and <code>d_ext</code> held constant: the matrix exponential of the plant augmented \
+            with the sinusoid, computed once per step size. <code>internal_step</code> is not used by the exact \
+            step.</p>";
 
+use fsmc_control::exact_plant::{Phase, ROTATIONS_BEFORE_RESYNC};
 use fsmc_control::{LinearPlant, Readable, Sinusoid};
 use fsmc_fmi_slave::{
     DependencyKind, Log, Matrix, Model, RestoredTimes, Scalar, Step, Unit, Variable, VariableTable,
@@ -103,7 +104,7 @@ pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantVariables) {
         Variable::parameter(
             "internal_step",
             plant.internal_step(),
-            "upper bound of the RK4 substep inside each communication step",
+            "not used by the exact step (kept so that designs that set it load unchanged)",
         )
         .with_unit(Unit::SECOND),
     );
@@ -136,6 +137,9 @@ pub fn variable_table(plant: &LinearPlant) -> (VariableTable, PlantVariables) {
     };
     (t, vars)
 }
+
+/// The numbers after `x` in the saved state: the disturbance's carried phase.
+const PHASE_NUMBERS: usize = 5;
 
 pub struct PlantModel {
     table: VariableTable,
@@ -198,9 +202,20 @@ impl Model for PlantModel {
         v.d.set(values, d);
     }
 
+    /// `x`, then the disturbance's carried phase: whether there is one (1 or 0), its time,
+    /// `sin`, `cos` and rotations, so that a restored run continues bit for bit.
     fn save_state(&self, out: &mut Vec<f64>) {
         if let Some(plant) = &self.plant {
             out.extend_from_slice(plant.state());
+            let p = plant.phase();
+            let carried = !p.time.is_nan();
+            out.extend_from_slice(&[
+                f64::from(u8::from(carried)),
+                if carried { p.time } else { 0.0 },
+                p.sin,
+                p.cos,
+                f64::from(p.rotations),
+            ]);
         }
     }
 
@@ -212,11 +227,12 @@ impl Model for PlantModel {
                 Err("the plant is not configured".into())
             };
         };
-        if state.len() != plant.order() {
+        let n = plant.order();
+        if state.len() != n + PHASE_NUMBERS {
             return Err(format!(
                 "plant state has {} numbers, expected {}",
                 state.len(),
-                plant.order()
+                n + PHASE_NUMBERS
             ));
         }
         if let Some(i) = state.iter().position(|v| !v.is_finite()) {
@@ -226,7 +242,31 @@ impl Model for PlantModel {
                 Readable(state[i])
             ));
         }
-        plant.set_state(state);
+        let (x, phase) = state.split_at(n);
+        let rotations = phase[4];
+        let phase = match phase[0] {
+            0.0 => Phase::NONE,
+            1.0 if rotations >= 0.0
+                && rotations <= f64::from(ROTATIONS_BEFORE_RESYNC)
+                && rotations.fract() == 0.0 =>
+            {
+                Phase {
+                    time: phase[1],
+                    sin: phase[2],
+                    cos: phase[3],
+                    rotations: rotations as u32,
+                }
+            }
+            _ => {
+                return Err(format!(
+                    "plant state: the disturbance's phase record ({}, rotations {}) is malformed",
+                    Readable(phase[0]),
+                    Readable(rotations)
+                ));
+            }
+        };
+        plant.set_phase(phase)?;
+        plant.set_state(x);
         Ok(())
     }
 
