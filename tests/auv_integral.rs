@@ -16,14 +16,17 @@
 use fsmc::control::remus::{Load, SteeringParameters, SteeringPlant};
 use fsmc::control::{Controller, Sinusoid};
 use fsmc::models::DesignFile;
+use fsmc::models::fsmc::design::FsmcDesign;
 use std::path::Path;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 const H: f64 = 0.01;
 const STOP: f64 = 60.0;
 
-fn shipped(name: &str) -> DesignFile {
-    DesignFile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fmu").join(name)).unwrap()
+fn shipped(name: &str) -> FsmcDesign {
+    let file =
+        DesignFile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fmu").join(name)).unwrap();
+    file.as_fsmc().expect("kind = fsmc").clone()
 }
 
 fn sgn(v: f64) -> f64 {
@@ -56,7 +59,7 @@ struct Reference {
 }
 
 impl Reference {
-    fn new(file: &DesignFile) -> Reference {
+    fn new(file: &FsmcDesign) -> Reference {
         let p = file.plant.clone();
         let c = file.controller.clone().unwrap();
         let mut a = [[0.0; 4]; 4];
