@@ -58,7 +58,8 @@ typedef enum {
  * The laws of `fsmc_create_law`, with the values of the FMUs' `law` enumeration
  * (docs/fmus.md): the paper's FSMC, the baseline laws (their gains at the FMU's defaults
  * `k = 2`, `delta_c = 1.5`, `phi = 0.05`, `sta_L = 5`) and the implicit laws
- * (docs/implicit.md; `implicit_fsmc` with its predictor's defaults, 80 rad/s and 10 per s).
+ * (docs/implicit.md; `implicit_fsmc` with its predictor's defaults, 80 rad/s and 10 per s;
+ * not in the embedded build, which refuses it).
  */
 typedef enum {
   FSMC_LAW_FSMC = 1,

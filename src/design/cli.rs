@@ -9,10 +9,10 @@ use super::{
 };
 use fsmc_control::numbers::readable;
 use fsmc_control::synthesis::gains;
-use fsmc_models::export::{Binaries, export_fmu_with, find_library};
 use fsmc_files::{Role, check_outputs, write_text};
 use fsmc_master::Fmu;
 use fsmc_models::DesignFile;
+use fsmc_models::export::{Binaries, export_fmu_with, find_library};
 use nalgebra::{Complex, DMatrix, DVector};
 use std::path::{Path, PathBuf};
 
@@ -478,7 +478,9 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         DesignFailure::Refused(format!("the design does not pass the design checks: {e}"))
     })?;
     let fsmc_design = design_file.as_fsmc().ok_or_else(|| {
-        DesignFailure::Refused("the design does not pass the design checks: kind is not \"fsmc\"".into())
+        DesignFailure::Refused(
+            "the design does not pass the design checks: kind is not \"fsmc\"".into(),
+        )
     })?;
     fsmc_design.controller_design().map_err(|(field, e)| {
         DesignFailure::Refused(format!(

@@ -7,10 +7,10 @@
 //! plant has a disturbance input.
 
 use super::plant_fmu::{Parameter, PlantFmu};
-use fsmc_control::numbers::readable;
-use fsmc_master::{Fmu, LogLevel, LogOutput, Trajectory, VariableKind};
 use crate::metrics;
 use crate::plot::{Panel, time_panels};
+use fsmc_control::numbers::readable;
+use fsmc_master::{Fmu, LogLevel, LogOutput, Trajectory, VariableKind};
 use std::path::Path;
 use std::sync::Arc;
 

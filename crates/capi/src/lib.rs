@@ -36,7 +36,7 @@ use hosted as shell;
 use core::ffi::c_char;
 use core::fmt::Write as _;
 use fsmc_control::storage::{DMatrix, DVector, Row, RowDVector, filled};
-use fsmc_control::{Design, Fsmc, Gains, Signals};
+use fsmc_control::{BaselineGains, Controller, Design, Gains, Law, Signals};
 
 /// Status of every `fsmc_*` call that can fail.
 #[repr(C)]
@@ -219,7 +219,9 @@ const MAGIC: u64 = 0x4653_4d43_4341_5049; // "FSMCCAPI"
 /// library checks NULL, alignment and that the length fits in memory, not the memory itself).
 pub struct FsmcController {
     magic: u64,
-    fsmc: Fsmc,
+    controller: Controller,
+    /// The design's `u0`: `u` before the first step.
+    u0: f64,
     sample_period: f64,
     /// `n` zeros: the set point when the caller passes `x_ref = NULL`.
     zeros: Row,
@@ -302,11 +304,78 @@ pub unsafe extern "C" fn fsmc_create(
     sample_period: f64,
     out: *mut *mut FsmcController,
 ) -> FsmcStatus {
+    // SAFETY: the caller's promises are those of fsmc_create_law.
+    unsafe {
+        create_controller(
+            design,
+            FsmcLaw::FSMC_LAW_FSMC as i32,
+            sample_period,
+            out,
+            "fsmc_create",
+        )
+    }
+}
+
+/// The laws of `fsmc_create_law`, with the values of the FMUs' `law` enumeration
+/// (docs/fmus.md): the paper's FSMC, the baseline laws (their gains at the FMU's defaults
+/// `k = 2`, `delta_c = 1.5`, `phi = 0.05`, `sta_L = 5`) and the implicit laws
+/// (docs/implicit.md; `implicit_fsmc` with its predictor's defaults, 80 rad/s and 10 per s;
+/// not in the embedded build, which refuses it).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[allow(non_camel_case_types)]
+pub enum FsmcLaw {
+    FSMC_LAW_FSMC = 1,
+    FSMC_LAW_SMC = 2,
+    FSMC_LAW_BOUNDARY_LAYER = 3,
+    FSMC_LAW_SUPER_TWISTING = 4,
+    FSMC_LAW_IMPLICIT_FSMC = 5,
+    FSMC_LAW_IMPLICIT_SUPER_TWISTING = 6,
+}
+
+/// `fsmc_create` for any law: `law` is one of the `FsmcLaw` values (an `int`, so that a
+/// wrong value is refused with `FSMC_INVALID_ARGUMENT`, not undefined behaviour).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fsmc_create_law(
+    design: *const FsmcDesign,
+    law: i32,
+    sample_period: f64,
+    out: *mut *mut FsmcController,
+) -> FsmcStatus {
+    // SAFETY: the caller's promises are passed on.
+    unsafe { create_controller(design, law, sample_period, out, "fsmc_create_law") }
+}
+
+/// `law = 1, 2, ...` of the laws this build runs, for messages (no allocation).
+struct LawValues;
+
+impl core::fmt::Display for LawValues {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let mut first = true;
+        for law in Law::ALL.into_iter().filter(|l| l.available()) {
+            if !first {
+                f.write_str(", ")?;
+            }
+            first = false;
+            write!(f, "{} = {}", law.name(), law.value())?;
+        }
+        Ok(())
+    }
+}
+
+/// Creates a controller of any law (`function` names the entry point in messages).
+unsafe fn create_controller(
+    design: *const FsmcDesign,
+    law: i32,
+    sample_period: f64,
+    out: *mut *mut FsmcController,
+    function: &str,
+) -> FsmcStatus {
     use FsmcStatus::*;
     if out.is_null() || (out as usize) % core::mem::align_of::<*mut FsmcController>() != 0 {
         return fail(
             FSMC_INVALID_ARGUMENT,
-            format_args!("fsmc_create: out is NULL or not aligned"),
+            format_args!("{function}: out is NULL or not aligned"),
         );
     }
     // SAFETY: non-NULL and aligned; the caller promises a writable pointer.
@@ -316,18 +385,24 @@ pub unsafe extern "C" fn fsmc_create(
     let Some(d) = (unsafe { design.as_ref() }) else {
         return fail(
             FSMC_INVALID_ARGUMENT,
-            format_args!("fsmc_create: design is NULL"),
+            format_args!("{function}: design is NULL"),
+        );
+    };
+    let Some(law) = Law::from_value(law) else {
+        return fail(
+            FSMC_INVALID_ARGUMENT,
+            format_args!("{function}: law = {law}: expected one of {LawValues}"),
         );
     };
     let mut why = Message::new();
     // SAFETY: `create`'s contract is this function's (the arrays of `d`).
-    match shell::guarded(|| unsafe { create(d, sample_period, &mut why) }) {
+    match shell::guarded(|| unsafe { create(d, law, sample_period, &mut why) }) {
         Ok(Ok(ctrl)) => {
             let Some(ctrl) = shell::store(ctrl) else {
                 return fail(
                     FSMC_INVALID_ARGUMENT,
                     format_args!(
-                        "fsmc_create: all {} controllers of this build are in use (fsmc_free one)",
+                        "{function}: all {} controllers of this build are in use (fsmc_free one)",
                         POOL_SIZE
                     ),
                 );
@@ -336,7 +411,7 @@ pub unsafe extern "C" fn fsmc_create(
                 report(
                     &mut ctrl.message,
                     FSMC_WARNING,
-                    format_args!("fsmc_create: {}", why.as_str()),
+                    format_args!("{function}: {}", why.as_str()),
                 )
             } else {
                 FSMC_OK
@@ -344,10 +419,10 @@ pub unsafe extern "C" fn fsmc_create(
             *out = ctrl;
             status
         }
-        Ok(Err(status)) => fail(status, format_args!("fsmc_create: {}", why.as_str())),
+        Ok(Err(status)) => fail(status, format_args!("{function}: {}", why.as_str())),
         Err(panic) => fail(
             FSMC_INTERNAL_ERROR,
-            format_args!("fsmc_create: panic: {panic}"),
+            format_args!("{function}: panic: {panic}"),
         ),
     }
 }
@@ -362,6 +437,7 @@ const POOL_SIZE: usize = FSMC_POOL_SIZE;
 /// warning, `why` says what.
 unsafe fn create(
     d: &FsmcDesign,
+    law: Law,
     sample_period: f64,
     why: &mut Message,
 ) -> Result<FsmcController, FsmcStatus> {
@@ -421,22 +497,34 @@ unsafe fn create(
             return Err(FSMC_INVALID_DESIGN);
         }
     };
-    match design.check_sample_period(sample_period) {
-        Ok(Some(warning)) => why.set(format_args!("{warning}")),
-        Ok(None) => why.clear(),
-        Err(e) => {
-            why.set(format_args!("{e}"));
-            return Err(FSMC_INVALID_DESIGN);
+    if law.has_estimator() {
+        match design.check_sample_period(sample_period) {
+            Ok(Some(warning)) => why.set(format_args!("{warning}")),
+            Ok(None) => why.clear(),
+            Err(e) => {
+                why.set(format_args!("{e}"));
+                return Err(FSMC_INVALID_DESIGN);
+            }
         }
+    } else if sample_period.is_finite() && sample_period > 0.0 {
+        why.clear();
+    } else {
+        why.set(format_args!(
+            "sample_period = {}: must be a positive number of seconds",
+            fsmc_control::Readable(sample_period)
+        ));
+        return Err(FSMC_INVALID_DESIGN);
     }
-    let fsmc = Fsmc::new(&design);
+    let mut controller = Controller::new(&design, law, BaselineGains::DEFAULT);
+    controller.prepare(sample_period);
     Ok(FsmcController {
         magic: MAGIC,
         last: FsmcSignals {
-            u: fsmc.u(),
+            u: design.u0(),
             ..FsmcSignals::default()
         },
-        fsmc,
+        controller,
+        u0: design.u0(),
         sample_period,
         zeros: filled(0.0, n),
         poisoned: false,
@@ -472,7 +560,7 @@ pub unsafe extern "C" fn fsmc_step(
             format_args!("fsmc_step: an earlier step failed internally; call fsmc_reset first"),
         );
     }
-    let order = ctrl.fsmc.order();
+    let order = ctrl.zeros.len();
     if n != order {
         return report(
             &mut ctrl.message,
@@ -523,7 +611,7 @@ pub unsafe extern "C" fn fsmc_step(
         }
     }
     let ts = ctrl.sample_period;
-    match shell::guarded(|| checked_step(&mut ctrl.fsmc, x, x_ref, ts)) {
+    match shell::guarded(|| checked_step(&mut ctrl.controller, x, x_ref, ts)) {
         Ok(Ok(signals)) => {
             ctrl.last = signals.into();
             ctrl.message.clear();
@@ -566,9 +654,14 @@ impl core::fmt::Display for Overflow {
     }
 }
 
-/// [`Fsmc::step`], refused (and the controller left as it was) if a signal or the new state
-/// is not finite. No allocation.
-fn checked_step(fsmc: &mut Fsmc, x: &[f64], x_ref: &[f64], ts: f64) -> Result<Signals, Overflow> {
+/// [`Controller::step`], refused (and the controller left as it was) if a signal or the new
+/// state is not finite. No allocation.
+fn checked_step(
+    fsmc: &mut Controller,
+    x: &[f64],
+    x_ref: &[f64],
+    ts: f64,
+) -> Result<Signals, Overflow> {
     let evaluation = fsmc.evaluate(x, x_ref);
     let s = evaluation.signals;
     for (what, value) in [
@@ -583,8 +676,18 @@ fn checked_step(fsmc: &mut Fsmc, x: &[f64], x_ref: &[f64], ts: f64) -> Result<Si
     }
     let before = fsmc.state();
     let signals = fsmc.advance(&evaluation, ts);
-    let [u, z_hat, _] = fsmc.state();
-    for (what, value) in [("the next u", u), ("the next z_hat", z_hat)] {
+    let after = fsmc.state();
+    let names = match fsmc {
+        Controller::Baseline(_) => ["the next w", "u", "the period", "started"],
+        _ => [
+            "the next u",
+            "the next z_hat",
+            "started",
+            "the next predictor state",
+        ],
+    };
+    for (k, value) in after.into_iter().enumerate() {
+        let what = names[k.min(3)];
         if !value.is_finite() {
             // Cannot fail: the controller was in that state.
             let restored = fsmc.set_state(before);
@@ -632,11 +735,11 @@ pub unsafe extern "C" fn fsmc_reset(c: *mut FsmcController) -> FsmcStatus {
             format_args!("fsmc_reset: not a controller (NULL, freed or foreign pointer)"),
         );
     };
-    match shell::guarded(|| ctrl.fsmc.reset()) {
+    match shell::guarded(|| ctrl.controller.reset()) {
         Ok(()) => {
             ctrl.poisoned = false;
             ctrl.last = FsmcSignals {
-                u: ctrl.fsmc.u(),
+                u: ctrl.u0,
                 ..FsmcSignals::default()
             };
             ctrl.message.clear();
@@ -657,7 +760,7 @@ pub unsafe extern "C" fn fsmc_reset(c: *mut FsmcController) -> FsmcStatus {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fsmc_order(c: *const FsmcController) -> usize {
     // SAFETY: validated by `controller`; only read.
-    unsafe { controller(c as *mut FsmcController) }.map_or(0, |ctrl| ctrl.fsmc.order())
+    unsafe { controller(c as *mut FsmcController) }.map_or(0, |ctrl| ctrl.zeros.len())
 }
 
 /// The sample period given to `fsmc_create` (NaN if `c` is not a controller).
@@ -730,11 +833,50 @@ mod tests {
         assert_eq!(v.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
     }
 
+    /// Every law through `fsmc_create_law` steps like the Rust controller of that law, bit
+    /// for bit; a value that is no law is refused.
+    #[test]
+    fn every_law_steps_like_the_rust_controller() {
+        for law in Law::ALL.into_iter().filter(|l| l.available()) {
+            let mut c = core::ptr::dangling_mut();
+            // SAFETY: valid pointers.
+            let status = unsafe { fsmc_create_law(&paper(), law.value(), 1e-3, &mut c) };
+            assert_eq!(status, FSMC_OK, "{law}");
+            let mut reference =
+                Controller::new(&Design::paper_example(), law, BaselineGains::DEFAULT);
+            let mut x = [1.0, 1.0];
+            let mut out = FsmcSignals::default();
+            for _ in 0..300 {
+                // SAFETY: valid controller and arrays.
+                let st = unsafe { fsmc_step(c, x.as_ptr(), core::ptr::null(), 2, &mut out) };
+                assert_eq!(st, FSMC_OK);
+                let expected: FsmcSignals = reference.step(&x, &[0.0, 0.0], 1e-3).into();
+                assert_eq!(out, expected, "{law}");
+                x = [x[0] + 1e-3 * (2.0 * x[0] + out.u), x[1] + 1e-3 * x[0]];
+            }
+            // SAFETY: created above.
+            unsafe { fsmc_free(c) };
+        }
+        let mut c = core::ptr::dangling_mut();
+        // SAFETY: valid pointers.
+        let status = unsafe { fsmc_create_law(&paper(), 7, 1e-3, &mut c) };
+        assert_eq!(status, FSMC_INVALID_ARGUMENT);
+        assert!(c.is_null());
+        // SAFETY: a static NUL-terminated string.
+        let message = unsafe { CStr::from_ptr(fsmc_last_error()) }
+            .to_str()
+            .unwrap();
+        assert!(
+            message.contains("law = 7") && message.contains("super_twisting = 4"),
+            "{message}"
+        );
+    }
+
     #[test]
     fn steps_like_the_rust_controller() {
         let (status, c) = create(&paper(), 1e-3);
         assert_eq!(status, FSMC_OK);
-        let mut reference = Fsmc::new(&Design::paper_example());
+        let mut reference = fsmc_control::Fsmc::new(&Design::paper_example());
         let mut x = [1.0, 1.0];
         let mut out = FsmcSignals::default();
         for k in 0..200 {

@@ -20,9 +20,9 @@
 
 use super::design::Design;
 use super::fsmc::{Evaluation, Fsmc, Signals, sgn};
-use super::implicit::{PredictorGains, implicit_sta_solve};
 #[cfg(feature = "std")]
 use super::implicit::ImplicitFsmc;
+use super::implicit::{PredictorGains, implicit_sta_solve};
 #[cfg(feature = "std")]
 use super::integral::{IntegralAction, IntegralFsmc};
 use crate::storage::{Row, Text};

@@ -54,14 +54,14 @@ pub mod synthesis;
 pub use design::{Design, DesignError, Gains, LawTerms, SampleWarning};
 pub use fixed::MAX_ORDER;
 pub use fsmc::{Fsmc, Signals};
+/// Numbers in messages (re-exported: the maths' messages use them).
+pub use fsmc_numbers as numbers;
+pub use fsmc_numbers::Readable;
 #[cfg(feature = "std")]
 pub use implicit::ImplicitFsmc;
 pub use implicit::PredictorGains;
 #[cfg(feature = "std")]
 pub use integral::{IntegralAction, IntegralFsmc};
-/// Numbers in messages (re-exported: the maths' messages use them).
-pub use fsmc_numbers as numbers;
-pub use fsmc_numbers::Readable;
 pub use laws::{Baseline, BaselineGains, Controller, Law};
 #[cfg(feature = "std")]
 pub use plant::{LinearPlant, PlantError, Sinusoid, StepError};
