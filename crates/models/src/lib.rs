@@ -42,6 +42,8 @@ macro_rules! models {
         /// A checked design file: one variant per kind, serialised with its `kind` first.
         #[derive(Clone, Debug, PartialEq, Serialize)]
         #[serde(tag = "kind")]
+        // A design file is read once per export or instantiation: its size does not matter.
+        #[allow(clippy::large_enum_variant)]
         pub enum DesignFile {
             $(#[serde(rename = $name)] $variant($design),)*
         }
