@@ -980,17 +980,18 @@ mod tests {
             time: 0.02,
         };
         model.restore_state(&saved, times).unwrap();
-        // start, counter, due follow the controller's four numbers.
+        // start, counter, due follow the controller's numbers.
+        let (start, counter) = (Controller::STATE_LEN, Controller::STATE_LEN + 1);
         let forged = |at: usize, value: f64| {
             let mut state = saved.clone();
             state[at] = value;
             state
         };
         for (what, state, times) in [
-            ("start", forged(4, 1000.0), times),
-            ("start", forged(4, -1e-3), times),
-            ("counter", forged(5, 3.0), times),
-            ("counter", forged(5, 40.0), times),
+            ("start", forged(start, 1000.0), times),
+            ("start", forged(start, -1e-3), times),
+            ("counter", forged(counter, 3.0), times),
+            ("counter", forged(counter, 40.0), times),
             (
                 "time",
                 saved.clone(),
