@@ -601,6 +601,7 @@ mod tests {
     /// one-step model: σ̂_{k+1}(ω) = a + T·CB·ω is checked by stepping the one-step model
     /// itself (Φ, Γ from a fine RK4 integration of the paper plant).
     #[test]
+    #[cfg(feature = "std")]
     fn omega_reaches_the_implicit_next_sigma() {
         let design = Design::paper_example();
         let mut law = ImplicitFsmc::new(&design);
@@ -631,6 +632,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "std")]
     fn state_round_trips_and_is_checked() {
         let design = Design::paper_example();
         let mut law = ImplicitFsmc::new(&design);

@@ -606,9 +606,16 @@ mod tests {
     #[test]
     fn laws_by_value_and_name() {
         for law in Law::ALL {
-            assert_eq!(Law::from_value(law.value()), Some(law));
-            assert_eq!(Law::from_name(law.name()), Some(law));
+            // Without `std` the build refuses the law it cannot run.
+            let expected = law.available().then_some(law);
+            assert_eq!(Law::from_value(law.value()), expected);
+            assert_eq!(Law::from_name(law.name()), expected);
         }
+        assert_eq!(
+            Law::ImplicitFsmc.available(),
+            cfg!(feature = "std"),
+            "implicit_fsmc needs std"
+        );
         assert_eq!(Law::from_value(0), None);
         assert_eq!(Law::from_value(7), None);
         assert_eq!(Law::default(), Law::Fsmc);
