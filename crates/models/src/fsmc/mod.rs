@@ -187,18 +187,6 @@ pub const NO_LIMIT: f64 = 1e300;
 /// The sample period of a design that names none (and has no `[experiment] step`), s.
 pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
 
-/// Builds the table for a design with the FSMC as the default law, the default baseline
-/// gains and sample period; start values are the design's.
-pub fn variable_table(design: &Design) -> (VariableTable, FsmcVariables) {
-    variable_table_with(
-        design,
-        Law::Fsmc,
-        &BaselineGains::DEFAULT,
-        (f64::NEG_INFINITY, f64::INFINITY),
-        DEFAULT_SAMPLE_PERIOD,
-    )
-}
-
 /// Builds the table for a design, a default law, baseline gains, the start values of the
 /// actuator limits `u_min`, `u_max` (infinite ones become ±[`NO_LIMIT`]) and of the sample
 /// period.
