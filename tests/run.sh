@@ -45,9 +45,10 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # Python environment with the FMI hosts used by the tests (tests/python/requirements.txt).
-# A venv whose pip does not run (e.g. left half-made by an interrupted run) is made anew.
+# A venv whose pip does not run (left half-made by an interrupted run, or moved: its scripts
+# name the old path) is made anew.
 venv="$root/.venv"
-if ! "$venv/bin/python" -m pip --version >/dev/null 2>&1; then
+if ! "$venv/bin/pip" --version >/dev/null 2>&1; then
   step "creating $venv"
   python3 -m venv --clear "$venv"
   "$venv/bin/pip" install -q --upgrade pip

@@ -38,8 +38,9 @@ if [ "$minor" -lt 85 ]; then
   echo "tests/cross/setup.sh: /usr/bin/rustc is \"$version\"; the cross builds need Debian's rustc-web (1.85 or newer)" >&2
   exit 1
 fi
-# A venv whose pip does not run (e.g. left half-made by an interrupted run) is made anew.
-if ! "$venv/bin/python" -m pip --version >/dev/null 2>&1; then
+# A venv whose pip does not run (left half-made by an interrupted run, or moved: its scripts
+# name the old path) is made anew.
+if ! "$venv/bin/pip" --version >/dev/null 2>&1; then
   echo "creating $venv"
   python3 -m venv --clear "$venv"
 fi
