@@ -226,7 +226,8 @@ fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
 impl Baseline {
     /// `law` must not be an FSMC (use [`Controller::new`]).
     pub fn new(design: &Design, law: Law, gains: BaselineGains) -> Baseline {
-        assert!(!law.has_estimator(), "{law} is not a baseline law");
+        // A contract, not a check: a panic site must not reach the embedded build.
+        debug_assert!(!law.has_estimator(), "{law} is not a baseline law");
         Baseline {
             law,
             c: design.c().iter().copied().collect(),
@@ -332,7 +333,8 @@ impl Baseline {
                 let (s_plus, _) = implicit_sta_solve(s + t * self.w, t, g.k, g.k1(), g.k2());
                 (-cax + (s_plus - s) / t) / self.cb
             }
-            Law::Fsmc | Law::ImplicitFsmc => unreachable!("checked in Baseline::new"),
+            // Never held (Baseline::new's contract); no panic site for the embedded build.
+            Law::Fsmc | Law::ImplicitFsmc => 0.0,
         }
         .clamp(self.u_min, self.u_max);
         let omega = if self.started && self.ts_prev > 0.0 {
@@ -406,8 +408,10 @@ impl Controller {
             Law::Fsmc => Controller::Fsmc(Fsmc::new(design)),
             #[cfg(feature = "std")]
             Law::ImplicitFsmc => Controller::Implicit(Box::new(ImplicitFsmc::new(design))),
+            // Law::available refuses implicit_fsmc in this build before a controller is made;
+            // the explicit FSMC rather than a panic site the embedded build must not contain.
             #[cfg(not(feature = "std"))]
-            Law::ImplicitFsmc => panic!("implicit_fsmc needs the std feature (Law::available)"),
+            Law::ImplicitFsmc => Controller::Fsmc(Fsmc::new(design)),
             _ => Controller::Baseline(Baseline::new(design, law, gains)),
         }
     }
