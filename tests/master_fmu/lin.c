@@ -122,6 +122,15 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference* vr, size_t n, 
     }
     return 0;
 }
+/* The Boolean output `flag` (value reference 0): whether x > 0. */
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference* vr, size_t n, fmi2Boolean* v) {
+    Inst* i = c;
+    for (size_t k = 0; k < n; k++) {
+        if (vr[k] != 0) { LOG(i, 3, "logError", "bad Boolean vr"); return 3; }
+        v[k] = i->x > 0;
+    }
+    return 0;
+}
 #ifndef OMIT_DO_STEP
 fmi2Status fmi2DoStep(fmi2Component c, double t, double h, fmi2Boolean noSetPrior) {
     Inst* i = c;

@@ -53,7 +53,8 @@ impl Participant<'_> {
 /// declared type has an item of that name, the item's value; otherwise the text must be a
 /// number: an integer (in the range of `fmi2Integer`) for an Integer or Enumeration, and for
 /// an Enumeration with known items the value of one of them (an Enumeration holds nothing
-/// else). The variable must exist.
+/// else). A Boolean takes `true`/`false` or `1`/`0` (1 and 0 returned). The variable must
+/// exist.
 pub fn parameter_value(
     description: &ModelDescription,
     variable: &str,
@@ -63,6 +64,21 @@ pub fn parameter_value(
         return Err("no such variable in the model description".into());
     };
     let text = text.trim();
+    if found.kind == VariableKind::Boolean {
+        return match text {
+            "true" | "1" => Ok(1.0),
+            "false" | "0" => Ok(0.0),
+            _ => Err(format!(
+                "{text:?} is not a Boolean value (true, false, 1 or 0)"
+            )),
+        };
+    }
+    if found.kind == VariableKind::String {
+        return Err(
+            "is a String variable; the master sets Real, Integer, Enumeration and Boolean ones"
+                .into(),
+        );
+    }
     let simple_type = description.declared_type(found);
     if found.kind == VariableKind::Enumeration
         && let Some(item) = simple_type.and_then(|t| t.item(text))
@@ -160,6 +176,13 @@ pub struct Options {
     /// When set (e.g. by a signal handler), the run stops before the next step with
     /// [`MasterError::Interrupted`], keeping the rows computed so far.
     pub cancel: Option<Arc<AtomicBool>>,
+    /// The recorded columns, `Participant.variable` each (any Real, Integer, Enumeration or
+    /// Boolean variable, of any causality), in this order. `None`: every Real, Integer,
+    /// Enumeration and Boolean output of every participant.
+    pub record: Option<Vec<String>>,
+    /// Record every this many seconds instead of at every communication point: a whole
+    /// number of steps (else the run is refused); the stop time is always recorded.
+    pub output_interval: Option<f64>,
 }
 
 impl Options {
@@ -175,6 +198,8 @@ impl Options {
             warnings_are_errors: false,
             log: Arc::new(LogOutput::stderr(LogLevel::Warning)),
             cancel: None,
+            record: None,
+            output_interval: None,
         }
     }
 }
@@ -347,12 +372,12 @@ pub const MAX_TRAJECTORY_BYTES: u64 = 4 << 30;
 
 /// An empty trajectory with room for `rows` rows of `names`, or why there is none.
 fn reserve_trajectory(names: Vec<String>, rows: u64) -> Result<Trajectory, MasterError> {
-    let outputs = names.len();
-    let columns = outputs as u64 + 1;
+    let recorded = names.len();
+    let columns = recorded as u64 + 1;
     let bytes = rows.saturating_mul(columns).saturating_mul(8);
     let too_big = |what: &str| MasterError::Options {
         message: format!(
-            "{rows} communication points of {columns} values (time and {outputs} outputs) need {:.1} GiB, {what}: use a larger step or a shorter run",
+            "{rows} communication points of {columns} values (time and {recorded} variables) need {:.1} GiB, {what}: use a larger step or a shorter run",
             bytes as f64 / (1u64 << 30) as f64
         ),
     };
@@ -451,6 +476,22 @@ impl Trajectory {
         );
         self.time.push(t);
         self.values.extend_from_slice(row);
+    }
+
+    /// Appends the row of time `t` from its values in column order, without a copy in
+    /// between. Panics unless there is one value per name.
+    #[inline]
+    pub fn push_row_values(&mut self, t: f64, values: impl Iterator<Item = f64>) {
+        let before = self.values.len();
+        self.values.extend(values);
+        assert_eq!(
+            self.values.len() - before,
+            self.names.len(),
+            "a row of {} values for {} columns",
+            self.values.len() - before,
+            self.names.len()
+        );
+        self.time.push(t);
     }
 
     /// Appends a row given in pieces (one per participant), without a copy in between.
@@ -658,16 +699,98 @@ pub fn parse_connection_between(
     })
 }
 
-/// The Real outputs of one participant: their value references (modelDescription order).
+/// What the master reads of one participant at every communication point: the Real outputs
+/// that feed inputs and every recorded variable, one FMI call per type.
 struct Recorded {
+    /// Real variables: value references (first the recorded ones, in column order, then
+    /// connected outputs that are not recorded).
     vrs: Vec<u32>,
-    /// The variable names, for messages.
+    /// Their names, for messages.
     names: Vec<String>,
     values: Vec<f64>,
     /// Indices (into `vrs`) of the outputs that feed some input.
     connected: Vec<usize>,
-    /// Whether a non-finite value of each output was reported already.
+    /// Whether a non-finite value of each was reported already.
     reported: Vec<bool>,
+    /// Recorded Integer and Enumeration variables (read with fmi2GetInteger).
+    integer_vrs: Vec<u32>,
+    integers: Vec<i32>,
+    /// Recorded Boolean variables (read with fmi2GetBoolean).
+    boolean_vrs: Vec<u32>,
+    booleans: Vec<i32>,
+}
+
+impl Recorded {
+    fn new() -> Recorded {
+        Recorded {
+            vrs: Vec::new(),
+            names: Vec::new(),
+            values: Vec::new(),
+            connected: Vec::new(),
+            reported: Vec::new(),
+            integer_vrs: Vec::new(),
+            integers: Vec::new(),
+            boolean_vrs: Vec::new(),
+            booleans: Vec::new(),
+        }
+    }
+
+    /// Adds a variable to the read set (once) and returns where its value sits.
+    fn add(&mut self, variable: &ScalarVariable) -> Slot {
+        let vr = variable.value_reference;
+        match variable.kind {
+            VariableKind::Integer | VariableKind::Enumeration => Slot::Integer(position_or_push(
+                &mut self.integer_vrs,
+                &mut self.integers,
+                vr,
+            )),
+            VariableKind::Boolean => Slot::Boolean(position_or_push(
+                &mut self.boolean_vrs,
+                &mut self.booleans,
+                vr,
+            )),
+            // Strings are refused before (`recorded_columns`).
+            _ => {
+                let before = self.vrs.len();
+                let at = position_or_push(&mut self.vrs, &mut self.values, vr);
+                if at == before {
+                    self.names.push(variable.name.clone());
+                    self.reported.push(false);
+                }
+                Slot::Real(at)
+            }
+        }
+    }
+
+    /// The value in `slot`, as a number of the trajectory (integers and booleans are exact).
+    #[inline(always)]
+    fn value(&self, slot: Slot) -> f64 {
+        match slot {
+            Slot::Real(at) => self.values[at],
+            Slot::Integer(at) => f64::from(self.integers[at]),
+            Slot::Boolean(at) => f64::from(u8::from(self.booleans[at] != 0)),
+        }
+    }
+}
+
+/// The index of `vr` in `vrs`, appended (with a zero value) if it is not there.
+fn position_or_push<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
+    match vrs.iter().position(|&v| v == vr) {
+        Some(at) => at,
+        None => {
+            vrs.push(vr);
+            values.push(T::default());
+            vrs.len() - 1
+        }
+    }
+}
+
+/// Where a recorded column's value sits in its participant's [`Recorded`].
+#[derive(Debug, Clone, Copy)]
+enum Slot {
+    Real(usize),
+    Integer(usize),
+    Boolean(usize),
 }
 
 /// The connected inputs of one participant.
@@ -675,7 +798,7 @@ struct Recorded {
 struct Inputs {
     /// Input value references, in connection order.
     vrs: Vec<u32>,
-    /// For each: (source participant, index among its recorded outputs).
+    /// For each: (source participant, index among its Real values read).
     sources: Vec<(usize, usize)>,
     /// Input value reference → index into `vrs`.
     by_vr: HashMap<u32, usize>,
@@ -698,7 +821,7 @@ fn set_inputs(
     instance.set_real(&destination.vrs, buffer)
 }
 
-/// Reads the outputs of `instance` into `outputs` at time `t` and applies the policy for
+/// Reads the variables of `instance` in `outputs` at time `t` and applies the policy for
 /// non-finite values.
 #[inline(always)]
 fn read_outputs(
@@ -708,6 +831,12 @@ fn read_outputs(
     policy: NonFinite,
 ) -> Result<(), MasterError> {
     instance.get_real(&outputs.vrs, &mut outputs.values)?;
+    if !outputs.integer_vrs.is_empty() {
+        instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
+    }
+    if !outputs.boolean_vrs.is_empty() {
+        instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
+    }
     if outputs.values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
@@ -798,6 +927,8 @@ pub fn run_jacobi(
         warnings_are_errors,
         log,
         cancel,
+        record,
+        output_interval,
     } = options;
     let fixed_step: Vec<&str> = participants
         .iter()
@@ -812,27 +943,18 @@ pub fn run_jacobi(
         };
         MasterError::Options { message }
     })?;
-
-    // Column layout and where each connection's source value sits.
-    let mut names = Vec::new();
-    let mut recorded = Vec::with_capacity(participants.len());
-    for participant in participants {
-        let outputs: Vec<&ScalarVariable> = real_outputs(participant.fmu.description()).collect();
-        for v in &outputs {
-            names.push(format!("{}.{}", participant.name, v.name));
+    let stride = match output_interval {
+        Some(interval) => {
+            output_stride(interval, step).map_err(|message| MasterError::Options {
+                message: format!("output interval: {message}"),
+            })?
         }
-        recorded.push(Recorded {
-            vrs: outputs.iter().map(|v| v.value_reference).collect(),
-            names: outputs.iter().map(|v| v.name.clone()).collect(),
-            values: vec![0.0; outputs.len()],
-            connected: Vec::new(),
-            reported: vec![false; outputs.len()],
-        });
-    }
-    let positions: Vec<HashMap<u32, usize>> = recorded
-        .iter()
-        .map(|r| r.vrs.iter().enumerate().map(|(at, &vr)| (vr, at)).collect())
-        .collect();
+        None => 1,
+    };
+
+    // Column layout: what is read of each participant, and where each column's value sits.
+    let mut recorded: Vec<Recorded> = participants.iter().map(|_| Recorded::new()).collect();
+    let (names, columns) = recorded_columns(participants, record.as_deref(), &mut recorded)?;
     let mut inputs: Vec<Inputs> = (0..participants.len()).map(|_| Inputs::default()).collect();
     for connection in connections {
         let describe = || describe_connection(participants, connection);
@@ -845,7 +967,12 @@ pub fn run_jacobi(
             }
             .into());
         }
-        let Some(&position) = positions[i].get(&vr) else {
+        let Some(output) = participants[i]
+            .fmu
+            .description()
+            .outputs()
+            .find(|v| v.kind == VariableKind::Real && v.value_reference == vr)
+        else {
             return Err(MasterError::Connection {
                 spec: describe(),
                 message: format!(
@@ -854,6 +981,9 @@ pub fn run_jacobi(
                 ),
             }
             .into());
+        };
+        let Slot::Real(position) = recorded[i].add(output) else {
+            unreachable!("a Real output has a Real slot")
         };
         let destination = &mut inputs[j];
         if let Some(&earlier) = destination.by_vr.get(&input_vr) {
@@ -910,42 +1040,7 @@ pub fn run_jacobi(
         instance.set_warnings_are_errors(warnings_are_errors);
         instance.setup_experiment(grid.start, Some(grid.stop))?;
         for (name, value) in &participant.parameters {
-            let origin = || participant.origin();
-            let Some(variable) = participant.fmu.description().variable(name) else {
-                return Err(MasterError::Variable {
-                    origin: origin(),
-                    variable: name.clone(),
-                    message: "no such variable in the model description".into(),
-                }
-                .into());
-            };
-            match variable.kind {
-                VariableKind::Real => instance.set_real(&[variable.value_reference], &[*value])?,
-                VariableKind::Integer | VariableKind::Enumeration => {
-                    let Some(integer) = fmi_integer(*value) else {
-                        return Err(MasterError::Variable {
-                            origin: origin(),
-                            variable: name.clone(),
-                            message: format!(
-                                "is {:?}: {value} is not an integer in the 32-bit range",
-                                variable.kind
-                            ),
-                        }
-                        .into());
-                    };
-                    instance.set_integer(&[variable.value_reference], &[integer])?
-                }
-                kind => {
-                    return Err(MasterError::Variable {
-                        origin: origin(),
-                        variable: name.clone(),
-                        message: format!(
-                            "is {kind:?}; only Real, Integer and Enumeration parameters can be set"
-                        ),
-                    }
-                    .into());
-                }
-            }
+            set_parameter(&mut instance, participant, name, *value)?;
         }
         instance.enter_initialization_mode()?;
         instance.exit_initialization_mode()?;
@@ -953,13 +1048,19 @@ pub fn run_jacobi(
     }
 
     let steps = grid.steps();
-    let mut trajectory = reserve_trajectory(names, steps + 1)?;
+    // Every `stride`-th point, and the stop time.
+    let rows = steps / stride + 1 + u64::from(steps % stride != 0);
+    let mut trajectory = reserve_trajectory(names, rows)?;
     let stepped = step_through(
         &grid,
         &mut instances,
         &mut recorded,
         &inputs,
-        &mut trajectory,
+        Recording {
+            columns: &columns,
+            stride,
+            trajectory: &mut trajectory,
+        },
         non_finite,
         cancel.as_deref(),
         &mut progress,
@@ -983,19 +1084,172 @@ pub fn run_jacobi(
     Ok(trajectory)
 }
 
-/// The loop over the communication points of `grid`, recording one row per point into
-/// `trajectory` (so that on an error the rows before it are there).
+/// Sets one start value before initialization, by the variable's type.
+fn set_parameter(
+    instance: &mut Instance<'_>,
+    participant: &Participant,
+    name: &str,
+    value: f64,
+) -> Result<(), MasterError> {
+    let origin = || participant.origin();
+    let Some(variable) = participant.fmu.description().variable(name) else {
+        return Err(MasterError::Variable {
+            origin: origin(),
+            variable: name.to_string(),
+            message: "no such variable in the model description".into(),
+        });
+    };
+    let vr = [variable.value_reference];
+    match variable.kind {
+        VariableKind::Real => instance.set_real(&vr, &[value]),
+        VariableKind::Integer | VariableKind::Enumeration => {
+            let Some(integer) = fmi_integer(value) else {
+                return Err(MasterError::Variable {
+                    origin: origin(),
+                    variable: name.to_string(),
+                    message: format!(
+                        "is {:?}: {value} is not an integer in the 32-bit range",
+                        variable.kind
+                    ),
+                });
+            };
+            instance.set_integer(&vr, &[integer])
+        }
+        VariableKind::Boolean if value == 0.0 || value == 1.0 => {
+            instance.set_boolean(&vr, &[i32::from(value == 1.0)])
+        }
+        VariableKind::Boolean => Err(MasterError::Variable {
+            origin: origin(),
+            variable: name.to_string(),
+            message: format!("is Boolean: {value} is neither 0 (false) nor 1 (true)"),
+        }),
+        kind => Err(MasterError::Variable {
+            origin: origin(),
+            variable: name.to_string(),
+            message: format!(
+                "is {kind:?}; only Real, Integer, Enumeration and Boolean parameters can be set"
+            ),
+        }),
+    }
+}
+
+/// How many communication steps one output interval spans: it must be a whole number of
+/// steps (to a millionth of a step), at least one.
+pub fn output_stride(interval: f64, step: f64) -> Result<u64, String> {
+    if !(interval.is_finite() && interval > 0.0) {
+        return Err(format!("{interval:e} s must be positive and finite"));
+    }
+    let ratio = interval / step;
+    let whole = ratio.round();
+    if whole < 1.0 || (ratio - whole).abs() > 1e-6 * whole.max(1.0) {
+        let below = (ratio.floor().max(1.0)) * step;
+        let above = (ratio.floor() + 1.0) * step;
+        return Err(format!(
+            "{interval:e} s is not a whole number of communication steps of {step:e} s ({ratio} steps): the master records at communication points only; use a multiple of the step, e.g. {below:e} s or {above:e} s"
+        ));
+    }
+    if whole > f64::from(u32::MAX) {
+        return Err(format!("{interval:e} s is {whole:e} steps, too many"));
+    }
+    Ok(whole as u64)
+}
+
+/// The recorded columns: by default every Real, Integer, Enumeration and Boolean output of
+/// each participant (participant order, then modelDescription order); else the named
+/// `Participant.variable`s, in the order given. Adds each to its participant's read set.
+fn recorded_columns(
+    participants: &[Participant],
+    record: Option<&[String]>,
+    recorded: &mut [Recorded],
+) -> Result<(Vec<String>, Vec<(usize, Slot)>), MasterError> {
+    let recordable = |v: &ScalarVariable| {
+        matches!(
+            v.kind,
+            VariableKind::Real
+                | VariableKind::Integer
+                | VariableKind::Enumeration
+                | VariableKind::Boolean
+        )
+    };
+    let mut names = Vec::new();
+    let mut columns = Vec::new();
+    let Some(record) = record else {
+        for (i, participant) in participants.iter().enumerate() {
+            for v in participant.fmu.description().outputs() {
+                if recordable(v) {
+                    names.push(format!("{}.{}", participant.name, v.name));
+                    columns.push((i, recorded[i].add(v)));
+                }
+            }
+        }
+        return Ok((names, columns));
+    };
+    for full in record {
+        let error = |message: String| MasterError::Variable {
+            origin: "the recorded variables".into(),
+            variable: full.clone(),
+            message,
+        };
+        let Some((who, variable)) = full.split_once('.') else {
+            return Err(error("expected Participant.variable".into()));
+        };
+        let Some(i) = participants.iter().position(|p| p.name == who) else {
+            let known: Vec<&str> = participants.iter().map(|p| p.name.as_str()).collect();
+            return Err(error(format!(
+                "no participant named {who:?} (participants: {})",
+                known.join(", ")
+            )));
+        };
+        let description = participants[i].fmu.description();
+        let Some(found) = description.variable(variable) else {
+            return Err(error(format!(
+                "{} ({}) has no variable {variable:?}",
+                who,
+                participants[i].fmu.path().display()
+            )));
+        };
+        if !recordable(found) {
+            return Err(error(format!(
+                "is a {:?} variable; Real, Integer, Enumeration and Boolean ones can be recorded",
+                found.kind
+            )));
+        }
+        if names.contains(full) {
+            return Err(error("is named twice".into()));
+        }
+        names.push(full.clone());
+        columns.push((i, recorded[i].add(found)));
+    }
+    Ok((names, columns))
+}
+
+/// Which rows [`step_through`] records, and where.
+struct Recording<'r> {
+    /// (participant, slot) of every column.
+    columns: &'r [(usize, Slot)],
+    /// Every `stride`-th communication point is recorded (and the last one).
+    stride: u64,
+    trajectory: &'r mut Trajectory,
+}
+
+/// The loop over the communication points of `grid`, recording rows into the trajectory as
+/// it goes (so that on an error the rows before it are there).
 #[allow(clippy::too_many_arguments)]
 fn step_through(
     grid: &TimeGrid,
     instances: &mut [Instance<'_>],
     recorded: &mut [Recorded],
     inputs: &[Inputs],
-    trajectory: &mut Trajectory,
+    recording: Recording<'_>,
     non_finite: NonFinite,
     cancel: Option<&AtomicBool>,
     progress: &mut Option<Box<dyn FnMut(f64)>>,
 ) -> Result<(), MasterError> {
+    let Recording {
+        columns,
+        stride,
+        trajectory,
+    } = recording;
     let steps = grid.steps();
     let participants = instances.len();
     let mut input_values = Vec::new();
@@ -1060,7 +1314,10 @@ fn step_through(
                 break;
             }
         }
-        trajectory.push_row_from(t, recorded.iter().map(|r| &r.values[..]));
+        if k % stride == 0 || k == steps {
+            let recorded = &*recorded;
+            trajectory.push_row_values(t, columns.iter().map(|&(i, slot)| recorded[i].value(slot)));
+        }
         if let Some(progress) = progress.as_mut() {
             progress(if steps == 0 {
                 1.0

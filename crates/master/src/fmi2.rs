@@ -359,6 +359,12 @@ pub(crate) struct Functions {
     pub set_integer: Option<
         unsafe extern "C" fn(Component, *const ValueReference, usize, *const c_int) -> Status,
     >,
+    pub get_boolean: Option<
+        unsafe extern "C" fn(Component, *const ValueReference, usize, *mut Boolean) -> Status,
+    >,
+    pub set_boolean: Option<
+        unsafe extern "C" fn(Component, *const ValueReference, usize, *const Boolean) -> Status,
+    >,
     pub do_step: unsafe extern "C" fn(Component, f64, f64, Boolean) -> Status,
 }
 
@@ -396,6 +402,8 @@ impl Functions {
                 set_real: get(library, "fmi2SetReal")?,
                 get_integer: get(library, "fmi2GetInteger").ok(),
                 set_integer: get(library, "fmi2SetInteger").ok(),
+                get_boolean: get(library, "fmi2GetBoolean").ok(),
+                set_boolean: get(library, "fmi2SetBoolean").ok(),
                 do_step: get(library, "fmi2DoStep")?,
             })
         }

@@ -514,6 +514,45 @@ impl Instance<'_> {
         })
     }
 
+    /// `fmi2SetBoolean` (fmi2Boolean is a C int: 0 false, anything else true)
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
+        self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
+        let function = self
+            .fmu
+            .functions
+            .set_boolean
+            .ok_or_else(|| self.missing("fmi2SetBoolean"))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call.
+        let status =
+            unsafe { function(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetBoolean", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2GetBoolean` (fmi2Boolean is a C int: 0 false, anything else true)
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
+        self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
+        let function = self
+            .fmu
+            .functions
+            .get_boolean
+            .ok_or_else(|| self.missing("fmi2GetBoolean"))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
+        // only `vrs.len()` values.
+        let status = unsafe {
+            function(
+                self.component(),
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetBoolean", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = fmi2True)`
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), MasterError> {

@@ -349,9 +349,11 @@ fn end_to_end_jacobi_with_a_c_model() {
         [
             "A.y",
             "A.time",
+            "A.flag",
             "A.last_step",
             "B.u",
             "B.time",
+            "B.flag",
             "B.last_step"
         ]
     );
@@ -365,12 +367,15 @@ fn end_to_end_jacobi_with_a_c_model() {
         assert_eq!(trajectory.time()[k], start + k as f64 * step);
         let row = trajectory.row(k);
         assert_eq!(row[0], xa, "A.y at k={k}");
-        assert_eq!(row[3], xb, "B.u at k={k}");
+        assert_eq!(row[4], xb, "B.u at k={k}");
         assert!((row[1] - trajectory.time()[k]).abs() < 1e-12);
-        assert!((row[4] - trajectory.time()[k]).abs() < 1e-12);
+        assert!((row[5] - trajectory.time()[k]).abs() < 1e-12);
+        // The Boolean output flag = (x > 0), recorded as 1 or 0.
+        assert_eq!(row[2], f64::from(u8::from(xa > 0.0)), "A.flag at k={k}");
+        assert_eq!(row[6], f64::from(u8::from(xb > 0.0)), "B.flag at k={k}");
         // Every step has the same size: 1 is a multiple of 0.01.
         let expected_step = if k == 0 { 0.0 } else { step };
-        assert_eq!((row[2], row[5]), (expected_step, expected_step), "k={k}");
+        assert_eq!((row[3], row[7]), (expected_step, expected_step), "k={k}");
         (xa, xb) = (aa * xa + ba * xb, ab * xb + bb * xa);
     }
 
@@ -380,9 +385,11 @@ fn end_to_end_jacobi_with_a_c_model() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("\"time\",\"A.y\",\"A.time\",\"A.last_step\",\"B.u\",\"B.time\",\"B.last_step\"")
+        Some(
+            "\"time\",\"A.y\",\"A.time\",\"A.flag\",\"A.last_step\",\"B.u\",\"B.time\",\"B.flag\",\"B.last_step\""
+        )
     );
-    assert_eq!(lines.next(), Some("0.5,1,0.5,0,-2,0.5,0"));
+    assert_eq!(lines.next(), Some("0.5,1,0.5,1,0,-2,0.5,0,0"));
     assert_eq!(text.lines().count(), 102);
 }
 
@@ -463,12 +470,15 @@ fn end_to_end_instance_calls_and_errors() {
         "{err}"
     );
 
-    // Unknown and non-Real parameters.
-    for (name, expected) in [("nope", "no such variable"), ("flag", "only Real")] {
+    // Unknown parameters, and values a Boolean cannot hold.
+    for (name, value, expected) in [
+        ("nope", 1.0, "no such variable"),
+        ("flag", 2.0, "neither 0 (false) nor 1 (true)"),
+    ] {
         let participants = [Participant {
             name: "P".into(),
             fmu: &fmu,
-            parameters: vec![(name.into(), 1.0)],
+            parameters: vec![(name.into(), value)],
         }];
         let options = Options::new(0.0, 1.0, 0.1);
         let err = run_jacobi(&participants, &[], options)
