@@ -110,6 +110,18 @@ pub enum MasterError {
         /// The last communication point reached.
         time: f64,
     },
+    /// An SSP file cannot be used: not well-formed, inconsistent, or a feature this master
+    /// does not support.
+    Ssp {
+        /// The `.ssp` file.
+        ssp: PathBuf,
+        /// The file inside it (`SystemStructure.ssd`, an `.ssv`), possibly with `:line`.
+        file: String,
+        /// 1-based line in `file` (0: none).
+        line: usize,
+        /// What is wrong, naming the element.
+        message: String,
+    },
     /// The simulation options are invalid.
     Options {
         /// What is wrong.
@@ -200,6 +212,15 @@ impl fmt::Display for MasterError {
             MasterError::Interrupted { time } => {
                 write!(f, "interrupted by a signal at t = {time}")
             }
+            MasterError::Ssp {
+                ssp,
+                file,
+                line,
+                message,
+            } => match line {
+                0 => write!(f, "{}!{file}: {message}", ssp.display()),
+                line => write!(f, "{}!{file}:{line}: {message}", ssp.display()),
+            },
             MasterError::Options { message } => write!(f, "invalid simulation options: {message}"),
         }
     }

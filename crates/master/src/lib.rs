@@ -35,6 +35,8 @@ mod error;
 mod fmi2;
 mod fmu;
 mod model_description;
+mod ssp;
+mod system;
 mod unzip;
 
 #[cfg(test)]
@@ -42,8 +44,8 @@ mod tests;
 
 pub use cosim::{
     Connection, MIN_STEP_IN_ULPS, NonFinite, Options, Participant, RunError, TimeGrid, Trajectory,
-    connect_by_name, connect_descriptions_by_name, parameter_value, parse_connection,
-    parse_connection_between, run_jacobi,
+    connect_by_name, connect_descriptions_by_name, output_stride, parameter_value,
+    parse_connection, parse_connection_between, run_jacobi,
 };
 pub use error::MasterError;
 pub use fmi2::{LogLevel, LogOutput};
@@ -52,4 +54,6 @@ pub use model_description::{
     DefaultExperiment, EnumerationItem, MAX_NESTING, ModelDescription, ScalarVariable, SimpleType,
     VariableKind,
 };
+pub use ssp::{Ssp, SspComponent, SspConnection, SspConnector, SspParameter};
+pub use system::System;
 pub use unzip::{ExtractionLimits, remove_live_directories as remove_live_extraction_dirs};
