@@ -3,8 +3,7 @@
 
 use crate::export::{Exported, export_shipped};
 use crate::master::{
-    ExtractionLimits, Fmu, LoadOptions, LogLevel, LogOutput, NonFinite, Options, Participant,
-    Trajectory, connect_by_name, parse_connection, run_jacobi,
+    ExtractionLimits, LoadOptions, LogLevel, LogOutput, NonFinite, System, Trajectory,
 };
 use crate::metrics;
 use crate::models::DesignFile;
@@ -16,6 +15,8 @@ use std::sync::atomic::AtomicBool;
 
 /// What a user asks of `cosim`.
 pub struct CosimRequest {
+    /// FMU files, or one SSP file (`.ssp`: its components, connections, parameter values and
+    /// DefaultExperiment).
     pub fmus: Vec<PathBuf>,
     /// `None`: the first FMU's DefaultExperiment, else 0.
     pub start: Option<f64>,
@@ -40,6 +41,11 @@ pub struct CosimRequest {
     pub limits: ExtractionLimits,
     /// Set by a signal handler: the run stops before its next step, keeping its rows.
     pub cancel: Option<Arc<AtomicBool>>,
+    /// `Participant.variable`s to record; `None`: every Real, Integer, Enumeration and
+    /// Boolean output.
+    pub record: Option<Vec<String>>,
+    /// Record every this many seconds (a multiple of the step); `None`: every step.
+    pub output_interval: Option<f64>,
 }
 
 impl CosimRequest {
@@ -59,6 +65,8 @@ impl CosimRequest {
             log_file: None,
             limits: ExtractionLimits::default(),
             cancel: None,
+            record: None,
+            output_interval: None,
         }
     }
 }
@@ -95,33 +103,35 @@ impl From<CosimFailure> for String {
     }
 }
 
-/// Loads the FMUs, wires them and runs the Jacobi loop.
-pub fn cosim(request: &CosimRequest) -> Result<Trajectory, CosimFailure> {
-    if request.fmus.is_empty() {
-        return Err("no FMU given".to_string().into());
-    }
+/// Whether this file is an SSP (by its extension, as SSP tools tell them apart).
+pub fn is_ssp(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ssp"))
+}
+
+/// Loads the system of a request: one SSP file, or FMU files wired by `connections` (by
+/// name without any), with the `parameters` set on top.
+pub fn load_system(request: &CosimRequest) -> Result<System, String> {
     let load = LoadOptions {
         limits: request.limits,
     };
-    let fmus = request
-        .fmus
-        .iter()
-        .map(|p| Fmu::load_with(p, &load).map_err(|e| e.to_string()))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut participants: Vec<Participant> = Vec::new();
-    for fmu in &fmus {
-        let base = fmu.description().model_identifier.clone();
-        let mut name = base.clone();
-        let mut k = 2;
-        while participants.iter().any(|p| p.name == name) {
-            name = format!("{base}_{k}");
-            k += 1;
+    let mut system = match request.fmus.as_slice() {
+        [] => return Err("no FMU given".to_string()),
+        [ssp] if is_ssp(ssp) => System::from_ssp(ssp, &load).map_err(|e| e.to_string())?,
+        files => {
+            if let Some(ssp) = files.iter().find(|f| is_ssp(f)) {
+                return Err(format!(
+                    "{}: an SSP file is a whole system and is given alone, not with other files",
+                    ssp.display()
+                ));
+            }
+            System::from_fmus(files, &load).map_err(|e| e.to_string())?
         }
-        participants.push(Participant {
-            name,
-            fmu,
-            parameters: Vec::new(),
-        });
+    };
+    if !request.connections.is_empty() {
+        system
+            .connect(&request.connections)
+            .map_err(|e| e.to_string())?;
     }
     for spec in &request.parameters {
         let (target, value) = spec
@@ -130,36 +140,19 @@ pub fn cosim(request: &CosimRequest) -> Result<Trajectory, CosimFailure> {
         let (who, variable) = target
             .split_once('.')
             .ok_or_else(|| format!("--param {spec}: expected Name.variable=value"))?;
-        let participant = participants
-            .iter_mut()
-            .find(|p| p.name == who)
-            .ok_or_else(|| format!("--param {spec}: no participant named {who}"))?;
-        participant
-            .add_parameter(variable, value)
+        if !system.names().iter().any(|n| n == who) {
+            return Err(format!("--param {spec}: no participant named {who}"));
+        }
+        system
+            .set_parameter(who, variable, value)
             .map_err(|e| format!("--param {spec}: {e}"))?;
     }
-    let connections = if request.connections.is_empty() {
-        connect_by_name(&participants)
-    } else {
-        request
-            .connections
-            .iter()
-            .map(|c| parse_connection(c, &participants).map_err(|e| e.to_string()))
-            .collect::<Result<Vec<_>, _>>()?
-    };
-    let experiment = fmus[0].description().default_experiment.as_ref();
-    let start = request
-        .start
-        .or(experiment.and_then(|e| e.start_time))
-        .unwrap_or(0.0);
-    let stop = request
-        .stop
-        .or(experiment.and_then(|e| e.stop_time))
-        .unwrap_or(10.0);
-    let step = request
-        .step
-        .or(experiment.and_then(|e| e.step_size))
-        .unwrap_or(1e-3);
+    Ok(system)
+}
+
+/// Loads the FMUs (or the SSP), wires them and runs the Jacobi loop.
+pub fn cosim(request: &CosimRequest) -> Result<Trajectory, CosimFailure> {
+    let system = load_system(request)?;
     let progress = request.progress.then(|| {
         let bar = ProgressBar::new(1000);
         bar.set_style(
@@ -193,13 +186,15 @@ pub fn cosim(request: &CosimRequest) -> Result<Trajectory, CosimFailure> {
             }
         }) as Box<dyn FnMut(f64)>
     });
-    let mut options = Options::new(start, stop, step);
+    let mut options = system.options(request.start, request.stop, request.step);
+    options.record = request.record.clone();
+    options.output_interval = request.output_interval;
     options.progress = callback;
     options.non_finite = request.non_finite;
     options.warnings_are_errors = request.warnings_are_errors;
     options.log = Arc::new(log);
     options.cancel = request.cancel.clone();
-    let result = run_jacobi(&participants, &connections, options).map_err(|e| CosimFailure {
+    let result = system.run(options).map_err(|e| CosimFailure {
         message: e.error.to_string(),
         completed: e.completed,
         partial: (!e.partial.is_empty()).then_some(e.partial),

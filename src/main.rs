@@ -52,15 +52,17 @@ enum Command {
         #[arg(long)]
         library: Option<PathBuf>,
     },
-    /// Co-simulate FMI 2.0 CS FMUs (any, not only ours) with fixed-step Jacobi coupling.
+    /// Co-simulate FMI 2.0 CS FMUs (any, not only ours), or an SSP 1.0 system of them, with
+    /// fixed-step Jacobi coupling.
     Cosim {
-        /// The FMUs (default: target/fmu/FSMC.fmu target/fmu/Plant.fmu). Each participant is
-        /// named by its modelIdentifier.
+        /// The FMUs (default: target/fmu/FSMC.fmu target/fmu/Plant.fmu), each participant
+        /// named by its modelIdentifier; or one SSP file (`ClosedLoop.ssp`): its components,
+        /// connections, parameter values and DefaultExperiment (docs/ssp.md).
         fmus: Vec<PathBuf>,
-        /// Start time (default: the first FMU's DefaultExperiment, else 0).
+        /// Start time (default: the SSP's or the first FMU's DefaultExperiment, else 0).
         #[arg(long, allow_negative_numbers = true)]
         start: Option<f64>,
-        /// Stop time (default: the first FMU's DefaultExperiment, else 10): the last
+        /// Stop time (default: the SSP's or the first FMU's DefaultExperiment, else 10): the last
         /// communication point, reached by a shorter last step if the step does not divide
         /// the interval (FMUs that cannot take one make that an error).
         #[arg(long, allow_negative_numbers = true)]
@@ -68,14 +70,25 @@ enum Command {
         /// Communication step (default: the first FMU's DefaultExperiment, else 0.001).
         #[arg(long, allow_negative_numbers = true)]
         step: Option<f64>,
-        /// A connection `From.output=To.input` (repeatable). Without any: every output is
-        /// connected to the input of the same name of another FMU.
+        /// A connection `From.output=To.input` (repeatable). Without any: the SSP's
+        /// connections, or every output connected to the input of the same name of another
+        /// FMU. Given with an SSP, they replace its connections.
         #[arg(long = "connect")]
         connections: Vec<String>,
         /// A start value `Name.parameter=value` (repeatable): a number, or for an
         /// Enumeration the name of one of its items (`FSMC.law=smc`).
         #[arg(long = "param")]
         parameters: Vec<String>,
+        /// The variables to record, `Name.variable` (repeatable, or comma-separated; a comma
+        /// inside [...] belongs to the name): any Real, Integer, Enumeration or Boolean
+        /// variable, in this column order. Default: every Real, Integer, Enumeration and
+        /// Boolean output (Booleans as 0/1).
+        #[arg(long = "record")]
+        record: Vec<String>,
+        /// Record every this many seconds instead of at every communication step: a whole
+        /// number of steps, else the run is refused. The stop time is always recorded.
+        #[arg(long)]
+        output_interval: Option<f64>,
         /// The CSV to write. A run that fails writes what it computed to
         /// `<name>.partial.csv` instead (same format) and exits non-zero.
         #[arg(short, long, default_value = "target/cosim/result.csv")]
@@ -309,6 +322,26 @@ fn partial_path(path: &Path, extension: &str) -> PathBuf {
     path.with_file_name(format!("{stem}.partial.{extension}"))
 }
 
+/// `A.x,B.y[1,2]` → `A.x`, `B.y[1,2]`: split at the commas outside brackets.
+fn split_names(list: &str) -> Vec<String> {
+    let mut names = Vec::new();
+    let (mut depth, mut start) = (0usize, 0);
+    for (at, c) in list.char_indices() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth = depth.saturating_sub(1),
+            ',' if depth == 0 => {
+                names.push(list[start..at].trim().to_string());
+                start = at + 1;
+            }
+            _ => {}
+        }
+    }
+    names.push(list[start..].trim().to_string());
+    names.retain(|n| !n.is_empty());
+    names
+}
+
 /// A tolerance of `--reference`: finite and not negative.
 fn check_tolerance(name: &str, value: f64) -> Result<(), String> {
     if value.is_finite() && value >= 0.0 {
@@ -408,6 +441,8 @@ fn run(cli: Cli) -> Result<(), String> {
             step,
             connections,
             parameters,
+            record,
+            output_interval,
             out,
             no_plot,
             reference,
@@ -433,7 +468,17 @@ fn run(cli: Cli) -> Result<(), String> {
             let svg = (!no_plot).then(|| out.with_extension("svg"));
             let partial_csv = partial_path(&out, "csv");
             let partial_svg = svg.as_ref().map(|_| partial_path(&out, "svg"));
-            let mut inputs: Vec<Role> = fmus.iter().map(|f| Role::new("the FMU", f)).collect();
+            let mut inputs: Vec<Role> = fmus
+                .iter()
+                .map(|f| {
+                    let what = if fsmc::experiments::is_ssp(f) {
+                        "the SSP"
+                    } else {
+                        "the FMU"
+                    };
+                    Role::new(what, f)
+                })
+                .collect();
             if let Some(reference) = &reference {
                 inputs.push(Role::new("--reference", reference));
             }
@@ -465,6 +510,9 @@ fn run(cli: Cli) -> Result<(), String> {
                 step,
                 connections,
                 parameters,
+                record: (!record.is_empty())
+                    .then(|| record.iter().flat_map(|r| split_names(r)).collect()),
+                output_interval,
                 progress: true,
                 non_finite: match non_finite {
                     NonFiniteArg::Error => NonFinite::Error,
@@ -522,8 +570,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 let _ = std::fs::remove_file(stale);
             }
             println!(
-                "{} steps, {} columns: wrote {}{}",
-                trajectory.len().saturating_sub(1),
+                "{} rows, {} columns: wrote {}{}",
+                trajectory.len(),
                 trajectory.names().len() + 1,
                 out.display(),
                 svg.as_ref()
