@@ -87,7 +87,7 @@ enum Command {
         record: Vec<String>,
         /// Record every this many seconds instead of at every communication step: a whole
         /// number of steps, else the run is refused. The stop time is always recorded.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         output_interval: Option<f64>,
         /// The CSV to write. A run that fails writes what it computed to
         /// `<name>.partial.csv` instead (same format) and exits non-zero.

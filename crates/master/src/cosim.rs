@@ -1133,6 +1133,21 @@ fn set_parameter(
     }
 }
 
+/// `x` in `{:e}` style to 10 significant digits, for messages (`3e-1`, not
+/// `3.0000000000000004e-1`).
+fn short(x: f64) -> String {
+    let text = format!("{x:.9e}");
+    match text.split_once('e') {
+        Some((mantissa, exponent)) if mantissa.contains('.') => {
+            format!(
+                "{}e{exponent}",
+                mantissa.trim_end_matches('0').trim_end_matches('.')
+            )
+        }
+        _ => text,
+    }
+}
+
 /// How many communication steps one output interval spans: it must be a whole number of
 /// steps (to a millionth of a step), at least one.
 pub fn output_stride(interval: f64, step: f64) -> Result<u64, String> {
@@ -1142,10 +1157,11 @@ pub fn output_stride(interval: f64, step: f64) -> Result<u64, String> {
     let ratio = interval / step;
     let whole = ratio.round();
     if whole < 1.0 || (ratio - whole).abs() > 1e-6 * whole.max(1.0) {
-        let below = (ratio.floor().max(1.0)) * step;
-        let above = (ratio.floor() + 1.0) * step;
+        let below = short(ratio.floor().max(1.0) * step);
+        let above = short((ratio.floor() + 1.0) * step);
         return Err(format!(
-            "{interval:e} s is not a whole number of communication steps of {step:e} s ({ratio} steps): the master records at communication points only; use a multiple of the step, e.g. {below:e} s or {above:e} s"
+            "{interval:e} s is not a whole number of communication steps of {step:e} s ({} steps): the master records at communication points only; use a multiple of the step, e.g. {below} s or {above} s",
+            short(ratio)
         ));
     }
     if whole > f64::from(u32::MAX) {
