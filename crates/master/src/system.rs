@@ -212,9 +212,8 @@ impl System {
             };
             let result = match refused {
                 Some(message) => Err(message),
-                None => system
-                    .set_parameter(&p.component, &p.variable, &p.value)
-                    .map_err(|e| e.to_string()),
+                None => parameter_value(system.fmus[i].description(), &p.variable, &p.value)
+                    .map(|value| system.set_parameter_value(i, &p.variable, value)),
             };
             result.map_err(|message| MasterError::Ssp {
                 ssp: ssp.path.clone(),
