@@ -271,7 +271,9 @@ fn bad_ssps_name_the_file_the_element_and_the_reason() {
     let s = Scratch::new("bad");
     let ssv = ("resources/plant.ssv", PLANT_SSV);
     let unknown_ssv = PLANT_SSV.replace("x0[2]", "x0[3]");
-    let cases: Vec<(&str, String, Vec<(&str, &str)>, Vec<&str>)> = vec![
+    // (name, SystemStructure.ssd, other files, what the message says)
+    type Case<'a> = (&'a str, String, Vec<(&'a str, &'a str)>, Vec<&'a str>);
+    let cases: Vec<Case> = vec![
         (
             "missing_fmu",
             CLOSED_LOOP.replace("resources/Plant.fmu", "resources/Nope.fmu"),

@@ -785,6 +785,9 @@ fn position_or_push<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32
     }
 }
 
+/// A recorded column: its participant and where its value sits.
+type Column = (usize, Slot);
+
 /// Where a recorded column's value sits in its participant's [`Recorded`].
 #[derive(Debug, Clone, Copy)]
 enum Slot {
@@ -1177,7 +1180,7 @@ fn recorded_columns(
     participants: &[Participant],
     record: Option<&[String]>,
     recorded: &mut [Recorded],
-) -> Result<(Vec<String>, Vec<(usize, Slot)>), MasterError> {
+) -> Result<(Vec<String>, Vec<Column>), MasterError> {
     let recordable = |v: &ScalarVariable| {
         matches!(
             v.kind,
@@ -1242,7 +1245,7 @@ fn recorded_columns(
 /// Which rows [`step_through`] records, and where.
 struct Recording<'r> {
     /// (participant, slot) of every column.
-    columns: &'r [(usize, Slot)],
+    columns: &'r [Column],
     /// Every `stride`-th communication point is recorded (and the last one).
     stride: u64,
     trajectory: &'r mut Trajectory,

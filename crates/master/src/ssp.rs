@@ -381,10 +381,8 @@ impl Ssp {
                         self.read_binding(place, binding, None)?;
                     }
                 }
-                "SignalDictionaries" => {
-                    if !child.children.is_empty() {
-                        return Err(place.unsupported(child, "a signal dictionary"));
-                    }
+                "SignalDictionaries" if !child.children.is_empty() => {
+                    return Err(place.unsupported(child, "a signal dictionary"));
                 }
                 // The system's own connectors are its interface to an enclosing system;
                 // connections to them are refused in `read_connection`.

@@ -57,7 +57,7 @@ impl System {
             }
             names.push(name);
         }
-        let experiment = fmus[0].description().default_experiment.clone();
+        let experiment = fmus[0].description().default_experiment;
         let mut system = System {
             name: "system".into(),
             parameters: vec![Vec::new(); fmus.len()],
@@ -170,7 +170,7 @@ impl System {
                 to: (j, to.value_reference),
             });
         }
-        let experiment = fmus[0].description().default_experiment.clone();
+        let experiment = fmus[0].description().default_experiment;
         let mut system = System {
             name: ssp.name.clone(),
             parameters: vec![Vec::new(); fmus.len()],
