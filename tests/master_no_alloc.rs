@@ -3,7 +3,8 @@
 //! of allocations, so none of them is per step (the trajectory is one flat buffer reserved
 //! before the loop). A counting global allocator counts the allocations on this test's
 //! thread; the FMUs are dlopen'ed copies of `libfsmc.so` with their own allocator, so only
-//! the master's allocations are counted (the FMUs' side is `tests/no_alloc.rs`).
+//! the master's allocations are counted (the FMUs' side is `tests/no_alloc.rs`). The same
+//! holds with a chosen set of recorded variables and an output interval of 10 steps.
 
 use fsmc::master::{Fmu, Options, Participant, connect_by_name, run_jacobi};
 use fsmc::models::DesignFile;
@@ -44,23 +45,36 @@ fn the_master_does_not_allocate_per_step() {
         },
     ];
     let connections = connect_by_name(&participants);
-    let run = |stop: f64| {
+    // Every output at every step, or (`chosen`) two variables every 10 steps.
+    let run_with = |stop: f64, chosen: bool| {
         let mut rows = 0;
         let count = allocations(|| {
-            let trajectory = run_jacobi(&participants, &connections, Options::new(0.0, stop, 1e-3))
-                .expect("closed loop");
+            let mut options = Options::new(0.0, stop, 1e-3);
+            if chosen {
+                options.record = Some(vec!["Plant.x[1]".into(), "FSMC.u".into()]);
+                options.output_interval = Some(1e-2);
+            }
+            let trajectory = run_jacobi(&participants, &connections, options).expect("closed loop");
             rows = trajectory.len();
             drop(trajectory);
         });
         (count, rows)
     };
+    let run = |stop: f64| run_with(stop, false);
     // A first run for whatever is allocated once per process (e.g. lazily initialised
     // statics), then the two that are compared.
     let _ = run(0.01);
     let (short, short_rows) = run(1.0);
     let (long, long_rows) = run(10.0);
+    let (short_chosen, short_chosen_rows) = run_with(1.0, true);
+    let (long_chosen, long_chosen_rows) = run_with(10.0, true);
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!((short_rows, long_rows), (1_001, 10_001));
+    assert_eq!((short_chosen_rows, long_chosen_rows), (101, 1_001));
+    assert_eq!(
+        long_chosen, short_chosen,
+        "with chosen variables at an output interval: allocations of a run of 10 000 steps ({long_chosen}) and of 1 000 steps ({short_chosen})"
+    );
     assert!(short > 0, "a run allocates its setup and its trajectory");
     assert_eq!(
         long, short,
