@@ -378,6 +378,16 @@ fn bad_ssps_name_the_file_the_element_and_the_reason() {
             ],
         ),
         (
+            "broken_fmu",
+            CLOSED_LOOP.replace("resources/Plant.fmu", "resources/Broken.fmu"),
+            vec![ssv, ("resources/Broken.fmu", "not a zip archive")],
+            vec![
+                "broken_fmu.ssp!SystemStructure.ssd:",
+                "<Component name=\"Plant\">: its FMU resources/Broken.fmu cannot be loaded:",
+                "broken_fmu.ssp!resources/Broken.fmu: not a readable zip archive",
+            ],
+        ),
+        (
             "not_xml",
             CLOSED_LOOP.replace("</ssd:Elements>", "</ssd:Element>"),
             vec![ssv],
@@ -395,6 +405,20 @@ fn bad_ssps_name_the_file_the_element_and_the_reason() {
         );
         assert!(!s.path(&format!("{name}.csv")).exists(), "{name}");
     }
+
+    // An FMU's error during a run names it by its place in the SSP.
+    let ssp = s.ssp("run_error.ssp", CLOSED_LOOP, &[ssv]);
+    let output = s.cosim(
+        &[ssp.to_str().unwrap(), "--param", "Plant.x0[1]=nan"],
+        "run_error.csv",
+    );
+    assert!(
+        String::from_utf8_lossy(&output.stderr).contains(
+            "run_error.ssp!resources/Plant.fmu: instance \"Plant\": fmi2SetReal returned fmi2Error"
+        ),
+        "{}",
+        text(&output)
+    );
 
     // No SystemStructure.ssd; an SSP given with other files.
     let empty = s.path("empty.ssp");

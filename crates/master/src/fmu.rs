@@ -191,9 +191,15 @@ impl Fmu {
         &self.description
     }
 
-    /// The path the FMU was loaded from.
+    /// The path the FMU was loaded from (for an FMU inside an SSP: `System.ssp!resources/X.fmu`).
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Names the FMU by `path` in messages from now on (an FMU unpacked from an SSP is named
+    /// by the SSP and its place inside, not by a temporary file).
+    pub(crate) fn set_path(&mut self, path: PathBuf) {
+        self.path = path;
     }
 
     /// The directory the FMU was extracted into.

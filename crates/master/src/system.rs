@@ -78,15 +78,23 @@ impl System {
         let ssp = Ssp::open(path, &options.limits)?;
         let mut fmus = Vec::new();
         for component in &ssp.components {
-            let fmu = Fmu::load_with(&ssp.fmu_path(component), options).map_err(|e| {
+            let extracted = ssp.fmu_path(component);
+            let inside = PathBuf::from(format!("{}!{}", ssp.path.display(), component.source));
+            let mut fmu = Fmu::load_with(&extracted, options).map_err(|e| {
+                // Named by its place in the SSP, not by the temporary file.
+                let message = e.to_string().replace(
+                    &extracted.display().to_string(),
+                    &inside.display().to_string(),
+                );
                 ssp.error(
                     component.line,
                     format!(
-                        "<Component name={:?}>: its FMU {} cannot be loaded: {e}",
+                        "<Component name={:?}>: its FMU {} cannot be loaded: {message}",
                         component.name, component.source
                     ),
                 )
             })?;
+            fmu.set_path(inside);
             fmus.push(fmu);
         }
         // Every connector must be a variable of its FMU, of the same causality and type.
