@@ -2,8 +2,9 @@
 //! chosen set of variables (`--record`), an output interval longer than the step
 //! (`--output-interval`), and Integer and Boolean start values. The FMU is a counter like the
 //! Reference FMUs' `Stair` (`tests/master_io/stair.c`, compiled here); every expected value is
-//! its closed form: after n steps counter = start_count + n / every, odd = (counter is odd)
-//! XOR invert, time = n·h, steps = n.
+//! its closed form: after n steps counter = start_count + n / every (+ the Integer input
+//! offset), odd = (counter is odd) XOR invert (XOR the Boolean input flip), time = n·h,
+//! steps = n.
 
 use fsmc::master::{LoadOptions, System};
 use std::io::Write;
@@ -28,6 +29,8 @@ const STAIR_XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
     <ScalarVariable name="every" valueReference="2" causality="parameter" variability="fixed"><Enumeration declaredType="Mode" start="1"/></ScalarVariable>
     <ScalarVariable name="invert" valueReference="1" causality="parameter" variability="fixed"><Boolean start="false"/></ScalarVariable>
     <ScalarVariable name="label" valueReference="0" causality="parameter" variability="fixed"><String start="x"/></ScalarVariable>
+    <ScalarVariable name="offset" valueReference="3" causality="input"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="flip" valueReference="2" causality="input"><Boolean start="false"/></ScalarVariable>
   </ModelVariables>
 </fmiModelDescription>
 "#;
@@ -73,9 +76,14 @@ impl Scratch {
     }
 
     fn run(&self, args: &[&str]) -> Output {
+        self.run_fmus(1, args)
+    }
+
+    /// `fsmc cosim` of `count` instances of the FMU (Stair, Stair_2, ...).
+    fn run_fmus(&self, count: usize, args: &[&str]) -> Output {
         Command::new(FSMC)
             .arg("cosim")
-            .arg(&self.fmu)
+            .args(std::iter::repeat_n(&self.fmu, count))
             .args(["--no-plot", "-o"])
             .arg(self.dir.join("out.csv"))
             .args(args)
@@ -280,4 +288,64 @@ fn a_system_runs_again_with_other_start_values() {
     }
     // One entry per variable: the last value replaced the earlier ones.
     assert_eq!(system.parameters(0), [("start_count".to_string(), -3.0)]);
+}
+
+#[test]
+fn integer_and_boolean_outputs_feed_inputs_of_another_fmu() {
+    let s = Scratch::new("connections");
+    // Stair_2.offset = Stair.counter, Stair_2.flip = Stair.odd.
+    let output = s.run_fmus(
+        2,
+        &[
+            "--connect",
+            "Stair.counter=Stair_2.offset",
+            "--connect",
+            "Stair.odd=Stair_2.flip",
+            "--param",
+            "Stair_2.start_count=10",
+        ],
+    );
+    assert!(output.status.success(), "{}", text(&output));
+    let (header, rows) = s.csv();
+    assert_eq!(
+        header,
+        [
+            "time",
+            "Stair.counter",
+            "Stair.odd",
+            "Stair.time",
+            "Stair_2.counter",
+            "Stair_2.odd",
+            "Stair_2.time"
+        ]
+    );
+    for (n, row) in rows.iter().enumerate() {
+        let n = n as i64;
+        let (counter, odd) = stair(n, 1, 1, false);
+        // The second counter passes its offset straight through (direct feedthrough), so it
+        // holds the first counter of the same communication point.
+        let (counter_2, odd_2) = stair(n, 10 + counter as i64, 1, false);
+        let odd_2 = f64::from(u8::from((odd_2 == 1.0) != (odd == 1.0)));
+        assert_eq!(
+            (row[1], row[2], row[4], row[5]),
+            (counter, odd, counter_2, odd_2),
+            "row {n}: {row:?}"
+        );
+    }
+    let output = s.run_fmus(2, &["--connect", "Stair.counter=Stair_2.flip"]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !output.status.success()
+            && stderr.contains(
+                "the source \"counter\" is Integer and the destination \"flip\" is Boolean"
+            ),
+        "{}",
+        text(&output)
+    );
+}
+
+#[test]
+fn a_system_can_be_shared_between_threads() {
+    fn shared<T: Send + Sync>() {}
+    shared::<System>();
 }

@@ -136,10 +136,45 @@ fn fmi_integer(value: f64) -> Option<i32> {
 /// Output `from` of one participant feeds input `to` (participant index, value reference).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Connection {
-    /// (participant index, value reference of a Real output)
+    /// (participant index, value reference of an output)
     pub from: (usize, u32),
-    /// (participant index, value reference of a Real input)
+    /// (participant index, value reference of an input)
     pub to: (usize, u32),
+    /// The type of both ends (FMI 2.0 value references are unique per type only): Real,
+    /// Integer or Enumeration (passed with fmi2GetInteger / fmi2SetInteger, the two may be
+    /// mixed), or Boolean.
+    pub kind: VariableKind,
+}
+
+impl Connection {
+    /// A connection between Real variables.
+    pub fn real(from: (usize, u32), to: (usize, u32)) -> Connection {
+        Connection {
+            from,
+            to,
+            kind: VariableKind::Real,
+        }
+    }
+}
+
+/// How the master passes a value: which FMI get/set pair carries it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Transport {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl Transport {
+    /// None for String variables, which are neither recorded nor connected.
+    fn of(kind: VariableKind) -> Option<Transport> {
+        match kind {
+            VariableKind::Real => Some(Transport::Real),
+            VariableKind::Integer | VariableKind::Enumeration => Some(Transport::Integer),
+            VariableKind::Boolean => Some(Transport::Boolean),
+            VariableKind::String => None,
+        }
+    }
 }
 
 /// What the master does when an FMU hands out NaN or an infinity.
@@ -554,15 +589,9 @@ impl Trajectory {
     }
 }
 
-fn real_outputs(description: &ModelDescription) -> impl Iterator<Item = &ScalarVariable> {
-    description
-        .outputs()
-        .filter(|v| v.kind == VariableKind::Real)
-}
-
-/// Connects every Real output of each participant to the Real input of the same name of every
-/// *other* participant. Order: source participant, then output order, then destination
-/// participant.
+/// Connects every output of each participant to the input of the same name and type (Real;
+/// Integer or Enumeration; Boolean) of every *other* participant. Order: source participant,
+/// then output order, then destination participant.
 pub fn connect_by_name(participants: &[Participant]) -> Vec<Connection> {
     let descriptions: Vec<&ModelDescription> =
         participants.iter().map(|p| p.fmu.description()).collect();
@@ -571,27 +600,28 @@ pub fn connect_by_name(participants: &[Participant]) -> Vec<Connection> {
 
 /// [`connect_by_name`] on bare model descriptions (participant i = `descriptions[i]`).
 pub fn connect_descriptions_by_name(descriptions: &[&ModelDescription]) -> Vec<Connection> {
-    // The Real inputs of each participant by name (a lookup per output, not a scan).
+    // The inputs of each participant by name (a lookup per output, not a scan).
     let inputs: Vec<HashMap<&str, &ScalarVariable>> = descriptions
         .iter()
-        .map(|d| {
-            d.inputs()
-                .filter(|v| v.kind == VariableKind::Real)
-                .map(|v| (v.name.as_str(), v))
-                .collect()
-        })
+        .map(|d| d.inputs().map(|v| (v.name.as_str(), v)).collect())
         .collect();
     let mut connections = Vec::new();
     for (i, source) in descriptions.iter().enumerate() {
-        for output in real_outputs(source) {
+        for output in source.outputs() {
+            let Some(transport) = Transport::of(output.kind) else {
+                continue;
+            };
             for (j, destination) in inputs.iter().enumerate() {
                 if i == j {
                     continue;
                 }
-                if let Some(input) = destination.get(output.name.as_str()) {
+                if let Some(input) = destination.get(output.name.as_str())
+                    && Transport::of(input.kind) == Some(transport)
+                {
                     connections.push(Connection {
                         from: (i, output.value_reference),
                         to: (j, input.value_reference),
+                        kind: output.kind,
                     });
                 }
             }
@@ -623,16 +653,16 @@ fn resolve<'p>(
             description.model_name
         ));
     };
-    if found.kind != VariableKind::Real {
+    if found.kind == VariableKind::String {
         return Err(format!(
-            "{participant}.{variable} is a {:?} variable; only Real variables can be connected",
-            found.kind
+            "{participant}.{variable} is a String variable; Real, Integer, Enumeration and Boolean variables can be connected"
         ));
     }
     Ok((index, found))
 }
 
-/// Parses `Plant.x[1]=FSMC.x[1]`: a Real output of one participant feeds a Real input.
+/// Parses `Plant.x[1]=FSMC.x[1]`: an output of one participant feeds an input of the same
+/// type (Real; Integer or Enumeration; Boolean).
 /// Participant names never contain '.', variable names may (and may even contain '=': the
 /// split is the one `=` at which both sides resolve).
 pub fn parse_connection(
@@ -693,9 +723,16 @@ pub fn parse_connection_between(
             to.name, to.causality
         )));
     }
+    if Transport::of(from.kind) != Transport::of(to.kind) {
+        return Err(error(format!(
+            "the source {:?} is {:?} and the destination {:?} is {:?}: only variables of one type are connected (Integer and Enumeration count as one)",
+            from.name, from.kind, to.name, to.kind
+        )));
+    }
     Ok(Connection {
         from: (from_index, from.value_reference),
         to: (to_index, to.value_reference),
+        kind: from.kind,
     })
 }
 
@@ -708,8 +745,8 @@ struct Recorded {
     /// Their names, for messages.
     names: Vec<String>,
     values: Vec<f64>,
-    /// Indices (into `vrs`) of the outputs that feed some input.
-    connected: Vec<usize>,
+    /// The outputs that feed some input.
+    connected: Vec<Slot>,
     /// Whether a non-finite value of each was reported already.
     reported: Vec<bool>,
     /// Recorded Integer and Enumeration variables (read with fmi2GetInteger).
@@ -762,6 +799,16 @@ impl Recorded {
         }
     }
 
+    /// The value in an Integer or Boolean `slot`, as FMI passes it.
+    #[inline(always)]
+    fn integer(&self, slot: Slot) -> i32 {
+        match slot {
+            Slot::Integer(at) => self.integers[at],
+            Slot::Boolean(at) => self.booleans[at],
+            Slot::Real(_) => unreachable!("a Real slot feeds a Real input"),
+        }
+    }
+
     /// The value in `slot`, as a number of the trajectory (integers and booleans are exact).
     #[inline(always)]
     fn value(&self, slot: Slot) -> f64 {
@@ -789,39 +836,87 @@ fn position_or_push<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32
 type Column = (usize, Slot);
 
 /// Where a recorded column's value sits in its participant's [`Recorded`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Slot {
     Real(usize),
     Integer(usize),
     Boolean(usize),
 }
 
+/// The connected inputs of one participant of one type.
+#[derive(Default)]
+struct Feed {
+    /// Input value references, in connection order.
+    vrs: Vec<u32>,
+    /// For each: (source participant, where its value sits).
+    sources: Vec<(usize, Slot)>,
+}
+
 /// The connected inputs of one participant.
 #[derive(Default)]
 struct Inputs {
-    /// Input value references, in connection order.
-    vrs: Vec<u32>,
-    /// For each: (source participant, index among its Real values read).
-    sources: Vec<(usize, usize)>,
-    /// Input value reference → index into `vrs`.
-    by_vr: HashMap<u32, usize>,
+    real: Feed,
+    integer: Feed,
+    boolean: Feed,
+    /// (type, input value reference) → its source, to refuse a second one.
+    by_vr: HashMap<(Transport, u32), (usize, Slot)>,
 }
 
-/// Sets the inputs of `destination` to the recorded outputs they are connected to
-/// (`buffer` is reused between calls, so that a step allocates nothing).
+impl Inputs {
+    fn is_empty(&self) -> bool {
+        self.by_vr.is_empty()
+    }
+
+    /// Every source (participant, slot) of these inputs.
+    fn sources(&self) -> impl Iterator<Item = &(usize, Slot)> {
+        self.real
+            .sources
+            .iter()
+            .chain(&self.integer.sources)
+            .chain(&self.boolean.sources)
+    }
+}
+
+/// Buffers of input values, reused between calls so that a step allocates nothing.
+#[derive(Default)]
+struct InputBuffers {
+    real: Vec<f64>,
+    integer: Vec<i32>,
+}
+
+/// Sets the inputs of `destination` to the recorded outputs they are connected to.
 #[inline(always)]
 fn set_inputs(
     instance: &mut Instance<'_>,
     destination: &Inputs,
     recorded: &[Recorded],
-    buffer: &mut Vec<f64>,
+    buffers: &mut InputBuffers,
 ) -> Result<(), MasterError> {
-    // Sized once (the same destination every step), then written in place.
-    buffer.resize(destination.sources.len(), 0.0);
-    for (value, &(i, at)) in buffer.iter_mut().zip(&destination.sources) {
-        *value = recorded[i].values[at];
+    // Sized once per feed (the same destination every step), then written in place.
+    if !destination.real.vrs.is_empty() {
+        let buffer = &mut buffers.real;
+        buffer.resize(destination.real.sources.len(), 0.0);
+        for (value, &(i, slot)) in buffer.iter_mut().zip(&destination.real.sources) {
+            *value = recorded[i].value(slot);
+        }
+        instance.set_real(&destination.real.vrs, buffer)?;
     }
-    instance.set_real(&destination.vrs, buffer)
+    for (feed, boolean) in [(&destination.integer, false), (&destination.boolean, true)] {
+        if feed.vrs.is_empty() {
+            continue;
+        }
+        let buffer = &mut buffers.integer;
+        buffer.resize(feed.sources.len(), 0);
+        for (value, &(i, slot)) in buffer.iter_mut().zip(&feed.sources) {
+            *value = recorded[i].integer(slot);
+        }
+        if boolean {
+            instance.set_boolean(&feed.vrs, buffer)?;
+        } else {
+            instance.set_integer(&feed.vrs, buffer)?;
+        }
+    }
+    Ok(())
 }
 
 /// Reads the variables of `instance` in `outputs` at time `t` and applies the policy for
@@ -882,16 +977,24 @@ fn non_finite_outputs(
     Ok(())
 }
 
-/// The name of the Real variable of participant `i` with this value reference and causality,
-/// for messages.
-fn variable_name(participants: &[Participant], i: usize, vr: u32, causality: &str) -> String {
+/// The name of the variable of participant `i` with this type, value reference and
+/// causality, for messages.
+fn variable_name(
+    participants: &[Participant],
+    i: usize,
+    kind: VariableKind,
+    vr: u32,
+    causality: &str,
+) -> String {
     participants[i]
         .fmu
         .description()
         .variables
         .iter()
         .find(|v| {
-            v.value_reference == vr && v.kind == VariableKind::Real && v.causality == causality
+            v.value_reference == vr
+                && Transport::of(v.kind) == Transport::of(kind)
+                && v.causality == causality
         })
         .map_or_else(|| format!("<value reference {vr}>"), |v| v.name.clone())
 }
@@ -902,7 +1005,7 @@ fn describe_connection(participants: &[Participant], connection: &Connection) ->
         Some(p) => format!(
             "{}.{}",
             p.name,
-            variable_name(participants, i, vr, causality)
+            variable_name(participants, i, connection.kind, vr, causality)
         ),
         None => format!("<participant #{}>.<value reference {vr}>", i + 1),
     };
@@ -970,44 +1073,62 @@ pub fn run_jacobi(
             }
             .into());
         }
+        let Some(transport) = Transport::of(connection.kind) else {
+            return Err(MasterError::Connection {
+                spec: describe(),
+                message: "String variables cannot be connected".into(),
+            }
+            .into());
+        };
         let Some(output) = participants[i]
             .fmu
             .description()
             .outputs()
-            .find(|v| v.kind == VariableKind::Real && v.value_reference == vr)
+            .find(|v| Transport::of(v.kind) == Some(transport) && v.value_reference == vr)
         else {
             return Err(MasterError::Connection {
                 spec: describe(),
                 message: format!(
-                    "value reference {vr} is not a Real output of {}",
-                    participants[i].name
+                    "value reference {vr} is not a {:?} output of {}",
+                    connection.kind, participants[i].name
                 ),
             }
             .into());
         };
-        let Slot::Real(position) = recorded[i].add(output) else {
-            unreachable!("a Real output has a Real slot")
-        };
+        let slot = recorded[i].add(output);
         let destination = &mut inputs[j];
-        if let Some(&earlier) = destination.by_vr.get(&input_vr) {
-            let (source, at) = destination.sources[earlier];
+        if let Some(&(source, _)) = destination.by_vr.get(&(transport, input_vr)) {
+            let earlier = connections
+                .iter()
+                .find(|c| {
+                    c.to == (j, input_vr)
+                        && Transport::of(c.kind) == Some(transport)
+                        && c.from.0 == source
+                })
+                .map_or_else(String::new, |c| {
+                    variable_name(participants, source, c.kind, c.from.1, "output")
+                });
             return Err(MasterError::Connection {
                 spec: describe(),
                 message: format!(
-                    "{}.{} is connected twice: it is fed by {}.{} already",
+                    "{}.{} is connected twice: it is fed by {}.{earlier} already",
                     participants[j].name,
-                    variable_name(participants, j, input_vr, "input"),
+                    variable_name(participants, j, connection.kind, input_vr, "input"),
                     participants[source].name,
-                    recorded[source].names[at]
                 ),
             }
             .into());
         }
-        destination.by_vr.insert(input_vr, destination.vrs.len());
-        destination.vrs.push(input_vr);
-        destination.sources.push((i, position));
-        if !recorded[i].connected.contains(&position) {
-            recorded[i].connected.push(position);
+        destination.by_vr.insert((transport, input_vr), (i, slot));
+        let feed = match transport {
+            Transport::Real => &mut destination.real,
+            Transport::Integer => &mut destination.integer,
+            Transport::Boolean => &mut destination.boolean,
+        };
+        feed.vrs.push(input_vr);
+        feed.sources.push((i, slot));
+        if !recorded[i].connected.contains(&slot) {
+            recorded[i].connected.push(slot);
         }
     }
     // A start value for a connected input would be overwritten before it could matter: the
@@ -1020,14 +1141,26 @@ pub fn run_jacobi(
             if variable.causality != "input" {
                 continue;
             }
-            if let Some(&at) = inputs[j].by_vr.get(&variable.value_reference) {
-                let (source, output) = inputs[j].sources[at];
+            let Some(transport) = Transport::of(variable.kind) else {
+                continue;
+            };
+            if let Some(&(source, _)) = inputs[j].by_vr.get(&(transport, variable.value_reference))
+            {
+                let output = connections
+                    .iter()
+                    .find(|c| {
+                        c.to == (j, variable.value_reference)
+                            && Transport::of(c.kind) == Some(transport)
+                    })
+                    .map_or_else(String::new, |c| {
+                        variable_name(participants, source, c.kind, c.from.1, "output")
+                    });
                 return Err(MasterError::Variable {
                     origin: participant.origin(),
                     variable: name.clone(),
                     message: format!(
-                        "is a connected input (fed by {}.{}): the master sets it at every communication point, so a value given for it would have no effect; remove the connection or the value",
-                        participants[source].name, recorded[source].names[output]
+                        "is a connected input (fed by {}.{output}): the master sets it at every communication point, so a value given for it would have no effect; remove the connection or the value",
+                        participants[source].name
                     ),
                 }
                 .into());
@@ -1271,8 +1404,8 @@ fn step_through(
     } = recording;
     let steps = grid.steps();
     let participants = instances.len();
-    let mut input_values = Vec::new();
-    let mut previous = Vec::new();
+    let mut input_values = InputBuffers::default();
+    let mut previous: Vec<f64> = Vec::new();
     let mut changed = vec![false; participants];
     // Whether a participant's inputs were set since its outputs were last read: outputs
     // change only with the inputs between two steps, so only these are read again.
@@ -1284,7 +1417,7 @@ fn step_through(
         }
         for ((instance, destination), set) in instances.iter_mut().zip(inputs).zip(&mut inputs_set)
         {
-            if destination.vrs.is_empty() {
+            if destination.is_empty() {
                 continue;
             }
             set_inputs(instance, destination, recorded, &mut input_values)?;
@@ -1309,20 +1442,20 @@ fn step_through(
                 *set = false;
                 // Only the connected outputs are compared, so only they are kept.
                 previous.clear();
-                previous.extend(outputs.connected.iter().map(|&at| outputs.values[at]));
+                previous.extend(outputs.connected.iter().map(|&slot| outputs.value(slot)));
                 read_outputs(instance, outputs, t, non_finite)?;
                 *changed = outputs
                     .connected
                     .iter()
                     .zip(&previous)
-                    .any(|(&at, before)| before.to_bits() != outputs.values[at].to_bits());
+                    .any(|(&slot, before)| before.to_bits() != outputs.value(slot).to_bits());
             }
             if pass + 1 == participants {
                 break;
             }
             let mut again = false;
             for (j, (instance, destination)) in instances.iter_mut().zip(inputs).enumerate() {
-                if !destination.sources.iter().any(|&(i, _)| changed[i]) {
+                if !destination.sources().any(|&(i, _)| changed[i]) {
                     continue;
                 }
                 set_inputs(instance, destination, recorded, &mut input_values)?;

@@ -164,18 +164,23 @@ impl System {
                 .description()
                 .variable(&c.end_connector)
                 .expect("checked");
-            if from.kind != VariableKind::Real || to.kind != VariableKind::Real {
+            let group = |kind| match kind {
+                VariableKind::Enumeration => VariableKind::Integer,
+                kind => kind,
+            };
+            if from.kind == VariableKind::String || group(from.kind) != group(to.kind) {
                 return Err(ssp.error(
                     c.line,
                     format!(
-                        "<Connection {}.{} -> {}.{}>: a {:?} connection is not supported by this master (Real connections only; docs/ssp.md)",
-                        c.start_element, c.start_connector, c.end_element, c.end_connector, from.kind
+                        "<Connection {}.{} -> {}.{}>: a connection from a {:?} to a {:?} variable is not supported by this master (Real, Integer/Enumeration or Boolean on both ends; docs/ssp.md)",
+                        c.start_element, c.start_connector, c.end_element, c.end_connector, from.kind, to.kind
                     ),
                 ));
             }
             connections.push(Connection {
                 from: (i, from.value_reference),
                 to: (j, to.value_reference),
+                kind: from.kind,
             });
         }
         let experiment = fmus[0].description().default_experiment;

@@ -51,18 +51,15 @@ fn connects_outputs_to_inputs_of_other_participants_by_name() {
     assert_eq!(
         connections,
         [
+            Connection::real((0, 1), (1, 10)),
+            Connection::real((0, 2), (1, 11)),
+            // Integer to Integer, by name too.
             Connection {
-                from: (0, 1),
-                to: (1, 10)
+                from: (0, 3),
+                to: (1, 12),
+                kind: VariableKind::Integer
             },
-            Connection {
-                from: (0, 2),
-                to: (1, 11)
-            },
-            Connection {
-                from: (1, 13),
-                to: (0, 0)
-            },
+            Connection::real((1, 13), (0, 0)),
         ]
     );
     // Never to itself, and a second plant gets its own connection from the controller.
@@ -77,23 +74,23 @@ fn parses_connections() {
     let table = [("Plant", &plant), ("FSMC", &fsmc)];
     assert_eq!(
         parse_connection_between("Plant.x[1]=FSMC.x[1]", &table).unwrap(),
-        Connection {
-            from: (0, 1),
-            to: (1, 10)
-        }
+        Connection::real((0, 1), (1, 10))
     );
     assert_eq!(
         parse_connection_between(" FSMC.u = Plant.u ", &table).unwrap(),
-        Connection {
-            from: (1, 13),
-            to: (0, 0)
-        }
+        Connection::real((1, 13), (0, 0))
+    );
+    assert_eq!(
+        parse_connection_between("Plant.n=FSMC.n", &table)
+            .unwrap()
+            .kind,
+        VariableKind::Integer
     );
     for (spec, expected) in [
         ("Plant.x[1]", "expected"),
         ("Plnt.x[1]=FSMC.x[1]", "no participant named \"Plnt\""),
         ("Plant.x[3]=FSMC.x[1]", "no variable \"x[3]\""),
-        ("Plant.n=FSMC.n", "only Real"),
+        ("Plant.n=FSMC.x[1]", "only variables of one type"),
         ("FSMC.x[1]=Plant.u", "expected output"),
         ("Plant.x[1]=FSMC.u", "expected input"),
         ("Plant=FSMC.u", "Participant.variable"),
@@ -114,10 +111,7 @@ fn a_variable_name_may_contain_dots_and_equals() {
     let table = [("A", &a), ("B", &b)];
     assert_eq!(
         parse_connection_between("A.b.c='=d'=B.in.x", &table).unwrap(),
-        Connection {
-            from: (0, 0),
-            to: (1, 1)
-        }
+        Connection::real((0, 0), (1, 1))
     );
 }
 
@@ -317,14 +311,8 @@ fn end_to_end_jacobi_with_a_c_model() {
     assert_eq!(
         connections,
         [
-            Connection {
-                from: (0, 1),
-                to: (1, 0)
-            },
-            Connection {
-                from: (1, 1),
-                to: (0, 0)
-            }
+            Connection::real((0, 1), (1, 0)),
+            Connection::real((1, 1), (0, 0))
         ]
     );
     assert_eq!(
