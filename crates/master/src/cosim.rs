@@ -21,7 +21,7 @@ pub struct Participant<'a> {
     pub fmu: &'a Fmu,
     /// Variables set by name after fmi2SetupExperiment, before initialization: Real ones with
     /// fmi2SetReal, Integer and Enumeration ones with fmi2SetInteger (the value must then be
-    /// an integer in the `i32` range). [`Participant::add_parameter`] adds one given as text,
+    /// an integer in the `i32` range), Boolean ones with fmi2SetBoolean (1 or 0). [`Participant::add_parameter`] adds one given as text,
     /// e.g. an enumeration item by name.
     pub parameters: Vec<(String, f64)>,
 }
@@ -186,7 +186,7 @@ pub enum NonFinite {
     #[default]
     Error,
     /// The value is recorded and passed on; the first NaN or infinity of each variable is
-    /// reported on the log output, and [`Trajectory::non_finite`] counts them all.
+    /// reported on the log output.
     Warn,
 }
 

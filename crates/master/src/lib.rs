@@ -10,18 +10,22 @@
 //! * [`Fmu::instantiate`] gives an [`Instance`], a thin checked wrapper of the FMI calls;
 //!   dropping it calls `fmi2FreeInstance`. The FMU's log messages stream to a [`LogOutput`]
 //!   (stderr or a file, by [`LogLevel`]); only the last few stay in memory.
+//! * [`System`] is a set of loaded FMUs with participant names, start values and
+//!   connections, from FMU files or from an SSP 1.0 archive ([`Ssp`]); [`System::run`] runs
+//!   it (as often as wanted, each run with fresh instances).
 //! * [`run_jacobi`] runs the loop. For every participant: `fmi2Instantiate` (Co-Simulation,
 //!   its own resource URI, not visible, `loggingOn` only at [`LogLevel::Info`]),
-//!   `fmi2SetupExperiment` (no tolerance, the stop time), `fmi2SetReal` / `fmi2SetInteger` of
-//!   its parameters (by type), `fmi2EnterInitializationMode`, `fmi2ExitInitializationMode`.
-//!   Then for the communication points t_k of the [`TimeGrid`] (t_k = start + k·step from the
-//!   integer k, the last one the stop time, by a shorter last step if need be): read all Real
-//!   outputs; set every connected input to the value read; read the outputs again (so
+//!   `fmi2SetupExperiment` (no tolerance, the stop time), `fmi2SetReal` / `fmi2SetInteger` /
+//!   `fmi2SetBoolean` of its parameters (by type), `fmi2EnterInitializationMode`,
+//!   `fmi2ExitInitializationMode`. Then for the communication points t_k of the [`TimeGrid`]
+//!   (t_k = start + k·step from the integer k, the last one the stop time, by a shorter last
+//!   step if need be): read the recorded variables and the connected outputs (Real, Integer,
+//!   Enumeration, Boolean: one get call per type); set every connected input to the value read; read the outputs again (so
 //!   outputs with direct feedthrough belong to the inputs of t_k); while a connected output
 //!   changed by that (direct feedthrough, e.g. a static control law `u(x_k)`), set the inputs
 //!   it feeds again and read again, at most as many reads as there are participants; record
-//!   the last read as one row of the [`Trajectory`] (without feedthrough: exactly the classic
-//!   Jacobi scheme); stop at the last point; `fmi2DoStep(t_k, h_k)` for every participant in
+//!   the last read as one row of the [`Trajectory`] (every [`Options::output_interval`], and
+//!   the stop time; without feedthrough: exactly the classic Jacobi scheme); stop at the last point; `fmi2DoStep(t_k, h_k)` for every participant in
 //!   order. Finally `fmi2Terminate` for each. A failure keeps the rows recorded before it
 //!   ([`RunError`]).
 //!
