@@ -529,6 +529,28 @@ impl Trajectory {
         self.time.push(t);
     }
 
+    /// Appends the row of time `t` from the values read (reserved capacity: no allocation).
+    #[inline]
+    fn push_row_pieces(&mut self, t: f64, pieces: &[Piece], recorded: &[Recorded]) {
+        let before = self.values.len();
+        for piece in pieces {
+            match *piece {
+                Piece::Reals {
+                    participant,
+                    start,
+                    len,
+                } => self
+                    .values
+                    .extend_from_slice(&recorded[participant].values[start..start + len]),
+                Piece::Single(participant, slot) => {
+                    self.values.push(recorded[participant].value(slot))
+                }
+            }
+        }
+        debug_assert_eq!(self.values.len() - before, self.names.len());
+        self.time.push(t);
+    }
+
     /// Appends a row given in pieces (one per participant), without a copy in between.
     #[inline]
     pub fn push_row_from<'a>(&mut self, t: f64, pieces: impl Iterator<Item = &'a [f64]>) {
@@ -745,8 +767,9 @@ struct Recorded {
     /// Their names, for messages.
     names: Vec<String>,
     values: Vec<f64>,
-    /// The outputs that feed some input.
-    connected: Vec<Slot>,
+    /// The Real outputs that feed some input (indices into `vrs`), and the others.
+    connected: Vec<usize>,
+    connected_other: Vec<Slot>,
     /// Whether a non-finite value of each was reported already.
     reported: Vec<bool>,
     /// Recorded Integer and Enumeration variables (read with fmi2GetInteger).
@@ -764,6 +787,7 @@ impl Recorded {
             names: Vec::new(),
             values: Vec::new(),
             connected: Vec::new(),
+            connected_other: Vec::new(),
             reported: Vec::new(),
             integer_vrs: Vec::new(),
             integers: Vec::new(),
@@ -835,6 +859,49 @@ fn position_or_push<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32
 /// A recorded column: its participant and where its value sits.
 type Column = (usize, Slot);
 
+/// Consecutive columns of a row: a run of one participant's Real values (copied as one
+/// slice; the default columns of an FMU with Real outputs only are one such run), or one
+/// Integer or Boolean value.
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    Reals {
+        participant: usize,
+        start: usize,
+        len: usize,
+    },
+    Single(usize, Slot),
+}
+
+/// The columns as pieces, runs of Real values merged.
+fn pieces(columns: &[Column]) -> Vec<Piece> {
+    let mut pieces: Vec<Piece> = Vec::new();
+    for &(i, slot) in columns {
+        if let (
+            Some(Piece::Reals {
+                participant,
+                start,
+                len,
+            }),
+            Slot::Real(at),
+        ) = (pieces.last_mut(), slot)
+            && *participant == i
+            && *start + *len == at
+        {
+            *len += 1;
+            continue;
+        }
+        pieces.push(match slot {
+            Slot::Real(at) => Piece::Reals {
+                participant: i,
+                start: at,
+                len: 1,
+            },
+            slot => Piece::Single(i, slot),
+        });
+    }
+    pieces
+}
+
 /// Where a recorded column's value sits in its participant's [`Recorded`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Slot {
@@ -844,36 +911,38 @@ enum Slot {
 }
 
 /// The connected inputs of one participant of one type.
-#[derive(Default)]
-struct Feed {
+struct Feed<S> {
     /// Input value references, in connection order.
     vrs: Vec<u32>,
     /// For each: (source participant, where its value sits).
-    sources: Vec<(usize, Slot)>,
+    sources: Vec<(usize, S)>,
+}
+
+impl<S> Default for Feed<S> {
+    fn default() -> Self {
+        Feed {
+            vrs: Vec::new(),
+            sources: Vec::new(),
+        }
+    }
 }
 
 /// The connected inputs of one participant.
 #[derive(Default)]
 struct Inputs {
-    real: Feed,
-    integer: Feed,
-    boolean: Feed,
+    /// Real inputs: the sources are indices into the source's Real values.
+    real: Feed<usize>,
+    integer: Feed<Slot>,
+    boolean: Feed<Slot>,
     /// (type, input value reference) → its source, to refuse a second one.
     by_vr: HashMap<(Transport, u32), (usize, Slot)>,
+    /// The participants that feed these inputs, each once.
+    source_participants: Vec<usize>,
 }
 
 impl Inputs {
     fn is_empty(&self) -> bool {
         self.by_vr.is_empty()
-    }
-
-    /// Every source (participant, slot) of these inputs.
-    fn sources(&self) -> impl Iterator<Item = &(usize, Slot)> {
-        self.real
-            .sources
-            .iter()
-            .chain(&self.integer.sources)
-            .chain(&self.boolean.sources)
     }
 }
 
@@ -896,27 +965,34 @@ fn set_inputs(
     if !destination.real.vrs.is_empty() {
         let buffer = &mut buffers.real;
         buffer.resize(destination.real.sources.len(), 0.0);
-        for (value, &(i, slot)) in buffer.iter_mut().zip(&destination.real.sources) {
-            *value = recorded[i].value(slot);
+        for (value, &(i, at)) in buffer.iter_mut().zip(&destination.real.sources) {
+            *value = recorded[i].values[at];
         }
         instance.set_real(&destination.real.vrs, buffer)?;
     }
-    for (feed, boolean) in [(&destination.integer, false), (&destination.boolean, true)] {
-        if feed.vrs.is_empty() {
-            continue;
-        }
-        let buffer = &mut buffers.integer;
-        buffer.resize(feed.sources.len(), 0);
-        for (value, &(i, slot)) in buffer.iter_mut().zip(&feed.sources) {
-            *value = recorded[i].integer(slot);
-        }
-        if boolean {
-            instance.set_boolean(&feed.vrs, buffer)?;
-        } else {
-            instance.set_integer(&feed.vrs, buffer)?;
-        }
+    if !destination.integer.vrs.is_empty() {
+        let buffer = integer_values(&destination.integer, recorded, &mut buffers.integer);
+        instance.set_integer(&destination.integer.vrs, buffer)?;
+    }
+    if !destination.boolean.vrs.is_empty() {
+        let buffer = integer_values(&destination.boolean, recorded, &mut buffers.integer);
+        instance.set_boolean(&destination.boolean.vrs, buffer)?;
     }
     Ok(())
+}
+
+/// The values of an Integer or Boolean feed, in `buffer` (resized once, then reused).
+#[inline(always)]
+fn integer_values<'b>(
+    feed: &Feed<Slot>,
+    recorded: &[Recorded],
+    buffer: &'b mut Vec<i32>,
+) -> &'b [i32] {
+    buffer.resize(feed.sources.len(), 0);
+    for (value, &(i, slot)) in buffer.iter_mut().zip(&feed.sources) {
+        *value = recorded[i].integer(slot);
+    }
+    buffer
 }
 
 /// Reads the variables of `instance` in `outputs` at time `t` and applies the policy for
@@ -1120,15 +1196,31 @@ pub fn run_jacobi(
             .into());
         }
         destination.by_vr.insert((transport, input_vr), (i, slot));
-        let feed = match transport {
-            Transport::Real => &mut destination.real,
-            Transport::Integer => &mut destination.integer,
-            Transport::Boolean => &mut destination.boolean,
-        };
-        feed.vrs.push(input_vr);
-        feed.sources.push((i, slot));
-        if !recorded[i].connected.contains(&slot) {
-            recorded[i].connected.push(slot);
+        match (transport, slot) {
+            (Transport::Real, Slot::Real(at)) => {
+                destination.real.vrs.push(input_vr);
+                destination.real.sources.push((i, at));
+            }
+            (Transport::Integer, _) => {
+                destination.integer.vrs.push(input_vr);
+                destination.integer.sources.push((i, slot));
+            }
+            _ => {
+                destination.boolean.vrs.push(input_vr);
+                destination.boolean.sources.push((i, slot));
+            }
+        }
+        if !destination.source_participants.contains(&i) {
+            destination.source_participants.push(i);
+        }
+        match slot {
+            Slot::Real(at) if !recorded[i].connected.contains(&at) => {
+                recorded[i].connected.push(at)
+            }
+            Slot::Integer(_) | Slot::Boolean(_) if !recorded[i].connected_other.contains(&slot) => {
+                recorded[i].connected_other.push(slot)
+            }
+            _ => {}
         }
     }
     // A start value for a connected input would be overwritten before it could matter: the
@@ -1193,7 +1285,7 @@ pub fn run_jacobi(
         &mut recorded,
         &inputs,
         Recording {
-            columns: &columns,
+            pieces: &pieces(&columns),
             stride,
             trajectory: &mut trajectory,
         },
@@ -1377,8 +1469,8 @@ fn recorded_columns(
 
 /// Which rows [`step_through`] records, and where.
 struct Recording<'r> {
-    /// (participant, slot) of every column.
-    columns: &'r [Column],
+    /// The columns, as runs of values.
+    pieces: &'r [Piece],
     /// Every `stride`-th communication point is recorded (and the last one).
     stride: u64,
     trajectory: &'r mut Trajectory,
@@ -1398,7 +1490,7 @@ fn step_through(
     progress: &mut Option<Box<dyn FnMut(f64)>>,
 ) -> Result<(), MasterError> {
     let Recording {
-        columns,
+        pieces,
         stride,
         trajectory,
     } = recording;
@@ -1406,10 +1498,13 @@ fn step_through(
     let participants = instances.len();
     let mut input_values = InputBuffers::default();
     let mut previous: Vec<f64> = Vec::new();
+    let mut previous_other: Vec<i32> = Vec::new();
     let mut changed = vec![false; participants];
     // Whether a participant's inputs were set since its outputs were last read: outputs
     // change only with the inputs between two steps, so only these are read again.
     let mut inputs_set = vec![false; participants];
+    // The next recorded point (every `stride`-th, and the last).
+    let mut next_row = 0;
     for k in 0..=steps {
         let t = grid.time(k);
         for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
@@ -1442,20 +1537,32 @@ fn step_through(
                 *set = false;
                 // Only the connected outputs are compared, so only they are kept.
                 previous.clear();
-                previous.extend(outputs.connected.iter().map(|&slot| outputs.value(slot)));
+                previous.extend(outputs.connected.iter().map(|&at| outputs.values[at]));
+                let others = !outputs.connected_other.is_empty();
+                if others {
+                    previous_other.clear();
+                    previous_other
+                        .extend(outputs.connected_other.iter().map(|&s| outputs.integer(s)));
+                }
                 read_outputs(instance, outputs, t, non_finite)?;
                 *changed = outputs
                     .connected
                     .iter()
                     .zip(&previous)
-                    .any(|(&slot, before)| before.to_bits() != outputs.value(slot).to_bits());
+                    .any(|(&at, before)| before.to_bits() != outputs.values[at].to_bits())
+                    || (others
+                        && outputs
+                            .connected_other
+                            .iter()
+                            .zip(&previous_other)
+                            .any(|(&slot, &before)| before != outputs.integer(slot)));
             }
             if pass + 1 == participants {
                 break;
             }
             let mut again = false;
             for (j, (instance, destination)) in instances.iter_mut().zip(inputs).enumerate() {
-                if !destination.sources().any(|&(i, _)| changed[i]) {
+                if !destination.source_participants.iter().any(|&i| changed[i]) {
                     continue;
                 }
                 set_inputs(instance, destination, recorded, &mut input_values)?;
@@ -1466,9 +1573,9 @@ fn step_through(
                 break;
             }
         }
-        if k % stride == 0 || k == steps {
-            let recorded = &*recorded;
-            trajectory.push_row_values(t, columns.iter().map(|&(i, slot)| recorded[i].value(slot)));
+        if k == next_row || k == steps {
+            trajectory.push_row_pieces(t, pieces, recorded);
+            next_row += stride;
         }
         if let Some(progress) = progress.as_mut() {
             progress(if steps == 0 {
