@@ -700,3 +700,141 @@ impl Ssp {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    /// An SSP of this ssd, `resources/A.fmu` (not a real FMU: `Ssp::open` does not load it)
+    /// and the other files.
+    fn open(ssd: &str, files: &[(&str, &str)]) -> Result<Ssp, String> {
+        let dir = TempDir::new("fsmc-ssp-test-").unwrap();
+        let path = dir.path().join("t.ssp");
+        let mut writer = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+        let options = zip::write::SimpleFileOptions::default();
+        for (name, content) in [("SystemStructure.ssd", ssd), ("resources/A.fmu", "fmu")]
+            .iter()
+            .chain(files)
+        {
+            writer.start_file(*name, options).unwrap();
+            writer.write_all(content.as_bytes()).unwrap();
+        }
+        writer.finish().unwrap();
+        Ssp::open(&path, &ExtractionLimits::default()).map_err(|e| e.to_string())
+    }
+
+    fn ssd(component: &str, system: &str) -> String {
+        format!(
+            r#"<?xml version="1.0"?>
+<ssd:SystemStructureDescription xmlns:ssd="x" xmlns:ssv="y" version="1.0" name="S">
+  <ssd:System name="S">
+    <ssd:Elements>
+      <ssd:Component name="A" source="resources/A.fmu">{component}</ssd:Component>
+    </ssd:Elements>
+    {system}
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="1" stopTime="4"/>
+</ssd:SystemStructureDescription>"#
+        )
+    }
+
+    const SET: &str = r#"<ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+        <ssv:Parameter name="k"><ssv:Integer value="3"/></ssv:Parameter>
+        <ssv:Parameter name="on"><ssv:Boolean value="true"/></ssv:Parameter>
+      </ssv:Parameters></ssv:ParameterSet>"#;
+
+    #[test]
+    fn values_with_a_prefix_on_components_and_on_the_system() {
+        let component = format!(
+            r#"<ssd:ParameterBindings><ssd:ParameterBinding prefix="sub."><ssd:ParameterValues>{SET}</ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>"#
+        );
+        let system = r#"<ssd:ParameterBindings><ssd:ParameterBinding source="./values.ssv"/></ssd:ParameterBindings>"#;
+        let values = r#"<ssv:ParameterSet xmlns:ssv="y" version="1.0" name="v"><ssv:Parameters>
+            <ssv:Parameter name="A.gain"><ssv:Real value="-2.5"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>"#;
+        let ssp = open(&ssd(&component, system), &[("values.ssv", values)]).unwrap();
+        assert_eq!(ssp.name, "S");
+        assert_eq!((ssp.start_time, ssp.stop_time), (Some(1.0), Some(4.0)));
+        let got: Vec<(&str, &str, &str, &str)> = ssp
+            .parameters
+            .iter()
+            .map(|p| {
+                (
+                    p.component.as_str(),
+                    p.variable.as_str(),
+                    p.value.as_str(),
+                    p.origin.as_str(),
+                )
+            })
+            .collect();
+        assert_eq!(
+            got,
+            [
+                ("A", "sub.k", "3", "SystemStructure.ssd:6"),
+                ("A", "sub.on", "true", "SystemStructure.ssd:7"),
+                ("A", "gain", "-2.5", "values.ssv:2"),
+            ]
+        );
+    }
+
+    #[test]
+    fn refusals_name_the_element_and_the_reason() {
+        let binding = |attributes: &str, inner: &str| {
+            format!(
+                r#"<ssd:ParameterBindings><ssd:ParameterBinding {attributes}>{inner}</ssd:ParameterBinding></ssd:ParameterBindings>"#
+            )
+        };
+        for (component, system, expected) in [
+            (
+                binding(r#"source="p.ssv" sourceBase="component""#, ""),
+                String::new(),
+                "t.ssp!SystemStructure.ssd:5: <ParameterBinding>: sourceBase=\"component\" (an .ssv inside an FMU) is not supported",
+            ),
+            (
+                binding("", "<ssd:ParameterMapping/>"),
+                String::new(),
+                "<ParameterMapping>: a parameter mapping is not supported",
+            ),
+            (
+                binding(r#"source="file:///etc/p.ssv""#, ""),
+                String::new(),
+                "source \"file:///etc/p.ssv\" (only a relative path inside the archive) is not supported",
+            ),
+            (
+                binding(r#"source="../p.ssv""#, ""),
+                String::new(),
+                "source \"../p.ssv\" leaves the archive",
+            ),
+            (
+                String::new(),
+                binding("", &format!("<ssd:ParameterValues>{SET}</ssd:ParameterValues>")),
+                "<Parameter name=\"k\"> of the system must be named Component.variable",
+            ),
+            (
+                String::new(),
+                r#"<ssd:Connections><ssd:Connection startConnector="y" endElement="A" endConnector="u"/></ssd:Connections>"#.to_string(),
+                "a connection to a connector of the system itself",
+            ),
+        ] {
+            let error = open(&ssd(&component, &system), &[]).unwrap_err();
+            assert!(error.contains(expected), "expected {expected:?} in {error}");
+        }
+        let twice = ssd("", "").replace(
+            "</ssd:Elements>",
+            r#"<ssd:Component name="A" source="resources/A.fmu"/></ssd:Elements>"#,
+        );
+        let error = open(&twice, &[]).unwrap_err();
+        assert!(
+            error.contains("<Component name=\"A\">: the name is taken by the component of line 5"),
+            "{error}"
+        );
+        let other =
+            ssd("", "").replace("source=", r#"type="application/x-ssp-definition" source="#);
+        let error = open(&other, &[]).unwrap_err();
+        assert!(
+            error.contains("of type \"application/x-ssp-definition\" (FMUs only)"),
+            "{error}"
+        );
+    }
+}
