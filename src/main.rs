@@ -75,8 +75,9 @@ enum Command {
         /// FMU. Given with an SSP, they replace its connections.
         #[arg(long = "connect")]
         connections: Vec<String>,
-        /// A start value `Name.parameter=value` (repeatable): a number, or for an
-        /// Enumeration the name of one of its items (`FSMC.law=smc`).
+        /// A start value `Name.parameter=value` (repeatable; over an SSP's value): a number,
+        /// `true`/`false` for a Boolean, or for an Enumeration the name of one of its items
+        /// (`FSMC.law=smc`).
         #[arg(long = "param")]
         parameters: Vec<String>,
         /// The variables to record, `Name.variable` (repeatable, or comma-separated; a comma
