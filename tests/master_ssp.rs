@@ -248,6 +248,13 @@ fn the_closed_loop_from_an_ssp_equals_the_connect_run() {
     let difference = largest_difference(&s.path("exported.csv"), &s.path("by_name.csv"));
     assert!(difference <= 1e-12, "largest difference {difference:e}");
 
+    // The unpacked SSP and FMUs are gone after the runs.
+    let left: Vec<_> = std::fs::read_dir(s.path("tmp"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(left.is_empty(), "left in TMPDIR: {left:?}");
+
     // The library: System::from_ssp gives the participants, connections and values.
     let system = System::from_ssp(&ssp, &LoadOptions::default()).unwrap();
     assert_eq!(system.names(), ["Controller", "Plant"]);
