@@ -336,6 +336,20 @@ fn bad_ssps_name_the_file_the_element_and_the_reason() {
             vec!["<Connector name=\"u\"> of component \"Controller\": its kind \"input\" differs from the variable's causality \"output\""],
         ),
         (
+            "parameter_connection",
+            CLOSED_LOOP
+                .replace(
+                    r#"<ssd:Connector name="u" kind="output"><ssc:Real/></ssd:Connector>"#,
+                    r#"<ssd:Connector name="u" kind="output"><ssc:Real/></ssd:Connector><ssd:Connector name="gamma" kind="parameter"><ssc:Real/></ssd:Connector>"#,
+                )
+                .replace(
+                    r#"startElement="Controller" startConnector="u""#,
+                    r#"startElement="Controller" startConnector="gamma""#,
+                ),
+            vec![ssv],
+            vec!["<Connection Controller.gamma -> Plant.u>: connector Controller.gamma is of kind \"parameter\", expected \"output\" (this master connects outputs to inputs only)"],
+        ),
+        (
             "transformation",
             CLOSED_LOOP.replace(
                 r#"endElement="Plant" endConnector="u"/>"#,

@@ -634,17 +634,11 @@ impl Ssp {
                 "<Connection {}.{} -> {}.{}>",
                 c.start_element, c.start_connector, c.end_element, c.end_connector
             );
-            for (element, connector, kinds) in [
-                (
-                    &c.start_element,
-                    &c.start_connector,
-                    ["output", "parameter", "calculatedParameter"],
-                ),
-                (
-                    &c.end_element,
-                    &c.end_connector,
-                    ["input", "parameter", "input"],
-                ),
+            // Connections of parameters (values propagated before initialization) are not
+            // run by this master: outputs feed inputs.
+            for (element, connector, kind) in [
+                (&c.start_element, &c.start_connector, "output"),
+                (&c.end_element, &c.end_connector, "input"),
             ] {
                 let Some(component) = self.components.iter().find(|k| &k.name == element) else {
                     let known: Vec<&str> =
@@ -665,12 +659,12 @@ impl Ssp {
                         ),
                     ));
                 };
-                if !kinds.contains(&found.kind.as_str()) {
+                if found.kind != kind {
                     return Err(place.error(
                         c.line,
                         format!(
-                            "{describe}: connector {element}.{connector} is of kind {:?}, expected {:?}",
-                            found.kind, kinds[0]
+                            "{describe}: connector {element}.{connector} is of kind {:?}, expected {kind:?} (this master connects outputs to inputs only)",
+                            found.kind
                         ),
                     ));
                 }
