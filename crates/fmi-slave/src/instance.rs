@@ -9,17 +9,8 @@ use super::time;
 use super::variables::{Causality, EnumerationType, VarType, Variable, VariableTable};
 use std::ops::Range;
 
-/// `fmi2Status`
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-#[repr(i32)]
-pub enum Status {
-    Ok = 0,
-    Warning = 1,
-    Discard = 2,
-    Error = 3,
-    Fatal = 4,
-    Pending = 5,
-}
+/// `fmi2Status` (and `fmi3Status`): one definition for the whole project.
+pub use fsmc_fmi::Status;
 
 /// Log categories declared in modelDescription.xml.
 pub const LOG_CATEGORIES: [(&str, &str); 4] = [
