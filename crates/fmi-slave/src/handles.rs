@@ -115,6 +115,7 @@ impl VariableTable {
         for i in 0..len {
             self.push(each(i));
         }
+        self.record_array(start, vec![len as u32]);
         Vector {
             start,
             len: len as u32,
@@ -134,6 +135,7 @@ impl VariableTable {
                 self.push(each(i, j));
             }
         }
+        self.record_array(start, vec![rows as u32, cols as u32]);
         Matrix {
             start,
             rows: rows as u32,
@@ -176,6 +178,13 @@ mod tests {
         let values = t.start_values();
         assert_eq!(a.get(&values, 1, 2), 12.0);
         assert_eq!(x.joined(Vector { start: 3, len: 6 }).len(), 8);
+        let arrays = t.arrays();
+        assert_eq!(arrays.len(), 2);
+        assert_eq!((arrays[0].name.as_str(), arrays[0].first), ("x", 1));
+        assert_eq!(
+            (arrays[1].name.as_str(), arrays[1].dims.clone()),
+            ("A", vec![2, 3])
+        );
         t.set_dependencies(y, x.vrs().collect());
         assert_eq!(t.get(0).unwrap().depends_on, vec![1, 2]);
     }

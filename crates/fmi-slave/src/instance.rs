@@ -257,6 +257,17 @@ pub struct Instance<M: Model> {
     previous: Box<[f64]>,
     /// The access rules of each value reference (index), from the model's variable table.
     access: Box<[Access]>,
+    /// Set by a layer of another FMI version around this instance (the FMI 3.0 one): the
+    /// name of the function it is serving and of its own state, for the messages.
+    naming: Option<Naming>,
+}
+
+/// The names a message uses for the current call when another FMI version's layer drives the
+/// instance (`fmi3GetFloat64` in StepMode rather than `fmi2GetReal` in StepComplete).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Naming {
+    pub function: &'static str,
+    pub state: &'static str,
 }
 
 /// Collects a model's messages during one call and forwards them to the sink. A warning is
@@ -310,7 +321,32 @@ impl<M: Model> Instance<M> {
             calculated,
             previous,
             access,
+            naming: None,
         }
+    }
+
+    /// The names the messages of the next calls use (`None`: this layer's own, FMI 2.0).
+    #[inline]
+    pub fn set_naming(&mut self, naming: Option<Naming>) {
+        self.naming = naming;
+    }
+
+    /// The value store as it is (start values in Instantiated), for a layer that reads it in
+    /// a state this one does not allow reads in.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Enters the Error state without a message, for a layer that refused a call itself
+    /// (and logged why): the snapshot of an instance that failed says so.
+    pub fn mark_failed(&mut self) {
+        if self.state != State::Fatal {
+            self.state = State::Error;
+        }
+    }
+
+    fn state_name(&self) -> &'static str {
+        self.naming.map_or(self.state.name(), |n| n.state)
     }
 
     pub fn name(&self) -> &str {
@@ -331,7 +367,8 @@ impl<M: Model> Instance<M> {
 
     /// Logs an error of `function` (always passed to the host, whatever the logging flags).
     pub fn log_error(&mut self, function: Function, message: &str) {
-        let text = format!("{}: {}", function.name(), message);
+        let name = self.naming.map_or(function.name(), |n| n.function);
+        let text = format!("{name}: {message}");
         self.sink.log(Status::Error, "logStatusError", &text);
     }
 
@@ -696,7 +733,7 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn illegal_call(&mut self, function: Function) -> Status {
-        let message = format!("illegal call in state {}", self.state.name());
+        let message = format!("illegal call in state {}", self.state_name());
         self.fail(function, &message)
     }
 
@@ -740,7 +777,7 @@ impl<M: Model> Instance<M> {
                 v.name,
                 v.variability.as_str(),
                 v.causality.as_str(),
-                self.state.name()
+                self.state_name()
             ),
             Refusal::NotFinite(value) => {
                 format!("{} (vr {vr}): value {value} is not finite", v.name)

@@ -1,7 +1,8 @@
-//! A generic FMI 2.0 Co-Simulation implementation. It knows models only through the
+//! A generic FMI 2.0 and 3.0 Co-Simulation implementation. It knows models only through the
 //! [`Model`] trait and their [`VariableTable`]; nothing here is about sliding modes.
 
 pub mod ffi;
+pub mod fmi3;
 pub mod fmu_state;
 pub mod handles;
 pub mod instance;
@@ -12,7 +13,7 @@ pub mod uri;
 pub mod variables;
 
 pub use handles::{Matrix, Scalar, Vector};
-pub use instance::{Function, Instance, LOG_CATEGORIES, LogSink, State, Status};
+pub use instance::{Function, Instance, LOG_CATEGORIES, LogSink, Naming, State, Status};
 pub use model::{Log, Model, ModelFactory, RestoredTimes, Step};
 pub use variables::{
     Causality, DependencyKind, Initial, Unit, Variability, Variable, VariableTable,

@@ -202,6 +202,33 @@ impl Variable {
 pub struct VariableTable {
     variables: Vec<Variable>,
     enumerations: Vec<EnumerationType>,
+    arrays: Vec<ArrayDecl>,
+}
+
+/// Variables declared together as a vector or matrix ([`VariableTable::vector`],
+/// [`VariableTable::matrix`]) and named `base[i]` / `base[i,j]`: FMI 2.0 lists them as
+/// scalars, FMI 3.0 may declare them as one array variable (`<Dimension>`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArrayDecl {
+    /// `x` of `x[1]`, `x[2]` ...
+    pub name: String,
+    /// The value reference of the first element; the others follow row by row.
+    pub first: u32,
+    /// The size of each dimension (one for a vector, rows and columns for a matrix).
+    pub dims: Vec<u32>,
+    /// What the elements' descriptions have in common (the part before the element's number).
+    pub description: String,
+}
+
+impl ArrayDecl {
+    /// The number of elements.
+    pub fn len(&self) -> u32 {
+        self.dims.iter().product()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 impl VariableTable {
@@ -217,6 +244,67 @@ impl VariableTable {
 
     pub fn enumerations(&self) -> &[EnumerationType] {
         &self.enumerations
+    }
+
+    /// The vectors and matrices, in declaration order.
+    pub fn arrays(&self) -> &[ArrayDecl] {
+        &self.arrays
+    }
+
+    /// Records the elements `first..` just pushed as one array, if their names are
+    /// `base[index]` with one base, in row-major order (else they stay scalars only).
+    pub(crate) fn record_array(&mut self, first: u32, dims: Vec<u32>) {
+        let count: u32 = dims.iter().product();
+        if count == 0 {
+            return;
+        }
+        let elements = &self.variables[first as usize..(first + count) as usize];
+        let Some(base) = elements[0].name.split_once('[').map(|(b, _)| b.to_string()) else {
+            return;
+        };
+        let expected = |k: u32| -> String {
+            let mut rest = k;
+            let mut indices = Vec::new();
+            for &d in dims.iter().rev() {
+                indices.push((rest % d + 1).to_string());
+                rest /= d;
+            }
+            indices.reverse();
+            format!("{base}[{}]", indices.join(","))
+        };
+        let same_kind = elements.iter().all(|v| {
+            v.ty == elements[0].ty
+                && v.causality == elements[0].causality
+                && v.variability == elements[0].variability
+                && v.initial == elements[0].initial
+                && v.unit == elements[0].unit
+        });
+        let named = (0..count).all(|k| elements[k as usize].name == expected(k));
+        if !(same_kind && named) {
+            return;
+        }
+        let mut common = elements[0].description.clone();
+        for v in &elements[1..] {
+            let n = common
+                .char_indices()
+                .zip(v.description.chars())
+                .take_while(|((_, a), b)| a == b)
+                .count();
+            let end = common
+                .char_indices()
+                .nth(n)
+                .map_or(common.len(), |(i, _)| i);
+            common.truncate(end);
+        }
+        let description = common
+            .trim_end_matches(|c: char| c.is_whitespace() || c == '(' || c == ',')
+            .to_string();
+        self.arrays.push(ArrayDecl {
+            name: base,
+            first,
+            dims,
+            description,
+        });
     }
 
     /// Adds a variable and returns its value reference.

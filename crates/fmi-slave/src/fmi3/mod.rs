@@ -1,0 +1,33 @@
+//! The FMI 3.0 Co-Simulation layer over the same [`Model`](crate::Model)s as the 2.0 one: the
+//! 3.0 state machine, value references of array variables, `fmi3DoStep`'s results, the
+//! instantiation token and FMU states of 3.0. It drives an [`Instance`](crate::Instance) for
+//! what both versions share (value store, access rules, lazy outputs, the model's checks,
+//! snapshots), so a model behaves bit for bit the same behind either version.
+
+pub mod instance;
+pub mod state_machine;
+pub mod view;
+
+pub use instance::{Instance3, Snapshot3, StepResult};
+pub use state_machine::{Function3, State3};
+pub use view::{Form, Variable3, View3};
+
+/// The `instantiationToken` of an FMI 3.0 FMU: the model's GUID, with [`SCALAR_SUFFIX`] for
+/// the scalar form (so the binary knows which value references the XML declares).
+pub fn instantiation_token(guid: &str, form: Form) -> String {
+    match form {
+        Form::Arrays => guid.to_string(),
+        Form::Scalars => format!("{guid}{SCALAR_SUFFIX}"),
+    }
+}
+
+/// Marks the instantiation token of the scalar form.
+pub const SCALAR_SUFFIX: &str = "+scalar";
+
+/// The GUID and the form of an instantiation token ([`instantiation_token`]).
+pub fn parse_token(token: &str) -> (&str, Form) {
+    match token.strip_suffix(SCALAR_SUFFIX) {
+        Some(guid) => (guid, Form::Scalars),
+        None => (token, Form::Arrays),
+    }
+}
