@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 const FFI_SHELLS: [&str; 6] = [
     "crates/fmi-slave/src/ffi.rs",
+    "crates/fmi-slave/src/ffi3.rs",
     "crates/capi/src/lib.rs",
     // Where the C API keeps its controllers: the heap (std) or a static pool (Cortex-M).
     "crates/capi/src/hosted.rs",

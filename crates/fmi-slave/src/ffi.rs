@@ -200,7 +200,7 @@ impl LogSink for HostLogger {
     }
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         s.to_string()
     } else if let Some(s) = payload.downcast_ref::<String>() {
@@ -274,7 +274,7 @@ unsafe fn with_component<M: Model>(
 
 /// What is wrong with a C array the host passed.
 #[derive(Clone, Copy, Debug)]
-enum ArrayFault {
+pub(crate) enum ArrayFault {
     Null,
     Misaligned,
     TooLong,
@@ -283,7 +283,7 @@ enum ArrayFault {
 impl ArrayFault {
     #[cold]
     #[inline(never)]
-    fn message(self, what: &str, len: usize) -> String {
+    pub(crate) fn message(self, what: &str, len: usize) -> String {
         match self {
             ArrayFault::Null => format!("{what} is NULL but its length is {len}"),
             ArrayFault::Misaligned => format!("{what} is not aligned"),
@@ -296,7 +296,7 @@ impl ArrayFault {
 /// small value (its message is built on the cold path): this runs twice in every
 /// fmi2GetReal/fmi2SetReal.
 #[inline(always)]
-unsafe fn array<'a, T>(ptr: *const T, len: usize) -> Result<&'a [T], ArrayFault> {
+pub(crate) unsafe fn array<'a, T>(ptr: *const T, len: usize) -> Result<&'a [T], ArrayFault> {
     if len == 0 {
         return Ok(&[]);
     }
@@ -313,19 +313,27 @@ unsafe fn array<'a, T>(ptr: *const T, len: usize) -> Result<&'a [T], ArrayFault>
 }
 
 #[inline(always)]
-unsafe fn array_mut<'a, T>(ptr: *mut T, len: usize) -> Result<&'a mut [T], ArrayFault> {
+pub(crate) unsafe fn array_mut<'a, T>(ptr: *mut T, len: usize) -> Result<&'a mut [T], ArrayFault> {
     // SAFETY: same checks as `array`; the host promises the memory is writable.
     unsafe { array(ptr as *const T, len) }
         .map(|s| unsafe { std::slice::from_raw_parts_mut(s.as_ptr() as *mut T, s.len()) })
 }
 
 /// [`array`] with the fault as a message naming the argument (for the calls off the hot path).
-unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> Result<&'a [T], String> {
+pub(crate) unsafe fn slice<'a, T>(
+    ptr: *const T,
+    len: usize,
+    what: &str,
+) -> Result<&'a [T], String> {
     // SAFETY: forwarded contract of `array`.
     unsafe { array(ptr, len) }.map_err(|fault| fault.message(what, len))
 }
 
-unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize, what: &str) -> Result<&'a mut [T], String> {
+pub(crate) unsafe fn slice_mut<'a, T>(
+    ptr: *mut T,
+    len: usize,
+    what: &str,
+) -> Result<&'a mut [T], String> {
     // SAFETY: forwarded contract of `array_mut`.
     unsafe { array_mut(ptr, len) }.map_err(|fault| fault.message(what, len))
 }
@@ -359,7 +367,7 @@ macro_rules! get_set_arrays {
     }};
 }
 
-unsafe fn c_str<'a>(ptr: Fmi2String, what: &str) -> Result<&'a str, String> {
+pub(crate) unsafe fn c_str<'a>(ptr: Fmi2String, what: &str) -> Result<&'a str, String> {
     if ptr.is_null() {
         return Err(format!("{what} is NULL"));
     }

@@ -2,6 +2,7 @@
 //! [`Model`] trait and their [`VariableTable`]; nothing here is about sliding modes.
 
 pub mod ffi;
+pub mod ffi3;
 pub mod fmi3;
 pub mod fmu_state;
 pub mod handles;
@@ -12,6 +13,7 @@ pub mod time;
 pub mod uri;
 pub mod variables;
 
+pub use fsmc_fmi::{BaseType3, FmiVersion};
 pub use handles::{Matrix, Scalar, Vector};
 pub use instance::{Function, Instance, LOG_CATEGORIES, LogSink, Naming, State, Status};
 pub use model::{Log, Model, ModelFactory, RestoredTimes, Step};
