@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use fsmc::control::Law;
 use fsmc::experiments::{CosimRequest, cosim, paper_example, write_outputs_titled};
-use fsmc::export::{Binaries, Platform, export_fmu_with, find_library};
+use fsmc::export::{Binaries, Form, Platform, export_fmu_with, find_library};
 use fsmc::files::{Role, check_outputs};
 use fsmc::master::{ExtractionLimits, LogLevel, NonFinite};
 use fsmc::models::DesignFile;
@@ -204,6 +204,15 @@ enum Command {
         /// $FSMC_LIBRARY_DIR, else target/cross/binaries (written by tests/cross/build.sh).
         #[arg(long, requires = "platforms")]
         library_dir: Option<PathBuf>,
+        /// The FMI version of the FMU of --design: 2 (default) or 3. The shipped set is
+        /// always written in both (3.0 into <out-dir>/fmi3/, the scalar form into
+        /// <out-dir>/fmi3/scalar/).
+        #[arg(long, default_value = "2", requires = "design")]
+        fmi: fsmc_fmi::FmiVersion,
+        /// FMI 3.0: declare vectors and matrices as arrays (default) or every element as a
+        /// scalar (`x[1]`, `x[2]` ..., for hosts without arrays such as OMSimulator).
+        #[arg(long, value_parser = ["arrays", "scalars"], requires = "design")]
+        form: Option<String>,
     },
 }
 
@@ -659,7 +668,16 @@ fn run(cli: Cli) -> Result<(), String> {
             library,
             platforms,
             library_dir,
+            fmi,
+            form,
         } => {
+            let form = match form.as_deref() {
+                None | Some("arrays") => Form::Arrays,
+                Some(_) => Form::Scalars,
+            };
+            if form == Form::Scalars && fmi != fsmc_fmi::FmiVersion::V3 {
+                return Err("--form scalars needs --fmi 3 (FMI 2.0 has scalars only)".into());
+            }
             let from_dir = platforms.is_some();
             let binaries = match platforms {
                 None => Binaries::linux64(&library_or_default(library)?),
@@ -684,6 +702,9 @@ fn run(cli: Cli) -> Result<(), String> {
                     "wrote {} (FSMC + Plant, connected by name)",
                     shipped.ssp.display()
                 );
+                for e in &shipped.fmi3 {
+                    print_exported(e);
+                }
                 return Ok(());
             };
             let design_file = DesignFile::load(&design).map_err(|e| e.to_string())?;
@@ -691,7 +712,13 @@ fn run(cli: Cli) -> Result<(), String> {
                 eprintln!("warning: {}: {warning}", design.display());
             }
             let out = output.unwrap_or_else(|| {
-                PathBuf::from(format!("target/fmu/{}.fmu", design_file.model_identifier()))
+                let dir = Path::new("target/fmu");
+                let dir = match (fmi, form) {
+                    (fsmc_fmi::FmiVersion::V2, _) => dir.to_path_buf(),
+                    (_, Form::Arrays) => fsmc::export::fmi3_dir(dir),
+                    (_, Form::Scalars) => fsmc::export::fmi3_scalar_dir(dir),
+                };
+                dir.join(format!("{}.fmu", design_file.model_identifier()))
             });
             let mut roles = vec![("--design".to_string(), design.clone())];
             for (platform, path) in binaries.iter() {
@@ -704,7 +731,13 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             let inputs: Vec<Role> = roles.iter().map(|(w, p)| Role::new(w, p)).collect();
             check_outputs(&inputs, &[Role::new("--output", &out)])?;
-            print_exported(&export_fmu_with(&design_file, &binaries, &out)?);
+            let exported = match fmi {
+                fsmc_fmi::FmiVersion::V2 => export_fmu_with(&design_file, &binaries, &out)?,
+                fsmc_fmi::FmiVersion::V3 => {
+                    fsmc::export::export_fmu3_with(&design_file, &binaries, form, &out)?
+                }
+            };
+            print_exported(&exported);
             Ok(())
         }
     }

@@ -1,5 +1,5 @@
 //! `unsafe` lives only in the FFI shells (README's code map): the FMU's `extern "C"` functions
-//! (`crates/fmi-slave/src/ffi.rs`), the direct C API (`crates/capi/src/lib.rs` and where it
+//! (`crates/fmi-slave/src/ffi.rs`, FMI 3.0: `ffi3.rs`), the direct C API (`crates/capi/src/lib.rs` and where it
 //! keeps controllers, `hosted.rs` or `embedded.rs`) and the master's calls into loaded FMUs
 //! (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`).
 //! The crates without FFI say `#![forbid(unsafe_code)]`; this test also reads every Rust file
@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-const FFI_SHELLS: [&str; 6] = [
+const FFI_SHELLS: [&str; 7] = [
     "crates/fmi-slave/src/ffi.rs",
     "crates/fmi-slave/src/ffi3.rs",
     "crates/capi/src/lib.rs",

@@ -1,14 +1,17 @@
 //! The exporter: design file → `.fmu` (modelDescription.xml, binary, resources, documentation).
 
 pub mod model_description;
+pub mod model_description3;
 pub mod platforms;
 pub mod ssp;
 
 use crate::{DESIGN_RESOURCE, DesignFile, build_model, guid};
+pub use fsmc_fmi_slave::fmi3::Form;
 use fsmc_fmi_slave::variables::VarType;
 use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable};
 pub use model_description::FmuInfo;
 use model_description::{model_description, xml_double};
+use model_description3::model_description3;
 pub use platforms::{Binaries, Platform};
 use quick_xml::escape::escape;
 use std::io::Write;
@@ -94,9 +97,20 @@ pub fn export_shipped_with(
         .map_or((0.0, 10.0), |e| (e.start, e.stop));
     let ssp_path = out_dir.join("ClosedLoop.ssp");
     ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
+    let mut fmi3 = Vec::new();
+    for (design, _) in &written {
+        for (form, dir) in [
+            (Form::Arrays, fmi3_dir(out_dir)),
+            (Form::Scalars, fmi3_scalar_dir(out_dir)),
+        ] {
+            let out = dir.join(format!("{}.fmu", design.model_identifier()));
+            fmi3.push(export_fmu3_with(design, binaries, form, &out)?);
+        }
+    }
     Ok(Shipped {
         fmus: written.into_iter().map(|(_, e)| e).collect(),
         ssp: ssp_path,
+        fmi3,
     })
 }
 
@@ -106,6 +120,20 @@ pub struct Shipped {
     pub fmus: Vec<Exported>,
     /// `ClosedLoop.ssp`: FSMC and Plant connected by name.
     pub ssp: PathBuf,
+    /// The same designs as FMI 3.0 FMUs: arrays in [`fmi3_dir`], scalars in
+    /// [`fmi3_scalar_dir`].
+    pub fmi3: Vec<Exported>,
+}
+
+/// Where the FMI 3.0 FMUs of an export into `out_dir` go: `<out_dir>/fmi3`.
+pub fn fmi3_dir(out_dir: &Path) -> PathBuf {
+    out_dir.join("fmi3")
+}
+
+/// The FMI 3.0 FMUs in the scalar form (`x[1]`, `x[2]` ... for hosts without arrays):
+/// `<out_dir>/fmi3/scalar`.
+pub fn fmi3_scalar_dir(out_dir: &Path) -> PathBuf {
+    fmi3_dir(out_dir).join("scalar")
 }
 
 /// `<fmu_dir>/<name>.fmu` for a shipped design, exported from `<design_dir>/<name>.toml` first
@@ -247,6 +275,39 @@ pub fn check_library(path: &Path, bytes: &[u8]) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+/// Refuses a linux64 binary for an FMI 3.0 FMU that does not export all 75 `fmi3*` functions
+/// (fmpy binds every one of them when it loads the library).
+pub fn check_library3(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    use object::{Object, ObjectSymbol};
+    let file = object::File::parse(bytes).map_err(|e| {
+        format!(
+            "the FMU binary {} is not an object file ({e})",
+            path.display()
+        )
+    })?;
+    let exported: std::collections::HashSet<&str> = file
+        .dynamic_symbols()
+        .filter(|s| s.is_definition() && s.is_global())
+        .filter_map(|s| s.name().ok())
+        .collect();
+    let missing: Vec<&str> = fsmc_fmi_slave::ffi3::FMI3_FUNCTIONS
+        .iter()
+        .copied()
+        .filter(|f| !exported.contains(f))
+        .collect();
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(format!(
+            "the FMU binary {} does not export {} of the {} FMI 3.0 functions ({}): an FMI 3.0 FMU needs the libfsmc.so of `cargo build --release` (crates/fmu, export_fmu3!)",
+            path.display(),
+            missing.len(),
+            fsmc_fmi_slave::ffi3::FMI3_FUNCTIONS.len(),
+            missing.join(", ")
+        ))
+    }
 }
 
 /// Collects what an instance logs, for the trial run.
@@ -426,6 +487,84 @@ pub fn export_fmu_with(
     })
 }
 
+/// Writes the FMI 3.0 `.fmu` of a checked design: the same model, resources and binary as
+/// [`export_fmu_with`], the FMI 3.0 modelDescription.xml ([`Form`]: arrays or scalars) and the
+/// binaries in the 3.0 folders (`binaries/x86_64-linux/<id>.so` ...).
+pub fn export_fmu3_with(
+    design: &DesignFile,
+    binaries: &Binaries,
+    form: Form,
+    out: &Path,
+) -> Result<Exported, String> {
+    check_binaries_are_not(binaries, out)?;
+    let model = build_model(design)?;
+    let table = model.variables();
+    let design_toml = design.to_toml();
+    let guid = guid(&design_toml, table);
+    let token = fsmc_fmi_slave::fmi3::instantiation_token(&guid, form);
+    let id = design.model_identifier();
+    let description = design.description();
+    let experiment = design
+        .experiment()
+        .map(|e| (e.start, e.stop, e.step))
+        .or(Some((0.0, 10.0, 1e-3)));
+    let info = FmuInfo {
+        model_name: &id,
+        model_identifier: &id,
+        guid: &token,
+        description: &description,
+        default_experiment: experiment,
+    };
+    let packed = read_binaries(binaries, &id)?;
+    for (platform, _, bytes) in &packed {
+        if *platform == Platform::Linux64 {
+            let (_, library) = binaries
+                .iter()
+                .find(|(p, _)| p == platform)
+                .expect("packed from binaries");
+            check_library3(library, bytes)?;
+        }
+    }
+    let mut packed3 = Vec::new();
+    for (platform, _, bytes) in &packed {
+        for folder in platform.folders3() {
+            let name = format!("binaries/{folder}/{id}.{}", platform.extension());
+            packed3.push((*platform, name, bytes.clone()));
+        }
+    }
+    let warnings = trial_run(design, experiment.expect("a default experiment"))?;
+    let xml = model_description3(&info, table, form);
+    let platforms: Vec<Platform> = packed.iter().map(|(p, _, _)| *p).collect();
+    let folders: Vec<&str> = platforms
+        .iter()
+        .flat_map(|p| p.folders3().iter().copied())
+        .collect();
+    let version_line = format!(
+        "FMI 3.0 Co-Simulation ({}), binaries for {}, instantiation token <code>{token}</code>",
+        match form {
+            Form::Arrays => "vectors and matrices as arrays",
+            Form::Scalars => "every element a scalar variable",
+        },
+        folders.join(", ")
+    );
+    let html = documentation_page(&info, design.about(), table, &version_line);
+    write_archive(
+        &xml,
+        &html,
+        &packed3,
+        &[(DESIGN_RESOURCE, design_toml.as_bytes())],
+        out,
+    )?;
+    Ok(Exported {
+        path: out.to_path_buf(),
+        model_identifier: id,
+        guid: token,
+        variables: table.len(),
+        warnings,
+        platforms,
+    })
+}
+
 /// A binary read for packing: its platform, its name in the archive
 /// (`binaries/<folder>/<id>.<extension>`) and its bytes.
 pub type PackedBinary = (Platform, String, Vec<u8>);
@@ -463,6 +602,20 @@ pub fn write_fmu(
     let xml = model_description(info, table);
     let platforms: Vec<Platform> = binaries.iter().map(|(platform, _, _)| *platform).collect();
     let html = documentation(info, about, table, &platforms);
+    write_archive(&xml, &html, binaries, resources, out)?;
+    Ok(platforms)
+}
+
+/// The archive of an FMU: modelDescription.xml, the binaries, `resources/<name>` for each of
+/// `resources`, documentation/index.html; assembled in a temporary file and renamed into
+/// place.
+fn write_archive(
+    xml: &str,
+    html: &str,
+    binaries: &[PackedBinary],
+    resources: &[(&str, &[u8])],
+    out: &Path,
+) -> Result<(), String> {
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
@@ -484,7 +637,7 @@ pub fn write_fmu(
     if let Err(e) = result {
         return Err(format!("cannot write {}: {e}", out.display()));
     }
-    Ok(platforms)
+    Ok(())
 }
 
 /// [`read_binaries`] and [`write_fmu`], after checking that `out` is none of the binaries:
@@ -539,6 +692,26 @@ fn documentation(
     table: &VariableTable,
     platforms: &[Platform],
 ) -> String {
+    let version_line = format!(
+        "FMI 2.0 Co-Simulation, binaries for {}, GUID <code>{}</code>",
+        platforms
+            .iter()
+            .map(|p| p.folder())
+            .collect::<Vec<_>>()
+            .join(", "),
+        info.guid
+    );
+    documentation_page(info, about, table, &version_line)
+}
+
+/// The page of [`documentation`], with the line that says what the FMU is (version,
+/// binaries, GUID or token).
+fn documentation_page(
+    info: &FmuInfo,
+    about: &str,
+    table: &VariableTable,
+    version_line: &str,
+) -> String {
     let mut rows = String::new();
     for (vr, v) in table.iter() {
         rows.push_str(&format!(
@@ -556,18 +729,12 @@ fn documentation(
         <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}\
         td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left}}</style></head><body>\n\
         <h1>{name}</h1>\n<p>{description}</p>\n{about}\n\
-        <p>FMI 2.0 Co-Simulation, binaries for {platforms}, GUID <code>{guid}</code>, generated by fsmc {version}. \
+        <p>{version_line}, generated by fsmc {version}. \
         The design this FMU was built from is in <code>resources/{DESIGN_RESOURCE}</code>.</p>\n\
         <h2>Variables</h2>\n<table><tr><th>name</th><th>value reference</th><th>causality</th><th>variability</th>\
         <th>start</th><th>unit</th><th>description</th></tr>\n{rows}</table>\n</body></html>\n",
         name = escape(info.model_name),
         description = escape(info.description),
-        guid = info.guid,
-        platforms = platforms
-            .iter()
-            .map(|p| p.folder())
-            .collect::<Vec<_>>()
-            .join(", "),
         version = env!("CARGO_PKG_VERSION"),
     )
 }

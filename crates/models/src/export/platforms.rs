@@ -29,6 +29,16 @@ impl Platform {
         }
     }
 
+    /// The FMI 3.0 folders under `binaries/` (`<arch>-<os>`): the macOS binary is universal
+    /// (x86_64 and arm64), so it goes into both macOS folders.
+    pub fn folders3(self) -> &'static [&'static str] {
+        match self {
+            Platform::Linux64 => &["x86_64-linux"],
+            Platform::Win64 => &["x86_64-windows"],
+            Platform::Darwin64 => &["x86_64-darwin", "aarch64-darwin"],
+        }
+    }
+
     /// The extension of the binary inside the FMU.
     pub fn extension(self) -> &'static str {
         match self {
