@@ -67,10 +67,10 @@ cargo run --release --quiet -- export
 step "cargo test --release"
 cargo test --release
 
-# The C-level checks under valgrind (installed above): the state-machine table (every
+# The C-level checks under valgrind (installed above): the state-machine tables of FMI 2.0 and 3.0 (every
 # function in every state, NULL arguments) and the FMU-state tests (foreign/freed pointers,
 # corrupted buffers).
-for t in conformance_states conformance_fmu_state; do
+for t in conformance_states conformance_fmu_state conformance_fmi3; do
   bin=$(cargo test --release --no-run --test "$t" --message-format=json 2>/dev/null \
     | T="$t" python3 -c 'import json, os, sys
 for line in sys.stdin:
