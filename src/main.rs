@@ -330,15 +330,31 @@ fn check_tolerance(name: &str, value: f64) -> Result<(), String> {
 }
 
 fn print_exported(e: &fsmc::export::Exported) {
-    let platforms: Vec<_> = e.platforms.iter().map(|p| p.folder()).collect();
-    println!(
-        "wrote {} (modelIdentifier {}, {} variables, GUID {}, binaries {})",
-        e.path.display(),
-        e.model_identifier,
-        e.variables,
-        e.guid,
-        platforms.join(", ")
-    );
+    if e.fmi_version == fsmc_fmi::FmiVersion::V3 {
+        let folders: Vec<_> = e
+            .platforms
+            .iter()
+            .flat_map(|p| p.folders3().iter().copied())
+            .collect();
+        println!(
+            "wrote {} (FMI 3.0, modelIdentifier {}, {} values, instantiation token {}, binaries {})",
+            e.path.display(),
+            e.model_identifier,
+            e.variables,
+            e.guid,
+            folders.join(", ")
+        );
+    } else {
+        let platforms: Vec<_> = e.platforms.iter().map(|p| p.folder()).collect();
+        println!(
+            "wrote {} (modelIdentifier {}, {} variables, GUID {}, binaries {})",
+            e.path.display(),
+            e.model_identifier,
+            e.variables,
+            e.guid,
+            platforms.join(", ")
+        );
+    }
     for warning in &e.warnings {
         eprintln!(
             "warning: {}: its first step logs: {warning}",

@@ -136,11 +136,12 @@ exported_symbols_elf() { # .so: the names of the defined dynamic symbols
 # The linux64 default build's symbols: the list every other binary must export exactly.
 exported_symbols_elf "$target/release/libfsmc.so" >"$work/symbols.linux64-default"
 only_fmi_and_fsmc() { # file of names
-  ! grep -vE '^(fmi2[A-Za-z]+|fsmc_[a-z_]+)$' "$1"
+  ! grep -vE '^(fmi[23][A-Za-z0-9]+|fsmc_[a-z_]+)$' "$1"
 }
 fmi2_count() { grep -c '^fmi2' "$1"; }
-check "the default linux64 build exports 34 fmi2* and the fsmc_* functions, nothing else" \
-  eval 'only_fmi_and_fsmc "$work/symbols.linux64-default" && [ "$(fmi2_count "$work/symbols.linux64-default")" = 34 ]'
+fmi3_count() { grep -c '^fmi3' "$1"; }
+check "the default linux64 build exports 34 fmi2*, 75 fmi3* and the fsmc_* functions, nothing else" \
+  eval 'only_fmi_and_fsmc "$work/symbols.linux64-default" && [ "$(fmi2_count "$work/symbols.linux64-default")" = 34 ] && [ "$(fmi3_count "$work/symbols.linux64-default")" = 75 ]'
 
 # The highest GLIBC_x.y any symbol of an ELF file needs.
 glibc_floor() { # file
@@ -273,7 +274,7 @@ for arch in x86_64 arm64; do
     eval '[ -s "$work/dylibs.$arch" ] && ! grep -vxE "/usr/lib/(libSystem\.B|libiconv\.2|libcharset\.1)\.dylib" "$work/dylibs.$arch"'
   check "darwin64 $arch: links libSystem" grep -qx /usr/lib/libSystem.B.dylib "$work/dylibs.$arch"
   # The export trie is what dyld resolves dlsym against; Mach-O names carry a leading _.
-  # Besides fmi2* and fsmc_*, zig's Mach-O linker exports three symbols of its own, and it
+  # Besides fmi2*, fmi3* and fsmc_*, zig's Mach-O linker exports three symbols of its own, and it
   # has no option to hide them (it ignores the exported-symbols list): the image's header
   # (__mh_dylib_header) and __dso_handle, both made by the linker for every image, and
   # compiler-rt's weak __isPlatformVersionAtLeast. Nothing else may be there.
@@ -281,7 +282,7 @@ for arch in x86_64 arm64; do
     __isPlatformVersionAtLeast; } | sort >"$work/symbols.darwin64-expected"
   "$objdump" --macho --exports-trie --arch="$arch" "$dylib" |
     awk 'NR > 1 && $NF ~ /^_/ { print substr($NF, 2) }' | sort >"$work/symbols.darwin64-$arch"
-  check "darwin64 $arch: exports the 34 fmi2* and the fsmc_* functions, and the linker's 3 ($(wc -l <"$work/symbols.darwin64-$arch") symbols)" \
+  check "darwin64 $arch: exports the 34 fmi2*, 75 fmi3* and the fsmc_* functions, and the linker's 3 ($(wc -l <"$work/symbols.darwin64-$arch") symbols)" \
     cmp -s "$work/symbols.darwin64-$arch" "$work/symbols.darwin64-expected"
   # The symbol table agrees: every exported name is a defined global there, and no Rust
   # symbol (mangled _R... or _ZN...) is global (compiler-rt's are, unexported).

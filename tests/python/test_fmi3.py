@@ -226,3 +226,23 @@ def test_bad_calls_are_refused_with_a_message(fmi3_dir):
         s.fmu.getFloat64([9999])
     assert "unknown value reference 9999" in messages[-1], messages
     s.fmu.freeInstance()
+
+
+def test_cli_exports_one_fmi3_fmu_of_a_design(cli, tmp_path):
+    import subprocess
+
+    from conftest import ROOT
+
+    for form, extra in [("arrays", []), ("scalars", ["--form", "scalars"])]:
+        out = tmp_path / f"FSMC_{form}.fmu"
+        r = subprocess.run([str(cli), "export", "--design", "fmu/FSMC.toml", "--fmi", "3", "--output", str(out)] + extra,
+                           cwd=ROOT, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        assert "FMI 3.0" in r.stdout and "x86_64-linux" in r.stdout, r.stdout
+        assert validate_fmu(str(out)) == []
+        names = [v.name for v in read_model_description(str(out)).modelVariables]
+        assert ("x" in names) == (form == "arrays") and ("x[1]" in names) == (form == "scalars")
+    r = subprocess.run([str(cli), "export", "--design", "fmu/FSMC.toml", "--form", "scalars", "--output",
+                        str(tmp_path / "no.fmu")], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode != 0 and "--form scalars needs --fmi 3" in r.stderr, r.stderr
+    assert not (tmp_path / "no.fmu").exists()

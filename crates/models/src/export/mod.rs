@@ -36,8 +36,11 @@ pub struct Exported {
     /// What the trial run of the FMU's first step logged as warnings (the FMU will warn
     /// so at run time too).
     pub warnings: Vec<String>,
-    /// The `binaries/` folders it carries.
+    /// The platforms it carries binaries for.
     pub platforms: Vec<Platform>,
+    /// The FMI version of its modelDescription.xml (for 3.0, `guid` is the instantiation
+    /// token and the binaries are in the 3.0 folders, [`Platform::folders3`]).
+    pub fmi_version: fsmc_fmi_slave::FmiVersion,
 }
 
 /// The designs in `fmu/` that `export` ships, by file stem (= modelIdentifier).
@@ -484,6 +487,7 @@ pub fn export_fmu_with(
         variables: table.len(),
         warnings,
         platforms,
+        fmi_version: fsmc_fmi_slave::FmiVersion::V2,
     })
 }
 
@@ -562,6 +566,7 @@ pub fn export_fmu3_with(
         variables: table.len(),
         warnings,
         platforms,
+        fmi_version: fsmc_fmi_slave::FmiVersion::V3,
     })
 }
 
