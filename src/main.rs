@@ -211,7 +211,8 @@ enum Command {
         fmi: fsmc_fmi::FmiVersion,
         /// FMI 3.0: declare vectors and matrices as arrays (default) or every element as a
         /// scalar (`x[1]`, `x[2]` ..., for hosts without arrays such as OMSimulator).
-        #[arg(long, value_parser = ["arrays", "scalars"], requires = "design")]
+        /// `clocked`: arrays, and the controller's sample as an input clock (Event Mode).
+        #[arg(long, value_parser = ["arrays", "scalars", "clocked"], requires = "design")]
         form: Option<String>,
     },
 }
@@ -689,10 +690,18 @@ fn run(cli: Cli) -> Result<(), String> {
         } => {
             let form = match form.as_deref() {
                 None | Some("arrays") => Form::Arrays,
+                Some("clocked") => Form::Clocked,
                 Some(_) => Form::Scalars,
             };
-            if form == Form::Scalars && fmi != fsmc_fmi::FmiVersion::V3 {
-                return Err("--form scalars needs --fmi 3 (FMI 2.0 has scalars only)".into());
+            if form != Form::Arrays && fmi != fsmc_fmi::FmiVersion::V3 {
+                return Err(format!(
+                    "--form {} needs --fmi 3 (FMI 2.0 has scalars only, and no clocks)",
+                    if form == Form::Clocked {
+                        "clocked"
+                    } else {
+                        "scalars"
+                    }
+                ));
             }
             let from_dir = platforms.is_some();
             let binaries = match platforms {
@@ -733,6 +742,7 @@ fn run(cli: Cli) -> Result<(), String> {
                     (fsmc_fmi::FmiVersion::V2, _) => dir.to_path_buf(),
                     (_, Form::Arrays) => fsmc::export::fmi3_dir(dir),
                     (_, Form::Scalars) => fsmc::export::fmi3_scalar_dir(dir),
+                    (_, Form::Clocked) => fsmc::export::fmi3_clocked_dir(dir),
                 };
                 dir.join(format!("{}.fmu", design_file.model_identifier()))
             });

@@ -246,3 +246,114 @@ def test_cli_exports_one_fmi3_fmu_of_a_design(cli, tmp_path):
                         str(tmp_path / "no.fmu")], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode != 0 and "--form scalars needs --fmi 3" in r.stderr, r.stderr
     assert not (tmp_path / "no.fmu").exists()
+
+
+def sample_clock(path):
+    """(value reference, interval) of the FMU's <Clock>, read from its XML (fmpy 0.3 does not
+    keep intervalDecimal)."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    with zipfile.ZipFile(path) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    clocks = root.findall("./ModelVariables/Clock")
+    assert len(clocks) == 1
+    return int(clocks[0].get("valueReference")), float(clocks[0].get("intervalDecimal"))
+
+
+def clocked_loop(fmi3_dir, plant_path, per_tick, stop=2.0):
+    """FSMC with its sample as an input clock (fmi3/clocked/FSMC.fmu) on a plant, with
+    `per_tick` host steps per sample: at each tick Event Mode, x set, the clock activated, the
+    sample's outputs read, fmi3UpdateDiscreteStates, Step Mode; between ticks the outputs are
+    held. Rows as in cosim.closed_loop (time, FSMC outputs, plant outputs) at every host step."""
+    ctrl = Slave3(str(fmi3_dir / "clocked" / "FSMC.fmu"), "FSMC")
+    plant = slave(plant_path, "Plant")
+    clock_vr, ts = sample_clock(fmi3_dir / "clocked" / "FSMC.fmu")
+    h = ts / per_tick
+    ctrl.fmu.instantiate(eventModeUsed=True)
+    ctrl.fmu.enterInitializationMode(startTime=0.0)
+    ctrl.fmu.exitInitializationMode()  # Event Mode at the first tick
+    plant.start()
+    x_names = [n for n in plant.outputs if n in ctrl.inputs]
+    rows = []
+    ticks = int(round(stop / ts))
+    for k in range(ticks + 1):
+        if k > 0:
+            ctrl.fmu.enterEventMode()
+        p = dict(zip(plant.outputs, plant.get(plant.outputs)))
+        ctrl.set(x_names, [p[n] for n in x_names])
+        ctrl.fmu.setClock([clock_vr], [True])
+        c = dict(zip(ctrl.outputs, ctrl.get(ctrl.outputs)))
+        need_update, terminate, *_ = ctrl.fmu.updateDiscreteStates()
+        assert not need_update and not terminate
+        ctrl.fmu.enterStepMode()
+        for i in range(per_tick if k < ticks else 1):
+            j = k * per_tick + i
+            t = j * h
+            if i > 0:
+                p = dict(zip(plant.outputs, plant.get(plant.outputs)))
+            plant.set(["u"], [c["u"]])
+            rows.append([t] + [c[o] for o in ctrl.outputs] + [p[o] for o in plant.outputs])
+            if k == ticks:
+                break
+            ctrl.step(t, h)
+            plant.step(t, h)
+    columns = ["time"] + [f"FSMC.{o}" for o in ctrl.outputs] + [f"Plant.{o}" for o in plant.outputs]
+    ctrl.close()
+    plant.close()
+    data = np.array(rows)
+    return {c: data[:, i] for i, c in enumerate(columns)}, ts
+
+
+@pytest.mark.parametrize("per_tick", [1, 2, 4])
+def test_clocked_law_runs_at_the_ticks_and_equals_fmi2(fmi3_dir, fmu_dir, per_tick):
+    """The law runs exactly at the clock's ticks whatever the host step, and the run equals
+    the FMI 2.0 FSMC (its own sample clock, sample_period = Ts) at the same host step, at
+    every sample instant and in between, to 1e-12."""
+    got, ts = clocked_loop(fmi3_dir, fmi3_dir / "Plant.fmu", per_tick)
+    h = ts / per_tick
+    ref = closed_loop(str(fmu_dir / "FSMC.fmu"), str(fmu_dir / "Plant.fmu"), stop=2.0, step=h)
+    assert len(got["time"]) == len(ref["time"])
+    for column, values in ref.items():
+        np.testing.assert_allclose(got[column], values, rtol=0, atol=1e-12, err_msg=f"{column}, {per_tick} steps per tick")
+    # u changes only at the ticks: constant over the host steps inside each sample.
+    u = got["FSMC.u"].reshape(-1)
+    for k in range(0, len(u) - per_tick, per_tick):
+        assert np.all(u[k:k + per_tick] == u[k]), k
+    assert np.max(np.abs(np.diff(u[::per_tick]))) > 0
+
+
+def test_clocked_refuses_a_step_over_a_tick_and_a_step_without_it(fmi3_dir):
+    messages = []
+
+    def log(env, status, category, message):
+        messages.append(message.decode())
+
+    ctrl = Slave3(str(fmi3_dir / "clocked" / "FSMC.fmu"), "FSMC")
+    clock_vr, ts = sample_clock(fmi3_dir / "clocked" / "FSMC.fmu")
+    with pytest.raises(Exception):
+        ctrl.fmu.instantiate(eventModeUsed=False, logMessage=log)
+    assert "needs Event Mode" in messages[-1], messages
+    ctrl.fmu.instantiate(eventModeUsed=True, logMessage=log)
+    ctrl.fmu.enterInitializationMode(startTime=0.0)
+    ctrl.fmu.exitInitializationMode()
+    ctrl.fmu.enterStepMode()
+    with pytest.raises(FMICallException):
+        ctrl.fmu.doStep(0.0, ts / 2)
+    assert "which was not activated" in messages[-1], messages
+    ctrl.fmu.reset()
+    ctrl.fmu.enterInitializationMode(startTime=0.0)
+    ctrl.fmu.exitInitializationMode()
+    import ctypes
+
+    vrs = (ctypes.c_uint32 * 1)(clock_vr)
+    intervals, qualifiers = (ctypes.c_double * 1)(), (ctypes.c_int * 1)()
+    ctrl.fmu.getIntervalDecimal(vrs, intervals, qualifiers)
+    assert list(intervals) == [ts] and list(qualifiers) == [1], "Ts, fmi3IntervalUnchanged"
+    ctrl.fmu.setClock([clock_vr], [True])
+    ctrl.fmu.updateDiscreteStates()
+    ctrl.fmu.enterStepMode()
+    with pytest.raises(FMICallException):
+        ctrl.fmu.doStep(0.0, 1.5 * ts)
+    assert "passes the tick of sample" in messages[-1], messages
+    ctrl.fmu.freeInstance()

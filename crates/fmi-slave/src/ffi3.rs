@@ -285,11 +285,14 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             Ok(token) => token,
             Err(e) => return fail(e),
         };
-        if event_mode_used {
-            return fail(
-                "eventModeUsed = true, but this FMU has no Event Mode (hasEventMode = false)"
-                    .into(),
-            );
+        let (guid, form): (&str, Form) = parse_token(token);
+        // Clocks need Event Mode; the other forms have none.
+        if event_mode_used != (form == Form::Clocked) {
+            return fail(if event_mode_used {
+                "eventModeUsed = true, but this FMU has no Event Mode (hasEventMode = false)".into()
+            } else {
+                "eventModeUsed = false, but this FMU's sample is a clock: it needs Event Mode (hasEventMode = true)".into()
+            });
         }
         if n_required_intermediate_variables != 0 {
             return fail(format!(
@@ -306,7 +309,6 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
                 Err(e) => return fail(e),
             }
         };
-        let (guid, form): (&str, Form) = parse_token(token);
         let model = match factory(guid, resources.as_deref()) {
             Ok(model) => model,
             Err(e) => return fail(e),
@@ -737,6 +739,130 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     }
 }
 
+pub unsafe fn enter_event_mode<M: Model>(c: Fmi3Instance) -> Fmi3Status {
+    // SAFETY: no pointers besides the instance.
+    unsafe { with_instance::<M>(c, Function3::EnterEventMode, |inst| inst.enter_event_mode()) }
+}
+
+pub unsafe fn enter_step_mode<M: Model>(c: Fmi3Instance) -> Fmi3Status {
+    // SAFETY: no pointers besides the instance.
+    unsafe { with_instance::<M>(c, Function3::EnterStepMode, |inst| inst.enter_step_mode()) }
+}
+
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn update_discrete_states<M: Model>(
+    c: Fmi3Instance,
+    discrete_states_need_update: *mut Fmi3Boolean,
+    terminate_simulation: *mut Fmi3Boolean,
+    nominals_of_continuous_states_changed: *mut Fmi3Boolean,
+    values_of_continuous_states_changed: *mut Fmi3Boolean,
+    next_event_time_defined: *mut Fmi3Boolean,
+    next_event_time: *mut Fmi3Float64,
+) -> Fmi3Status {
+    let f = Function3::UpdateDiscreteStates;
+    // SAFETY: every output pointer is checked in `put`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let flags = [
+                (discrete_states_need_update, "discreteStatesNeedUpdate"),
+                (terminate_simulation, "terminateSimulation"),
+                (
+                    nominals_of_continuous_states_changed,
+                    "nominalsOfContinuousStatesChanged",
+                ),
+                (
+                    values_of_continuous_states_changed,
+                    "valuesOfContinuousStatesChanged",
+                ),
+                (next_event_time_defined, "nextEventTimeDefined"),
+            ];
+            if let Some((_, what)) = flags.iter().find(|(p, _)| p.is_null()) {
+                return inst.fail(f, &format!("{what} is NULL"));
+            }
+            if next_event_time.is_null() {
+                return inst.fail(f, "nextEventTime is NULL");
+            }
+            let status = inst.update_discrete_states();
+            if status == Status::Ok {
+                // The ticks of an input clock are in the XML: no next event to announce.
+                for (p, what) in flags {
+                    let _ = put(p, false, what);
+                }
+                let _ = put(next_event_time, 0.0, "nextEventTime");
+            }
+            status
+        })
+    }
+}
+
+pub unsafe fn get_clock<M: Model>(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *mut Fmi3Clock,
+) -> Fmi3Status {
+    let f = Function3::GetClock;
+    // SAFETY: both arrays are nvr long, checked in `array`/`array_mut`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, values) = get_set!(inst, f, vr, nvr, values, nvr, array_mut);
+            inst.get_clock(vr, values)
+        })
+    }
+}
+
+pub unsafe fn set_clock<M: Model>(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *const Fmi3Clock,
+) -> Fmi3Status {
+    let f = Function3::SetClock;
+    // SAFETY: both arrays are nvr long, checked in `array`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, values) = get_set!(inst, f, vr, nvr, values, nvr, array);
+            inst.set_clock(vr, values)
+        })
+    }
+}
+
+pub unsafe fn get_interval_decimal<M: Model>(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    intervals: *mut Fmi3Float64,
+    qualifiers: *mut Fmi3IntervalQualifier,
+) -> Fmi3Status {
+    let f = Function3::GetIntervalDecimal;
+    // SAFETY: the arrays are nvr long, checked in `array`/`array_mut`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, intervals) = get_set!(inst, f, vr, nvr, intervals, nvr, array_mut);
+            match array_mut(qualifiers, nvr) {
+                Ok(qualifiers) => inst.get_interval_decimal(vr, intervals, qualifiers),
+                Err(fault) => inst.fail(f, &fault.message("qualifiers", nvr)),
+            }
+        })
+    }
+}
+
+pub unsafe fn get_shift_decimal<M: Model>(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    shifts: *mut Fmi3Float64,
+) -> Fmi3Status {
+    let f = Function3::GetShiftDecimal;
+    // SAFETY: the arrays are nvr long, checked in `array`/`array_mut`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, shifts) = get_set!(inst, f, vr, nvr, shifts, nvr, array_mut);
+            inst.get_shift_decimal(vr, shifts)
+        })
+    }
+}
+
 /// The names of the 75 functions `export_fmu3!` emits (for the exporter's check of a binary).
 pub const FMI3_FUNCTIONS: [&str; 75] = [
     "fmi3GetVersion",
@@ -880,7 +1006,7 @@ macro_rules! export_fmu3 {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn fmi3EnterEventMode(c: $crate::ffi3::Fmi3Instance) -> $crate::ffi3::Fmi3Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi3::unsupported::<$model>(c, $crate::fmi3::Function3::EnterEventMode, "this FMU has no Event Mode (hasEventMode = false)") }
+            unsafe { $crate::ffi3::enter_event_mode::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
@@ -1052,15 +1178,15 @@ macro_rules! export_fmu3 {
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetClock(c: $crate::ffi3::Fmi3Instance, vr: *const $crate::ffi3::Fmi3ValueReference, nvr: usize, _values: *mut $crate::ffi3::Fmi3Clock) -> $crate::ffi3::Fmi3Status {
+        pub unsafe extern "C" fn fmi3GetClock(c: $crate::ffi3::Fmi3Instance, vr: *const $crate::ffi3::Fmi3ValueReference, nvr: usize, values: *mut $crate::ffi3::Fmi3Clock) -> $crate::ffi3::Fmi3Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi3::no_variables::<$model>(c, $crate::fmi3::Function3::GetClock, $crate::BaseType3::Clock, vr, nvr) }
+            unsafe { $crate::ffi3::get_clock::<$model>(c, vr, nvr, values) }
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetClock(c: $crate::ffi3::Fmi3Instance, vr: *const $crate::ffi3::Fmi3ValueReference, nvr: usize, _values: *const $crate::ffi3::Fmi3Clock) -> $crate::ffi3::Fmi3Status {
+        pub unsafe extern "C" fn fmi3SetClock(c: $crate::ffi3::Fmi3Instance, vr: *const $crate::ffi3::Fmi3ValueReference, nvr: usize, values: *const $crate::ffi3::Fmi3Clock) -> $crate::ffi3::Fmi3Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi3::no_variables::<$model>(c, $crate::fmi3::Function3::SetClock, $crate::BaseType3::Clock, vr, nvr) }
+            unsafe { $crate::ffi3::set_clock::<$model>(c, vr, nvr, values) }
         }
 
         #[unsafe(no_mangle)]
@@ -1139,9 +1265,9 @@ macro_rules! export_fmu3 {
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: $crate::ffi3::Fmi3Instance, _vr: *const $crate::ffi3::Fmi3ValueReference, _nvr: usize, _intervals: *mut f64, _qualifiers: *mut $crate::ffi3::Fmi3IntervalQualifier) -> $crate::ffi3::Fmi3Status {
+        pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: $crate::ffi3::Fmi3Instance, vr: *const $crate::ffi3::Fmi3ValueReference, nvr: usize, intervals: *mut f64, qualifiers: *mut $crate::ffi3::Fmi3IntervalQualifier) -> $crate::ffi3::Fmi3Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi3::unsupported::<$model>(c, $crate::fmi3::Function3::GetIntervalDecimal, "this FMU declares no clocks") }
+            unsafe { $crate::ffi3::get_interval_decimal::<$model>(c, vr, nvr, intervals, qualifiers) }
         }
 
         #[unsafe(no_mangle)]
@@ -1151,9 +1277,9 @@ macro_rules! export_fmu3 {
         }
 
         #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetShiftDecimal(c: $crate::ffi3::Fmi3Instance, _vr: *const $crate::ffi3::Fmi3ValueReference, _nvr: usize, _shifts: *mut f64) -> $crate::ffi3::Fmi3Status {
+        pub unsafe extern "C" fn fmi3GetShiftDecimal(c: $crate::ffi3::Fmi3Instance, vr: *const $crate::ffi3::Fmi3ValueReference, nvr: usize, shifts: *mut f64) -> $crate::ffi3::Fmi3Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi3::unsupported::<$model>(c, $crate::fmi3::Function3::GetShiftDecimal, "this FMU declares no clocks") }
+            unsafe { $crate::ffi3::get_shift_decimal::<$model>(c, vr, nvr, shifts) }
         }
 
         #[unsafe(no_mangle)]
@@ -1194,9 +1320,9 @@ macro_rules! export_fmu3 {
 
         #[unsafe(no_mangle)]
         #[allow(clippy::too_many_arguments)]
-        pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: $crate::ffi3::Fmi3Instance, _discrete_states_need_update: *mut $crate::ffi3::Fmi3Boolean, _terminate_simulation: *mut $crate::ffi3::Fmi3Boolean, _nominals_of_continuous_states_changed: *mut $crate::ffi3::Fmi3Boolean, _values_of_continuous_states_changed: *mut $crate::ffi3::Fmi3Boolean, _next_event_time_defined: *mut $crate::ffi3::Fmi3Boolean, _next_event_time: *mut f64) -> $crate::ffi3::Fmi3Status {
+        pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: $crate::ffi3::Fmi3Instance, discrete_states_need_update: *mut $crate::ffi3::Fmi3Boolean, terminate_simulation: *mut $crate::ffi3::Fmi3Boolean, nominals_of_continuous_states_changed: *mut $crate::ffi3::Fmi3Boolean, values_of_continuous_states_changed: *mut $crate::ffi3::Fmi3Boolean, next_event_time_defined: *mut $crate::ffi3::Fmi3Boolean, next_event_time: *mut f64) -> $crate::ffi3::Fmi3Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi3::unsupported::<$model>(c, $crate::fmi3::Function3::UpdateDiscreteStates, "this FMU has no Event Mode (hasEventMode = false)") }
+            unsafe { $crate::ffi3::update_discrete_states::<$model>(c, discrete_states_need_update, terminate_simulation, nominals_of_continuous_states_changed, values_of_continuous_states_changed, next_event_time_defined, next_event_time) }
         }
 
         #[unsafe(no_mangle)]
@@ -1262,7 +1388,7 @@ macro_rules! export_fmu3 {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn fmi3EnterStepMode(c: $crate::ffi3::Fmi3Instance) -> $crate::ffi3::Fmi3Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi3::unsupported::<$model>(c, $crate::fmi3::Function3::EnterStepMode, "this FMU has no Event Mode (hasEventMode = false)") }
+            unsafe { $crate::ffi3::enter_step_mode::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]

@@ -361,6 +361,11 @@ impl<M: Model> Instance<M> {
         self.time
     }
 
+    /// The start time of the experiment (0 before initialization).
+    pub fn start_time(&self) -> f64 {
+        self.start_time
+    }
+
     pub fn model(&self) -> &M {
         &self.model
     }

@@ -203,6 +203,9 @@ pub struct VariableTable {
     variables: Vec<Variable>,
     enumerations: Vec<EnumerationType>,
     arrays: Vec<ArrayDecl>,
+    /// The parameter that is the model's sample period, if it samples on a clock of its own
+    /// (FMI 3.0 can declare that clock: [`crate::fmi3::Form::Clocked`]).
+    sample_period: Option<u32>,
 }
 
 /// Variables declared together as a vector or matrix ([`VariableTable::vector`],
@@ -244,6 +247,17 @@ impl VariableTable {
 
     pub fn enumerations(&self) -> &[EnumerationType] {
         &self.enumerations
+    }
+
+    /// The value reference of the sample-period parameter ([`VariableTable::set_sample_period`]).
+    pub fn sample_period(&self) -> Option<u32> {
+        self.sample_period
+    }
+
+    /// Declares parameter `vr` the model's sample period: the model samples its inputs at
+    /// `start + k·value` and holds its outputs between samples.
+    pub fn set_sample_period(&mut self, vr: u32) {
+        self.sample_period = Some(vr);
     }
 
     /// The vectors and matrices, in declaration order.

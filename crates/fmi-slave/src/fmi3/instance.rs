@@ -29,11 +29,26 @@ pub struct StepResult {
 pub struct Snapshot3 {
     pub core: Snapshot,
     pub state: State3,
+    /// The sample clock of the clocked form.
+    pub clock: Option<Clock>,
+}
+
+/// The sample clock of [`Form::Clocked`]: the host activates each tick `start + k·Ts` in
+/// Event Mode; the model takes the sample in the step that starts there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Clock {
+    /// The tick at or after the instance's time.
+    pub k: u64,
+    /// Tick `k` was activated and its sample taken (`fmi3UpdateDiscreteStates`).
+    pub taken: bool,
+    /// `fmi3SetClock` activated it and `fmi3UpdateDiscreteStates` has not run yet.
+    pub active: bool,
 }
 
 /// The serialized form: [`Snapshot::serialize`] of `core`, then one byte of the 3.0 state,
-/// then FNV-1a 64 of everything before it.
-const TRAILER: usize = 1 + 8;
+/// one byte saying whether a clock follows, the clock (k: 8 bytes, taken, active: 1 byte
+/// each), then FNV-1a 64 of everything before it.
+const TRAILER: usize = 1 + 1 + 8 + 1 + 1 + 8;
 
 impl Snapshot3 {
     pub fn serialized_size(&self) -> usize {
@@ -50,9 +65,18 @@ impl Snapshot3 {
         }
         let core = self.core.serialized_size();
         self.core.serialize_into(fingerprint, &mut out[..core])?;
+        let clock = self.clock.unwrap_or(Clock {
+            k: 0,
+            taken: false,
+            active: false,
+        });
         out[core] = self.state as u8;
-        let checksum = fnv1a(&out[..core + 1]);
-        out[core + 1..size].copy_from_slice(&checksum.to_le_bytes());
+        out[core + 1] = self.clock.is_some() as u8;
+        out[core + 2..core + 10].copy_from_slice(&clock.k.to_le_bytes());
+        out[core + 10] = clock.taken as u8;
+        out[core + 11] = clock.active as u8;
+        let checksum = fnv1a(&out[..core + 12]);
+        out[core + 12..size].copy_from_slice(&checksum.to_le_bytes());
         Ok(())
     }
 
@@ -69,19 +93,46 @@ impl Snapshot3 {
         }
         let body = bytes.len() - 8;
         let stored = u64::from_le_bytes(bytes[body..].try_into().expect("8 bytes"));
+        let tail = body - (TRAILER - 8);
         // The inner form has its own magic, fingerprint and checksum: read it first, so that a
         // foreign buffer is refused as such.
-        let core = Snapshot::deserialize(&bytes[..body - 1], fingerprint, n_values)?;
+        let core = Snapshot::deserialize(&bytes[..tail], fingerprint, n_values)?;
         if fnv1a(&bytes[..body]) != stored {
             return Err(
                 "serialized FMU state is corrupted (checksum mismatch) or truncated".into(),
             );
         }
-        let bits = bytes[body - 1];
+        let t = &bytes[tail..body];
+        let bits = t[0];
         let state = State3::from_bits(bits).ok_or_else(|| {
             format!("serialized FMU state has the FMI 3.0 state {bits:#x}, which does not exist")
         })?;
-        let snapshot = Snapshot3 { core, state };
+        let flag = |b: u8, what: &str| match b {
+            0 => Ok(false),
+            1 => Ok(true),
+            other => Err(format!(
+                "serialized FMU state has {what} = {other}, not 0 or 1"
+            )),
+        };
+        let has_clock = flag(t[1], "the clock flag")?;
+        let clock = Clock {
+            k: u64::from_le_bytes(t[2..10].try_into().expect("8 bytes")),
+            taken: flag(t[10], "the clock's taken flag")?,
+            active: flag(t[11], "the clock's active flag")?,
+        };
+        let no_clock = Clock {
+            k: 0,
+            taken: false,
+            active: false,
+        };
+        if !has_clock && clock != no_clock {
+            return Err("serialized FMU state has clock data without a clock".into());
+        }
+        let snapshot = Snapshot3 {
+            core,
+            state,
+            clock: has_clock.then_some(clock),
+        };
         snapshot.check()?;
         Ok(snapshot)
     }
@@ -93,10 +144,16 @@ impl Snapshot3 {
             State3::Instantiated => self.core.state == State::Instantiated,
             State3::InitializationMode => self.core.state == State::InitializationMode,
             State3::StepMode => self.core.state == State::StepComplete,
+            State3::EventMode => self.core.state == State::StepComplete && self.clock.is_some(),
             State3::Terminated => matches!(self.core.state, State::Terminated | State::Error),
             _ => false,
         };
-        if consistent {
+        let clock_consistent = match self.clock {
+            None => true,
+            // Active only in Event Mode; taken and active exclude each other.
+            Some(c) => !(c.active && (c.taken || self.state != State3::EventMode)),
+        };
+        if consistent && clock_consistent {
             Ok(())
         } else {
             Err(format!(
@@ -117,6 +174,9 @@ pub struct Instance3<M: Model> {
     indices: Vec<u32>,
     /// Integer values of the current call (reused).
     integers: Vec<i32>,
+    form: Form,
+    /// [`Form::Clocked`] after initialization.
+    clock: Option<Clock>,
 }
 
 type CallResult = Result<Status, String>;
@@ -144,7 +204,14 @@ impl<M: Model> Instance3<M> {
             view,
             indices: Vec::new(),
             integers: Vec::new(),
+            form,
+            clock: None,
         }
+    }
+
+    /// Does this instance declare the sample as a clock ([`Form::Clocked`])?
+    pub fn is_clocked(&self) -> bool {
+        self.form == Form::Clocked
     }
 
     pub fn state(&self) -> State3 {
@@ -263,11 +330,194 @@ impl<M: Model> Instance3<M> {
 
     pub fn exit_initialization_mode(&mut self) -> Status {
         self.call(Function3::ExitInitializationMode, |inst| {
+            if inst.is_clocked() {
+                let ts = inst.sample_period();
+                if !(ts.is_finite() && ts > 0.0) {
+                    return Err(format!(
+                        "sample_period = {ts:e}: the clocked form needs a positive sample period (it is the clock's interval)"
+                    ));
+                }
+            }
             let status = inst.core.exit_initialization_mode();
             if status == Status::Ok {
-                inst.state = State3::StepMode;
+                if inst.is_clocked() {
+                    // Event Mode at the start time, the first tick.
+                    inst.state = State3::EventMode;
+                    inst.clock = Some(Clock {
+                        k: 0,
+                        taken: false,
+                        active: false,
+                    });
+                } else {
+                    inst.state = State3::StepMode;
+                }
             }
             Ok(status)
+        })
+    }
+
+    /// The clock's interval: the sample period of the table (not an FMI 3.0 variable in the
+    /// clocked form, so it keeps the design's value).
+    fn sample_period(&self) -> f64 {
+        self.view
+            .clock()
+            .map_or(f64::NAN, |(_, sp)| self.core.values()[sp as usize])
+    }
+
+    /// The time of tick `k`: as the model's own clock counts its samples.
+    fn tick(&self, k: u64) -> f64 {
+        self.core.start_time() + k as f64 * self.sample_period()
+    }
+
+    const NO_EVENT_MODE: &'static str = "this FMU has no Event Mode (hasEventMode = false)";
+
+    pub fn enter_event_mode(&mut self) -> Status {
+        self.call(Function3::EnterEventMode, |inst| {
+            if !inst.is_clocked() {
+                return Err(format!("not supported: {}", Self::NO_EVENT_MODE));
+            }
+            inst.state = State3::EventMode;
+            Ok(Status::Ok)
+        })
+    }
+
+    pub fn enter_step_mode(&mut self) -> Status {
+        self.call(Function3::EnterStepMode, |inst| {
+            let Some(clock) = inst.clock else {
+                return Err(format!("not supported: {}", Self::NO_EVENT_MODE));
+            };
+            if clock.active {
+                return Err("the clock sample is still active: fmi3UpdateDiscreteStates takes its sample before fmi3EnterStepMode".into());
+            }
+            inst.state = State3::StepMode;
+            Ok(Status::Ok)
+        })
+    }
+
+    /// `fmi3UpdateDiscreteStates`: takes the active tick's sample (the model computes it in
+    /// the step that starts there); every flag false (the ticks are in the XML).
+    pub fn update_discrete_states(&mut self) -> Status {
+        self.call(Function3::UpdateDiscreteStates, |inst| {
+            let Some(clock) = inst.clock.as_mut() else {
+                return Err(format!("not supported: {}", Self::NO_EVENT_MODE));
+            };
+            if clock.active {
+                clock.active = false;
+                clock.taken = true;
+            }
+            Ok(Status::Ok)
+        })
+    }
+
+    /// The clock's value reference, or the reason `vr` is not it.
+    fn check_clock_vr(&self, vr: u32) -> Result<(), String> {
+        match self.view.clock() {
+            Some((clock, _)) if clock == vr => Ok(()),
+            Some((clock, _)) => Err(format!(
+                "value reference {vr} is not a clock (the FMU's clock sample has value reference {clock})"
+            )),
+            None => Err(format!(
+                "value reference {vr}: {}",
+                "this FMU declares no clocks"
+            )),
+        }
+    }
+
+    pub fn set_clock(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        self.call(Function3::SetClock, |inst| {
+            for (&vr, &on) in vrs.iter().zip(values) {
+                inst.check_clock_vr(vr)?;
+                let time = inst.core.time();
+                let Some(clock) = inst.clock else {
+                    return Err("the clock has not started (fmi3ExitInitializationMode)".into());
+                };
+                let tick = inst.tick(clock.k);
+                if on {
+                    let tolerance = crate::time::tolerance(time, inst.sample_period());
+                    if clock.taken || (time - tick).abs() > tolerance {
+                        let next = if clock.taken { inst.tick(clock.k + 1) } else { tick };
+                        return Err(format!(
+                            "sample activated at t = {time:e}, but its next tick is at {next:e} (every {:e} s from {:e})",
+                            inst.sample_period(),
+                            inst.core.start_time()
+                        ));
+                    }
+                }
+                if let Some(c) = inst.clock.as_mut() {
+                    c.active = on;
+                }
+            }
+            Ok(Status::Ok)
+        })
+    }
+
+    pub fn get_clock(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
+        self.call(Function3::GetClock, |inst| {
+            for (&vr, out) in vrs.iter().zip(out) {
+                inst.check_clock_vr(vr)?;
+                *out = inst.clock.is_some_and(|c| c.active);
+            }
+            Ok(Status::Ok)
+        })
+    }
+
+    /// `fmi3GetIntervalDecimal`: the sample period, unchanged (a constant clock).
+    pub fn get_interval_decimal(
+        &mut self,
+        vrs: &[u32],
+        intervals: &mut [f64],
+        qualifiers: &mut [u32],
+    ) -> Status {
+        self.call(Function3::GetIntervalDecimal, |inst| {
+            if !inst.is_clocked() {
+                return Err("not supported: this FMU declares no clocks".into());
+            }
+            for k in 0..vrs.len() {
+                inst.check_clock_vr(vrs[k])?;
+                intervals[k] = inst.sample_period();
+                // fmi3IntervalUnchanged
+                qualifiers[k] = 1;
+            }
+            Ok(Status::Ok)
+        })
+    }
+
+    pub fn get_shift_decimal(&mut self, vrs: &[u32], shifts: &mut [f64]) -> Status {
+        self.call(Function3::GetShiftDecimal, |inst| {
+            if !inst.is_clocked() {
+                return Err("not supported: this FMU declares no clocks".into());
+            }
+            for k in 0..vrs.len() {
+                inst.check_clock_vr(vrs[k])?;
+                shifts[k] = 0.0;
+            }
+            Ok(Status::Ok)
+        })
+    }
+
+    /// The clocked form's rule for a step `[t, t + h]`: a tick at `t` must have been activated,
+    /// and the step may end at the next tick but not pass it. Returns the clock after it.
+    fn check_clocked_step(&self, clock: Clock, t: f64, h: f64) -> Result<Clock, String> {
+        let tolerance = crate::time::tolerance(t, h);
+        let tick = self.tick(clock.k);
+        let at_tick = (t - tick).abs() <= tolerance;
+        if at_tick && !clock.taken {
+            return Err(format!(
+                "the step from t = {t:e} starts at the tick of sample (t = {tick:e}), which was not activated (fmi3EnterEventMode, fmi3SetClock, fmi3UpdateDiscreteStates, fmi3EnterStepMode)"
+            ));
+        }
+        let next = if at_tick { clock.k + 1 } else { clock.k };
+        let next_tick = self.tick(next);
+        if t + h > next_tick + tolerance {
+            return Err(format!(
+                "the step [{t:e}, {:e}] passes the tick of sample at t = {next_tick:e}, which was not activated: end the step there",
+                t + h
+            ));
+        }
+        Ok(Clock {
+            k: next,
+            taken: false,
+            active: false,
         })
     }
 
@@ -286,6 +536,7 @@ impl<M: Model> Instance3<M> {
             let status = inst.core.reset();
             if status == Status::Ok {
                 inst.state = State3::Instantiated;
+                inst.clock = None;
             }
             Ok(status)
         })
@@ -298,8 +549,18 @@ impl<M: Model> Instance3<M> {
         let f = Function3::DoStep;
         self.name_call(f);
         let status = if f.allowed_in(self.state) {
-            let status = self.core.do_step(t, h);
-            self.finish(status)
+            match self.clock.map(|c| self.check_clocked_step(c, t, h)) {
+                Some(Err(message)) => self.fail(f, &message),
+                clocked => {
+                    let status = self.core.do_step(t, h);
+                    if status == Status::Ok {
+                        if let Some(Ok(clock)) = clocked {
+                            self.clock = Some(clock);
+                        }
+                    }
+                    self.finish(status)
+                }
+            }
         } else {
             self.illegal_call(f)
         };
@@ -492,6 +753,14 @@ impl<M: Model> Instance3<M> {
         let mut indices = std::mem::take(&mut self.indices);
         let status = match self.expand(BaseType3::Float64, vrs, values.len(), true, &mut indices) {
             Err(message) => self.fail(f, &message),
+            Ok(_)
+                if self.is_clocked()
+                    && self.state == State3::StepMode
+                    && self.sets_an_input(&indices) =>
+            {
+                let message = "the inputs belong to the clock sample: they are set in Event Mode, at its ticks".to_string();
+                self.fail(f, &message)
+            }
             Ok(_) => {
                 let status = self.core.set_real(&indices, values);
                 self.finish(status)
@@ -499,6 +768,15 @@ impl<M: Model> Instance3<M> {
         };
         self.indices = indices;
         status
+    }
+
+    fn sets_an_input(&self, indices: &[u32]) -> bool {
+        let table = self.core.model().variables();
+        indices.iter().any(|&k| {
+            table
+                .get(k)
+                .is_some_and(|v| v.causality == crate::Causality::Input)
+        })
     }
 
     /// `fmi3GetInt64` (Enumerations) and `fmi3GetInt32` (Integers): `ty` is the access type.
@@ -642,6 +920,7 @@ impl<M: Model> Instance3<M> {
         Snapshot3 {
             core: self.core.snapshot(),
             state: self.state,
+            clock: self.clock,
         }
     }
 
@@ -649,8 +928,12 @@ impl<M: Model> Instance3<M> {
     /// state the snapshot was taken in.
     pub fn restore(&mut self, snapshot: &Snapshot3) -> CallResult {
         snapshot.check()?;
+        if snapshot.clock.is_some() && !self.is_clocked() {
+            return Err("the FMU state has a sample clock, this instance has none".into());
+        }
         let status = self.core.restore(&snapshot.core)?;
         self.state = snapshot.state;
+        self.clock = snapshot.clock;
         Ok(status)
     }
 }
@@ -891,6 +1174,13 @@ mod tests {
         assert!(Snapshot3::deserialize(&bytes, 8, i.value_count()).is_err());
         let mut forged = saved.clone();
         forged.state = State3::InitializationMode;
+        assert!(i.restore(&forged).is_err());
+        let mut forged = saved.clone();
+        forged.clock = Some(Clock {
+            k: 0,
+            taken: false,
+            active: false,
+        });
         assert!(i.restore(&forged).is_err());
     }
 }

@@ -8,7 +8,7 @@ pub mod instance;
 pub mod state_machine;
 pub mod view;
 
-pub use instance::{Instance3, Snapshot3, StepResult};
+pub use instance::{Clock, Instance3, Snapshot3, StepResult};
 pub use state_machine::{Function3, State3};
 pub use view::{Form, Variable3, View3};
 
@@ -18,16 +18,22 @@ pub fn instantiation_token(guid: &str, form: Form) -> String {
     match form {
         Form::Arrays => guid.to_string(),
         Form::Scalars => format!("{guid}{SCALAR_SUFFIX}"),
+        Form::Clocked => format!("{guid}{CLOCKED_SUFFIX}"),
     }
 }
 
 /// Marks the instantiation token of the scalar form.
 pub const SCALAR_SUFFIX: &str = "+scalar";
+/// Marks the instantiation token of the clocked form.
+pub const CLOCKED_SUFFIX: &str = "+clocked";
 
 /// The GUID and the form of an instantiation token ([`instantiation_token`]).
 pub fn parse_token(token: &str) -> (&str, Form) {
-    match token.strip_suffix(SCALAR_SUFFIX) {
-        Some(guid) => (guid, Form::Scalars),
-        None => (token, Form::Arrays),
+    if let Some(guid) = token.strip_suffix(SCALAR_SUFFIX) {
+        (guid, Form::Scalars)
+    } else if let Some(guid) = token.strip_suffix(CLOCKED_SUFFIX) {
+        (guid, Form::Clocked)
+    } else {
+        (token, Form::Arrays)
     }
 }

@@ -13,6 +13,10 @@ pub enum Form {
     Arrays,
     /// `x[1]`, `x[2]` ... as separate Float64 variables.
     Scalars,
+    /// Arrays, and the model's sample as an input clock (`<Clock>`, its interval the sample
+    /// period, which is then no parameter): inputs and outputs belong to the clock, the host
+    /// drives it in Event Mode.
+    Clocked,
 }
 
 /// One variable of the FMI 3.0 model description.
@@ -47,6 +51,8 @@ pub struct View3 {
     /// none starts (an inner element of an array).
     count: Box<[u32]>,
     time_vr: u32,
+    /// [`Form::Clocked`]: the table index of the sample period (not an FMI 3.0 variable).
+    sample_period: Option<u32>,
 }
 
 impl View3 {
@@ -54,11 +60,18 @@ impl View3 {
         let mut variables = Vec::new();
         let mut count = vec![0u32; table.len()].into_boxed_slice();
         let arrays = table.arrays();
+        let sample_period = (form == Form::Clocked)
+            .then(|| table.sample_period())
+            .flatten();
         let mut vr = 0u32;
         while (vr as usize) < table.len() {
+            if Some(vr) == sample_period {
+                vr += 1;
+                continue;
+            }
             let array = arrays.iter().find(|a| a.first == vr);
             match (form, array) {
-                (Form::Arrays, Some(a)) => {
+                (Form::Arrays | Form::Clocked, Some(a)) => {
                     count[vr as usize] = a.len();
                     variables.push(Variable3 {
                         vr,
@@ -87,7 +100,14 @@ impl View3 {
             variables,
             count,
             time_vr: table.len() as u32,
+            sample_period,
         }
+    }
+
+    /// [`Form::Clocked`]: the value reference of the clock (after `time`) and the table index
+    /// of the sample period that is its interval.
+    pub fn clock(&self) -> Option<(u32, u32)> {
+        self.sample_period.map(|sp| (self.time_vr + 1, sp))
     }
 
     /// The variables in table order (without `time`).

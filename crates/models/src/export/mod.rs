@@ -110,6 +110,14 @@ pub fn export_shipped_with(
             fmi3.push(export_fmu3_with(design, binaries, form, &out)?);
         }
     }
+    // The clocked flavour of the controller whose design is the paper's example.
+    let fsmc = &written
+        .iter()
+        .find(|(_, e)| e.model_identifier == "FSMC")
+        .expect("FSMC is shipped")
+        .0;
+    let out = fmi3_clocked_dir(out_dir).join("FSMC.fmu");
+    fmi3.push(export_fmu3_with(fsmc, binaries, Form::Clocked, &out)?);
     Ok(Shipped {
         fmus: written.into_iter().map(|(_, e)| e).collect(),
         ssp: ssp_path,
@@ -131,6 +139,11 @@ pub struct Shipped {
 /// Where the FMI 3.0 FMUs of an export into `out_dir` go: `<out_dir>/fmi3`.
 pub fn fmi3_dir(out_dir: &Path) -> PathBuf {
     out_dir.join("fmi3")
+}
+
+/// The FMI 3.0 controller with its sample as an input clock: `<out_dir>/fmi3/clocked`.
+pub fn fmi3_clocked_dir(out_dir: &Path) -> PathBuf {
+    fmi3_dir(out_dir).join("clocked")
 }
 
 /// The FMI 3.0 FMUs in the scalar form (`x[1]`, `x[2]` ... for hosts without arrays):
@@ -503,6 +516,27 @@ pub fn export_fmu3_with(
     check_binaries_are_not(binaries, out)?;
     let model = build_model(design)?;
     let table = model.variables();
+    if form == Form::Clocked {
+        let period = table
+            .sample_period()
+            .and_then(|vr| table.get(vr))
+            .and_then(|v| v.start);
+        match period {
+            None => {
+                return Err(format!(
+                    "{}: the clocked form needs a model with a sample period of its own (the FSMC controllers); this one has none",
+                    design.model_identifier()
+                ));
+            }
+            Some(ts) if ts <= 0.0 => {
+                return Err(format!(
+                    "{}: sample_period = {ts:e}: the clocked form needs a positive sample period (it becomes the clock's interval)",
+                    design.model_identifier()
+                ));
+            }
+            Some(_) => {}
+        }
+    }
     let design_toml = design.to_toml();
     let guid = guid(&design_toml, table);
     let token = fsmc_fmi_slave::fmi3::instantiation_token(&guid, form);
@@ -548,6 +582,7 @@ pub fn export_fmu3_with(
         match form {
             Form::Arrays => "vectors and matrices as arrays",
             Form::Scalars => "every element a scalar variable",
+            Form::Clocked => "the sample as an input clock, in Event Mode",
         },
         folders.join(", ")
     );

@@ -69,6 +69,13 @@ pub fn model_description3(info: &FmuInfo, table: &VariableTable, form: Form) -> 
 
 fn write(info: &FmuInfo, table: &VariableTable, form: Form) -> io::Result<String> {
     let view = View3::new(table, form);
+    let clock = view.clock();
+    let clock_vr = clock.map(|(vr, _)| vr.to_string());
+    // In the clocked form the inputs and outputs belong to the clock.
+    let clocked = |causality: Causality| {
+        clock.is_some() && matches!(causality, Causality::Input | Causality::Output)
+    };
+    let has_event_mode = if clock.is_some() { "true" } else { "false" };
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
     let generation_tool = format!("fsmc {}", env!("CARGO_PKG_VERSION"));
@@ -97,7 +104,7 @@ fn write(info: &FmuInfo, table: &VariableTable, form: Form) -> io::Result<String
                     ("providesIntermediateUpdate", "false"),
                     ("mightReturnEarlyFromDoStep", "false"),
                     ("canReturnEarlyAfterIntermediateUpdate", "false"),
-                    ("hasEventMode", "false"),
+                    ("hasEventMode", has_event_mode),
                     ("providesEvaluateDiscreteStates", "false"),
                 ])
                 .write_empty()?;
@@ -196,9 +203,16 @@ fn write(info: &FmuInfo, table: &VariableTable, form: Form) -> io::Result<String
                             attributes.push(("description", var.description.clone()));
                         }
                         attributes.push(("causality", v.causality.as_str().into()));
-                        attributes.push(("variability", v.variability.as_str().into()));
+                        if clocked(v.causality) {
+                            attributes.push(("variability", "discrete".into()));
+                        } else {
+                            attributes.push(("variability", v.variability.as_str().into()));
+                        }
                         if let Some(initial) = v.initial {
                             attributes.push(("initial", initial.as_str().into()));
+                        }
+                        if let (true, Some(clock_vr)) = (clocked(v.causality), &clock_vr) {
+                            attributes.push(("clocks", clock_vr.clone()));
                         }
                         match v.ty {
                             VarType::Enumeration(e) => attributes
@@ -241,6 +255,25 @@ fn write(info: &FmuInfo, table: &VariableTable, form: Form) -> io::Result<String
                             })?;
                         }
                     }
+                    if let Some((vr, sample_period)) = clock {
+                        let vr = vr.to_string();
+                        let period = table.get(sample_period).and_then(|v| v.start).unwrap_or(0.0);
+                        let interval = xml_double(period);
+                        w.create_element("Clock")
+                            .with_attributes([
+                                ("name", "sample"),
+                                ("valueReference", vr.as_str()),
+                                (
+                                    "description",
+                                    "the controller's sample: ticks at startTime + k*intervalDecimal; the host sets x and x_ref, activates it in Event Mode and reads the sample's outputs",
+                                ),
+                                ("causality", "input"),
+                                ("variability", "discrete"),
+                                ("intervalVariability", "constant"),
+                                ("intervalDecimal", interval.as_str()),
+                            ])
+                            .write_empty()?;
+                    }
                     Ok(())
                 })?;
             w.create_element("ModelStructure")
@@ -276,7 +309,9 @@ fn write(info: &FmuInfo, table: &VariableTable, form: Form) -> io::Result<String
                     // Outputs with initial = calculated/approx and calculated parameters.
                     for var in view.variables() {
                         let v = table.get(var.first).expect("in the table");
+                        // Clocked outputs have no InitialUnknown: they are computed at the ticks.
                         let unknown = (v.causality == Causality::Output
+                            && !clocked(v.causality)
                             && matches!(v.initial, Some(Initial::Calculated | Initial::Approx)))
                             || v.causality == Causality::CalculatedParameter;
                         if !unknown {

@@ -314,6 +314,7 @@ pub fn variable_table_with(
         )
         .with_unit(Unit::SECOND),
     );
+    t.set_sample_period(sample_period.vr());
     let inputs = x.joined(x_ref);
     for output in [u, omega, sigma_hat, d_hat] {
         t.set_dependencies(output, inputs.vrs().collect());
