@@ -1026,3 +1026,144 @@ fn random_call_sequences_follow_the_state_machine() {
         })
         .unwrap();
 }
+
+/// The clocked form: Event Mode is reachable, the clock functions work there, and its rules.
+#[test]
+fn the_clocked_form_drives_its_sample_in_event_mode() {
+    let fx = Fixture::new("FSMC");
+    let vr = vrs(&fx);
+    let token = format!("{}{}", fx.guid, fsmc_fmi_slave::fmi3::CLOCKED_SUFFIX);
+    let clock = vr.time + 1;
+    let ts = 1e-3;
+    // eventModeUsed = false is refused for a clocked FMU.
+    let log: Box<Log> = Box::default();
+    let name = CString::new("c").unwrap();
+    let tok = CString::new(token.clone()).unwrap();
+    let res = CString::new(fx.resources.display().to_string()).unwrap();
+    let open = |event_mode: bool| unsafe {
+        fmi3InstantiateCoSimulation(
+            name.as_ptr(),
+            tok.as_ptr(),
+            res.as_ptr(),
+            false,
+            false,
+            event_mode,
+            false,
+            null(),
+            0,
+            &*log as *const Log as *mut c_void,
+            Some(logger),
+            None,
+        )
+    };
+    assert!(open(false).is_null());
+    assert!(
+        log.lock()
+            .unwrap()
+            .last()
+            .unwrap()
+            .contains("needs Event Mode")
+    );
+    let mut i = Inst {
+        c: open(true),
+        log: Box::default(),
+    };
+    assert!(!i.c.is_null());
+    // The instance logs to `log`; read it from there.
+    let last = |log: &Log| log.lock().unwrap().last().cloned().unwrap_or_default();
+    let (mut a, mut b, mut c, mut d, mut e, mut next) = (true, true, true, true, true, 1.0);
+    unsafe {
+        assert_eq!(i.enter(), OK);
+        let (mut interval, mut q) = ([0.0], [0u32]);
+        assert_eq!(
+            fmi3GetIntervalDecimal(
+                i.c,
+                [clock].as_ptr(),
+                1,
+                interval.as_mut_ptr(),
+                q.as_mut_ptr()
+            ),
+            OK
+        );
+        assert_eq!((interval[0], q[0]), (ts, 1));
+        assert_eq!(i.exit(), OK, "{}", last(&log));
+        // Event Mode at t = 0: DoStep is illegal here, the clock is set at its tick.
+        assert_eq!(i.set(&[vr.x], &[1.0, 1.0]), OK);
+        let mut on = [false];
+        assert_eq!(fmi3GetClock(i.c, [clock].as_ptr(), 1, on.as_mut_ptr()), OK);
+        assert!(!on[0]);
+        assert_eq!(
+            fmi3SetClock(i.c, [clock].as_ptr(), 1, [true].as_ptr()),
+            OK,
+            "{}",
+            last(&log)
+        );
+        assert_eq!(fmi3GetClock(i.c, [clock].as_ptr(), 1, on.as_mut_ptr()), OK);
+        assert!(on[0]);
+        let mut out = [0.0; 4];
+        assert_eq!(i.get(&vr.outputs, &mut out), OK);
+        assert!(
+            (out[1] + 42.08).abs() < 1e-12 && (out[2] - 7.0).abs() < 1e-12,
+            "{out:?}: the hand values"
+        );
+        // A state taken with the clock active comes back with it.
+        let mut saved = null_mut();
+        assert_eq!(fmi3GetFMUState(i.c, &mut saved), OK);
+        assert_eq!(fmi3EnterStepMode(i.c), ERROR, "the clock is still active");
+        assert!(
+            last(&log).contains("fmi3UpdateDiscreteStates takes its sample"),
+            "{}",
+            last(&log)
+        );
+        assert_eq!(fmi3SetFMUState(i.c, saved), OK, "{}", last(&log));
+        assert_eq!(fmi3GetClock(i.c, [clock].as_ptr(), 1, on.as_mut_ptr()), OK);
+        assert!(on[0], "restored with the clock active");
+        assert_eq!(
+            fmi3UpdateDiscreteStates(i.c, &mut a, &mut b, &mut c, &mut d, &mut e, &mut next),
+            OK
+        );
+        assert!(!(a || b || c || d || e), "every flag false");
+        assert_eq!(fmi3EnterStepMode(i.c), OK);
+        // Step Mode: the clocked inputs are not set here; steps up to the next tick.
+        assert_eq!(i.set(&[vr.x], &[0.0, 0.0]), ERROR);
+        assert!(last(&log).contains("set in Event Mode"), "{}", last(&log));
+        assert_eq!(fmi3SetFMUState(i.c, saved), OK);
+        assert_eq!(
+            fmi3UpdateDiscreteStates(i.c, &mut a, &mut b, &mut c, &mut d, &mut e, &mut next),
+            OK
+        );
+        assert_eq!(fmi3EnterStepMode(i.c), OK);
+        assert_eq!(i.step(0.0, ts / 2.0).0, OK);
+        assert_eq!(i.step(ts / 2.0, ts / 2.0).0, OK);
+        // At the tick again: not stepped over without activation.
+        assert_eq!(i.step(ts, ts / 2.0).0, ERROR);
+        assert!(
+            last(&log).contains("which was not activated"),
+            "{}",
+            last(&log)
+        );
+        // The serialized state carries the clock: every flipped byte is refused.
+        assert_eq!(fmi3SetFMUState(i.c, saved), OK);
+        let bytes = serialized(&mut i);
+        for k in 0..bytes.len() {
+            let mut bad = bytes.clone();
+            bad[k] ^= 0x01;
+            let mut s = null_mut();
+            assert_eq!(
+                fmi3DeserializeFMUState(i.c, bad.as_ptr(), bad.len(), &mut s),
+                ERROR,
+                "byte {k}"
+            );
+            assert_eq!(fmi3Reset(i.c), OK);
+        }
+        // An unclocked FMU's state is another FMU's.
+        let mut plain = in_state(&fx, S::Step);
+        let other = serialized(&mut plain);
+        let mut s = null_mut();
+        assert_eq!(
+            fmi3DeserializeFMUState(i.c, other.as_ptr(), other.len(), &mut s),
+            ERROR
+        );
+        fmi3FreeFMUState(i.c, &mut saved);
+    }
+}
