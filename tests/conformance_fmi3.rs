@@ -11,9 +11,12 @@
 //!   do not count the values, NaN, the enumeration out of its items, NULL arrays and outputs;
 //! * FMU states: round trips, every corrupted byte, truncated and foreign buffers, freed
 //!   pointers, the way back after an error;
-//! * random call sequences (proptest) against a shadow of the standard's state machine.
+//! * random call sequences (proptest) against a shadow of the standard's state machine;
+//! * no allocation in the loop of a host (set, step, get, the enumeration), as in 2.0.
 
 mod common;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
 use common::{ERROR, Fixture, OK};
 use proptest::prelude::*;
@@ -1166,4 +1169,32 @@ fn the_clocked_form_drives_its_sample_in_event_mode() {
         );
         fmi3FreeFMUState(i.c, &mut saved);
     }
+}
+
+#[test]
+fn the_host_loop_does_not_allocate() {
+    let fx = Fixture::new("FSMC");
+    let vr = vrs(&fx);
+    let mut i = in_state(&fx, S::Step);
+    let mut law = [0i64];
+    let mut out = [0.0; 4];
+    let mut x = [0.0; 3];
+    let mut failed = 0;
+    let mut steps = |i: &mut Inst, ks: std::ops::Range<usize>| {
+        for k in ks {
+            let t = 1e-3 * k as f64;
+            failed += (i.set(&[vr.x], &[t.sin(), (3.0 * t).cos()]) != OK) as u32;
+            failed += (i.step(t, 1e-3).0 != OK) as u32;
+            failed += (i.get(&vr.outputs, &mut out) != OK) as u32;
+            failed += (i.get(&[vr.x, vr.time], &mut x) != OK) as u32;
+            let s = unsafe { fmi3GetInt64(i.c, [vr.law].as_ptr(), 1, law.as_mut_ptr(), 1) };
+            failed += (s != OK) as u32;
+        }
+    };
+    // The first step warms up: the scratch buffers of the calls grow once.
+    steps(&mut i, 1..2);
+    let n = counting_alloc::allocations(|| steps(&mut i, 2..2002));
+    assert_eq!(failed, 0, "{}", i.last_log());
+    assert_eq!(n, 0, "allocations in 2000 steps of the FMI 3.0 loop");
+    assert_eq!(law, [1]);
 }
