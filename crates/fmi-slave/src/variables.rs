@@ -1,86 +1,7 @@
 //! The variable table: the single description of a model's variables, read by the runtime
 //! (value store, access rules) and by the modelDescription.xml writer.
 
-/// `causality` of a ScalarVariable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-}
-
-/// `variability` of a ScalarVariable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    Continuous,
-}
-
-/// `initial` of a ScalarVariable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Initial {
-    Exact,
-    Approx,
-    Calculated,
-}
-
-impl Causality {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-        }
-    }
-}
-
-impl Variability {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Variability::Constant => "constant",
-            Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
-            Variability::Discrete => "discrete",
-            Variability::Continuous => "continuous",
-        }
-    }
-}
-
-impl Initial {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Initial::Exact => "exact",
-            Initial::Approx => "approx",
-            Initial::Calculated => "calculated",
-        }
-    }
-}
-
-/// How a known enters an unknown (`dependenciesKind`). Only the two kinds the standard allows
-/// in `<InitialUnknowns>` are used.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DependencyKind {
-    /// No particular structure, `f(v)`.
-    Dependent,
-    /// A constant factor, `c·v`.
-    Constant,
-}
-
-impl DependencyKind {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            DependencyKind::Dependent => "dependent",
-            DependencyKind::Constant => "constant",
-        }
-    }
-}
+pub use fsmc_fmi::{Causality, DependencyKind, Initial, Variability};
 
 /// The type of a ScalarVariable. Integer and Enumeration values live in the same `f64`
 /// store as Real ones (every `i32` is exact in an `f64`).
@@ -281,6 +202,36 @@ impl Variable {
 pub struct VariableTable {
     variables: Vec<Variable>,
     enumerations: Vec<EnumerationType>,
+    arrays: Vec<ArrayDecl>,
+    /// The parameter that is the model's sample period, if it samples on a clock of its own
+    /// (FMI 3.0 can declare that clock: [`crate::fmi3::Form::Clocked`]).
+    sample_period: Option<u32>,
+}
+
+/// Variables declared together as a vector or matrix ([`VariableTable::vector`],
+/// [`VariableTable::matrix`]) and named `base[i]` / `base[i,j]`: FMI 2.0 lists them as
+/// scalars, FMI 3.0 may declare them as one array variable (`<Dimension>`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArrayDecl {
+    /// `x` of `x[1]`, `x[2]` ...
+    pub name: String,
+    /// The value reference of the first element; the others follow row by row.
+    pub first: u32,
+    /// The size of each dimension (one for a vector, rows and columns for a matrix).
+    pub dims: Vec<u32>,
+    /// What the elements' descriptions have in common (the part before the element's number).
+    pub description: String,
+}
+
+impl ArrayDecl {
+    /// The number of elements.
+    pub fn len(&self) -> u32 {
+        self.dims.iter().product()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 impl VariableTable {
@@ -296,6 +247,78 @@ impl VariableTable {
 
     pub fn enumerations(&self) -> &[EnumerationType] {
         &self.enumerations
+    }
+
+    /// The value reference of the sample-period parameter ([`VariableTable::set_sample_period`]).
+    pub fn sample_period(&self) -> Option<u32> {
+        self.sample_period
+    }
+
+    /// Declares parameter `vr` the model's sample period: the model samples its inputs at
+    /// `start + k·value` and holds its outputs between samples.
+    pub fn set_sample_period(&mut self, vr: u32) {
+        self.sample_period = Some(vr);
+    }
+
+    /// The vectors and matrices, in declaration order.
+    pub fn arrays(&self) -> &[ArrayDecl] {
+        &self.arrays
+    }
+
+    /// Records the elements `first..` just pushed as one array, if their names are
+    /// `base[index]` with one base, in row-major order (else they stay scalars only).
+    pub(crate) fn record_array(&mut self, first: u32, dims: Vec<u32>) {
+        let count: u32 = dims.iter().product();
+        if count == 0 {
+            return;
+        }
+        let elements = &self.variables[first as usize..(first + count) as usize];
+        let Some(base) = elements[0].name.split_once('[').map(|(b, _)| b.to_string()) else {
+            return;
+        };
+        let expected = |k: u32| -> String {
+            let mut rest = k;
+            let mut indices = Vec::new();
+            for &d in dims.iter().rev() {
+                indices.push((rest % d + 1).to_string());
+                rest /= d;
+            }
+            indices.reverse();
+            format!("{base}[{}]", indices.join(","))
+        };
+        let same_kind = elements.iter().all(|v| {
+            v.ty == elements[0].ty
+                && v.causality == elements[0].causality
+                && v.variability == elements[0].variability
+                && v.initial == elements[0].initial
+                && v.unit == elements[0].unit
+        });
+        let named = (0..count).all(|k| elements[k as usize].name == expected(k));
+        if !(same_kind && named) {
+            return;
+        }
+        let mut common = elements[0].description.clone();
+        for v in &elements[1..] {
+            let n = common
+                .char_indices()
+                .zip(v.description.chars())
+                .take_while(|((_, a), b)| a == b)
+                .count();
+            let end = common
+                .char_indices()
+                .nth(n)
+                .map_or(common.len(), |(i, _)| i);
+            common.truncate(end);
+        }
+        let description = common
+            .trim_end_matches(|c: char| c.is_whitespace() || c == '(' || c == ',')
+            .to_string();
+        self.arrays.push(ArrayDecl {
+            name: base,
+            first,
+            dims,
+            description,
+        });
     }
 
     /// Adds a variable and returns its value reference.
