@@ -57,7 +57,8 @@ pub struct Fsmc {
     gamma: f64,
     delta: f64,
     beta: f64,
-    rho: f64,
+    /// `sgn(CB) ρ`, the first factor of the estimator's switching term (computed once).
+    signed_rho: f64,
     epsilon: f64,
     u0: f64,
     u: f64,
@@ -98,6 +99,7 @@ pub fn check_u0_within(u0: f64, u_min: f64, u_max: f64) -> Result<(), Text> {
 }
 
 /// Sign with `sgn(0) = 0` (unlike `f64::signum`).
+#[inline]
 pub fn sgn(v: f64) -> f64 {
     if v > 0.0 {
         1.0
@@ -108,11 +110,23 @@ pub fn sgn(v: f64) -> f64 {
     }
 }
 
-fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
-    row.iter()
-        .zip(x.iter().zip(x_ref))
-        .map(|(r, (x, xr))| r * (x - xr))
-        .sum()
+/// `(C ξ, (CA + λC) ξ, (CA² + λCA) ξ, CA ξ)` for `ξ = x − x_ref`: the law's four products
+/// in one pass over the states (one subtraction per state, not four loops). Each sum runs
+/// over the states in order from −0, as `Iterator::sum` does, so the result is bit for bit
+/// that of four separate sums.
+#[inline(always)]
+fn error_products(rows: (&[f64], &[f64], &[f64], &[f64]), x: &[f64], x_ref: &[f64]) -> [f64; 4] {
+    let (c, surface, surface_rate, ca) = rows;
+    let mut sums = [-0.0; 4];
+    let coefficients = c.iter().zip(surface).zip(surface_rate).zip(ca);
+    for ((((c, s), r), a), (x, xr)) in coefficients.zip(x.iter().zip(x_ref)) {
+        let xi = x - xr;
+        sums[0] += c * xi;
+        sums[1] += s * xi;
+        sums[2] += r * xi;
+        sums[3] += a * xi;
+    }
+    sums
 }
 
 impl Fsmc {
@@ -129,7 +143,7 @@ impl Fsmc {
             gamma: g.gamma,
             delta: g.delta,
             beta: g.beta,
-            rho: g.rho,
+            signed_rho: sgn(terms.cb) * g.rho,
             epsilon: g.epsilon,
             u0: design.u0(),
             u: design.u0(),
@@ -243,22 +257,28 @@ impl Fsmc {
 
     /// The law at the current state for measurement `x`: signals, the estimator state used,
     /// and `ẑ̇` (what [`Fsmc::advance`] needs). Does not change the controller.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         debug_assert_eq!(x.len(), self.c.len());
         debug_assert_eq!(x_ref.len(), self.c.len());
-        let z = dot_error(&self.c, x, x_ref);
+        let rows = (
+            &self.c[..],
+            &self.surface[..],
+            &self.surface_rate[..],
+            &self.ca[..],
+        );
+        let [z, surface_x, surface_rate_x, ca_x] = error_products(rows, x, x_ref);
         let z_hat = if self.started { self.z_hat } else { z };
         let e = z - z_hat;
-        let v = sgn(self.cb) * self.rho * e / (e.abs() + self.epsilon);
+        let v = self.signed_rho * e / (e.abs() + self.epsilon);
         let d_hat = self.beta * e / self.cb + v;
-        let sigma_hat = dot_error(&self.surface, x, x_ref) + self.cb * (self.u + d_hat);
-        let omega = (-dot_error(&self.surface_rate, x, x_ref)
+        let sigma_hat = surface_x + self.cb * (self.u + d_hat);
+        let omega = (-surface_rate_x
             - self.surface_rate_u * self.u
             - self.gamma * sigma_hat
             - self.delta * sgn(sigma_hat))
             / self.cb;
-        let z_hat_rate = dot_error(&self.ca, x, x_ref) + self.beta * e + self.cb * (self.u + v);
+        let z_hat_rate = ca_x + self.beta * e + self.cb * (self.u + v);
         Evaluation {
             signals: Signals {
                 u: self.u,

@@ -490,9 +490,19 @@ impl Controller {
 
     /// The law at the current state for `x`, without advancing: `signals(x, x_ref)` is
     /// `evaluate(x, x_ref).signals`. Keep it to [`Controller::advance`] the state later
-    /// without evaluating the law again.
-    #[inline]
+    /// without evaluating the law again. The FSMC's law is inlined into the caller (an FMU's
+    /// sample: its result then stays in registers, docs/performance.md); the other laws are
+    /// one call away.
+    #[inline(always)]
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
+        match self {
+            Controller::Fsmc(c) => c.evaluate(x, x_ref),
+            other => other.evaluate_other(x, x_ref),
+        }
+    }
+
+    #[inline(never)]
+    fn evaluate_other(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         match self {
             Controller::Fsmc(c) => c.evaluate(x, x_ref),
             #[cfg(feature = "std")]
