@@ -149,14 +149,15 @@ fn save_block(saved: &mut [f64], block: &[f64]) {
     }
 }
 
-/// The position of the first NaN or infinity in `block`, without a branch per value (the
-/// block of four without a loop).
+/// The position of the first NaN or infinity in `block`. The usual block of four finite
+/// values is one test (`v * 0.0` is 0 for a finite `v` and NaN for NaN and ±∞, so the sum
+/// is 0 exactly when all four are finite); the position is looked for only when it is not.
 #[inline(always)]
 fn first_non_finite(block: &[f64]) -> Option<usize> {
     if let Ok([a, b, c, d]) = <&[f64; 4]>::try_from(block) {
-        let bad = |v: &f64, bit: u32| u32::from(!v.is_finite()) << bit;
-        let mask = bad(a, 0) | bad(b, 1) | bad(c, 2) | bad(d, 3);
-        return (mask != 0).then(|| mask.trailing_zeros() as usize);
+        if (a * 0.0 + b * 0.0) + (c * 0.0 + d * 0.0) == 0.0 {
+            return None;
+        }
     }
     block.iter().position(|value| !value.is_finite())
 }
@@ -498,7 +499,7 @@ impl<M: Model> Instance<M> {
     /// Calculates the outputs. A model that produced a non-finite value has left its valid
     /// range: that is an error, and the last consistent values are kept, because getters in
     /// the Error state must not hand out that NaN.
-    #[inline]
+    #[inline(always)]
     fn recalculate(&mut self) -> Result<(), String> {
         save_block(&mut self.previous, &self.values[self.calculated.clone()]);
         self.model.calculate(self.time, &mut self.values);
