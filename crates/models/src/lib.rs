@@ -147,7 +147,7 @@ impl Model for AnyModel {
     fn configure(&mut self, values: &[f64], log: &mut dyn Log) -> Result<(), String> {
         each_model!(self, m => m.configure(values, log))
     }
-    #[inline]
+    #[inline(always)]
     fn calculate(&mut self, time: f64, values: &mut [f64]) {
         each_model!(self, m => m.calculate(time, values))
     }

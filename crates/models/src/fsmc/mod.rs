@@ -353,7 +353,7 @@ pub struct FsmcModel {
     /// outputs of these inputs), so that a sample (set, get, step or set, step, get with held
     /// inputs) evaluates the law once, not twice. Any change of the controller's state, and a
     /// calculation between samples, clears it.
-    last_evaluation: Option<Evaluation>,
+    last_evaluation: LastEvaluation,
     /// `implicit_fsmc`'s predictor (from the design file: not an FMU variable).
     predictor: PredictorGains,
     /// The FSMC's integral action (from the design file: not an FMU variable).
@@ -406,7 +406,7 @@ impl FsmcModel {
             table,
             vars,
             running: None,
-            last_evaluation: None,
+            last_evaluation: LastEvaluation::default(),
             predictor: PredictorGains::DEFAULT,
             integral: None,
         }
@@ -544,7 +544,7 @@ impl Model for FsmcModel {
             told_several_samples: false,
             told_estimator: false,
         });
-        self.last_evaluation = None;
+        self.last_evaluation.clear();
         Ok(())
     }
 
@@ -554,10 +554,10 @@ impl Model for FsmcModel {
         let v = &self.vars;
         let u0 = v.u0.get(values);
         *v.outputs.get_mut(values) = [u0 + 0.0, 0.0, 0.0, 0.0];
-        self.last_evaluation = None;
+        self.last_evaluation.clear();
     }
 
-    #[inline]
+    #[inline(always)]
     fn calculate(&mut self, _time: f64, values: &mut [f64]) {
         let Some(running) = &self.running else {
             return;
@@ -567,11 +567,11 @@ impl Model for FsmcModel {
         // samples, those of the last sample (held).
         let s = if running.clock.is_none_or(|clock| clock.due()) {
             let (x, x_ref) = inputs(values, v);
-            self.last_evaluation
-                .insert(running.controller.evaluate(x, x_ref))
-                .signals
+            let evaluation = running.controller.evaluate(x, x_ref);
+            self.last_evaluation.set(evaluation);
+            evaluation.signals
         } else {
-            self.last_evaluation = None;
+            self.last_evaluation.clear();
             running.held
         };
         // `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero inputs).
@@ -636,7 +636,7 @@ impl Model for FsmcModel {
             d_hat,
         };
         r.checked_step = f64::NAN;
-        self.last_evaluation = None;
+        self.last_evaluation.clear();
         Ok(())
     }
 
@@ -677,7 +677,7 @@ impl Model for FsmcModel {
             // A reference to the stored evaluation, not a copy (a copy read back in wider
             // loads than it was written stalls the law's result; docs/performance.md).
             let fresh;
-            let first = match (calculated, &self.last_evaluation) {
+            let first = match (calculated, self.last_evaluation.get()) {
                 (true, Some(evaluation)) if evaluation.period == 0.0 || evaluation.period == ts => {
                     evaluation
                 }
@@ -704,7 +704,7 @@ impl Model for FsmcModel {
         }
         // The state moved on (or stayed between samples): the stored evaluation is not
         // current any more.
-        self.last_evaluation = None;
+        self.last_evaluation.clear();
         stepped
     }
 }
@@ -815,8 +815,33 @@ fn advance_baseline(
     ))
 }
 
+/// The law's evaluation of the last calculation and whether it is still current: a flag
+/// beside the value rather than an `Option`, which is built on the stack and copied into
+/// place on every sample (docs/performance.md).
+#[derive(Clone, Copy, Debug, Default)]
+struct LastEvaluation {
+    current: bool,
+    evaluation: Evaluation,
+}
+
+impl LastEvaluation {
+    #[inline(always)]
+    fn get(&self) -> Option<&Evaluation> {
+        self.current.then_some(&self.evaluation)
+    }
+    #[inline(always)]
+    fn set(&mut self, evaluation: Evaluation) {
+        self.evaluation = evaluation;
+        self.current = true;
+    }
+    #[inline(always)]
+    fn clear(&mut self) {
+        self.current = false;
+    }
+}
+
 /// `x` and `x_ref` from the value store.
-#[inline]
+#[inline(always)]
 fn inputs<'a>(values: &'a [f64], v: &FsmcVariables) -> (&'a [f64], &'a [f64]) {
     v.inputs.get(values).split_at(v.n)
 }
