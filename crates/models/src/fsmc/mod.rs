@@ -734,11 +734,8 @@ fn step_size_check(r: &mut Running, h: f64, log: &mut dyn Log) -> Result<(), Str
 fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), String> {
     let s = evaluation.signals;
     let next_z_hat = evaluation.z_hat + ts * evaluation.z_hat_rate;
-    if !(s.omega.is_finite()
-        & s.sigma_hat.is_finite()
-        & s.d_hat.is_finite()
-        & next_z_hat.is_finite())
-    {
+    // `v * 0.0` is 0 for a finite `v` and NaN otherwise: one test for all four.
+    if (s.omega * 0.0 + s.sigma_hat * 0.0) + (s.d_hat * 0.0 + next_z_hat * 0.0) != 0.0 {
         return Err(not_finite_step(evaluation, ts));
     }
     match &mut r.controller {
@@ -831,7 +828,34 @@ impl LastEvaluation {
     }
     #[inline(always)]
     fn set(&mut self, evaluation: Evaluation) {
-        self.evaluation = evaluation;
+        // Field by field: a whole-struct assignment is copied through the stack.
+        let Evaluation {
+            signals:
+                Signals {
+                    u,
+                    omega,
+                    sigma_hat,
+                    d_hat,
+                },
+            z_hat,
+            z_hat_rate,
+            predictor: [p0, p1, p2, p3],
+            period,
+            integrand,
+        } = evaluation;
+        let stored = &mut self.evaluation;
+        stored.signals.u = u;
+        stored.signals.omega = omega;
+        stored.signals.sigma_hat = sigma_hat;
+        stored.signals.d_hat = d_hat;
+        stored.z_hat = z_hat;
+        stored.z_hat_rate = z_hat_rate;
+        stored.predictor[0] = p0;
+        stored.predictor[1] = p1;
+        stored.predictor[2] = p2;
+        stored.predictor[3] = p3;
+        stored.period = period;
+        stored.integrand = integrand;
         self.current = true;
     }
     #[inline(always)]
