@@ -249,7 +249,15 @@ impl Fsmc {
             z_hat_rate,
             ..
         } = *evaluation;
-        self.u = (self.u + ts * signals.omega).clamp(self.u_min, self.u_max);
+        // `clamp` without its panic check of the limits' order (set_u_limits ensures it).
+        let u = self.u + ts * signals.omega;
+        self.u = if u < self.u_min {
+            self.u_min
+        } else if u > self.u_max {
+            self.u_max
+        } else {
+            u
+        };
         self.z_hat = z_hat + ts * z_hat_rate;
         self.started = true;
         signals

@@ -667,44 +667,40 @@ impl Model for FsmcModel {
                 (1, h)
             }
         };
-        let mut stepped = Ok(());
-        if samples != 0 {
-            // The implicit laws compute for the period of the sample (with a clock, set at
-            // configuration; unchanged, this costs a comparison).
-            r.controller.prepare(ts);
-            // The first sample may be the one `calculate` evaluated at this state for these
-            // inputs: either way `advance(evaluate(..))` is `step(..)`, bit for bit.
-            // A reference to the stored evaluation, not a copy (a copy read back in wider
-            // loads than it was written stalls the law's result; docs/performance.md).
-            let fresh;
-            let first = match (calculated, self.last_evaluation.get()) {
-                (true, Some(evaluation)) if evaluation.period == 0.0 || evaluation.period == ts => {
-                    evaluation
-                }
-                _ => {
-                    let (x, x_ref) = inputs(values, &self.vars);
-                    fresh = r.controller.evaluate(x, x_ref);
-                    &fresh
-                }
-            };
-            // A refused sample refuses the whole step: a step of several samples keeps what
-            // to put back (one sample is refused before it changes anything).
-            let saved = (samples > 1).then(|| (r.controller.state(), r.held));
-            stepped = sample(r, first, ts);
-            if stepped.is_ok() && samples > 1 {
-                stepped = several_samples(r, inputs(values, &self.vars), (h, ts, samples), log);
+        // The first sample may be the one `calculate` evaluated at this state for these
+        // inputs: either way `advance(evaluate(..))` is `step(..)`, bit for bit. A reference
+        // to the stored evaluation, not a copy (a copy read back in wider loads than it was
+        // written stalls the law's result; docs/performance.md).
+        let reused = match (calculated, self.last_evaluation.get()) {
+            (true, Some(evaluation)) if evaluation.period == 0.0 || evaluation.period == ts => {
+                Some(evaluation)
             }
-            if stepped.is_err() {
-                r.clock = clock_before;
-                if let Some((state, held)) = saved {
-                    r.controller.set_state(state)?;
-                    r.held = held;
-                }
+            _ => None,
+        };
+        let stepped = match samples {
+            0 => Ok(()),
+            // The usual step: one sample, refused before it changes anything.
+            1 => {
+                r.controller.prepare(ts);
+                let fresh;
+                let first = match reused {
+                    Some(evaluation) => evaluation,
+                    None => {
+                        let (x, x_ref) = inputs(values, &self.vars);
+                        fresh = r.controller.evaluate(x, x_ref);
+                        &fresh
+                    }
+                };
+                sample(r, first, ts)
             }
-        }
+            _ => several_samples(r, reused, inputs(values, &self.vars), (h, ts, samples), log),
+        };
         // The state moved on (or stayed between samples): the stored evaluation is not
         // current any more.
         self.last_evaluation.clear();
+        if stepped.is_err() {
+            r.clock = clock_before;
+        }
         stepped
     }
 }
@@ -748,19 +744,36 @@ fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), Strin
     Ok(())
 }
 
-/// The samples after the first of a step that spans several, with the inputs held; the first
-/// time this happens, tells the host. The first refused sample ends the step (the caller puts
-/// the controller and the clock back).
+/// A step that spans several samples, with the inputs held (the first sample may reuse
+/// `reused`, the evaluation of the last calculation); the first time this happens, tells the
+/// host. A refused sample refuses the whole step: the controller is put back as it was
+/// before the step (the caller puts the clock back).
 #[inline(never)]
 fn several_samples(
     r: &mut Running,
+    reused: Option<&Evaluation>,
     (x, x_ref): (&[f64], &[f64]),
     (h, ts, samples): (f64, f64, u64),
     log: &mut dyn Log,
 ) -> Result<(), String> {
+    r.controller.prepare(ts);
+    let saved = (r.controller.state(), r.held);
+    let mut stepped = match reused {
+        Some(evaluation) => sample(r, evaluation, ts),
+        None => sample(r, &r.controller.evaluate(x, x_ref), ts),
+    };
     for _ in 1..samples {
+        if stepped.is_err() {
+            break;
+        }
         let evaluation = r.controller.evaluate(x, x_ref);
-        sample(r, &evaluation, ts)?;
+        stepped = sample(r, &evaluation, ts);
+    }
+    if let Err(e) = stepped {
+        let (state, held) = saved;
+        r.controller.set_state(state)?;
+        r.held = held;
+        return Err(e);
     }
     if !r.told_several_samples {
         tell_several_samples(r, h, ts, samples, log);
