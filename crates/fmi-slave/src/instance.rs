@@ -152,10 +152,12 @@ fn save_block(saved: &mut [f64], block: &[f64]) {
 /// The position of the first NaN or infinity in `block`. The usual block of four finite
 /// values is one test (`v * 0.0` is 0 for a finite `v` and NaN for NaN and ±∞, so the sum
 /// is 0 exactly when all four are finite); the position is looked for only when it is not.
+/// Summed as `(a, b) + (c, d)` pairs: the block is read in the two halves the model wrote,
+/// not across them (a load across two stores still in flight waits for them).
 #[inline(always)]
 fn first_non_finite(block: &[f64]) -> Option<usize> {
     if let Ok([a, b, c, d]) = <&[f64; 4]>::try_from(block) {
-        if (a * 0.0 + b * 0.0) + (c * 0.0 + d * 0.0) == 0.0 {
+        if (a * 0.0 + c * 0.0) + (b * 0.0 + d * 0.0) == 0.0 {
             return None;
         }
     }

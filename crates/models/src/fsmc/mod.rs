@@ -728,10 +728,13 @@ fn step_size_check(r: &mut Running, h: f64, log: &mut dyn Log) -> Result<(), Str
 /// (clamped to finite limits: parameters are finite).
 #[inline(always)]
 fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), String> {
-    let s = evaluation.signals;
+    let s = &evaluation.signals;
     let next_z_hat = evaluation.z_hat + ts * evaluation.z_hat_rate;
-    // `v * 0.0` is 0 for a finite `v` and NaN otherwise: one test for all four.
-    if (s.omega * 0.0 + s.sigma_hat * 0.0) + (s.d_hat * 0.0 + next_z_hat * 0.0) != 0.0 {
+    // `v * 0.0` is 0 for a finite `v` and NaN otherwise: one test for all four. In this
+    // order the compiler reads `omega` alone and `sigma_hat, d_hat` as one pair, as
+    // `calculate` stored them; a load across two stores still in flight waits for them
+    // (docs/performance.md).
+    if (s.omega * 0.0 + s.d_hat * 0.0) + (next_z_hat * 0.0 + s.sigma_hat * 0.0) != 0.0 {
         return Err(not_finite_step(evaluation, ts));
     }
     match &mut r.controller {
@@ -740,7 +743,7 @@ fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), Strin
         }
         controller => advance_baseline(controller, evaluation, ts)?,
     }
-    r.held = s;
+    r.held = evaluation.signals;
     Ok(())
 }
 
