@@ -6,7 +6,7 @@
 //! `u ← u + Ts ω`, `ẑ ← ẑ + Ts (CAξ + βe + CB(u + v))`.
 
 use super::design::Design;
-use crate::storage::{Row, Text};
+use crate::storage::{List, Text};
 use fsmc_numbers::Readable;
 
 /// What the controller produces at one sample.
@@ -43,14 +43,9 @@ pub struct Evaluation {
 /// is a handful of dot products and no allocation.
 #[derive(Clone, Debug)]
 pub struct Fsmc {
-    /// `C`
-    c: Row,
-    /// `C A`
-    ca: Row,
-    /// `C A + λ C`
-    surface: Row,
-    /// `C A² + λ C A`
-    surface_rate: Row,
+    /// Per state `i`, the law's four rows side by side: `[C, C A + λ C, C A² + λ C A, C A]`
+    /// at column `i`, so that a sample reads them in one pass.
+    rows: List<[f64; 4]>,
     cb: f64,
     /// `C A B + λ C B`
     surface_rate_u: f64,
@@ -115,16 +110,13 @@ pub fn sgn(v: f64) -> f64 {
 /// over the states in order from −0, as `Iterator::sum` does, so the result is bit for bit
 /// that of four separate sums.
 #[inline(always)]
-fn error_products(rows: (&[f64], &[f64], &[f64], &[f64]), x: &[f64], x_ref: &[f64]) -> [f64; 4] {
-    let (c, surface, surface_rate, ca) = rows;
+fn error_products(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
     let mut sums = [-0.0; 4];
-    let coefficients = c.iter().zip(surface).zip(surface_rate).zip(ca);
-    for ((((c, s), r), a), (x, xr)) in coefficients.zip(x.iter().zip(x_ref)) {
+    for (row, (x, xr)) in rows.iter().zip(x.iter().zip(x_ref)) {
         let xi = x - xr;
-        sums[0] += c * xi;
-        sums[1] += s * xi;
-        sums[2] += r * xi;
-        sums[3] += a * xi;
+        for (sum, r) in sums.iter_mut().zip(row) {
+            *sum += r * xi;
+        }
     }
     sums
 }
@@ -134,10 +126,10 @@ impl Fsmc {
         let g = design.gains();
         let terms = design.law_terms();
         Fsmc {
-            c: design.c().iter().copied().collect(),
-            ca: terms.ca.iter().copied().collect(),
-            surface: terms.surface.iter().copied().collect(),
-            surface_rate: terms.surface_rate.iter().copied().collect(),
+            rows: (design.c().iter().zip(terms.surface.iter()))
+                .zip(terms.surface_rate.iter().zip(terms.ca.iter()))
+                .map(|((c, s), (r, a))| [*c, *s, *r, *a])
+                .collect(),
             cb: terms.cb,
             surface_rate_u: terms.surface_rate_u,
             gamma: g.gamma,
@@ -168,7 +160,7 @@ impl Fsmc {
 
     /// Number of plant states the controller expects.
     pub fn order(&self) -> usize {
-        self.c.len()
+        self.rows.len()
     }
 
     /// Back to the state before the first sample.
@@ -267,15 +259,9 @@ impl Fsmc {
     /// and `ẑ̇` (what [`Fsmc::advance`] needs). Does not change the controller.
     #[inline(always)]
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
-        debug_assert_eq!(x.len(), self.c.len());
-        debug_assert_eq!(x_ref.len(), self.c.len());
-        let rows = (
-            &self.c[..],
-            &self.surface[..],
-            &self.surface_rate[..],
-            &self.ca[..],
-        );
-        let [z, surface_x, surface_rate_x, ca_x] = error_products(rows, x, x_ref);
+        debug_assert_eq!(x.len(), self.rows.len());
+        debug_assert_eq!(x_ref.len(), self.rows.len());
+        let [z, surface_x, surface_rate_x, ca_x] = error_products(&self.rows, x, x_ref);
         let z_hat = if self.started { self.z_hat } else { z };
         let e = z - z_hat;
         let v = self.signed_rho * e / (e.abs() + self.epsilon);
