@@ -690,10 +690,11 @@ impl<M: Model> Instance<M> {
             return self.refuse_value(function, family, vr, refusal);
         }
         let (mut parameters, mut changed) = (false, false);
-        let store = &mut self.values[..self.access.len()];
+        let access = &self.access[..];
+        let store = &mut self.values[..access.len()];
         for (&vr, &value) in vrs.iter().zip(values) {
             let value = to_f64(value);
-            parameters |= self.access[vr as usize].flags & Access::PARAMETER != 0;
+            parameters |= access[vr as usize].flags & Access::PARAMETER != 0;
             changed |= store[vr as usize].to_bits() != value.to_bits();
             store[vr as usize] = value;
         }
