@@ -369,7 +369,9 @@ static inline double instant(const Clock *c, uint64_t k) {
 }
 
 /* The samples of the step [t, t + h) with the FMU's time tolerance: their number in *taken,
- * the counter moved past them. -1 (nothing changed) for a step of too many samples. */
+ * the counter moved past them. -1 (nothing changed) for a step of too many samples, -2 for a
+ * clock whose next sample lies more than the longest step before t (a restored clock may lag
+ * the step arbitrarily far: the catch-up is bounded as well). */
 static inline int clock_step(Clock *c, double t, double h, double time_tol, uint64_t *taken) {
     double shorter, snap, tol, end, at;
     uint64_t k;
@@ -384,6 +386,7 @@ static inline int clock_step(Clock *c, double t, double h, double time_tol, uint
     end = t + h;
     k = c->next + (uint64_t)c->due;
     at = instant(c, k);
+    if (UNLIKELY(at < t - c->longest_step)) return -2;
     while (at < end - tol) {
         k++;
         at = instant(c, k);
@@ -1134,7 +1137,13 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
     calculated = !m->outputs_stale;
     if (m->has_clock) {
         Clock before = m->clock;
-        if (UNLIKELY(clock_step(&m->clock, t, h, tol, &samples) != 0))
+        int clocked = clock_step(&m->clock, t, h, tol, &samples);
+        if (UNLIKELY(clocked == -2))
+            return fail(m, "fmi2DoStep",
+                        "the sample clock's next sample lies more than %g samples of %g s "
+                        "before the step's start (was the FMU state set from another run?)",
+                        MAX_SAMPLES_PER_STEP, m->clock.period);
+        if (UNLIKELY(clocked != 0))
             return fail(m, "fmi2DoStep",
                         "a communication step of %g s spans %g samples of %g s, more than the "
                         "%g one call may take (use shorter steps or a longer sample_period)",
