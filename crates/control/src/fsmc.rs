@@ -108,9 +108,33 @@ pub fn sgn(v: f64) -> f64 {
 /// `(C ξ, (CA + λC) ξ, (CA² + λCA) ξ, CA ξ)` for `ξ = x − x_ref`: the law's four products
 /// in one pass over the states (one subtraction per state, not four loops). Each sum runs
 /// over the states in order from −0, as `Iterator::sum` does, so the result is bit for bit
-/// that of four separate sums.
+/// that of four separate sums. Orders up to 4 take the same sums unrolled (their length
+/// known, no loop).
 #[inline(always)]
 fn error_products(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
+    match rows.len() {
+        1 => products_of_order::<1>(rows, x, x_ref),
+        2 => products_of_order::<2>(rows, x, x_ref),
+        3 => products_of_order::<3>(rows, x, x_ref),
+        4 => products_of_order::<4>(rows, x, x_ref),
+        _ => products(rows, x, x_ref),
+    }
+}
+
+#[inline(always)]
+fn products_of_order<const N: usize>(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
+    match (
+        <&[[f64; 4]; N]>::try_from(rows),
+        <&[f64; N]>::try_from(x),
+        <&[f64; N]>::try_from(x_ref),
+    ) {
+        (Ok(rows), Ok(x), Ok(x_ref)) => products(rows, x, x_ref),
+        _ => products(rows, x, x_ref),
+    }
+}
+
+#[inline(always)]
+fn products(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
     let mut sums = [-0.0; 4];
     for (row, (x, xr)) in rows.iter().zip(x.iter().zip(x_ref)) {
         let xi = x - xr;
