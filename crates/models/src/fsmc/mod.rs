@@ -680,18 +680,19 @@ impl Model for FsmcModel {
         let stepped = match samples {
             0 => Ok(()),
             // The usual step: one sample, refused before it changes anything.
+            // A fresh evaluation is sampled in its own arm, not through a reference shared
+            // with the reused one: so it stays in registers instead of being copied through
+            // the stack on the law's critical path.
             1 => {
                 r.controller.prepare(ts);
-                let fresh;
-                let first = match reused {
-                    Some(evaluation) => evaluation,
+                match reused {
+                    Some(evaluation) => sample(r, evaluation, ts),
                     None => {
                         let (x, x_ref) = inputs(values, &self.vars);
-                        fresh = r.controller.evaluate(x, x_ref);
-                        &fresh
+                        let evaluation = r.controller.evaluate(x, x_ref);
+                        sample(r, &evaluation, ts)
                     }
-                };
-                sample(r, first, ts)
+                }
             }
             _ => several_samples(r, reused, inputs(values, &self.vars), (h, ts, samples), log),
         };
