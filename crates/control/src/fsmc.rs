@@ -6,7 +6,7 @@
 //! `u ← u + Ts ω`, `ẑ ← ẑ + Ts (CAξ + βe + CB(u + v))`.
 
 use super::design::Design;
-use crate::storage::{Row, Text};
+use crate::storage::{List, Text};
 use fsmc_numbers::Readable;
 
 /// What the controller produces at one sample.
@@ -43,21 +43,17 @@ pub struct Evaluation {
 /// is a handful of dot products and no allocation.
 #[derive(Clone, Debug)]
 pub struct Fsmc {
-    /// `C`
-    c: Row,
-    /// `C A`
-    ca: Row,
-    /// `C A + λ C`
-    surface: Row,
-    /// `C A² + λ C A`
-    surface_rate: Row,
+    /// Per state `i`, the law's four rows side by side: `[C, C A + λ C, C A² + λ C A, C A]`
+    /// at column `i`, so that a sample reads them in one pass.
+    rows: List<[f64; 4]>,
     cb: f64,
     /// `C A B + λ C B`
     surface_rate_u: f64,
     gamma: f64,
     delta: f64,
     beta: f64,
-    rho: f64,
+    /// `sgn(CB) ρ`, the first factor of the estimator's switching term (computed once).
+    signed_rho: f64,
     epsilon: f64,
     u0: f64,
     u: f64,
@@ -98,6 +94,7 @@ pub fn check_u0_within(u0: f64, u_min: f64, u_max: f64) -> Result<(), Text> {
 }
 
 /// Sign with `sgn(0) = 0` (unlike `f64::signum`).
+#[inline]
 pub fn sgn(v: f64) -> f64 {
     if v > 0.0 {
         1.0
@@ -108,11 +105,44 @@ pub fn sgn(v: f64) -> f64 {
     }
 }
 
-fn dot_error(row: &[f64], x: &[f64], x_ref: &[f64]) -> f64 {
-    row.iter()
-        .zip(x.iter().zip(x_ref))
-        .map(|(r, (x, xr))| r * (x - xr))
-        .sum()
+/// `(C ξ, (CA + λC) ξ, (CA² + λCA) ξ, CA ξ)` for `ξ = x − x_ref`: the law's four products
+/// in one pass over the states (one subtraction per state, not four loops). Each sum runs
+/// over the states in order from −0, as `Iterator::sum` does, so the result is bit for bit
+/// that of four separate sums. Orders up to 4 take the same sums unrolled (their length
+/// known, no loop).
+#[inline(always)]
+fn error_products(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
+    match rows.len() {
+        1 => products_of_order::<1>(rows, x, x_ref),
+        2 => products_of_order::<2>(rows, x, x_ref),
+        3 => products_of_order::<3>(rows, x, x_ref),
+        4 => products_of_order::<4>(rows, x, x_ref),
+        _ => products(rows, x, x_ref),
+    }
+}
+
+#[inline(always)]
+fn products_of_order<const N: usize>(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
+    match (
+        <&[[f64; 4]; N]>::try_from(rows),
+        <&[f64; N]>::try_from(x),
+        <&[f64; N]>::try_from(x_ref),
+    ) {
+        (Ok(rows), Ok(x), Ok(x_ref)) => products(rows, x, x_ref),
+        _ => products(rows, x, x_ref),
+    }
+}
+
+#[inline(always)]
+fn products(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
+    let mut sums = [-0.0; 4];
+    for (row, (x, xr)) in rows.iter().zip(x.iter().zip(x_ref)) {
+        let xi = x - xr;
+        for (sum, r) in sums.iter_mut().zip(row) {
+            *sum += r * xi;
+        }
+    }
+    sums
 }
 
 impl Fsmc {
@@ -120,16 +150,16 @@ impl Fsmc {
         let g = design.gains();
         let terms = design.law_terms();
         Fsmc {
-            c: design.c().iter().copied().collect(),
-            ca: terms.ca.iter().copied().collect(),
-            surface: terms.surface.iter().copied().collect(),
-            surface_rate: terms.surface_rate.iter().copied().collect(),
+            rows: (design.c().iter().zip(terms.surface.iter()))
+                .zip(terms.surface_rate.iter().zip(terms.ca.iter()))
+                .map(|((c, s), (r, a))| [*c, *s, *r, *a])
+                .collect(),
             cb: terms.cb,
             surface_rate_u: terms.surface_rate_u,
             gamma: g.gamma,
             delta: g.delta,
             beta: g.beta,
-            rho: g.rho,
+            signed_rho: sgn(terms.cb) * g.rho,
             epsilon: g.epsilon,
             u0: design.u0(),
             u: design.u0(),
@@ -154,7 +184,7 @@ impl Fsmc {
 
     /// Number of plant states the controller expects.
     pub fn order(&self) -> usize {
-        self.c.len()
+        self.rows.len()
     }
 
     /// Back to the state before the first sample.
@@ -235,7 +265,15 @@ impl Fsmc {
             z_hat_rate,
             ..
         } = *evaluation;
-        self.u = (self.u + ts * signals.omega).clamp(self.u_min, self.u_max);
+        // `clamp` without its panic check of the limits' order (set_u_limits ensures it).
+        let u = self.u + ts * signals.omega;
+        self.u = if u < self.u_min {
+            self.u_min
+        } else if u > self.u_max {
+            self.u_max
+        } else {
+            u
+        };
         self.z_hat = z_hat + ts * z_hat_rate;
         self.started = true;
         signals
@@ -243,22 +281,22 @@ impl Fsmc {
 
     /// The law at the current state for measurement `x`: signals, the estimator state used,
     /// and `ẑ̇` (what [`Fsmc::advance`] needs). Does not change the controller.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
-        debug_assert_eq!(x.len(), self.c.len());
-        debug_assert_eq!(x_ref.len(), self.c.len());
-        let z = dot_error(&self.c, x, x_ref);
+        debug_assert_eq!(x.len(), self.rows.len());
+        debug_assert_eq!(x_ref.len(), self.rows.len());
+        let [z, surface_x, surface_rate_x, ca_x] = error_products(&self.rows, x, x_ref);
         let z_hat = if self.started { self.z_hat } else { z };
         let e = z - z_hat;
-        let v = sgn(self.cb) * self.rho * e / (e.abs() + self.epsilon);
+        let v = self.signed_rho * e / (e.abs() + self.epsilon);
         let d_hat = self.beta * e / self.cb + v;
-        let sigma_hat = dot_error(&self.surface, x, x_ref) + self.cb * (self.u + d_hat);
-        let omega = (-dot_error(&self.surface_rate, x, x_ref)
+        let sigma_hat = surface_x + self.cb * (self.u + d_hat);
+        let omega = (-surface_rate_x
             - self.surface_rate_u * self.u
             - self.gamma * sigma_hat
             - self.delta * sgn(sigma_hat))
             / self.cb;
-        let z_hat_rate = dot_error(&self.ca, x, x_ref) + self.beta * e + self.cb * (self.u + v);
+        let z_hat_rate = ca_x + self.beta * e + self.cb * (self.u + v);
         Evaluation {
             signals: Signals {
                 u: self.u,

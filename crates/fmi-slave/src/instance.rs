@@ -140,14 +140,17 @@ fn save_block(saved: &mut [f64], block: &[f64]) {
     }
 }
 
-/// The position of the first NaN or infinity in `block`, without a branch per value (the
-/// block of four without a loop).
+/// The position of the first NaN or infinity in `block`. The usual block of four finite
+/// values is one test (`v * 0.0` is 0 for a finite `v` and NaN for NaN and ±∞, so the sum
+/// is 0 exactly when all four are finite); the position is looked for only when it is not.
+/// Summed as `(a, b) + (c, d)` pairs: the block is read in the two halves the model wrote,
+/// not across them (a load across two stores still in flight waits for them).
 #[inline(always)]
 fn first_non_finite(block: &[f64]) -> Option<usize> {
     if let Ok([a, b, c, d]) = <&[f64; 4]>::try_from(block) {
-        let bad = |v: &f64, bit: u32| u32::from(!v.is_finite()) << bit;
-        let mask = bad(a, 0) | bad(b, 1) | bad(c, 2) | bad(d, 3);
-        return (mask != 0).then(|| mask.trailing_zeros() as usize);
+        if (a * 0.0 + c * 0.0) + (b * 0.0 + d * 0.0) == 0.0 {
+            return None;
+        }
     }
     block.iter().position(|value| !value.is_finite())
 }
@@ -531,7 +534,7 @@ impl<M: Model> Instance<M> {
     /// Calculates the outputs. A model that produced a non-finite value has left its valid
     /// range: that is an error, and the last consistent values are kept, because getters in
     /// the Error state must not hand out that NaN.
-    #[inline]
+    #[inline(always)]
     fn recalculate(&mut self) -> Result<(), String> {
         save_block(&mut self.previous, &self.values[self.calculated.clone()]);
         self.model.calculate(self.time, &mut self.values);
@@ -720,10 +723,11 @@ impl<M: Model> Instance<M> {
             return self.refuse_value(function, family, vr, refusal);
         }
         let (mut parameters, mut changed) = (false, false);
-        let store = &mut self.values[..self.access.len()];
+        let access = &self.access[..];
+        let store = &mut self.values[..access.len()];
         for (&vr, &value) in vrs.iter().zip(values) {
             let value = to_f64(value);
-            parameters |= self.access[vr as usize].flags & Access::PARAMETER != 0;
+            parameters |= access[vr as usize].flags & Access::PARAMETER != 0;
             changed |= store[vr as usize].to_bits() != value.to_bits();
             store[vr as usize] = value;
         }

@@ -354,7 +354,7 @@ pub struct FsmcModel {
     /// outputs of these inputs), so that a sample (set, get, step or set, step, get with held
     /// inputs) evaluates the law once, not twice. Any change of the controller's state, and a
     /// calculation between samples, clears it.
-    last_evaluation: Option<Evaluation>,
+    last_evaluation: LastEvaluation,
     /// `implicit_fsmc`'s predictor (from the design file: not an FMU variable).
     predictor: PredictorGains,
     /// The FSMC's integral action (from the design file: not an FMU variable).
@@ -407,7 +407,7 @@ impl FsmcModel {
             table,
             vars,
             running: None,
-            last_evaluation: None,
+            last_evaluation: LastEvaluation::default(),
             predictor: PredictorGains::DEFAULT,
             integral: None,
         }
@@ -545,7 +545,7 @@ impl Model for FsmcModel {
             told_several_samples: false,
             told_estimator: false,
         });
-        self.last_evaluation = None;
+        self.last_evaluation.clear();
         Ok(())
     }
 
@@ -555,10 +555,10 @@ impl Model for FsmcModel {
         let v = &self.vars;
         let u0 = v.u0.get(values);
         *v.outputs.get_mut(values) = [u0 + 0.0, 0.0, 0.0, 0.0];
-        self.last_evaluation = None;
+        self.last_evaluation.clear();
     }
 
-    #[inline]
+    #[inline(always)]
     fn calculate(&mut self, _time: f64, values: &mut [f64]) {
         let Some(running) = &self.running else {
             return;
@@ -568,11 +568,11 @@ impl Model for FsmcModel {
         // samples, those of the last sample (held).
         let s = if running.clock.is_none_or(|clock| clock.due()) {
             let (x, x_ref) = inputs(values, v);
-            self.last_evaluation
-                .insert(running.controller.evaluate(x, x_ref))
-                .signals
+            let evaluation = running.controller.evaluate(x, x_ref);
+            self.last_evaluation.set(evaluation);
+            evaluation.signals
         } else {
-            self.last_evaluation = None;
+            self.last_evaluation.clear();
             running.held
         };
         // `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero inputs).
@@ -637,7 +637,7 @@ impl Model for FsmcModel {
             d_hat,
         };
         r.checked_step = f64::NAN;
-        self.last_evaluation = None;
+        self.last_evaluation.clear();
         Ok(())
     }
 
@@ -668,44 +668,41 @@ impl Model for FsmcModel {
                 (1, h)
             }
         };
-        let mut stepped = Ok(());
-        if samples != 0 {
-            // The implicit laws compute for the period of the sample (with a clock, set at
-            // configuration; unchanged, this costs a comparison).
-            r.controller.prepare(ts);
-            // The first sample may be the one `calculate` evaluated at this state for these
-            // inputs: either way `advance(evaluate(..))` is `step(..)`, bit for bit.
-            // A reference to the stored evaluation, not a copy (a copy read back in wider
-            // loads than it was written stalls the law's result; docs/performance.md).
-            let fresh;
-            let first = match (calculated, &self.last_evaluation) {
-                (true, Some(evaluation)) if evaluation.period == 0.0 || evaluation.period == ts => {
-                    evaluation
-                }
-                _ => {
-                    let (x, x_ref) = inputs(values, &self.vars);
-                    fresh = r.controller.evaluate(x, x_ref);
-                    &fresh
-                }
-            };
-            // A refused sample refuses the whole step: a step of several samples keeps what
-            // to put back (one sample is refused before it changes anything).
-            let saved = (samples > 1).then(|| (r.controller.state(), r.held));
-            stepped = sample(r, first, ts);
-            if stepped.is_ok() && samples > 1 {
-                stepped = several_samples(r, inputs(values, &self.vars), (h, ts, samples), log);
+        // The first sample may be the one `calculate` evaluated at this state for these
+        // inputs: either way `advance(evaluate(..))` is `step(..)`, bit for bit. A reference
+        // to the stored evaluation, not a copy (a copy read back in wider loads than it was
+        // written stalls the law's result; docs/performance.md).
+        let reused = match (calculated, self.last_evaluation.get()) {
+            (true, Some(evaluation)) if evaluation.period == 0.0 || evaluation.period == ts => {
+                Some(evaluation)
             }
-            if stepped.is_err() {
-                r.clock = clock_before;
-                if let Some((state, held)) = saved {
-                    r.controller.set_state(state)?;
-                    r.held = held;
+            _ => None,
+        };
+        let stepped = match samples {
+            0 => Ok(()),
+            // The usual step: one sample, refused before it changes anything.
+            // A fresh evaluation is sampled in its own arm, not through a reference shared
+            // with the reused one: so it stays in registers instead of being copied through
+            // the stack on the law's critical path.
+            1 => {
+                r.controller.prepare(ts);
+                match reused {
+                    Some(evaluation) => sample(r, evaluation, ts),
+                    None => {
+                        let (x, x_ref) = inputs(values, &self.vars);
+                        let evaluation = r.controller.evaluate(x, x_ref);
+                        sample(r, &evaluation, ts)
+                    }
                 }
             }
-        }
+            _ => several_samples(r, reused, inputs(values, &self.vars), (h, ts, samples), log),
+        };
         // The state moved on (or stayed between samples): the stored evaluation is not
         // current any more.
-        self.last_evaluation = None;
+        self.last_evaluation.clear();
+        if stepped.is_err() {
+            r.clock = clock_before;
+        }
         stepped
     }
 }
@@ -733,13 +730,13 @@ fn step_size_check(r: &mut Running, h: f64, log: &mut dyn Log) -> Result<(), Str
 /// (clamped to finite limits: parameters are finite).
 #[inline(always)]
 fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), String> {
-    let s = evaluation.signals;
+    let s = &evaluation.signals;
     let next_z_hat = evaluation.z_hat + ts * evaluation.z_hat_rate;
-    if !(s.omega.is_finite()
-        & s.sigma_hat.is_finite()
-        & s.d_hat.is_finite()
-        & next_z_hat.is_finite())
-    {
+    // `v * 0.0` is 0 for a finite `v` and NaN otherwise: one test for all four. In this
+    // order the compiler reads `omega` alone and `sigma_hat, d_hat` as one pair, as
+    // `calculate` stored them; a load across two stores still in flight waits for them
+    // (docs/performance.md).
+    if (s.omega * 0.0 + s.d_hat * 0.0) + (next_z_hat * 0.0 + s.sigma_hat * 0.0) != 0.0 {
         return Err(not_finite_step(evaluation, ts));
     }
     match &mut r.controller {
@@ -748,23 +745,40 @@ fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), Strin
         }
         controller => advance_baseline(controller, evaluation, ts)?,
     }
-    r.held = s;
+    r.held = evaluation.signals;
     Ok(())
 }
 
-/// The samples after the first of a step that spans several, with the inputs held; the first
-/// time this happens, tells the host. The first refused sample ends the step (the caller puts
-/// the controller and the clock back).
+/// A step that spans several samples, with the inputs held (the first sample may reuse
+/// `reused`, the evaluation of the last calculation); the first time this happens, tells the
+/// host. A refused sample refuses the whole step: the controller is put back as it was
+/// before the step (the caller puts the clock back).
 #[inline(never)]
 fn several_samples(
     r: &mut Running,
+    reused: Option<&Evaluation>,
     (x, x_ref): (&[f64], &[f64]),
     (h, ts, samples): (f64, f64, u64),
     log: &mut dyn Log,
 ) -> Result<(), String> {
+    r.controller.prepare(ts);
+    let saved = (r.controller.state(), r.held);
+    let mut stepped = match reused {
+        Some(evaluation) => sample(r, evaluation, ts),
+        None => sample(r, &r.controller.evaluate(x, x_ref), ts),
+    };
     for _ in 1..samples {
+        if stepped.is_err() {
+            break;
+        }
         let evaluation = r.controller.evaluate(x, x_ref);
-        sample(r, &evaluation, ts)?;
+        stepped = sample(r, &evaluation, ts);
+    }
+    if let Err(e) = stepped {
+        let (state, held) = saved;
+        r.controller.set_state(state)?;
+        r.held = held;
+        return Err(e);
     }
     if !r.told_several_samples {
         tell_several_samples(r, h, ts, samples, log);
@@ -816,8 +830,60 @@ fn advance_baseline(
     ))
 }
 
+/// The law's evaluation of the last calculation and whether it is still current: a flag
+/// beside the value rather than an `Option`, which is built on the stack and copied into
+/// place on every sample (docs/performance.md).
+#[derive(Clone, Copy, Debug, Default)]
+struct LastEvaluation {
+    current: bool,
+    evaluation: Evaluation,
+}
+
+impl LastEvaluation {
+    #[inline(always)]
+    fn get(&self) -> Option<&Evaluation> {
+        self.current.then_some(&self.evaluation)
+    }
+    #[inline(always)]
+    fn set(&mut self, evaluation: Evaluation) {
+        // Field by field: a whole-struct assignment is copied through the stack.
+        let Evaluation {
+            signals:
+                Signals {
+                    u,
+                    omega,
+                    sigma_hat,
+                    d_hat,
+                },
+            z_hat,
+            z_hat_rate,
+            predictor: [p0, p1, p2, p3],
+            period,
+            integrand,
+        } = evaluation;
+        let stored = &mut self.evaluation;
+        stored.signals.u = u;
+        stored.signals.omega = omega;
+        stored.signals.sigma_hat = sigma_hat;
+        stored.signals.d_hat = d_hat;
+        stored.z_hat = z_hat;
+        stored.z_hat_rate = z_hat_rate;
+        stored.predictor[0] = p0;
+        stored.predictor[1] = p1;
+        stored.predictor[2] = p2;
+        stored.predictor[3] = p3;
+        stored.period = period;
+        stored.integrand = integrand;
+        self.current = true;
+    }
+    #[inline(always)]
+    fn clear(&mut self) {
+        self.current = false;
+    }
+}
+
 /// `x` and `x_ref` from the value store.
-#[inline]
+#[inline(always)]
 fn inputs<'a>(values: &'a [f64], v: &FsmcVariables) -> (&'a [f64], &'a [f64]) {
     v.inputs.get(values).split_at(v.n)
 }
