@@ -175,6 +175,27 @@ impl SteeringParameters {
             finite(&format!("{prefix}_phase"), load.sinusoid.phase)?;
         }
         let c = self.coefficients;
+        for (name, v) in [
+            ("m", c.m),
+            ("Izz", c.izz),
+            ("xG", c.xg),
+            ("Y_vdot", c.y_vdot),
+            ("Y_rdot", c.y_rdot),
+            ("N_vdot", c.n_vdot),
+            ("N_rdot", c.n_rdot),
+            ("Y_vv", c.y_vv),
+            ("Y_rr", c.y_rr),
+            ("N_vv", c.n_vv),
+            ("N_rr", c.n_rr),
+            ("Y_uv", c.y_uv),
+            ("Y_ur", c.y_ur),
+            ("N_uv", c.n_uv),
+            ("N_ur", c.n_ur),
+            ("Y_uudr", c.y_uudr),
+            ("N_uudr", c.n_uudr),
+        ] {
+            finite(name, v)?;
+        }
         let det = c.mass_matrix().determinant();
         if !(det.is_finite() && det > 0.0) {
             return Err(format!("the mass matrix is singular (det = {det})"));

@@ -24,7 +24,7 @@ use fsmc_fmi_slave::{
 /// its place in [`SteeringParameters`]; the handles are read back into that struct at
 /// initialization. The order is the value-reference order.
 macro_rules! remus_parameters {
-    ($($name:ident: $unit:ident, $description:literal => [$($place:tt)+],)*) => {
+    ($($name:ident: $unit:expr, $description:literal => [$($place:tt)+],)*) => {
         /// The handles of the parameters.
         #[derive(Clone, Copy, Debug)]
         #[allow(non_snake_case)]
@@ -37,7 +37,7 @@ macro_rules! remus_parameters {
                 ParameterVariables {
                     $($name: t.scalar(
                         Variable::parameter(stringify!($name), p.$($place)+, $description)
-                            .with_unit(Unit::$unit),
+                            .with_unit($unit),
                     ),)*
                 }
             }
@@ -52,21 +52,64 @@ macro_rules! remus_parameters {
 }
 
 remus_parameters! {
-    U: METRE_PER_SECOND, "surge speed (held constant)" => [surge_speed],
-    v0: METRE_PER_SECOND, "initial sway velocity" => [x0[0]],
-    r0: RADIAN_PER_SECOND, "initial yaw rate" => [x0[1]],
-    psi0: RADIAN, "initial heading" => [x0[2]],
-    rudder_limit: RADIAN, "rudder saturation: the applied rudder stays within +-rudder_limit" => [rudder_limit],
-    rate_limit: RADIAN_PER_SECOND, "rudder rate limit of the fin servo" => [rate_limit],
-    sway_force: NEWTON, "external sway force, constant part (unmatched disturbance)" => [sway_force.constant],
-    sway_force_amplitude: NEWTON, "external sway force, sinusoid amplitude" => [sway_force.sinusoid.amplitude],
-    sway_force_frequency: RADIAN_PER_SECOND, "external sway force, sinusoid angular frequency" => [sway_force.sinusoid.frequency],
-    sway_force_phase: RADIAN, "external sway force, sinusoid phase" => [sway_force.sinusoid.phase],
-    yaw_moment: NEWTON_METRE, "external yaw moment, constant part" => [yaw_moment.constant],
-    yaw_moment_amplitude: NEWTON_METRE, "external yaw moment, sinusoid amplitude" => [yaw_moment.sinusoid.amplitude],
-    yaw_moment_frequency: RADIAN_PER_SECOND, "external yaw moment, sinusoid angular frequency" => [yaw_moment.sinusoid.frequency],
-    yaw_moment_phase: RADIAN, "external yaw moment, sinusoid phase" => [yaw_moment.sinusoid.phase],
-    internal_step: SECOND, "upper bound of the RK4 substep inside each communication step" => [internal_step],
+    U: Unit::METRE_PER_SECOND, "surge speed (held constant)" => [surge_speed],
+    v0: Unit::METRE_PER_SECOND, "initial sway velocity" => [x0[0]],
+    r0: Unit::RADIAN_PER_SECOND, "initial yaw rate" => [x0[1]],
+    psi0: Unit::RADIAN, "initial heading" => [x0[2]],
+    rudder_limit: Unit::RADIAN, "rudder saturation: the applied rudder stays within +-rudder_limit" => [rudder_limit],
+    rate_limit: Unit::RADIAN_PER_SECOND, "rudder rate limit of the fin servo" => [rate_limit],
+    sway_force: Unit::NEWTON, "external sway force, constant part (unmatched disturbance)" => [sway_force.constant],
+    sway_force_amplitude: Unit::NEWTON, "external sway force, sinusoid amplitude" => [sway_force.sinusoid.amplitude],
+    sway_force_frequency: Unit::RADIAN_PER_SECOND, "external sway force, sinusoid angular frequency" => [sway_force.sinusoid.frequency],
+    sway_force_phase: Unit::RADIAN, "external sway force, sinusoid phase" => [sway_force.sinusoid.phase],
+    yaw_moment: Unit::NEWTON_METRE, "external yaw moment, constant part" => [yaw_moment.constant],
+    yaw_moment_amplitude: Unit::NEWTON_METRE, "external yaw moment, sinusoid amplitude" => [yaw_moment.sinusoid.amplitude],
+    yaw_moment_frequency: Unit::RADIAN_PER_SECOND, "external yaw moment, sinusoid angular frequency" => [yaw_moment.sinusoid.frequency],
+    yaw_moment_phase: Unit::RADIAN, "external yaw moment, sinusoid phase" => [yaw_moment.sinusoid.phase],
+    internal_step: Unit::SECOND, "upper bound of the RK4 substep inside each communication step" => [internal_step],
+    m: units::KILOGRAM, "hydrodynamics (Prestero 2001): mass" => [coefficients.m],
+    Izz: units::KILOGRAM_METRE2, "hydrodynamics (Prestero 2001): yaw moment of inertia" => [coefficients.izz],
+    xG: units::METRE, "hydrodynamics (Prestero 2001): longitudinal centre of gravity from the centre of buoyancy" => [coefficients.xg],
+    Y_vdot: units::KILOGRAM, "hydrodynamics (Prestero 2001): sway added mass" => [coefficients.y_vdot],
+    Y_rdot: units::KILOGRAM_METRE_PER_RADIAN, "hydrodynamics (Prestero 2001): sway added mass from yaw acceleration" => [coefficients.y_rdot],
+    N_vdot: units::KILOGRAM_METRE, "hydrodynamics (Prestero 2001): yaw added mass from sway acceleration" => [coefficients.n_vdot],
+    N_rdot: units::KILOGRAM_METRE2_PER_RADIAN, "hydrodynamics (Prestero 2001): yaw added mass" => [coefficients.n_rdot],
+    Y_vv: units::KILOGRAM_PER_METRE, "hydrodynamics (Prestero 2001): sway cross-flow drag" => [coefficients.y_vv],
+    Y_rr: units::KILOGRAM_METRE_PER_RADIAN2, "hydrodynamics (Prestero 2001): sway cross-flow drag from yaw rate" => [coefficients.y_rr],
+    N_vv: units::KILOGRAM, "hydrodynamics (Prestero 2001): yaw cross-flow drag from sway" => [coefficients.n_vv],
+    N_rr: units::KILOGRAM_METRE2_PER_RADIAN2, "hydrodynamics (Prestero 2001): yaw cross-flow drag" => [coefficients.n_rr],
+    Y_uv: units::KILOGRAM_PER_METRE, "hydrodynamics (Prestero 2001): sway body lift and fin lift" => [coefficients.y_uv],
+    Y_ur: units::KILOGRAM_PER_RADIAN, "hydrodynamics (Prestero 2001): sway added-mass cross term and fin lift" => [coefficients.y_ur],
+    N_uv: units::KILOGRAM, "hydrodynamics (Prestero 2001): yaw body and fin lift, Munk moment" => [coefficients.n_uv],
+    N_ur: units::KILOGRAM_METRE_PER_RADIAN, "hydrodynamics (Prestero 2001): yaw added-mass cross term and fin lift" => [coefficients.n_ur],
+    Y_uudr: units::KILOGRAM_PER_METRE_RADIAN, "hydrodynamics (Prestero 2001): sway rudder (fin) lift" => [coefficients.y_uudr],
+    N_uudr: units::KILOGRAM_PER_RADIAN, "hydrodynamics (Prestero 2001): yaw rudder (fin) lift" => [coefficients.n_uudr],
+}
+
+/// The units of the rigid-body and hydrodynamic coefficients (Prestero's, per radian where
+/// the coefficient multiplies an angle or an angular rate).
+mod units {
+    use fsmc_fmi_slave::Unit;
+
+    const fn unit(name: &'static str, base: &'static [(&'static str, &'static str)]) -> Unit {
+        Unit { name, base }
+    }
+    pub const KILOGRAM: Unit = unit("kg", &[("kg", "1")]);
+    pub const METRE: Unit = unit("m", &[("m", "1")]);
+    pub const KILOGRAM_METRE: Unit = unit("kg.m", &[("kg", "1"), ("m", "1")]);
+    pub const KILOGRAM_METRE2: Unit = unit("kg.m2", &[("kg", "1"), ("m", "2")]);
+    pub const KILOGRAM_PER_METRE: Unit = unit("kg/m", &[("kg", "1"), ("m", "-1")]);
+    pub const KILOGRAM_PER_RADIAN: Unit = unit("kg/rad", &[("kg", "1"), ("rad", "-1")]);
+    pub const KILOGRAM_METRE_PER_RADIAN: Unit =
+        unit("kg.m/rad", &[("kg", "1"), ("m", "1"), ("rad", "-1")]);
+    pub const KILOGRAM_METRE2_PER_RADIAN: Unit =
+        unit("kg.m2/rad", &[("kg", "1"), ("m", "2"), ("rad", "-1")]);
+    pub const KILOGRAM_METRE_PER_RADIAN2: Unit =
+        unit("kg.m/rad2", &[("kg", "1"), ("m", "1"), ("rad", "-2")]);
+    pub const KILOGRAM_METRE2_PER_RADIAN2: Unit =
+        unit("kg.m2/rad2", &[("kg", "1"), ("m", "2"), ("rad", "-2")]);
+    pub const KILOGRAM_PER_METRE_RADIAN: Unit =
+        unit("kg/(m.rad)", &[("kg", "1"), ("m", "-1"), ("rad", "-1")]);
 }
 
 /// The steering plant's variables, each declared once in [`variable_table`].
