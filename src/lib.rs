@@ -21,3 +21,4 @@ pub mod plot;
 pub mod regression;
 pub mod report;
 pub mod sample_study;
+pub mod sweep;

@@ -181,6 +181,31 @@ enum Command {
     /// reason), export the controller FMU and verify it against the plant FMU (docs/design.md).
     /// Exit status 2: input refused; 1: the verification does not meet the specification.
     Design(Box<fsmc::design::cli::DesignArgs>),
+    /// A study: many co-simulations of FMUs with varied start values (a sweep file, TOML:
+    /// the system, the grid, the varied quantities, the metrics, the pass criteria), run in
+    /// parallel, reproducible (the same seed gives the same table on any number of threads)
+    /// and resumable (rows are appended to <out>/runs.csv as runs finish; the same command
+    /// after a kill skips them). Writes <out>/table.csv, summary.md and SVG figures
+    /// (docs/sweeps.md).
+    Sweep {
+        /// The sweep file.
+        study: PathBuf,
+        /// The output directory (default: <study>-sweep beside the current directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Only the runs a..b (a shard, e.g. of a Dask study): writes its rows and table.csv.
+        #[arg(long, value_parser = parse_runs)]
+        runs: Option<std::ops::Range<u64>>,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Take over the rows of these shard output directories of the same study first.
+        #[arg(long, num_args = 1..)]
+        merge: Vec<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        no_progress: bool,
+    },
     /// Export FMUs. Without --design: every design in fmu/ to target/fmu/<id>.fmu.
     Export {
         /// A design file (TOML) to export instead of the shipped ones.
@@ -301,6 +326,23 @@ mod signals {
         });
         Ok(cancel)
     }
+}
+
+/// `--runs a..b`
+fn parse_runs(text: &str) -> Result<std::ops::Range<u64>, String> {
+    let (a, b) = text
+        .split_once("..")
+        .ok_or_else(|| format!("{text:?}: expected a..b (run indices, b not included)"))?;
+    let number = |s: &str| {
+        s.trim()
+            .parse::<u64>()
+            .map_err(|_| format!("{text:?}: {s:?} is not a run index"))
+    };
+    let (a, b) = (number(a)?, number(b)?);
+    if a >= b {
+        return Err(format!("{text:?}: the range is empty"));
+    }
+    Ok(a..b)
 }
 
 /// `x.csv` → `x.partial.csv`: where a failed run's rows go.
@@ -652,6 +694,44 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Design(args) => fsmc::design::cli::run_design(&args, "fsmc design")
             .map(|_| ())
             .map_err(|e| e.to_string()),
+        Command::Sweep {
+            study,
+            out,
+            runs,
+            threads,
+            merge,
+            no_progress,
+        } => {
+            if threads == Some(0) {
+                return Err("--threads 0: give at least one thread".into());
+            }
+            let study = fsmc::sweep::Study::load(&study)?;
+            let out = out.unwrap_or_else(|| {
+                let stem = study.path.file_stem().unwrap_or_default().to_string_lossy();
+                PathBuf::from(format!("{stem}-sweep"))
+            });
+            let cancel = signals::install()?;
+            let options = fsmc::sweep::SweepOptions {
+                out,
+                runs,
+                threads,
+                progress: !no_progress,
+                merge,
+                cancel: Some(cancel),
+            };
+            let outcome = fsmc::sweep::run_sweep(&study, &options)?;
+            println!(
+                "{} runs ({} computed now): {} passed ({:.4})",
+                outcome.total,
+                outcome.executed,
+                outcome.passed,
+                outcome.passed as f64 / outcome.total as f64
+            );
+            for path in outcome.written {
+                println!("wrote {}", path.display());
+            }
+            Ok(())
+        }
         Command::Export {
             design,
             output,

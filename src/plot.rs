@@ -360,3 +360,135 @@ mod tests {
         assert_eq!(fitted(&"x".repeat(10_000), 520, 16), 9, "a floor, never 0");
     }
 }
+
+/// One histogram panel: named samples drawn as outlined step histograms over shared bins,
+/// and optional vertical marks (e.g. a pass limit).
+pub struct HistogramPanel<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    /// `(name, values)`; non-finite values are left out (and counted in the legend).
+    pub series: Vec<(String, &'a [f64])>,
+    /// `(name, x)` vertical lines.
+    pub marks: Vec<(String, f64)>,
+}
+
+/// Stacked histogram panels, written as SVG (to a temporary name, renamed into place).
+pub fn histograms(
+    path: &Path,
+    title: &str,
+    panels: &[HistogramPanel<'_>],
+    bins: usize,
+) -> Result<(), String> {
+    write_via_temporary(path, |temporary| {
+        draw_histograms(temporary, path, title, panels, bins.max(1))
+    })
+}
+
+fn draw_histograms(
+    target: &Path,
+    path: &Path,
+    title: &str,
+    panels: &[HistogramPanel<'_>],
+    bins: usize,
+) -> Result<(), String> {
+    let (width, height) = (900, 40 + 240 * panels.len().max(1) as u32);
+    let root = SVGBackend::new(target, (width, height)).into_drawing_area();
+    let err = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", fitted(title, width, 22)))
+        .map_err(|e| err(&e))?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (area, panel) in areas.iter().zip(panels) {
+        let finite = || {
+            panel
+                .series
+                .iter()
+                .flat_map(|(_, v)| v.iter().copied())
+                .filter(|v| v.is_finite())
+        };
+        let marks = panel.marks.iter().map(|(_, x)| *x);
+        let (mut lo, mut hi) = finite()
+            .chain(marks)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        if !(lo.is_finite() && hi.is_finite()) {
+            (lo, hi) = (0.0, 1.0);
+        }
+        if hi <= lo {
+            (lo, hi) = (lo - 0.5 * lo.abs().max(1.0), hi + 0.5 * hi.abs().max(1.0));
+        }
+        let width_of_bin = (hi - lo) / bins as f64;
+        let counts: Vec<Vec<usize>> = panel
+            .series
+            .iter()
+            .map(|(_, values)| {
+                let mut c = vec![0usize; bins];
+                for v in values.iter().filter(|v| v.is_finite()) {
+                    let k = (((v - lo) / width_of_bin) as usize).min(bins - 1);
+                    c[k] += 1;
+                }
+                c
+            })
+            .collect();
+        let top = counts.iter().flatten().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel.title, ("sans-serif", fitted(panel.title, width, 16)))
+            .margin(8)
+            .margin_right(24)
+            .x_label_area_size(34)
+            .y_label_area_size(60)
+            .build_cartesian_2d(lo..hi, 0.0..top)
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc(panel.x_label)
+            .y_desc("runs")
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for (i, ((name, values), counts)) in panel.series.iter().zip(&counts).enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            let left_out = values.iter().filter(|v| !v.is_finite()).count();
+            let mut outline = vec![(lo, 0.0)];
+            for (k, &c) in counts.iter().enumerate() {
+                let x0 = lo + k as f64 * width_of_bin;
+                outline.push((x0, c as f64));
+                outline.push((x0 + width_of_bin, c as f64));
+            }
+            outline.push((hi, 0.0));
+            let label = if left_out > 0 {
+                format!("{name} ({} runs, {left_out} not finite)", values.len())
+            } else {
+                format!("{name} ({} runs)", values.len())
+            };
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    outline,
+                    color.stroke_width(2),
+                )))
+                .map_err(|e| err(&e))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+        }
+        for (name, x) in &panel.marks {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(*x, 0.0), (*x, top)],
+                    BLACK.stroke_width(1),
+                )))
+                .map_err(|e| err(&e))?
+                .label(name.clone())
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
