@@ -30,9 +30,16 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
     let h = p * (sorted.len() - 1) as f64;
     let (k, frac) = (h.floor() as usize, h - h.floor());
     if k + 1 >= sorted.len() {
-        sorted[sorted.len() - 1]
+        return sorted[sorted.len() - 1];
+    }
+    let (a, b) = (sorted[k], sorted[k + 1]);
+    if frac == 0.0 || a == b {
+        a
+    } else if !(a.is_finite() && b.is_finite()) {
+        // Between a number and an infinity (a settling time that never came): the upper one.
+        b
     } else {
-        sorted[k] + frac * (sorted[k + 1] - sorted[k])
+        a + frac * (b - a)
     }
 }
 
@@ -151,7 +158,7 @@ pub fn write(
                 .filter(|v| !v.is_nan())
                 .collect();
             values.sort_by(f64::total_cmp);
-            let q = |p| number(quantile(&values, p));
+            let q = |p| short(quantile(&values, p));
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} |",
