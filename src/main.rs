@@ -205,6 +205,9 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         no_progress: bool,
+        /// Check the sweep file, print its number of runs and exit.
+        #[arg(long)]
+        count: bool,
     },
     /// Export FMUs. Without --design: every design in fmu/ to target/fmu/<id>.fmu.
     Export {
@@ -701,11 +704,16 @@ fn run(cli: Cli) -> Result<(), String> {
             threads,
             merge,
             no_progress,
+            count,
         } => {
             if threads == Some(0) {
                 return Err("--threads 0: give at least one thread".into());
             }
             let study = fsmc::sweep::Study::load(&study)?;
+            if count {
+                println!("{}", study.runs());
+                return Ok(());
+            }
             let out = out.unwrap_or_else(|| {
                 let stem = study.path.file_stem().unwrap_or_default().to_string_lossy();
                 PathBuf::from(format!("{stem}-sweep"))
