@@ -26,6 +26,8 @@ struct RawStudy {
     connections: Vec<String>,
     #[serde(default)]
     vary: Vec<RawVary>,
+    #[serde(default)]
+    schedule: Vec<RawSchedule>,
     #[serde(rename = "metric", default)]
     metrics: Vec<RawMetric>,
     #[serde(rename = "pass", default)]
@@ -55,6 +57,15 @@ struct RawVary {
     /// The drawn number multiplies the variable's start value in its model description.
     #[serde(default)]
     relative: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSchedule {
+    variable: String,
+    on: String,
+    reference: f64,
+    power: f64,
 }
 
 #[derive(Deserialize)]
@@ -171,6 +182,27 @@ pub struct Quantity {
     pub nominal: Option<f64>,
 }
 
+/// A start value that follows a varied quantity `q` of the run: `nominal · (q / reference)^power`
+/// (gain scheduling, e.g. a controller's model of the plant on the surge speed).
+#[derive(Clone, Debug)]
+pub struct Schedule {
+    pub participant: usize,
+    pub variable: String,
+    /// Index into [`Study::quantities`].
+    pub on: usize,
+    pub reference: f64,
+    pub power: f64,
+    /// The variable's start value (the fixed value of the study, else the model
+    /// description's).
+    pub nominal: f64,
+}
+
+impl Schedule {
+    pub fn value(&self, on: f64) -> f64 {
+        self.nominal * (on / self.reference).powf(self.power)
+    }
+}
+
 /// What a metric computes on one recorded variable (the functions of [`crate::metrics`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MetricKind {
@@ -279,6 +311,7 @@ pub struct Study {
     /// The connections as given, `From.output=To.input`.
     pub connection_specs: Vec<String>,
     pub quantities: Vec<Quantity>,
+    pub schedules: Vec<Schedule>,
     pub metrics: Vec<Metric>,
     pub criteria: Vec<Criterion>,
     pub traces: Vec<Trace>,
@@ -653,6 +686,79 @@ impl Study {
             });
         }
 
+        let mut schedules: Vec<Schedule> = Vec::new();
+        for (i, r) in raw.schedule.iter().enumerate() {
+            let field = format!("schedule[{i}]");
+            let (participant, variable) = find(&format!("{field}.variable"), &r.variable)?;
+            let description = fmus[participant].description();
+            check_settable(description, &variable).map_err(|e| {
+                fail(
+                    &format!("{field}.variable"),
+                    format!("{:?}: {e}", r.variable),
+                )
+            })?;
+            let found = description.variable(&variable).expect("checked above");
+            if found.kind != VariableKind::Real {
+                return Err(fail(
+                    &format!("{field}.variable"),
+                    format!(
+                        "{:?} is {:?}: only Real variables can be scheduled",
+                        r.variable, found.kind
+                    ),
+                ));
+            }
+            if quantities.iter().any(|q| q.column == r.variable)
+                || schedules
+                    .iter()
+                    .any(|s| s.participant == participant && s.variable == variable)
+            {
+                return Err(fail(
+                    &format!("{field}.variable"),
+                    format!("{:?} is varied or scheduled already", r.variable),
+                ));
+            }
+            let Some(on) = quantities.iter().position(|q| q.column == r.on) else {
+                return Err(fail(
+                    &format!("{field}.on"),
+                    format!("{:?} is not a [[vary]] variable of the study", r.on),
+                ));
+            };
+            if !(r.reference.is_finite() && r.reference > 0.0) {
+                return Err(fail(
+                    &format!("{field}.reference"),
+                    format!("{:e} must be positive", r.reference),
+                ));
+            }
+            if !r.power.is_finite() {
+                return Err(fail(
+                    &format!("{field}.power"),
+                    format!("{} is not a finite number", r.power),
+                ));
+            }
+            let fixed = specs[participant]
+                .parameters
+                .iter()
+                .find(|(n, _)| *n == variable)
+                .map(|(_, x)| *x);
+            let Some(nominal) = fixed
+                .or_else(|| found.start.as_deref().and_then(|s| s.trim().parse().ok()))
+                .filter(|x: &f64| x.is_finite())
+            else {
+                return Err(fail(
+                    &format!("{field}.variable"),
+                    format!("{:?} has no start value to schedule", r.variable),
+                ));
+            };
+            schedules.push(Schedule {
+                participant,
+                variable,
+                on,
+                reference: r.reference,
+                power: r.power,
+                nominal,
+            });
+        }
+
         let drawn = quantities.iter().any(|q| q.distribution.points().is_none());
         let samples = match (raw.samples, drawn) {
             (Some(0), _) => {
@@ -906,6 +1012,7 @@ impl Study {
             participants: specs,
             connection_specs: raw.connections,
             quantities,
+            schedules,
             metrics,
             criteria,
             traces,

@@ -171,12 +171,18 @@ pub fn simulate(
     let values: Vec<f64> = (0..study.quantities.len())
         .map(|q| sample::value(study, run, q).0)
         .collect();
-    let varied: Vec<(usize, &str, f64)> = study
+    let mut varied: Vec<(usize, &str, f64)> = study
         .quantities
         .iter()
         .zip(&values)
         .map(|(q, &v)| (q.participant, q.variable.as_str(), v))
         .collect();
+    varied.extend(
+        study
+            .schedules
+            .iter()
+            .map(|s| (s.participant, s.variable.as_str(), s.value(values[s.on]))),
+    );
     let participants = participants(study, &system.fmus, &varied);
     let mut options = Options::new(study.start, study.stop, study.step);
     options.log = log;

@@ -404,13 +404,22 @@ pub fn write(
                         )
                     })
                     .collect();
+                // The start values that fit on one line (the summary has them all).
+                let mut title = format!("worst run {}:", worst.run);
+                for (k, v) in values.iter().enumerate() {
+                    if title.len() + v.len() > 110 {
+                        title.push_str(&format!(
+                            " … ({} more in {})",
+                            values.len() - k,
+                            super::SUMMARY
+                        ));
+                        break;
+                    }
+                    title.push_str(if k == 0 { " " } else { ", " });
+                    title.push_str(v);
+                }
                 let path = out.join(WORST);
-                time_panels(
-                    &path,
-                    &format!("worst run {}: {}", worst.run, values.join(", ")),
-                    run.time(),
-                    &panels,
-                )?;
+                time_panels(&path, &title, run.time(), &panels)?;
                 written.push(path);
                 written.push(csv);
             }
