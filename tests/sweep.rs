@@ -180,7 +180,14 @@ fn a_killed_study_resumes_without_losing_or_duplicating_rows() {
 #[test]
 fn rows_hold_the_drawn_values_and_the_metrics_of_an_independent_run() {
     let dir = scratch("rows");
-    let path = small_study(&dir, |t| t);
+    // With the controller's B[2] scheduled on the surge speed.
+    let path = small_study(&dir, |t| {
+        t.replacen(
+            "[[metric]]",
+            "[[schedule]]\nvariable = \"FSMC_Heading.B[2]\"\non = \"RemusSteering.U\"\nreference = 1.5\npower = 2.0\n\n[[metric]]",
+            1,
+        )
+    });
     let out = dir.join("out");
     sweep(&path, &out, &[]);
     let study = Study::load(&path).unwrap();
@@ -242,6 +249,14 @@ fn rows_hold_the_drawn_values_and_the_metrics_of_an_independent_run() {
     }
     participants[0]
         .add_parameter("law", &row.values[0])
+        .unwrap();
+    // B[2] of the shipped design (fmu/FSMC_Heading.toml) times (U / 1.5)^2.
+    let u = row.values[column("RemusSteering.U")]
+        .parse::<f64>()
+        .unwrap();
+    let b2 = -1.595814071921281 * (u / 1.5) * (u / 1.5);
+    participants[0]
+        .add_parameter("B[2]", &format!("{b2:e}"))
         .unwrap();
     for (name, value) in [
         ("sway_force_frequency", "0.5"),
@@ -382,6 +397,19 @@ fn bad_sweep_files_are_refused_with_the_file_the_field_and_the_reason() {
         (
             Box::new(|t| t.replace("samples = 25", "samples = 0")),
             &["samples", "the study has no runs"],
+        ),
+        (
+            Box::new(|t| {
+                t.replacen(
+                    "[[metric]]",
+                    "[[schedule]]\nvariable = \"FSMC_Heading.B[2]\"\non = \"RemusSteering.speed\"\nreference = 1.5\npower = 2.0\n\n[[metric]]",
+                    1,
+                )
+            }),
+            &[
+                "schedule[0].on",
+                "\"RemusSteering.speed\" is not a [[vary]] variable",
+            ],
         ),
         (
             Box::new(|t| t.replace("list = [\"fsmc\", \"smc\"]", "list = []")),
