@@ -33,7 +33,6 @@ struct RawStudy {
     #[serde(rename = "pass", default)]
     criteria: Vec<RawCriterion>,
     figures: Option<RawFigures>,
-    warm_start: Option<RawWarmStart>,
 }
 
 #[derive(Deserialize)]
@@ -121,12 +120,6 @@ struct RawTrace {
     variable: String,
     scale: Option<f64>,
     label: Option<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawWarmStart {
-    until: f64,
 }
 
 /// One FMU of the system with its fixed start values.
@@ -319,9 +312,6 @@ pub struct Study {
     pub trace_points: usize,
     /// A grid or list quantity whose values split the summary and the figures.
     pub group: Option<usize>,
-    /// Runs that differ only in start values of the FMU state at this time share the run up
-    /// to it (see [`super::warm`]).
-    pub warm_until: Option<f64>,
 }
 
 impl Study {
@@ -986,21 +976,6 @@ impl Study {
                 }
             },
         };
-        let warm_until = match raw.warm_start {
-            None => None,
-            Some(RawWarmStart { until }) => {
-                if !(until.is_finite() && start < until && until < raw.stop) {
-                    return Err(fail(
-                        "warm_start.until",
-                        format!(
-                            "{until:e} must lie inside the run ({start:e} to {:e})",
-                            raw.stop
-                        ),
-                    ));
-                }
-                Some(until)
-            }
-        };
         Ok(Study {
             path: path.to_path_buf(),
             text,
@@ -1018,7 +993,6 @@ impl Study {
             traces,
             trace_points,
             group,
-            warm_until,
         })
     }
 
