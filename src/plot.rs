@@ -346,21 +346,6 @@ fn draw_xy_panels(
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::fitted;
-
-    #[test]
-    fn long_titles_get_a_smaller_font_that_fits() {
-        assert_eq!(fitted("u(t)", 900, 16), 16);
-        let long = "FSMC against SMC, boundary layer and super-twisting: u(t) at h = 1 ms, d = cos 2t + 0.9 sin 628t";
-        let size = fitted(long, 520, 16);
-        assert!(size < 16);
-        assert!(0.6 * size as f64 * long.chars().count() as f64 <= 520.0);
-        assert_eq!(fitted(&"x".repeat(10_000), 520, 16), 9, "a floor, never 0");
-    }
-}
-
 /// One histogram panel: named samples drawn as outlined step histograms over shared bins,
 /// and optional vertical marks (e.g. a pass limit).
 pub struct HistogramPanel<'a> {
@@ -491,4 +476,19 @@ fn draw_histograms(
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fitted;
+
+    #[test]
+    fn long_titles_get_a_smaller_font_that_fits() {
+        assert_eq!(fitted("u(t)", 900, 16), 16);
+        let long = "FSMC against SMC, boundary layer and super-twisting: u(t) at h = 1 ms, d = cos 2t + 0.9 sin 628t";
+        let size = fitted(long, 520, 16);
+        assert!(size < 16);
+        assert!(0.6 * size as f64 * long.chars().count() as f64 <= 520.0);
+        assert_eq!(fitted(&"x".repeat(10_000), 520, 16), 9, "a floor, never 0");
+    }
 }

@@ -319,10 +319,13 @@ fn refused(dir: &Path, edit: impl Fn(String) -> String) -> String {
     stderr
 }
 
+/// An edit of the small study and what its error must say.
+type Case = (Box<dyn Fn(String) -> String>, &'static [&'static str]);
+
 #[test]
 fn bad_sweep_files_are_refused_with_the_file_the_field_and_the_reason() {
     let dir = scratch("bad");
-    let cases: Vec<(Box<dyn Fn(String) -> String>, &[&str])> = vec![
+    let cases: Vec<Case> = vec![
         (
             Box::new(|t| t.replace("variable = \"RemusSteering.U\"", "variable = \"Remus.U\"")),
             &[

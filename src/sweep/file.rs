@@ -519,7 +519,7 @@ impl Study {
             let distribution = if let Some([low, high]) = v.uniform {
                 finite("uniform", low)?;
                 finite("uniform", high)?;
-                if !(low < high) {
+                if low >= high {
                     return Err(fail(
                         &format!("{field}.uniform"),
                         format!("[{low:e}, {high:e}]: the low end must be below the high end"),
@@ -529,7 +529,7 @@ impl Study {
             } else if let Some([low, high]) = v.log_uniform {
                 finite("log_uniform", low)?;
                 finite("log_uniform", high)?;
-                if !(low > 0.0) {
+                if low <= 0.0 {
                     return Err(fail(
                         &format!("{field}.log_uniform"),
                         format!(
@@ -537,7 +537,7 @@ impl Study {
                         ),
                     ));
                 }
-                if !(low < high) {
+                if low >= high {
                     return Err(fail(
                         &format!("{field}.log_uniform"),
                         format!("[{low:e}, {high:e}]: the low end must be below the high end"),
@@ -547,7 +547,7 @@ impl Study {
             } else if let Some(RawNormal { mean, sigma }) = v.normal {
                 finite("normal.mean", mean)?;
                 finite("normal.sigma", sigma)?;
-                if !(sigma > 0.0) {
+                if sigma <= 0.0 {
                     return Err(fail(
                         &format!("{field}.normal.sigma"),
                         format!("{sigma:e}: the standard deviation must be positive"),
@@ -563,7 +563,7 @@ impl Study {
                         format!("{points}: a grid has 1 to 1000000 points"),
                     ));
                 }
-                if points > 1 && !(from < to) {
+                if points > 1 && from >= to {
                     return Err(fail(
                         &format!("{field}.grid"),
                         format!("from = {from:e}, to = {to:e}: from must be below to"),

@@ -316,25 +316,7 @@ pub fn run_sweep(study: &Study, options: &SweepOptions) -> Result<Outcome, Strin
     check_outputs(&inputs, &output_roles)?;
 
     // One writer per directory: a second `fsmc sweep` on it would duplicate rows.
-    let lock_path = out.join(LOCK);
-    let lock = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&lock_path)
-        .map_err(|e| format!("{}: {e}", lock_path.display()))?;
-    match lock.try_lock() {
-        Ok(()) => {}
-        Err(std::fs::TryLockError::WouldBlock) => {
-            return Err(format!(
-                "{}: another fsmc sweep is writing to this directory",
-                out.display()
-            ));
-        }
-        Err(std::fs::TryLockError::Error(e)) => {
-            return Err(format!("{}: cannot lock: {e}", lock_path.display()));
-        }
-    }
+    let lock = DirectoryLock::take(&out.join(LOCK))?;
 
     let id = fingerprint(study)?;
     let id_path = out.join(FINGERPRINT);
@@ -523,6 +505,59 @@ pub fn run_sweep(study: &Study, options: &SweepOptions) -> Result<Outcome, Strin
         passed,
         written,
     })
+}
+
+/// The `lock` file of an output directory: it holds the process id of the `fsmc sweep`
+/// writing there and is removed when that one ends. A lock left by a process that is gone
+/// (killed) is taken over; where `/proc` does not exist, every lock is taken to be left over.
+struct DirectoryLock {
+    path: PathBuf,
+}
+
+impl DirectoryLock {
+    fn take(path: &Path) -> Result<DirectoryLock, String> {
+        let me = std::process::id().to_string();
+        for _ in 0..3 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(path)
+            {
+                Ok(mut file) => {
+                    use std::io::Write as _;
+                    file.write_all(me.as_bytes())
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                    return Ok(DirectoryLock {
+                        path: path.to_path_buf(),
+                    });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(path).unwrap_or_default();
+                    let alive = holder.trim().parse::<u32>().is_ok_and(|pid| {
+                        std::fs::read(format!("/proc/{pid}/cmdline"))
+                            .is_ok_and(|cmdline| String::from_utf8_lossy(&cmdline).contains("fsmc"))
+                    });
+                    if alive {
+                        return Err(format!(
+                            "{}: another fsmc sweep (process {}) is writing to this directory",
+                            path.parent().unwrap_or(path).display(),
+                            holder.trim()
+                        ));
+                    }
+                    // Left by a process that is gone.
+                    let _ = std::fs::remove_file(path);
+                }
+                Err(e) => return Err(format!("{}: {e}", path.display())),
+            }
+        }
+        Err(format!("{}: cannot take the lock", path.display()))
+    }
+}
+
+impl Drop for DirectoryLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
 }
 
 fn trace_line(run: u64, trace: &[f32]) -> String {
