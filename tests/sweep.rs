@@ -154,6 +154,17 @@ fn a_killed_study_resumes_without_losing_or_duplicating_rows() {
         );
         std::thread::sleep(Duration::from_millis(2));
     }
+    // A second writer on the same directory is refused while the first one runs.
+    let second = fsmc(&[
+        "sweep",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-progress",
+    ]);
+    assert!(!second.status.success());
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(stderr.contains("another fsmc sweep"), "{stderr}");
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let (done, rows) = runs_of(&read(&journal));
