@@ -21,7 +21,7 @@ pub struct Participant<'a> {
     pub fmu: &'a Fmu,
     /// Variables set by name after fmi2SetupExperiment, before initialization: Real ones with
     /// fmi2SetReal, Integer and Enumeration ones with fmi2SetInteger (the value must then be
-    /// an integer in the `i32` range). [`Participant::add_parameter`] adds one given as text,
+    /// an integer in the `i32` range), Boolean ones with fmi2SetBoolean (1 or 0). [`Participant::add_parameter`] adds one given as text,
     /// e.g. an enumeration item by name.
     pub parameters: Vec<(String, f64)>,
 }
@@ -53,7 +53,8 @@ impl Participant<'_> {
 /// declared type has an item of that name, the item's value; otherwise the text must be a
 /// number: an integer (in the range of `fmi2Integer`) for an Integer or Enumeration, and for
 /// an Enumeration with known items the value of one of them (an Enumeration holds nothing
-/// else). The variable must exist.
+/// else). A Boolean takes `true`/`false` or `1`/`0` (1 and 0 returned). The variable must
+/// exist.
 pub fn parameter_value(
     description: &ModelDescription,
     variable: &str,
@@ -63,6 +64,21 @@ pub fn parameter_value(
         return Err("no such variable in the model description".into());
     };
     let text = text.trim();
+    if found.kind == VariableKind::Boolean {
+        return match text {
+            "true" | "1" => Ok(1.0),
+            "false" | "0" => Ok(0.0),
+            _ => Err(format!(
+                "{text:?} is not a Boolean value (true, false, 1 or 0)"
+            )),
+        };
+    }
+    if found.kind == VariableKind::String {
+        return Err(
+            "is a String variable; the master sets Real, Integer, Enumeration and Boolean ones"
+                .into(),
+        );
+    }
     let simple_type = description.declared_type(found);
     if found.kind == VariableKind::Enumeration
         && let Some(item) = simple_type.and_then(|t| t.item(text))
@@ -120,10 +136,45 @@ fn fmi_integer(value: f64) -> Option<i32> {
 /// Output `from` of one participant feeds input `to` (participant index, value reference).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Connection {
-    /// (participant index, value reference of a Real output)
+    /// (participant index, value reference of an output)
     pub from: (usize, u32),
-    /// (participant index, value reference of a Real input)
+    /// (participant index, value reference of an input)
     pub to: (usize, u32),
+    /// The type of both ends (FMI 2.0 value references are unique per type only): Real,
+    /// Integer or Enumeration (passed with fmi2GetInteger / fmi2SetInteger, the two may be
+    /// mixed), or Boolean.
+    pub kind: VariableKind,
+}
+
+impl Connection {
+    /// A connection between Real variables.
+    pub fn real(from: (usize, u32), to: (usize, u32)) -> Connection {
+        Connection {
+            from,
+            to,
+            kind: VariableKind::Real,
+        }
+    }
+}
+
+/// How the master passes a value: which FMI get/set pair carries it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Transport {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl Transport {
+    /// None for String variables, which are neither recorded nor connected.
+    fn of(kind: VariableKind) -> Option<Transport> {
+        match kind {
+            VariableKind::Real => Some(Transport::Real),
+            VariableKind::Integer | VariableKind::Enumeration => Some(Transport::Integer),
+            VariableKind::Boolean => Some(Transport::Boolean),
+            VariableKind::String => None,
+        }
+    }
 }
 
 /// What the master does when an FMU hands out NaN or an infinity.
@@ -135,7 +186,7 @@ pub enum NonFinite {
     #[default]
     Error,
     /// The value is recorded and passed on; the first NaN or infinity of each variable is
-    /// reported on the log output, and [`Trajectory::non_finite`] counts them all.
+    /// reported on the log output.
     Warn,
 }
 
@@ -160,6 +211,13 @@ pub struct Options {
     /// When set (e.g. by a signal handler), the run stops before the next step with
     /// [`MasterError::Interrupted`], keeping the rows computed so far.
     pub cancel: Option<Arc<AtomicBool>>,
+    /// The recorded columns, `Participant.variable` each (any Real, Integer, Enumeration or
+    /// Boolean variable, of any causality), in this order. `None`: every Real, Integer,
+    /// Enumeration and Boolean output of every participant.
+    pub record: Option<Vec<String>>,
+    /// Record every this many seconds instead of at every communication point: a whole
+    /// number of steps (else the run is refused); the stop time is always recorded.
+    pub output_interval: Option<f64>,
 }
 
 impl Options {
@@ -175,6 +233,8 @@ impl Options {
             warnings_are_errors: false,
             log: Arc::new(LogOutput::stderr(LogLevel::Warning)),
             cancel: None,
+            record: None,
+            output_interval: None,
         }
     }
 }
@@ -347,12 +407,12 @@ pub const MAX_TRAJECTORY_BYTES: u64 = 4 << 30;
 
 /// An empty trajectory with room for `rows` rows of `names`, or why there is none.
 fn reserve_trajectory(names: Vec<String>, rows: u64) -> Result<Trajectory, MasterError> {
-    let outputs = names.len();
-    let columns = outputs as u64 + 1;
+    let recorded = names.len();
+    let columns = recorded as u64 + 1;
     let bytes = rows.saturating_mul(columns).saturating_mul(8);
     let too_big = |what: &str| MasterError::Options {
         message: format!(
-            "{rows} communication points of {columns} values (time and {outputs} outputs) need {:.1} GiB, {what}: use a larger step or a shorter run",
+            "{rows} communication points of {columns} values (time and {recorded} variables) need {:.1} GiB, {what}: use a larger step or a shorter run",
             bytes as f64 / (1u64 << 30) as f64
         ),
     };
@@ -453,6 +513,44 @@ impl Trajectory {
         self.values.extend_from_slice(row);
     }
 
+    /// Appends the row of time `t` from its values in column order, without a copy in
+    /// between. Panics unless there is one value per name.
+    #[inline]
+    pub fn push_row_values(&mut self, t: f64, values: impl Iterator<Item = f64>) {
+        let before = self.values.len();
+        self.values.extend(values);
+        assert_eq!(
+            self.values.len() - before,
+            self.names.len(),
+            "a row of {} values for {} columns",
+            self.values.len() - before,
+            self.names.len()
+        );
+        self.time.push(t);
+    }
+
+    /// Appends the row of time `t` from the values read (reserved capacity: no allocation).
+    #[inline]
+    fn push_row_pieces(&mut self, t: f64, pieces: &[Piece], recorded: &[Recorded]) {
+        let before = self.values.len();
+        for piece in pieces {
+            match *piece {
+                Piece::Reals {
+                    participant,
+                    start,
+                    len,
+                } => self
+                    .values
+                    .extend_from_slice(&recorded[participant].values[start..start + len]),
+                Piece::Single(participant, slot) => {
+                    self.values.push(recorded[participant].value(slot))
+                }
+            }
+        }
+        debug_assert_eq!(self.values.len() - before, self.names.len());
+        self.time.push(t);
+    }
+
     /// Appends a row given in pieces (one per participant), without a copy in between.
     #[inline]
     pub fn push_row_from<'a>(&mut self, t: f64, pieces: impl Iterator<Item = &'a [f64]>) {
@@ -513,15 +611,9 @@ impl Trajectory {
     }
 }
 
-fn real_outputs(description: &ModelDescription) -> impl Iterator<Item = &ScalarVariable> {
-    description
-        .outputs()
-        .filter(|v| v.kind == VariableKind::Real)
-}
-
-/// Connects every Real output of each participant to the Real input of the same name of every
-/// *other* participant. Order: source participant, then output order, then destination
-/// participant.
+/// Connects every output of each participant to the input of the same name and type (Real;
+/// Integer or Enumeration; Boolean) of every *other* participant. Order: source participant,
+/// then output order, then destination participant.
 pub fn connect_by_name(participants: &[Participant]) -> Vec<Connection> {
     let descriptions: Vec<&ModelDescription> =
         participants.iter().map(|p| p.fmu.description()).collect();
@@ -530,27 +622,28 @@ pub fn connect_by_name(participants: &[Participant]) -> Vec<Connection> {
 
 /// [`connect_by_name`] on bare model descriptions (participant i = `descriptions[i]`).
 pub fn connect_descriptions_by_name(descriptions: &[&ModelDescription]) -> Vec<Connection> {
-    // The Real inputs of each participant by name (a lookup per output, not a scan).
+    // The inputs of each participant by name (a lookup per output, not a scan).
     let inputs: Vec<HashMap<&str, &ScalarVariable>> = descriptions
         .iter()
-        .map(|d| {
-            d.inputs()
-                .filter(|v| v.kind == VariableKind::Real)
-                .map(|v| (v.name.as_str(), v))
-                .collect()
-        })
+        .map(|d| d.inputs().map(|v| (v.name.as_str(), v)).collect())
         .collect();
     let mut connections = Vec::new();
     for (i, source) in descriptions.iter().enumerate() {
-        for output in real_outputs(source) {
+        for output in source.outputs() {
+            let Some(transport) = Transport::of(output.kind) else {
+                continue;
+            };
             for (j, destination) in inputs.iter().enumerate() {
                 if i == j {
                     continue;
                 }
-                if let Some(input) = destination.get(output.name.as_str()) {
+                if let Some(input) = destination.get(output.name.as_str())
+                    && Transport::of(input.kind) == Some(transport)
+                {
                     connections.push(Connection {
                         from: (i, output.value_reference),
                         to: (j, input.value_reference),
+                        kind: output.kind,
                     });
                 }
             }
@@ -582,16 +675,16 @@ fn resolve<'p>(
             description.model_name
         ));
     };
-    if found.kind != VariableKind::Real {
+    if found.kind == VariableKind::String {
         return Err(format!(
-            "{participant}.{variable} is a {:?} variable; only Real variables can be connected",
-            found.kind
+            "{participant}.{variable} is a String variable; Real, Integer, Enumeration and Boolean variables can be connected"
         ));
     }
     Ok((index, found))
 }
 
-/// Parses `Plant.x[1]=FSMC.x[1]`: a Real output of one participant feeds a Real input.
+/// Parses `Plant.x[1]=FSMC.x[1]`: an output of one participant feeds an input of the same
+/// type (Real; Integer or Enumeration; Boolean).
 /// Participant names never contain '.', variable names may (and may even contain '=': the
 /// split is the one `=` at which both sides resolve).
 pub fn parse_connection(
@@ -652,53 +745,257 @@ pub fn parse_connection_between(
             to.name, to.causality
         )));
     }
+    if Transport::of(from.kind) != Transport::of(to.kind) {
+        return Err(error(format!(
+            "the source {:?} is {:?} and the destination {:?} is {:?}: only variables of one type are connected (Integer and Enumeration count as one)",
+            from.name, from.kind, to.name, to.kind
+        )));
+    }
     Ok(Connection {
         from: (from_index, from.value_reference),
         to: (to_index, to.value_reference),
+        kind: from.kind,
     })
 }
 
-/// The Real outputs of one participant: their value references (modelDescription order).
+/// What the master reads of one participant at every communication point: the Real outputs
+/// that feed inputs and every recorded variable, one FMI call per type.
 struct Recorded {
+    /// Real variables: value references (first the recorded ones, in column order, then
+    /// connected outputs that are not recorded).
     vrs: Vec<u32>,
-    /// The variable names, for messages.
+    /// Their names, for messages.
     names: Vec<String>,
     values: Vec<f64>,
-    /// Indices (into `vrs`) of the outputs that feed some input.
+    /// The Real outputs that feed some input (indices into `vrs`), and the others.
     connected: Vec<usize>,
-    /// Whether a non-finite value of each output was reported already.
+    connected_other: Vec<Slot>,
+    /// Whether a non-finite value of each was reported already.
     reported: Vec<bool>,
+    /// Recorded Integer and Enumeration variables (read with fmi2GetInteger).
+    integer_vrs: Vec<u32>,
+    integers: Vec<i32>,
+    /// Recorded Boolean variables (read with fmi2GetBoolean).
+    boolean_vrs: Vec<u32>,
+    booleans: Vec<i32>,
+}
+
+impl Recorded {
+    fn new() -> Recorded {
+        Recorded {
+            vrs: Vec::new(),
+            names: Vec::new(),
+            values: Vec::new(),
+            connected: Vec::new(),
+            connected_other: Vec::new(),
+            reported: Vec::new(),
+            integer_vrs: Vec::new(),
+            integers: Vec::new(),
+            boolean_vrs: Vec::new(),
+            booleans: Vec::new(),
+        }
+    }
+
+    /// Adds a variable to the read set (once) and returns where its value sits.
+    fn add(&mut self, variable: &ScalarVariable) -> Slot {
+        let vr = variable.value_reference;
+        match variable.kind {
+            VariableKind::Integer | VariableKind::Enumeration => Slot::Integer(position_or_push(
+                &mut self.integer_vrs,
+                &mut self.integers,
+                vr,
+            )),
+            VariableKind::Boolean => Slot::Boolean(position_or_push(
+                &mut self.boolean_vrs,
+                &mut self.booleans,
+                vr,
+            )),
+            // Strings are refused before (`recorded_columns`).
+            _ => {
+                let before = self.vrs.len();
+                let at = position_or_push(&mut self.vrs, &mut self.values, vr);
+                if at == before {
+                    self.names.push(variable.name.clone());
+                    self.reported.push(false);
+                }
+                Slot::Real(at)
+            }
+        }
+    }
+
+    /// The value in an Integer or Boolean `slot`, as FMI passes it.
+    #[inline(always)]
+    fn integer(&self, slot: Slot) -> i32 {
+        match slot {
+            Slot::Integer(at) => self.integers[at],
+            Slot::Boolean(at) => self.booleans[at],
+            Slot::Real(_) => unreachable!("a Real slot feeds a Real input"),
+        }
+    }
+
+    /// The value in `slot`, as a number of the trajectory (integers and booleans are exact).
+    #[inline(always)]
+    fn value(&self, slot: Slot) -> f64 {
+        match slot {
+            Slot::Real(at) => self.values[at],
+            Slot::Integer(at) => f64::from(self.integers[at]),
+            Slot::Boolean(at) => f64::from(u8::from(self.booleans[at] != 0)),
+        }
+    }
+}
+
+/// The index of `vr` in `vrs`, appended (with a zero value) if it is not there.
+fn position_or_push<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
+    match vrs.iter().position(|&v| v == vr) {
+        Some(at) => at,
+        None => {
+            vrs.push(vr);
+            values.push(T::default());
+            vrs.len() - 1
+        }
+    }
+}
+
+/// A recorded column: its participant and where its value sits.
+type Column = (usize, Slot);
+
+/// Consecutive columns of a row: a run of one participant's Real values (copied as one
+/// slice; the default columns of an FMU with Real outputs only are one such run), or one
+/// Integer or Boolean value.
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    Reals {
+        participant: usize,
+        start: usize,
+        len: usize,
+    },
+    Single(usize, Slot),
+}
+
+/// The columns as pieces, runs of Real values merged.
+fn pieces(columns: &[Column]) -> Vec<Piece> {
+    let mut pieces: Vec<Piece> = Vec::new();
+    for &(i, slot) in columns {
+        if let (
+            Some(Piece::Reals {
+                participant,
+                start,
+                len,
+            }),
+            Slot::Real(at),
+        ) = (pieces.last_mut(), slot)
+            && *participant == i
+            && *start + *len == at
+        {
+            *len += 1;
+            continue;
+        }
+        pieces.push(match slot {
+            Slot::Real(at) => Piece::Reals {
+                participant: i,
+                start: at,
+                len: 1,
+            },
+            slot => Piece::Single(i, slot),
+        });
+    }
+    pieces
+}
+
+/// Where a recorded column's value sits in its participant's [`Recorded`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Slot {
+    Real(usize),
+    Integer(usize),
+    Boolean(usize),
+}
+
+/// The connected inputs of one participant of one type.
+struct Feed<S> {
+    /// Input value references, in connection order.
+    vrs: Vec<u32>,
+    /// For each: (source participant, where its value sits).
+    sources: Vec<(usize, S)>,
+}
+
+impl<S> Default for Feed<S> {
+    fn default() -> Self {
+        Feed {
+            vrs: Vec::new(),
+            sources: Vec::new(),
+        }
+    }
 }
 
 /// The connected inputs of one participant.
 #[derive(Default)]
 struct Inputs {
-    /// Input value references, in connection order.
-    vrs: Vec<u32>,
-    /// For each: (source participant, index among its recorded outputs).
-    sources: Vec<(usize, usize)>,
-    /// Input value reference → index into `vrs`.
-    by_vr: HashMap<u32, usize>,
+    /// Real inputs: the sources are indices into the source's Real values.
+    real: Feed<usize>,
+    integer: Feed<Slot>,
+    boolean: Feed<Slot>,
+    /// (type, input value reference) → its source, to refuse a second one.
+    by_vr: HashMap<(Transport, u32), (usize, Slot)>,
+    /// The participants that feed these inputs, each once.
+    source_participants: Vec<usize>,
 }
 
-/// Sets the inputs of `destination` to the recorded outputs they are connected to
-/// (`buffer` is reused between calls, so that a step allocates nothing).
+impl Inputs {
+    fn is_empty(&self) -> bool {
+        self.by_vr.is_empty()
+    }
+}
+
+/// Buffers of input values, reused between calls so that a step allocates nothing.
+#[derive(Default)]
+struct InputBuffers {
+    real: Vec<f64>,
+    integer: Vec<i32>,
+}
+
+/// Sets the inputs of `destination` to the recorded outputs they are connected to.
 #[inline(always)]
 fn set_inputs(
     instance: &mut Instance<'_>,
     destination: &Inputs,
     recorded: &[Recorded],
-    buffer: &mut Vec<f64>,
+    buffers: &mut InputBuffers,
 ) -> Result<(), MasterError> {
-    // Sized once (the same destination every step), then written in place.
-    buffer.resize(destination.sources.len(), 0.0);
-    for (value, &(i, at)) in buffer.iter_mut().zip(&destination.sources) {
-        *value = recorded[i].values[at];
+    // Sized once per feed (the same destination every step), then written in place.
+    if !destination.real.vrs.is_empty() {
+        let buffer = &mut buffers.real;
+        buffer.resize(destination.real.sources.len(), 0.0);
+        for (value, &(i, at)) in buffer.iter_mut().zip(&destination.real.sources) {
+            *value = recorded[i].values[at];
+        }
+        instance.set_real(&destination.real.vrs, buffer)?;
     }
-    instance.set_real(&destination.vrs, buffer)
+    if !destination.integer.vrs.is_empty() {
+        let buffer = integer_values(&destination.integer, recorded, &mut buffers.integer);
+        instance.set_integer(&destination.integer.vrs, buffer)?;
+    }
+    if !destination.boolean.vrs.is_empty() {
+        let buffer = integer_values(&destination.boolean, recorded, &mut buffers.integer);
+        instance.set_boolean(&destination.boolean.vrs, buffer)?;
+    }
+    Ok(())
 }
 
-/// Reads the outputs of `instance` into `outputs` at time `t` and applies the policy for
+/// The values of an Integer or Boolean feed, in `buffer` (resized once, then reused).
+#[inline(always)]
+fn integer_values<'b>(
+    feed: &Feed<Slot>,
+    recorded: &[Recorded],
+    buffer: &'b mut Vec<i32>,
+) -> &'b [i32] {
+    buffer.resize(feed.sources.len(), 0);
+    for (value, &(i, slot)) in buffer.iter_mut().zip(&feed.sources) {
+        *value = recorded[i].integer(slot);
+    }
+    buffer
+}
+
+/// Reads the variables of `instance` in `outputs` at time `t` and applies the policy for
 /// non-finite values.
 #[inline(always)]
 fn read_outputs(
@@ -708,6 +1005,12 @@ fn read_outputs(
     policy: NonFinite,
 ) -> Result<(), MasterError> {
     instance.get_real(&outputs.vrs, &mut outputs.values)?;
+    if !outputs.integer_vrs.is_empty() {
+        instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
+    }
+    if !outputs.boolean_vrs.is_empty() {
+        instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
+    }
     if outputs.values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
@@ -750,16 +1053,24 @@ fn non_finite_outputs(
     Ok(())
 }
 
-/// The name of the Real variable of participant `i` with this value reference and causality,
-/// for messages.
-fn variable_name(participants: &[Participant], i: usize, vr: u32, causality: &str) -> String {
+/// The name of the variable of participant `i` with this type, value reference and
+/// causality, for messages.
+fn variable_name(
+    participants: &[Participant],
+    i: usize,
+    kind: VariableKind,
+    vr: u32,
+    causality: &str,
+) -> String {
     participants[i]
         .fmu
         .description()
         .variables
         .iter()
         .find(|v| {
-            v.value_reference == vr && v.kind == VariableKind::Real && v.causality == causality
+            v.value_reference == vr
+                && Transport::of(v.kind) == Transport::of(kind)
+                && v.causality == causality
         })
         .map_or_else(|| format!("<value reference {vr}>"), |v| v.name.clone())
 }
@@ -770,7 +1081,7 @@ fn describe_connection(participants: &[Participant], connection: &Connection) ->
         Some(p) => format!(
             "{}.{}",
             p.name,
-            variable_name(participants, i, vr, causality)
+            variable_name(participants, i, connection.kind, vr, causality)
         ),
         None => format!("<participant #{}>.<value reference {vr}>", i + 1),
     };
@@ -798,6 +1109,8 @@ pub fn run_jacobi(
         warnings_are_errors,
         log,
         cancel,
+        record,
+        output_interval,
     } = options;
     let fixed_step: Vec<&str> = participants
         .iter()
@@ -812,27 +1125,18 @@ pub fn run_jacobi(
         };
         MasterError::Options { message }
     })?;
-
-    // Column layout and where each connection's source value sits.
-    let mut names = Vec::new();
-    let mut recorded = Vec::with_capacity(participants.len());
-    for participant in participants {
-        let outputs: Vec<&ScalarVariable> = real_outputs(participant.fmu.description()).collect();
-        for v in &outputs {
-            names.push(format!("{}.{}", participant.name, v.name));
+    let stride = match output_interval {
+        Some(interval) => {
+            output_stride(interval, step).map_err(|message| MasterError::Options {
+                message: format!("output interval: {message}"),
+            })?
         }
-        recorded.push(Recorded {
-            vrs: outputs.iter().map(|v| v.value_reference).collect(),
-            names: outputs.iter().map(|v| v.name.clone()).collect(),
-            values: vec![0.0; outputs.len()],
-            connected: Vec::new(),
-            reported: vec![false; outputs.len()],
-        });
-    }
-    let positions: Vec<HashMap<u32, usize>> = recorded
-        .iter()
-        .map(|r| r.vrs.iter().enumerate().map(|(at, &vr)| (vr, at)).collect())
-        .collect();
+        None => 1,
+    };
+
+    // Column layout: what is read of each participant, and where each column's value sits.
+    let mut recorded: Vec<Recorded> = participants.iter().map(|_| Recorded::new()).collect();
+    let (names, columns) = recorded_columns(participants, record.as_deref(), &mut recorded)?;
     let mut inputs: Vec<Inputs> = (0..participants.len()).map(|_| Inputs::default()).collect();
     for connection in connections {
         let describe = || describe_connection(participants, connection);
@@ -845,36 +1149,78 @@ pub fn run_jacobi(
             }
             .into());
         }
-        let Some(&position) = positions[i].get(&vr) else {
+        let Some(transport) = Transport::of(connection.kind) else {
+            return Err(MasterError::Connection {
+                spec: describe(),
+                message: "String variables cannot be connected".into(),
+            }
+            .into());
+        };
+        let Some(output) = participants[i]
+            .fmu
+            .description()
+            .outputs()
+            .find(|v| Transport::of(v.kind) == Some(transport) && v.value_reference == vr)
+        else {
             return Err(MasterError::Connection {
                 spec: describe(),
                 message: format!(
-                    "value reference {vr} is not a Real output of {}",
-                    participants[i].name
+                    "value reference {vr} is not a {:?} output of {}",
+                    connection.kind, participants[i].name
                 ),
             }
             .into());
         };
+        let slot = recorded[i].add(output);
         let destination = &mut inputs[j];
-        if let Some(&earlier) = destination.by_vr.get(&input_vr) {
-            let (source, at) = destination.sources[earlier];
+        if let Some(&(source, _)) = destination.by_vr.get(&(transport, input_vr)) {
+            let earlier = connections
+                .iter()
+                .find(|c| {
+                    c.to == (j, input_vr)
+                        && Transport::of(c.kind) == Some(transport)
+                        && c.from.0 == source
+                })
+                .map_or_else(String::new, |c| {
+                    variable_name(participants, source, c.kind, c.from.1, "output")
+                });
             return Err(MasterError::Connection {
                 spec: describe(),
                 message: format!(
-                    "{}.{} is connected twice: it is fed by {}.{} already",
+                    "{}.{} is connected twice: it is fed by {}.{earlier} already",
                     participants[j].name,
-                    variable_name(participants, j, input_vr, "input"),
+                    variable_name(participants, j, connection.kind, input_vr, "input"),
                     participants[source].name,
-                    recorded[source].names[at]
                 ),
             }
             .into());
         }
-        destination.by_vr.insert(input_vr, destination.vrs.len());
-        destination.vrs.push(input_vr);
-        destination.sources.push((i, position));
-        if !recorded[i].connected.contains(&position) {
-            recorded[i].connected.push(position);
+        destination.by_vr.insert((transport, input_vr), (i, slot));
+        match (transport, slot) {
+            (Transport::Real, Slot::Real(at)) => {
+                destination.real.vrs.push(input_vr);
+                destination.real.sources.push((i, at));
+            }
+            (Transport::Integer, _) => {
+                destination.integer.vrs.push(input_vr);
+                destination.integer.sources.push((i, slot));
+            }
+            _ => {
+                destination.boolean.vrs.push(input_vr);
+                destination.boolean.sources.push((i, slot));
+            }
+        }
+        if !destination.source_participants.contains(&i) {
+            destination.source_participants.push(i);
+        }
+        match slot {
+            Slot::Real(at) if !recorded[i].connected.contains(&at) => {
+                recorded[i].connected.push(at)
+            }
+            Slot::Integer(_) | Slot::Boolean(_) if !recorded[i].connected_other.contains(&slot) => {
+                recorded[i].connected_other.push(slot)
+            }
+            _ => {}
         }
     }
     // A start value for a connected input would be overwritten before it could matter: the
@@ -887,14 +1233,26 @@ pub fn run_jacobi(
             if variable.causality != "input" {
                 continue;
             }
-            if let Some(&at) = inputs[j].by_vr.get(&variable.value_reference) {
-                let (source, output) = inputs[j].sources[at];
+            let Some(transport) = Transport::of(variable.kind) else {
+                continue;
+            };
+            if let Some(&(source, _)) = inputs[j].by_vr.get(&(transport, variable.value_reference))
+            {
+                let output = connections
+                    .iter()
+                    .find(|c| {
+                        c.to == (j, variable.value_reference)
+                            && Transport::of(c.kind) == Some(transport)
+                    })
+                    .map_or_else(String::new, |c| {
+                        variable_name(participants, source, c.kind, c.from.1, "output")
+                    });
                 return Err(MasterError::Variable {
                     origin: participant.origin(),
                     variable: name.clone(),
                     message: format!(
-                        "is a connected input (fed by {}.{}): the master sets it at every communication point, so a value given for it would have no effect; remove the connection or the value",
-                        participants[source].name, recorded[source].names[output]
+                        "is a connected input (fed by {}.{output}): the master sets it at every communication point, so a value given for it would have no effect; remove the connection or the value",
+                        participants[source].name
                     ),
                 }
                 .into());
@@ -910,42 +1268,7 @@ pub fn run_jacobi(
         instance.set_warnings_are_errors(warnings_are_errors);
         instance.setup_experiment(grid.start, Some(grid.stop))?;
         for (name, value) in &participant.parameters {
-            let origin = || participant.origin();
-            let Some(variable) = participant.fmu.description().variable(name) else {
-                return Err(MasterError::Variable {
-                    origin: origin(),
-                    variable: name.clone(),
-                    message: "no such variable in the model description".into(),
-                }
-                .into());
-            };
-            match variable.kind {
-                VariableKind::Real => instance.set_real(&[variable.value_reference], &[*value])?,
-                VariableKind::Integer | VariableKind::Enumeration => {
-                    let Some(integer) = fmi_integer(*value) else {
-                        return Err(MasterError::Variable {
-                            origin: origin(),
-                            variable: name.clone(),
-                            message: format!(
-                                "is {:?}: {value} is not an integer in the 32-bit range",
-                                variable.kind
-                            ),
-                        }
-                        .into());
-                    };
-                    instance.set_integer(&[variable.value_reference], &[integer])?
-                }
-                kind => {
-                    return Err(MasterError::Variable {
-                        origin: origin(),
-                        variable: name.clone(),
-                        message: format!(
-                            "is {kind:?}; only Real, Integer and Enumeration parameters can be set"
-                        ),
-                    }
-                    .into());
-                }
-            }
+            set_parameter(&mut instance, participant, name, *value)?;
         }
         instance.enter_initialization_mode()?;
         instance.exit_initialization_mode()?;
@@ -953,13 +1276,19 @@ pub fn run_jacobi(
     }
 
     let steps = grid.steps();
-    let mut trajectory = reserve_trajectory(names, steps + 1)?;
+    // Every `stride`-th point, and the stop time.
+    let rows = steps / stride + 1 + u64::from(steps % stride != 0);
+    let mut trajectory = reserve_trajectory(names, rows)?;
     let stepped = step_through(
         &grid,
         &mut instances,
         &mut recorded,
         &inputs,
-        &mut trajectory,
+        Recording {
+            pieces: &pieces(&columns),
+            stride,
+            trajectory: &mut trajectory,
+        },
         non_finite,
         cancel.as_deref(),
         &mut progress,
@@ -983,27 +1312,199 @@ pub fn run_jacobi(
     Ok(trajectory)
 }
 
-/// The loop over the communication points of `grid`, recording one row per point into
-/// `trajectory` (so that on an error the rows before it are there).
+/// Sets one start value before initialization, by the variable's type.
+fn set_parameter(
+    instance: &mut Instance<'_>,
+    participant: &Participant,
+    name: &str,
+    value: f64,
+) -> Result<(), MasterError> {
+    let origin = || participant.origin();
+    let Some(variable) = participant.fmu.description().variable(name) else {
+        return Err(MasterError::Variable {
+            origin: origin(),
+            variable: name.to_string(),
+            message: "no such variable in the model description".into(),
+        });
+    };
+    let vr = [variable.value_reference];
+    match variable.kind {
+        VariableKind::Real => instance.set_real(&vr, &[value]),
+        VariableKind::Integer | VariableKind::Enumeration => {
+            let Some(integer) = fmi_integer(value) else {
+                return Err(MasterError::Variable {
+                    origin: origin(),
+                    variable: name.to_string(),
+                    message: format!(
+                        "is {:?}: {value} is not an integer in the 32-bit range",
+                        variable.kind
+                    ),
+                });
+            };
+            instance.set_integer(&vr, &[integer])
+        }
+        VariableKind::Boolean if value == 0.0 || value == 1.0 => {
+            instance.set_boolean(&vr, &[i32::from(value == 1.0)])
+        }
+        VariableKind::Boolean => Err(MasterError::Variable {
+            origin: origin(),
+            variable: name.to_string(),
+            message: format!("is Boolean: {value} is neither 0 (false) nor 1 (true)"),
+        }),
+        kind => Err(MasterError::Variable {
+            origin: origin(),
+            variable: name.to_string(),
+            message: format!(
+                "is {kind:?}; only Real, Integer, Enumeration and Boolean parameters can be set"
+            ),
+        }),
+    }
+}
+
+/// `x` in `{:e}` style to 10 significant digits, for messages (`3e-1`, not
+/// `3.0000000000000004e-1`).
+fn short(x: f64) -> String {
+    let text = format!("{x:.9e}");
+    match text.split_once('e') {
+        Some((mantissa, exponent)) if mantissa.contains('.') => {
+            format!(
+                "{}e{exponent}",
+                mantissa.trim_end_matches('0').trim_end_matches('.')
+            )
+        }
+        _ => text,
+    }
+}
+
+/// How many communication steps one output interval spans: it must be a whole number of
+/// steps (to a millionth of a step), at least one.
+pub fn output_stride(interval: f64, step: f64) -> Result<u64, String> {
+    if !(interval.is_finite() && interval > 0.0) {
+        return Err(format!("{interval:e} s must be positive and finite"));
+    }
+    let ratio = interval / step;
+    let whole = ratio.round();
+    if whole < 1.0 || (ratio - whole).abs() > 1e-6 * whole.max(1.0) {
+        let below = short(ratio.floor().max(1.0) * step);
+        let above = short((ratio.floor() + 1.0) * step);
+        return Err(format!(
+            "{interval:e} s is not a whole number of communication steps of {step:e} s ({} steps): the master records at communication points only; use a multiple of the step, e.g. {below} s or {above} s",
+            short(ratio)
+        ));
+    }
+    if whole > f64::from(u32::MAX) {
+        return Err(format!("{interval:e} s is {whole:e} steps, too many"));
+    }
+    Ok(whole as u64)
+}
+
+/// The recorded columns: by default every Real, Integer, Enumeration and Boolean output of
+/// each participant (participant order, then modelDescription order); else the named
+/// `Participant.variable`s, in the order given. Adds each to its participant's read set.
+fn recorded_columns(
+    participants: &[Participant],
+    record: Option<&[String]>,
+    recorded: &mut [Recorded],
+) -> Result<(Vec<String>, Vec<Column>), MasterError> {
+    let recordable = |v: &ScalarVariable| {
+        matches!(
+            v.kind,
+            VariableKind::Real
+                | VariableKind::Integer
+                | VariableKind::Enumeration
+                | VariableKind::Boolean
+        )
+    };
+    let mut names = Vec::new();
+    let mut columns = Vec::new();
+    let Some(record) = record else {
+        for (i, participant) in participants.iter().enumerate() {
+            for v in participant.fmu.description().outputs() {
+                if recordable(v) {
+                    names.push(format!("{}.{}", participant.name, v.name));
+                    columns.push((i, recorded[i].add(v)));
+                }
+            }
+        }
+        return Ok((names, columns));
+    };
+    for full in record {
+        let error = |message: String| MasterError::Variable {
+            origin: "the recorded variables".into(),
+            variable: full.clone(),
+            message,
+        };
+        let Some((who, variable)) = full.split_once('.') else {
+            return Err(error("expected Participant.variable".into()));
+        };
+        let Some(i) = participants.iter().position(|p| p.name == who) else {
+            let known: Vec<&str> = participants.iter().map(|p| p.name.as_str()).collect();
+            return Err(error(format!(
+                "no participant named {who:?} (participants: {})",
+                known.join(", ")
+            )));
+        };
+        let description = participants[i].fmu.description();
+        let Some(found) = description.variable(variable) else {
+            return Err(error(format!(
+                "{} ({}) has no variable {variable:?}",
+                who,
+                participants[i].fmu.path().display()
+            )));
+        };
+        if !recordable(found) {
+            return Err(error(format!(
+                "is a {:?} variable; Real, Integer, Enumeration and Boolean ones can be recorded",
+                found.kind
+            )));
+        }
+        if names.contains(full) {
+            return Err(error("is named twice".into()));
+        }
+        names.push(full.clone());
+        columns.push((i, recorded[i].add(found)));
+    }
+    Ok((names, columns))
+}
+
+/// Which rows [`step_through`] records, and where.
+struct Recording<'r> {
+    /// The columns, as runs of values.
+    pieces: &'r [Piece],
+    /// Every `stride`-th communication point is recorded (and the last one).
+    stride: u64,
+    trajectory: &'r mut Trajectory,
+}
+
+/// The loop over the communication points of `grid`, recording rows into the trajectory as
+/// it goes (so that on an error the rows before it are there).
 #[allow(clippy::too_many_arguments)]
 fn step_through(
     grid: &TimeGrid,
     instances: &mut [Instance<'_>],
     recorded: &mut [Recorded],
     inputs: &[Inputs],
-    trajectory: &mut Trajectory,
+    recording: Recording<'_>,
     non_finite: NonFinite,
     cancel: Option<&AtomicBool>,
     progress: &mut Option<Box<dyn FnMut(f64)>>,
 ) -> Result<(), MasterError> {
+    let Recording {
+        pieces,
+        stride,
+        trajectory,
+    } = recording;
     let steps = grid.steps();
     let participants = instances.len();
-    let mut input_values = Vec::new();
-    let mut previous = Vec::new();
+    let mut input_values = InputBuffers::default();
+    let mut previous: Vec<f64> = Vec::new();
+    let mut previous_other: Vec<i32> = Vec::new();
     let mut changed = vec![false; participants];
     // Whether a participant's inputs were set since its outputs were last read: outputs
     // change only with the inputs between two steps, so only these are read again.
     let mut inputs_set = vec![false; participants];
+    // The next recorded point (every `stride`-th, and the last).
+    let mut next_row = 0;
     for k in 0..=steps {
         let t = grid.time(k);
         for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
@@ -1011,7 +1512,7 @@ fn step_through(
         }
         for ((instance, destination), set) in instances.iter_mut().zip(inputs).zip(&mut inputs_set)
         {
-            if destination.vrs.is_empty() {
+            if destination.is_empty() {
                 continue;
             }
             set_inputs(instance, destination, recorded, &mut input_values)?;
@@ -1037,19 +1538,31 @@ fn step_through(
                 // Only the connected outputs are compared, so only they are kept.
                 previous.clear();
                 previous.extend(outputs.connected.iter().map(|&at| outputs.values[at]));
+                let others = !outputs.connected_other.is_empty();
+                if others {
+                    previous_other.clear();
+                    previous_other
+                        .extend(outputs.connected_other.iter().map(|&s| outputs.integer(s)));
+                }
                 read_outputs(instance, outputs, t, non_finite)?;
                 *changed = outputs
                     .connected
                     .iter()
                     .zip(&previous)
-                    .any(|(&at, before)| before.to_bits() != outputs.values[at].to_bits());
+                    .any(|(&at, before)| before.to_bits() != outputs.values[at].to_bits())
+                    || (others
+                        && outputs
+                            .connected_other
+                            .iter()
+                            .zip(&previous_other)
+                            .any(|(&slot, &before)| before != outputs.integer(slot)));
             }
             if pass + 1 == participants {
                 break;
             }
             let mut again = false;
             for (j, (instance, destination)) in instances.iter_mut().zip(inputs).enumerate() {
-                if !destination.sources.iter().any(|&(i, _)| changed[i]) {
+                if !destination.source_participants.iter().any(|&i| changed[i]) {
                     continue;
                 }
                 set_inputs(instance, destination, recorded, &mut input_values)?;
@@ -1060,7 +1573,10 @@ fn step_through(
                 break;
             }
         }
-        trajectory.push_row_from(t, recorded.iter().map(|r| &r.values[..]));
+        if k == next_row || k == steps {
+            trajectory.push_row_pieces(t, pieces, recorded);
+            next_row += stride;
+        }
         if let Some(progress) = progress.as_mut() {
             progress(if steps == 0 {
                 1.0

@@ -191,9 +191,15 @@ impl Fmu {
         &self.description
     }
 
-    /// The path the FMU was loaded from.
+    /// The path the FMU was loaded from (for an FMU inside an SSP: `System.ssp!resources/X.fmu`).
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Names the FMU by `path` in messages from now on (an FMU unpacked from an SSP is named
+    /// by the SSP and its place inside, not by a temporary file).
+    pub(crate) fn set_path(&mut self, path: PathBuf) {
+        self.path = path;
     }
 
     /// The directory the FMU was extracted into.
@@ -510,6 +516,45 @@ impl Instance<'_> {
             )
         };
         self.check("fmi2GetInteger", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2SetBoolean` (fmi2Boolean is a C int: 0 false, anything else true)
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
+        self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
+        let function = self
+            .fmu
+            .functions
+            .set_boolean
+            .ok_or_else(|| self.missing("fmi2SetBoolean"))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call.
+        let status =
+            unsafe { function(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetBoolean", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2GetBoolean` (fmi2Boolean is a C int: 0 false, anything else true)
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
+        self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
+        let function = self
+            .fmu
+            .functions
+            .get_boolean
+            .ok_or_else(|| self.missing("fmi2GetBoolean"))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
+        // only `vrs.len()` values.
+        let status = unsafe {
+            function(
+                self.component(),
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetBoolean", status, || {
             format!(" for value references {vrs:?}")
         })
     }
