@@ -505,3 +505,85 @@ fn outputs_never_overwrite_inputs_and_another_study_is_not_resumed() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("holds runs of another study"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A sweep over the FSMC + Plant loop, as an SSP (`system`) or as FMUs connected by name.
+fn paper_study(dir: &Path, name: &str, system: &str) -> PathBuf {
+    let text = format!(
+        r#"stop = 2.0
+step = 0.001
+seed = 3
+samples = 6
+{system}
+
+[[vary]]
+variable = "Plant.x0[1]"
+uniform = [-1.0, 1.0]
+
+[[vary]]
+variable = "Plant.d_amplitude"
+uniform = [0.0, 1.0]
+
+[[metric]]
+name = "x1_final"
+variable = "Plant.x[1]"
+kind = "final"
+
+[[metric]]
+name = "u_max"
+variable = "FSMC.u"
+kind = "max_abs"
+"#
+    );
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_study_of_an_ssp_equals_the_study_of_its_fmus() {
+    let dir = scratch("ssp");
+    let shipped = laws_support::shipped();
+    let fsmc_fmu = laws_support::shipped_fmu("FSMC");
+    let plant_fmu = laws_support::shipped_fmu("Plant");
+    let ssp = paper_study(
+        &dir,
+        "ssp.toml",
+        &format!("ssp = {:?}", shipped.ssp.display().to_string()),
+    );
+    let fmus = paper_study(
+        &dir,
+        "fmus.toml",
+        &format!(
+            "\n[[participant]]\nname = \"FSMC\"\nfmu = {:?}\n\n[[participant]]\nname = \"Plant\"\nfmu = {:?}\n",
+            fsmc_fmu.display().to_string(),
+            plant_fmu.display().to_string()
+        ),
+    );
+    sweep(&ssp, &dir.join("a"), &[]);
+    sweep(&fmus, &dir.join("b"), &[]);
+    let table = read(&dir.join("a/table.csv"));
+    assert_eq!(table, read(&dir.join("b/table.csv")));
+    assert_eq!(runs_of(&table).0, (0..6).collect());
+    // Both: an SSP and participants.
+    let both = paper_study(
+        &dir,
+        "both.toml",
+        &format!(
+            "ssp = {:?}\n\n[[participant]]\nname = \"FSMC\"\nfmu = {:?}\n",
+            shipped.ssp.display().to_string(),
+            fsmc_fmu.display().to_string()
+        ),
+    );
+    let output = fsmc(&[
+        "sweep",
+        both.to_str().unwrap(),
+        "--out",
+        dir.join("c").to_str().unwrap(),
+    ]);
+    assert!(!output.status.success());
+    assert!(
+        String::from_utf8_lossy(&output.stderr)
+            .contains("ssp: give the system either as an SSP file")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -3,7 +3,8 @@
 //! Every error names the file, the field and the reason.
 
 use crate::master::{
-    Connection, Fmu, ModelDescription, Participant, VariableKind, parameter_value, parse_connection,
+    Connection, Fmu, LoadOptions, ModelDescription, Participant, VariableKind, connect_by_name,
+    parameter_value, parse_connection,
 };
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -301,8 +302,10 @@ pub struct Study {
     pub seed: u64,
     pub samples: u64,
     pub participants: Vec<ParticipantSpec>,
-    /// The connections as given, `From.output=To.input`.
+    /// The connections as given, `From.output=To.input` (none: by name, as `fsmc cosim`).
     pub connection_specs: Vec<String>,
+    /// The SSP file the system comes from, if it does.
+    pub ssp: Option<PathBuf>,
     pub quantities: Vec<Quantity>,
     pub schedules: Vec<Schedule>,
     pub metrics: Vec<Metric>,
@@ -331,12 +334,6 @@ impl Study {
         let fail = |field: &str, reason: String| format!("{file}: {field}: {reason}");
         let base = path.parent().unwrap_or(Path::new("."));
 
-        if raw.ssp.is_some() {
-            return Err(fail(
-                "ssp",
-                "an SSP file as the system is not supported by this build: give the FMUs as [[participant]] tables and their connections".into(),
-            ));
-        }
         let start = raw.start.unwrap_or(0.0);
         for (field, v) in [("start", start), ("stop", raw.stop), ("step", raw.step)] {
             if !v.is_finite() {
@@ -352,33 +349,72 @@ impl Study {
                 format!("{:e} must be after the start time {start:e}", raw.stop),
             ));
         }
-        if raw.participants.is_empty() {
-            return Err(fail(
-                "participant",
-                "no [[participant]] (name and fmu) is given".into(),
-            ));
-        }
-
-        // The FMUs, loaded once here to check every name against their model descriptions.
+        // The system: FMUs and connections given here, or an SSP file (its FMUs, connections
+        // and parameter values).
         let mut specs = Vec::new();
-        let mut fmus = Vec::new();
+        let ssp_system;
+        let loaded_fmus;
+        let fmus: &[Fmu];
+        let mut connections: Vec<Connection> = Vec::new();
+        let ssp_path = raw.ssp.as_ref().map(|p| base.join(p));
+        if let Some(ssp) = &ssp_path {
+            if !raw.participants.is_empty() || !raw.connections.is_empty() {
+                return Err(fail(
+                    "ssp",
+                    "give the system either as an SSP file or as [[participant]] tables and connections, not both".into(),
+                ));
+            }
+            let system = crate::master::System::from_ssp(ssp, &LoadOptions::default())
+                .map_err(|e| fail("ssp", e.to_string()))?;
+            for (i, name) in system.names().iter().enumerate() {
+                specs.push(ParticipantSpec {
+                    name: name.clone(),
+                    fmu: ssp.clone(),
+                    parameters: system.parameters(i).to_vec(),
+                });
+            }
+            connections = system.connections().to_vec();
+            ssp_system = system;
+            fmus = ssp_system.fmus();
+        } else {
+            if raw.participants.is_empty() {
+                return Err(fail(
+                    "participant",
+                    "no [[participant]] (name and fmu) and no ssp is given".into(),
+                ));
+            }
+            let mut loaded = Vec::new();
+            for (i, p) in raw.participants.iter().enumerate() {
+                let field = format!("participant[{i}]");
+                if p.name.is_empty() || p.name.contains('.') || p.name.contains('=') {
+                    return Err(fail(
+                        &format!("{field}.name"),
+                        format!("{:?}: a name must be non-empty, without '.' or '='", p.name),
+                    ));
+                }
+                if specs.iter().any(|s: &ParticipantSpec| s.name == p.name) {
+                    return Err(fail(
+                        &format!("{field}.name"),
+                        format!("{:?} is the name of an earlier participant", p.name),
+                    ));
+                }
+                let fmu_path = base.join(&p.fmu);
+                let fmu = Fmu::load(&fmu_path)
+                    .map_err(|e| fail(&format!("{field}.fmu"), e.to_string()))?;
+                specs.push(ParticipantSpec {
+                    name: p.name.clone(),
+                    fmu: fmu_path,
+                    parameters: Vec::new(),
+                });
+                loaded.push(fmu);
+            }
+            loaded_fmus = loaded;
+            fmus = &loaded_fmus;
+        }
         for (i, p) in raw.participants.iter().enumerate() {
             let field = format!("participant[{i}]");
-            if p.name.is_empty() || p.name.contains('.') || p.name.contains('=') {
-                return Err(fail(
-                    &format!("{field}.name"),
-                    format!("{:?}: a name must be non-empty, without '.' or '='", p.name),
-                ));
-            }
-            if specs.iter().any(|s: &ParticipantSpec| s.name == p.name) {
-                return Err(fail(
-                    &format!("{field}.name"),
-                    format!("{:?} is the name of an earlier participant", p.name),
-                ));
-            }
-            let fmu_path = base.join(&p.fmu);
-            let fmu =
-                Fmu::load(&fmu_path).map_err(|e| fail(&format!("{field}.fmu"), e.to_string()))?;
+            let fmu = &fmus[i];
+            let fmu_path = &specs[i].fmu;
             let mut parameters = Vec::new();
             for (name, value) in &p.parameters {
                 let text = match value {
@@ -399,27 +435,27 @@ impl Study {
                     .map_err(|e| fail(&field, format!("in {}: {e}", fmu_path.display())))?;
                 parameters.push((name.clone(), number));
             }
-            specs.push(ParticipantSpec {
-                name: p.name.clone(),
-                fmu: fmu_path,
-                parameters,
-            });
-            fmus.push(fmu);
+            specs[i].parameters = parameters;
         }
         let participants: Vec<Participant> = specs
             .iter()
-            .zip(&fmus)
+            .zip(fmus)
             .map(|(s, fmu)| Participant {
                 name: s.name.clone(),
                 fmu,
                 parameters: Vec::new(),
             })
             .collect();
-        let mut connections: Vec<Connection> = Vec::new();
-        for (i, spec) in raw.connections.iter().enumerate() {
-            let connection = parse_connection(spec, &participants)
-                .map_err(|e| fail(&format!("connections[{i}]"), format!("{spec:?}: {e}")))?;
-            connections.push(connection);
+        if ssp_path.is_none() {
+            for (i, spec) in raw.connections.iter().enumerate() {
+                let connection = parse_connection(spec, &participants)
+                    .map_err(|e| fail(&format!("connections[{i}]"), format!("{spec:?}: {e}")))?;
+                connections.push(connection);
+            }
+            if raw.connections.is_empty() {
+                // As `fsmc cosim`: without connections, outputs feed the inputs of the same name.
+                connections = connect_by_name(&participants);
+            }
         }
         let find = |field: &str, target: &str| -> Result<(usize, String), String> {
             let Some((who, variable)) = target.split_once('.') else {
@@ -461,14 +497,26 @@ impl Study {
             })?;
             let found = description.variable(&variable).expect("checked above");
             if let Some(vr) = (found.causality == "input").then_some(found.value_reference)
-                && let Some(c) = connections.iter().find(|c| c.to == (participant, vr))
+                && let Some(c) = connections
+                    .iter()
+                    .find(|c| c.to == (participant, vr) && c.kind == found.kind)
             {
+                let (source, source_vr) = c.from;
+                let source_name = fmus[source]
+                    .description()
+                    .variables
+                    .iter()
+                    .find(|x| {
+                        x.value_reference == source_vr
+                            && x.causality == "output"
+                            && x.kind == c.kind
+                    })
+                    .map_or("?", |x| x.name.as_str());
                 return Err(fail(
                     &format!("{field}.variable"),
                     format!(
-                        "{:?} is a connected input (fed by {}): the master sets it at every communication point, so a start value would have no effect",
-                        v.variable,
-                        raw.connections[connections.iter().position(|x| x == c).unwrap()]
+                        "{:?} is a connected input (fed by {}.{source_name}): the master sets it at every communication point, so a start value would have no effect",
+                        v.variable, specs[source].name
                     ),
                 ));
             }
@@ -986,6 +1034,7 @@ impl Study {
             samples,
             participants: specs,
             connection_specs: raw.connections,
+            ssp: ssp_path,
             quantities,
             schedules,
             metrics,

@@ -17,8 +17,8 @@ pub use file::Study;
 
 use crate::files::{Role, check_outputs, write_text};
 use crate::master::{
-    Connection, Fmu, LogLevel, LogOutput, Options, Participant, Trajectory, parse_connection,
-    run_jacobi,
+    Connection, Fmu, LoadOptions, LogLevel, LogOutput, Options, Participant, Trajectory,
+    connect_by_name, parse_connection, run_jacobi,
 };
 use crate::metrics;
 use file::MetricKind;
@@ -105,24 +105,52 @@ fn traces_header(study: &Study) -> String {
 /// The loaded FMUs of a study (one set per worker thread: third-party FMUs need not allow
 /// several instances per loaded library).
 pub struct System {
-    fmus: Vec<Fmu>,
+    source: Source,
     connections: Vec<Connection>,
+}
+
+enum Source {
+    Fmus(Vec<Fmu>),
+    Ssp(crate::master::System),
 }
 
 impl System {
     pub fn load(study: &Study) -> Result<System, String> {
+        if let Some(ssp) = &study.ssp {
+            let system = crate::master::System::from_ssp(ssp, &LoadOptions::default())
+                .map_err(|e| e.to_string())?;
+            let connections = system.connections().to_vec();
+            return Ok(System {
+                source: Source::Ssp(system),
+                connections,
+            });
+        }
         let fmus = study
             .participants
             .iter()
             .map(|p| Fmu::load(&p.fmu).map_err(|e| e.to_string()))
             .collect::<Result<Vec<_>, _>>()?;
         let participants = participants(study, &fmus, &[]);
-        let connections = study
-            .connection_specs
-            .iter()
-            .map(|c| parse_connection(c, &participants).map_err(|e| format!("{c}: {e}")))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(System { fmus, connections })
+        let connections = if study.connection_specs.is_empty() {
+            connect_by_name(&participants)
+        } else {
+            study
+                .connection_specs
+                .iter()
+                .map(|c| parse_connection(c, &participants).map_err(|e| format!("{c}: {e}")))
+                .collect::<Result<Vec<_>, _>>()?
+        };
+        Ok(System {
+            source: Source::Fmus(fmus),
+            connections,
+        })
+    }
+
+    fn fmus(&self) -> &[Fmu] {
+        match &self.source {
+            Source::Fmus(fmus) => fmus,
+            Source::Ssp(system) => system.fmus(),
+        }
     }
 }
 
@@ -183,7 +211,7 @@ pub fn simulate(
             .iter()
             .map(|s| (s.participant, s.variable.as_str(), s.value(values[s.on]))),
     );
-    let participants = participants(study, &system.fmus, &varied);
+    let participants = participants(study, system.fmus(), &varied);
     let mut options = Options::new(study.start, study.stop, study.step);
     options.log = log;
     options.cancel = cancel;
