@@ -37,7 +37,8 @@ enum Runner {
     Fmu(order_n::FsmcSampleN, Vec<f64>),
     Plant(fsmc::control::LinearPlant, f64, bool),
     PlantFmu(order_n::PlantStepN),
-    Master(fsmc::master::Fmu, fsmc::master::Fmu, usize),
+    // Boxed: two loaded FMUs would make every variant as large as this one.
+    Master(Box<(fsmc::master::Fmu, fsmc::master::Fmu)>, usize),
 }
 
 impl Runner {
@@ -78,7 +79,8 @@ impl Runner {
                 }
                 BURST
             }
-            Runner::Master(fsmc, plant, n) => {
+            Runner::Master(fmus, n) => {
+                let (fsmc, plant) = &**fmus;
                 let end = order_n::closed_loop(fsmc, plant, *n);
                 // Only sigma = C x is regulated (one input for n states): the states stay
                 // bounded, not all at 0.
@@ -115,8 +117,10 @@ fn main() {
                 "plant_rk4" => Runner::Plant(order_n::linear_plant(n), 0.0, false),
                 "plant_fmu" => Runner::PlantFmu(order_n::PlantStepN::new(&plant_path, n, TS)),
                 _ => Runner::Master(
-                    fsmc::master::Fmu::load(&fsmc_path).expect("FSMC_n.fmu"),
-                    fsmc::master::Fmu::load(&plant_path).expect("Plant_n.fmu"),
+                    Box::new((
+                        fsmc::master::Fmu::load(&fsmc_path).expect("FSMC_n.fmu"),
+                        fsmc::master::Fmu::load(&plant_path).expect("Plant_n.fmu"),
+                    )),
                     n,
                 ),
             };
