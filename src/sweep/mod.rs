@@ -188,11 +188,13 @@ fn participants<'a>(
         .collect()
 }
 
-/// Runs one run of the study: the trajectory, or why it failed.
+/// Runs one run of the study: the trajectory, or why it failed. `everything`: every output
+/// is recorded; otherwise only the variables of the metrics and the traces.
 pub fn simulate(
     study: &Study,
     system: &System,
     run: u64,
+    everything: bool,
     log: Arc<LogOutput>,
     cancel: Option<Arc<AtomicBool>>,
 ) -> Result<Trajectory, String> {
@@ -215,6 +217,17 @@ pub fn simulate(
     let mut options = Options::new(study.start, study.stop, study.step);
     options.log = log;
     options.cancel = cancel;
+    if !everything {
+        let mut columns: Vec<String> = Vec::new();
+        let needed = study.metrics.iter().map(|m| &m.column);
+        for column in needed.chain(study.traces.iter().map(|t| &t.column)) {
+            if !columns.contains(column) {
+                columns.push(column.clone());
+            }
+        }
+        // Without metrics or traces, everything (a run records at least one column).
+        options.record = (!columns.is_empty()).then_some(columns);
+    }
     run_jacobi(&participants, &system.connections, options).map_err(|e| e.error.to_string())
 }
 
@@ -469,7 +482,7 @@ pub fn run_sweep(study: &Study, options: &SweepOptions) -> Result<Outcome, Strin
                         return Ok(None);
                     }
                     let system = system.as_ref().map_err(|e| e.clone())?;
-                    let result = simulate(study, system, run, log.clone(), cancel.clone());
+                    let result = simulate(study, system, run, false, log.clone(), cancel.clone());
                     if cancelled() && result.is_err() {
                         // Stopped by the signal: not a result of the run.
                         return Ok(None);

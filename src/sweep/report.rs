@@ -370,7 +370,7 @@ pub fn write(
     {
         let system = System::load(study)?;
         let log = Arc::new(LogOutput::stderr(LogLevel::Warning));
-        match simulate(study, &system, worst.run, log, None) {
+        match simulate(study, &system, worst.run, true, log, None) {
             Ok(run) => {
                 let csv = out.join(WORST_CSV);
                 run.write_csv(&csv)
