@@ -536,9 +536,13 @@ impl<M: Model> Instance<M> {
     /// the Error state must not hand out that NaN.
     #[inline(always)]
     fn recalculate(&mut self) -> Result<(), String> {
-        save_block(&mut self.previous, &self.values[self.calculated.clone()]);
-        self.model.calculate(self.time, &mut self.values);
-        if let Some(k) = first_non_finite(&self.values[self.calculated.clone()]) {
+        // The span and the store's slice in locals: the model's writes through `values`
+        // cannot change them, and the check after the calculation reads no field again.
+        let calculated = self.calculated.clone();
+        let values = &mut self.values[..];
+        save_block(&mut self.previous, &values[calculated.clone()]);
+        self.model.calculate(self.time, values);
+        if let Some(k) = first_non_finite(&values[calculated]) {
             return Err(self.reject_calculation(k));
         }
         self.outputs_stale = false;
@@ -645,23 +649,29 @@ impl<M: Model> Instance<M> {
             }
         }
         // Each value reference is checked as it is copied (one pass); the output array's
-        // content is unspecified when the call fails.
+        // content is unspecified when the call fails. The loop only finds the first refused
+        // value reference; why it is refused is decided again on the cold path.
         let access = &self.access[..];
         let values = &self.values[..access.len()];
-        let mut refused = None;
+        let flag = family.flag();
         for (&vr, out) in vrs.iter().zip(out) {
-            match readable(access, vr, family) {
-                Ok(_) => *out = from_f64(values[vr as usize]),
-                Err(refusal) => {
-                    refused = Some((vr, refusal));
-                    break;
-                }
+            match access.get(vr as usize) {
+                Some(a) if a.flags & flag != 0 => *out = from_f64(values[vr as usize]),
+                _ => return self.refuse_read(function, family, vr),
             }
         }
-        match refused {
-            None => Status::Ok,
-            Some((vr, refusal)) => self.refuse_value(function, family, vr, refusal),
-        }
+        Status::Ok
+    }
+
+    /// The value reference `vr` of a Get call is not readable: says why.
+    #[cold]
+    #[inline(never)]
+    fn refuse_read(&mut self, function: Function, family: Family, vr: u32) -> Status {
+        let refusal = match readable(&self.access, vr, family) {
+            Err(refusal) => refusal,
+            Ok(_) => unreachable!("refuse_read of a readable value reference"),
+        };
+        self.refuse_value(function, family, vr, refusal)
     }
 
     #[inline]
@@ -712,30 +722,70 @@ impl<M: Model> Instance<M> {
         } else {
             Access::SET_BEFORE_INIT
         };
+        // One test per value reference (of its family and settable now, a finite value, an
+        // item); which rule refused which value reference is decided on the cold path.
+        let required = family.flag() | settable;
         let enumerations = self.model.variables().enumerations();
-        let refused = vrs.iter().zip(values).find_map(|(&vr, &value)| {
-            let value = to_f64(value);
-            writable(&self.access, enumerations, vr, family, settable, value)
-                .err()
-                .map(|refusal| (vr, refusal))
-        });
-        if let Some((vr, refusal)) = refused {
-            return self.refuse_value(function, family, vr, refusal);
-        }
-        let (mut parameters, mut changed) = (false, false);
         let access = &self.access[..];
+        let accepted = vrs.iter().zip(values).all(|(&vr, &value)| {
+            let value = to_f64(value);
+            access.get(vr as usize).is_some_and(|a| {
+                a.flags & required == required
+                    && value.is_finite()
+                    && (family == Family::Real
+                        || a.flags & Access::ENUMERATION == 0
+                        || is_item(enumerations, a.enumeration as usize, value))
+            })
+        });
+        if !accepted {
+            return self.refuse_write(function, family, settable, vrs, values, to_f64);
+        }
+        // The flags of all value references set, or-ed: one test for "a parameter" after.
+        let (mut flags, mut changed) = (0, false);
         let store = &mut self.values[..access.len()];
         for (&vr, &value) in vrs.iter().zip(values) {
             let value = to_f64(value);
-            parameters |= access[vr as usize].flags & Access::PARAMETER != 0;
+            flags |= access[vr as usize].flags;
             changed |= store[vr as usize].to_bits() != value.to_bits();
             store[vr as usize] = value;
         }
-        self.config_stale |= parameters;
+        self.config_stale |= flags & Access::PARAMETER != 0;
         // A host that sets the inputs it set before (held inputs) keeps the outputs
         // calculated for them.
         self.outputs_stale |= changed;
         Status::Ok
+    }
+
+    /// A Set call that [`Instance::set_values`] refused: the first value reference that
+    /// [`writable`] refuses, and why.
+    #[cold]
+    #[inline(never)]
+    fn refuse_write<T: Copy>(
+        &mut self,
+        function: Function,
+        family: Family,
+        settable: u8,
+        vrs: &[u32],
+        values: &[T],
+        to_f64: impl Fn(T) -> f64,
+    ) -> Status {
+        let enumerations = self.model.variables().enumerations();
+        let refused = vrs.iter().zip(values).find_map(|(&vr, &value)| {
+            writable(
+                &self.access,
+                enumerations,
+                vr,
+                family,
+                settable,
+                to_f64(value),
+            )
+            .err()
+            .map(|refusal| (vr, refusal))
+        });
+        match refused {
+            Some((vr, refusal)) => self.refuse_value(function, family, vr, refusal),
+            None => unreachable!("refuse_write of an accepted request"),
+        }
     }
 
     /// A call in a state the standard does not allow it in.
