@@ -234,10 +234,7 @@ pub struct Instance<M: Model> {
     model: M,
     values: Vec<f64>,
     state: State,
-    sink: Box<dyn LogSink>,
-    logging_on: bool,
-    /// Which categories pass when logging is on (indices into [`LOG_CATEGORIES`]).
-    categories_on: [bool; LOG_CATEGORIES.len()],
+    logger: Logger,
     start_time: f64,
     time: f64,
     /// The stop time of `fmi2SetupExperiment`, infinite when none was given: no step may
@@ -273,24 +270,41 @@ pub struct Naming {
     pub state: &'static str,
 }
 
-/// Collects a model's messages during one call and forwards them to the sink. A warning is
-/// only logged (category `logStatusWarning`): the call still returns fmi2OK, because strict
-/// hosts stop on a returned fmi2Warning (docs/sample-clock.md, "Status discipline").
-struct ModelLog<'a> {
-    sink: &'a mut dyn LogSink,
+/// The sink and the logging settings of an instance; also the [`Log`] its model writes to
+/// (a field, so that a step passes a pointer to it instead of building a log on the stack).
+/// A model's warning is only logged (category `logStatusWarning`): the call still returns
+/// fmi2OK, because strict hosts stop on a returned fmi2Warning (docs/sample-clock.md,
+/// "Status discipline").
+struct Logger {
+    sink: Box<dyn LogSink>,
     logging_on: bool,
-    events_on: bool,
+    /// Which categories pass when logging is on (indices into [`LOG_CATEGORIES`]).
+    categories_on: [bool; LOG_CATEGORIES.len()],
 }
 
-impl Log for ModelLog<'_> {
+impl Logger {
+    fn events_on(&self) -> bool {
+        self.logging_on && self.categories_on[0]
+    }
+}
+
+impl Log for Logger {
     fn warning(&mut self, message: &str) {
         self.sink.log(Status::Warning, "logStatusWarning", message);
     }
     fn info(&mut self, message: &str) {
-        if self.logging_on && self.events_on {
+        if self.events_on() {
             self.sink.log(Status::Ok, "logEvents", message);
         }
     }
+}
+
+/// A log that drops everything (for putting a model back after a refused restore).
+struct Quiet;
+
+impl Log for Quiet {
+    fn warning(&mut self, _: &str) {}
+    fn info(&mut self, _: &str) {}
 }
 
 type CallResult = Result<Status, String>;
@@ -312,9 +326,11 @@ impl<M: Model> Instance<M> {
             model,
             values,
             state: State::Instantiated,
-            sink,
-            logging_on,
-            categories_on: [true; LOG_CATEGORIES.len()],
+            logger: Logger {
+                sink,
+                logging_on,
+                categories_on: [true; LOG_CATEGORIES.len()],
+            },
             start_time: 0.0,
             time: 0.0,
             stop_time: f64::INFINITY,
@@ -377,13 +393,11 @@ impl<M: Model> Instance<M> {
     pub fn log_error(&mut self, function: Function, message: &str) {
         let name = self.naming.map_or(function.name(), |n| n.function);
         let text = format!("{name}: {message}");
-        self.sink.log(Status::Error, "logStatusError", &text);
+        self.logger.sink.log(Status::Error, "logStatusError", &text);
     }
 
     fn log_info(&mut self, message: &str) {
-        if self.logging_on && self.categories_on[0] {
-            self.sink.log(Status::Ok, "logEvents", message);
-        }
+        self.logger.info(message);
     }
 
     /// Runs `body` if `function` is allowed in the current state; an error from it is logged
@@ -446,8 +460,8 @@ impl<M: Model> Instance<M> {
                     }
                 }
             }
-            inst.logging_on = on;
-            inst.categories_on = enabled;
+            inst.logger.logging_on = on;
+            inst.logger.categories_on = enabled;
             Ok(Status::Ok)
         })
     }
@@ -518,13 +532,8 @@ impl<M: Model> Instance<M> {
     /// Builds the model from the parameters in the value store.
     #[inline(never)]
     fn configure_model(&mut self) -> Result<(), String> {
-        let mut log = ModelLog {
-            sink: self.sink.as_mut(),
-            logging_on: self.logging_on,
-            events_on: self.categories_on[0],
-        };
         self.model
-            .configure(&self.values, &mut log)
+            .configure(&self.values, &mut self.logger)
             .map_err(|e| format!("invalid parameters: {e}"))?;
         self.config_stale = false;
         self.outputs_stale = true;
@@ -963,13 +972,8 @@ impl<M: Model> Instance<M> {
     /// Configures the model from the snapshot's parameters, restores its state, and checks
     /// the snapshot's outputs against the model's (if they were current).
     fn load_model(&mut self, snapshot: &Snapshot) -> Result<(), String> {
-        let mut log = ModelLog {
-            sink: self.sink.as_mut(),
-            logging_on: self.logging_on,
-            events_on: self.categories_on[0],
-        };
         self.model
-            .configure(&snapshot.values, &mut log)
+            .configure(&snapshot.values, &mut self.logger)
             .map_err(|e| format!("the FMU state's parameters are invalid: {e}"))?;
         self.model
             .restore_state(
@@ -1016,14 +1020,9 @@ impl<M: Model> Instance<M> {
         if current.config_stale {
             return;
         }
-        let mut quiet = ModelLog {
-            sink: self.sink.as_mut(),
-            logging_on: false,
-            events_on: false,
-        };
         let reloaded = self
             .model
-            .configure(&current.values, &mut quiet)
+            .configure(&current.values, &mut Quiet)
             .and_then(|()| {
                 self.model.restore_state(
                     &current.model_state,
@@ -1061,11 +1060,6 @@ impl<M: Model> Instance<M> {
         {
             return self.refuse_step(t, h);
         }
-        let mut log = ModelLog {
-            sink: self.sink.as_mut(),
-            logging_on: self.logging_on,
-            events_on: self.categories_on[0],
-        };
         // Outputs not stale: the last calculation was at this state with these inputs.
         let calculated = !self.outputs_stale;
         let step = Step {
@@ -1073,7 +1067,10 @@ impl<M: Model> Instance<M> {
             h,
             tolerance,
         };
-        if let Err(message) = self.model.do_step(step, &self.values, calculated, &mut log) {
+        if let Err(message) = self
+            .model
+            .do_step(step, &self.values, calculated, &mut self.logger)
+        {
             return self.fail(Function::DoStep, &message);
         }
         self.time = t + h;
@@ -1149,7 +1146,9 @@ impl<M: Model> Instance<M> {
         let message = format!(
             "status {kind:?} is not available: this FMU completes every fmi2DoStep synchronously"
         );
-        self.sink.log(Status::Discard, "logStatusWarning", &message);
+        self.logger
+            .sink
+            .log(Status::Discard, "logStatusWarning", &message);
         Ok(Status::Discard)
     }
 }
