@@ -545,13 +545,14 @@ impl<M: Model> Instance<M> {
     /// the Error state must not hand out that NaN.
     #[inline(always)]
     fn recalculate(&mut self) -> Result<(), String> {
-        // The span and the store's slice in locals: the model's writes through `values`
-        // cannot change them, and the check after the calculation reads no field again.
-        let calculated = self.calculated.clone();
+        // The span as its start and the saved copy's length (the same as the span's), and
+        // the store's slice, in locals: the model's writes through `values` cannot change
+        // them, so the check after the calculation tests no length again.
+        let (start, saved) = (self.calculated.start, &mut self.previous[..]);
         let values = &mut self.values[..];
-        save_block(&mut self.previous, &values[calculated.clone()]);
+        save_block(saved, &values[start..][..saved.len()]);
         self.model.calculate(self.time, values);
-        if let Some(k) = first_non_finite(&values[calculated]) {
+        if let Some(k) = first_non_finite(&values[start..][..saved.len()]) {
             return Err(self.reject_calculation(k));
         }
         self.outputs_stale = false;
