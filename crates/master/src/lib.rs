@@ -35,6 +35,7 @@ mod error;
 mod fmi2;
 mod fmu;
 mod model_description;
+mod model_description3;
 mod unzip;
 
 #[cfg(test)]
@@ -49,7 +50,8 @@ pub use error::MasterError;
 pub use fmi2::{LogLevel, LogOutput};
 pub use fmu::{Fmu, Instance, LoadOptions, remove_stale_extraction_dirs};
 pub use model_description::{
-    DefaultExperiment, EnumerationItem, MAX_NESTING, ModelDescription, ScalarVariable, SimpleType,
-    VariableKind,
+    DefaultExperiment, EnumerationItem, Fmi3Description, Fmi3Element, Fmi3Variable, MAX_NESTING,
+    ModelDescription, ScalarVariable, SimpleType, VariableKind,
 };
+pub use model_description3::MAX_ELEMENTS;
 pub use unzip::{ExtractionLimits, remove_live_directories as remove_live_extraction_dirs};

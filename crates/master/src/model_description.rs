@@ -1,4 +1,6 @@
 //! Parsing of an FMI 2.0 `modelDescription.xml`: the parts a Co-Simulation master needs.
+//! [`ModelDescription::parse`] reads the root's `fmiVersion` and hands FMI 3.0 documents to
+//! the 3.0 reader (`model_description3.rs`), which fills the same [`ModelDescription`].
 //!
 //! Unknown elements (unit definitions, model structure, vendor annotations, ...) are skipped;
 //! of `<TypeDefinitions>` the type names, kinds and enumeration items are kept. Every error
@@ -24,6 +26,11 @@ pub enum VariableKind {
     String,
     /// `<Enumeration>`
     Enumeration,
+    /// `<Int64>` (FMI 3.0 only)
+    Int64,
+    /// A FMI 3.0 type the master lists but does not read or write (`<Float32>`, `<Int8>` ...
+    /// `<UInt64>` other than `<Int32>`/`<Int64>`, `<Binary>`, `<Clock>`).
+    Other,
 }
 
 impl VariableKind {
@@ -39,12 +46,18 @@ impl VariableKind {
     }
 }
 
-/// One `<ScalarVariable>`.
+/// One `<ScalarVariable>` (FMI 2.0), or one scalar element of an FMI 3.0 variable: an FMI
+/// 3.0 array `x` with `<Dimension start="2"/>` is listed as `x[1]` and `x[2]`, `A` of 2×2 as
+/// `A[1,1]`, `A[1,2]`, `A[2,1]`, `A[2,2]` (row-major, 1-based, the names FMI 2.0 FMUs use
+/// for the same elements).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScalarVariable {
     /// The unique variable name, e.g. `x[1]`.
     pub name: String,
-    /// The value reference used in the fmi2Get/Set calls.
+    /// The number the master's [`Instance`](crate::Instance) calls take for this variable:
+    /// for FMI 2.0 its value reference; for FMI 3.0, where the elements of an array share one
+    /// value reference, the variable's position in [`ModelDescription::variables`] (the FMI
+    /// value reference and the element are in [`ScalarVariable::fmi3`]).
     pub value_reference: u32,
     /// `parameter`, `calculatedParameter`, `input`, `output`, `local` (default) or `independent`.
     pub causality: String,
@@ -59,6 +72,19 @@ pub struct ScalarVariable {
     pub declared_type: Option<String>,
     /// The `description` attribute.
     pub description: Option<String>,
+    /// FMI 3.0 only: which declared variable and which of its elements this is.
+    pub fmi3: Option<Fmi3Element>,
+}
+
+/// Where an FMI 3.0 scalar sits: the declared variable and the element's row-major index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Fmi3Element {
+    /// The FMI value reference of the declared variable (the array as a whole).
+    pub value_reference: u32,
+    /// The position of the declared variable in [`Fmi3Description::declared`].
+    pub declared: usize,
+    /// The element's 0-based row-major index (0 for a scalar).
+    pub index: usize,
 }
 
 /// One `<Item>` of an enumeration type.
@@ -137,12 +163,61 @@ pub struct ModelDescription {
     pub variables: Vec<ScalarVariable>,
     /// `<DefaultExperiment>`, if present.
     pub default_experiment: Option<DefaultExperiment>,
+    /// What only an FMI 3.0 description has (None for FMI 2.0).
+    pub fmi3: Option<Fmi3Description>,
+}
+
+/// One variable as an FMI 3.0 description declares it (an array is one of these).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fmi3Variable {
+    /// `name`, e.g. `x`.
+    pub name: String,
+    /// `valueReference`
+    pub value_reference: u32,
+    /// The element type.
+    pub kind: VariableKind,
+    /// `causality`
+    pub causality: String,
+    /// The size of each `<Dimension>`, outermost first (empty for a scalar); a dimension given
+    /// by a structural parameter has that parameter's start value.
+    pub dimensions: Vec<u64>,
+    /// The position of its first element in [`ModelDescription::variables`].
+    pub first: usize,
+    /// The number of elements (1 for a scalar).
+    pub count: usize,
+}
+
+/// What an FMI 3.0 description says beyond the variables the master lists.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Fmi3Description {
+    /// Every variable as declared, in document order.
+    pub declared: Vec<Fmi3Variable>,
+    /// `hasEventMode` of `<CoSimulation>`.
+    pub has_event_mode: bool,
+    /// The names of the `<Clock>` variables (they need Event Mode, which the master does not
+    /// use).
+    pub clocks: Vec<String>,
+    /// `<ModelStructure>`: the value reference of each `<Output>` with its `dependencies`
+    /// (None: the attribute is absent, i.e. it depends on every input).
+    pub outputs: Vec<(u32, Option<Vec<u32>>)>,
+    /// `<ModelStructure>`: each `<InitialUnknown>`, as `outputs`.
+    pub initial_unknowns: Vec<(u32, Option<Vec<u32>>)>,
 }
 
 impl ModelDescription {
-    /// Parses a model description. `source` names where the XML came from (used in errors).
+    /// Parses a model description, FMI 2.0 or 3.0 by its `fmiVersion`. `source` names where
+    /// the XML came from (used in errors).
     pub fn parse(xml: &str, source: &str) -> Result<ModelDescription, MasterError> {
-        Parser::new(xml, source).parse()
+        let parser = Parser::new(xml, source);
+        match parser.root_version()? {
+            Some(version) if version.starts_with("3.") => parser.parse3(),
+            _ => parser.parse(),
+        }
+    }
+
+    /// Whether this is an FMI 3.0 description.
+    pub fn is_fmi3(&self) -> bool {
+        self.fmi3.is_some()
     }
 
     /// The variable with this exact name.
@@ -172,14 +247,14 @@ impl ModelDescription {
 }
 
 /// The attributes of one element, decoded, with the element's line for error messages.
-struct Element {
-    name: String,
-    line: usize,
+pub(super) struct Element {
+    pub(super) name: String,
+    pub(super) line: usize,
     attributes: Vec<(String, String)>,
 }
 
 impl Element {
-    fn get(&self, key: &str) -> Option<&str> {
+    pub(super) fn get(&self, key: &str) -> Option<&str> {
         self.attributes
             .iter()
             .find(|(k, _)| k == key)
@@ -211,7 +286,7 @@ struct PendingType {
 }
 
 /// The root element's name.
-const ROOT: &str = "fmiModelDescription";
+pub(super) const ROOT: &str = "fmiModelDescription";
 
 /// How deeply elements may nest. The schema needs 5 levels (`<Item>` inside
 /// `<Enumeration>`, `<SimpleType>`, `<TypeDefinitions>`, the root); vendor annotations may
@@ -225,12 +300,12 @@ pub const MAX_NESTING: usize = 256;
 const DEEPEST_KNOWN_PATH: usize = 4;
 
 /// The open elements are exactly `path`, outermost first.
-fn is_path(stack: &[String], path: &[&str]) -> bool {
+pub(super) fn is_path(stack: &[String], path: &[&str]) -> bool {
     stack.len() == path.len() && stack.iter().zip(path).all(|(open, p)| open == p)
 }
 
-struct Parser<'a> {
-    xml: &'a str,
+pub(super) struct Parser<'a> {
+    pub(super) xml: &'a str,
     source: &'a str,
     /// The byte offset of every `\n`, in order: the line of an offset is found by a binary
     /// search, so that naming lines keeps the parse linear in the document's size.
@@ -254,14 +329,14 @@ impl<'a> Parser<'a> {
     }
 
     /// The 1-based line of the byte at offset `byte`.
-    fn line_of(&self, byte: u64) -> usize {
+    pub(super) fn line_of(&self, byte: u64) -> usize {
         let end = usize::try_from(byte)
             .unwrap_or(usize::MAX)
             .min(self.xml.len());
         1 + self.newlines.partition_point(|&at| at < end)
     }
 
-    fn error(&self, line: usize, message: impl Into<String>) -> MasterError {
+    pub(super) fn error(&self, line: usize, message: impl Into<String>) -> MasterError {
         MasterError::ModelDescription {
             source: self.source.to_string(),
             line,
@@ -270,7 +345,7 @@ impl<'a> Parser<'a> {
     }
 
     /// Decodes a start or empty tag that ended at byte `end`.
-    fn element(&self, tag: &BytesStart<'_>, end: u64) -> Result<Element, MasterError> {
+    pub(super) fn element(&self, tag: &BytesStart<'_>, end: u64) -> Result<Element, MasterError> {
         let end = usize::try_from(end)
             .unwrap_or(usize::MAX)
             .min(self.xml.len());
@@ -311,7 +386,7 @@ impl<'a> Parser<'a> {
         })
     }
 
-    fn required<'e>(&self, element: &'e Element, key: &str) -> Result<&'e str, MasterError> {
+    pub(super) fn required<'e>(&self, element: &'e Element, key: &str) -> Result<&'e str, MasterError> {
         element.get(key).ok_or_else(|| {
             self.error(
                 element.line,
@@ -320,7 +395,7 @@ impl<'a> Parser<'a> {
         })
     }
 
-    fn real(&self, element: &Element, key: &str) -> Result<Option<f64>, MasterError> {
+    pub(super) fn real(&self, element: &Element, key: &str) -> Result<Option<f64>, MasterError> {
         element
             .get(key)
             .map(|text| {
@@ -337,7 +412,7 @@ impl<'a> Parser<'a> {
             .transpose()
     }
 
-    fn boolean(&self, element: &Element, key: &str) -> Result<Option<bool>, MasterError> {
+    pub(super) fn boolean(&self, element: &Element, key: &str) -> Result<Option<bool>, MasterError> {
         element
             .get(key)
             .map(|text| match text.trim() {
@@ -352,6 +427,32 @@ impl<'a> Parser<'a> {
                 )),
             })
             .transpose()
+    }
+
+    /// The `fmiVersion` of the first element, if it is the root and has one (the 2.0 reader
+    /// reports every other case).
+    fn root_version(&self) -> Result<Option<String>, MasterError> {
+        let mut reader = quick_xml::Reader::from_str(self.xml);
+        loop {
+            let event = reader.read_event().map_err(|e| {
+                self.error(
+                    self.line_of(reader.error_position()),
+                    format!("not well-formed XML: {e}"),
+                )
+            })?;
+            let end = reader.buffer_position();
+            match event {
+                Event::Start(tag) | Event::Empty(tag) => {
+                    let element = self.element(&tag, end)?;
+                    if element.name != ROOT {
+                        return Ok(None);
+                    }
+                    return Ok(element.get("fmiVersion").map(str::to_string));
+                }
+                Event::Eof => return Ok(None),
+                _ => {}
+            }
+        }
     }
 
     fn parse(&self) -> Result<ModelDescription, MasterError> {
@@ -452,7 +553,9 @@ impl<'a> Parser<'a> {
                     if !version.starts_with("2.") {
                         return Err(self.error(
                             element.line,
-                            format!("fmiVersion {version:?} is not supported (FMI 2.0 only)"),
+                            format!(
+                                "fmiVersion {version:?} is not supported (FMI 2.0 and 3.0 only)"
+                            ),
                         ));
                     }
                     self.required(&element, "modelName")?;
@@ -579,6 +682,7 @@ impl<'a> Parser<'a> {
             type_definitions,
             variables,
             default_experiment,
+            fmi3: None,
         })
     }
 
@@ -698,6 +802,7 @@ impl<'a> Parser<'a> {
             start,
             declared_type,
             description: variable.description,
+            fmi3: None,
         });
         Ok(())
     }
@@ -857,9 +962,9 @@ mod tests {
         assert_eq!(line, 2);
         assert!(message.contains("CoSimulation"), "{message}");
 
-        let (line, message) = error_of(&GOOD.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\""));
+        let (line, message) = error_of(&GOOD.replace("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\""));
         assert_eq!(line, 2);
-        assert!(message.contains("3.0"), "{message}");
+        assert!(message.contains("4.0"), "{message}");
 
         let (line, message) = error_of(&GOOD.replace("stepSize=\"1e-3\"", "stepSize=\"small\""));
         assert_eq!(line, 6);
