@@ -1015,7 +1015,8 @@ fn step_through(
                 continue;
             }
             set_inputs(instance, destination, recorded, &mut input_values)?;
-            *set = true;
+            // FMI 3.0 in Step Mode: read again only after the step.
+            *set = instance.outputs_follow_inputs();
         }
         // Read again after the inputs of t_k are set: outputs with direct feedthrough then
         // belong to the inputs of t_k. If a connected output changed by that (feedthrough, e.g.
@@ -1053,7 +1054,7 @@ fn step_through(
                     continue;
                 }
                 set_inputs(instance, destination, recorded, &mut input_values)?;
-                inputs_set[j] = true;
+                inputs_set[j] = instance.outputs_follow_inputs();
                 again = true;
             }
             if !again {

@@ -5,6 +5,7 @@ use std::fmt;
 use std::path::PathBuf;
 
 use super::fmi2::status_name;
+use super::fmi3;
 
 /// Everything that can go wrong while importing an FMU or running a co-simulation.
 #[derive(Debug)]
@@ -51,16 +52,19 @@ pub enum MasterError {
         /// What failed, including the library path or the symbol name.
         message: String,
     },
-    /// `fmi2Instantiate` returned NULL.
+    /// `fmi2Instantiate` (`fmi3InstantiateCoSimulation`) returned NULL.
     Instantiate {
         /// The FMU file.
         fmu: PathBuf,
         /// The instance name.
         instance: String,
+        /// The function that returned NULL.
+        function: &'static str,
         /// The FMU's log messages so far (the most recent ones are quoted in the message).
         log: Vec<String>,
     },
-    /// An FMI function returned a status other than fmi2OK or fmi2Warning.
+    /// An FMI function returned a status other than fmi2OK or fmi2Warning (fmi3OK,
+    /// fmi3Warning).
     Fmi {
         /// The FMU file.
         fmu: PathBuf,
@@ -68,12 +72,24 @@ pub enum MasterError {
         instance: String,
         /// The FMI function, e.g. "fmi2DoStep".
         function: &'static str,
-        /// The raw `fmi2Status` value (2 = fmi2Discard, 3 = fmi2Error, ...).
+        /// The raw `fmi2Status` (`fmi3Status`) value (2 = Discard, 3 = Error, ...).
         status: i32,
         /// Extra context, e.g. " at t=1.234" (starts with a space or is empty).
         context: String,
         /// The FMU's log messages so far (the most recent ones are quoted in the message).
         log: Vec<String>,
+    },
+    /// An FMI 3.0 FMU asked for what the master does not do (Event Mode, stopping the run,
+    /// an early return) or reported a step it did not take.
+    Unsupported {
+        /// The FMU file.
+        fmu: PathBuf,
+        /// The instance name.
+        instance: String,
+        /// The FMI function whose result says so, e.g. "fmi3DoStep".
+        function: &'static str,
+        /// What the FMU asked for or reported, and why the run cannot go on.
+        message: String,
     },
     /// A variable is unknown, has the wrong type or causality, or is used inconsistently.
     Variable {
@@ -154,10 +170,15 @@ impl fmt::Display for MasterError {
                 message,
             } => write!(f, "{source}:{line}: {message}"),
             MasterError::Library { fmu, message } => write!(f, "{}: {message}", fmu.display()),
-            MasterError::Instantiate { fmu, instance, log } => {
+            MasterError::Instantiate {
+                fmu,
+                instance,
+                function,
+                log,
+            } => {
                 write!(
                     f,
-                    "{}: instance {instance:?}: fmi2Instantiate returned NULL",
+                    "{}: instance {instance:?}: {function} returned NULL",
                     fmu.display()
                 )?;
                 write_log(f, log)
@@ -174,10 +195,24 @@ impl fmt::Display for MasterError {
                     f,
                     "{}: instance {instance:?}: {function} returned {}{context}",
                     fmu.display(),
-                    status_name(*status)
+                    if function.starts_with("fmi3") {
+                        fmi3::status_name(*status)
+                    } else {
+                        status_name(*status)
+                    }
                 )?;
                 write_log(f, log)
             }
+            MasterError::Unsupported {
+                fmu,
+                instance,
+                function,
+                message,
+            } => write!(
+                f,
+                "{}: instance {instance:?}: {function}: {message}",
+                fmu.display()
+            ),
             MasterError::Variable {
                 origin,
                 variable,

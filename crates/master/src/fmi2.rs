@@ -203,6 +203,8 @@ pub(crate) struct LogEnvironment {
     /// Every message the FMU logged.
     total: std::sync::atomic::AtomicU64,
     pub output: std::sync::Arc<LogOutput>,
+    /// The instance's name, for the FMI 3.0 log callback (which is not given it).
+    pub instance_name: String,
 }
 
 impl LogEnvironment {
@@ -213,6 +215,7 @@ impl LogEnvironment {
             )),
             total: std::sync::atomic::AtomicU64::new(0),
             output,
+            instance_name: String::new(),
         }
     }
 
@@ -245,7 +248,7 @@ impl LogEnvironment {
             .len()
     }
 
-    fn push(&self, status: Status, message: String) {
+    pub(crate) fn push(&self, status: Status, message: String) {
         self.output.write(LogLevel::of_status(status), &message);
         let mut recent = self
             .recent

@@ -1,5 +1,6 @@
 //! Loading an FMU (extract, parse, dlopen, resolve) and driving one instance of it.
 
+use std::collections::HashMap;
 use std::ffi::{CString, c_void};
 use std::path::{Path, PathBuf};
 use std::ptr::NonNull;
@@ -8,8 +9,20 @@ use std::sync::Arc;
 use libloading::Library;
 
 use super::MasterError;
-use super::fmi2::{self, CallbackFunctions, Functions, LogEnvironment, LogLevel, LogOutput};
+use super::fmi2::{self, CallbackFunctions, LogEnvironment, LogLevel, LogOutput};
+use super::fmi3;
 use super::model_description::ModelDescription;
+
+// The FMI 3.0 side of `Instance` (it reaches the private fields, so it is a child module).
+#[path = "fmu3.rs"]
+mod fmu3;
+
+/// The function table of the FMU's FMI version.
+#[derive(Clone, Copy)]
+enum Api {
+    Fmi2(fmi2::Functions),
+    Fmi3(fmi3::Functions),
+}
 use super::unzip::{self, EXTRACTION_PREFIX, ExtractionLimits, TempDir};
 
 /// How FMUs are loaded.
@@ -42,11 +55,11 @@ fn with_sources(error: &dyn std::error::Error) -> String {
     text
 }
 
-/// A loaded FMI 2.0 Co-Simulation FMU: its extracted content, description and library.
+/// A loaded FMI 2.0 or 3.0 Co-Simulation FMU: its extracted content, description and library.
 pub struct Fmu {
     // Field order is drop order: the function pointers and the library go before the directory
     // holding the library file is removed.
-    functions: Functions,
+    api: Api,
     /// Kept loaded for `functions`.
     _library: Library,
     description: ModelDescription,
@@ -88,8 +101,9 @@ fn c_string(text: &str, what: &str, fmu: &Path) -> Result<CString, MasterError> 
 
 impl Fmu {
     /// Extracts the FMU into a fresh temporary directory (removed when the `Fmu` is dropped),
-    /// parses `modelDescription.xml`, loads `binaries/linux64/<modelIdentifier>.so` and resolves
-    /// the FMI 2.0 functions.
+    /// parses `modelDescription.xml`, loads `binaries/linux64/<modelIdentifier>.so` (FMI 2.0)
+    /// or `binaries/x86_64-linux/<modelIdentifier>.so` (FMI 3.0) and resolves the functions
+    /// of that version.
     pub fn load(path: &Path) -> Result<Fmu, MasterError> {
         Fmu::load_with(path, &LoadOptions::default())
     }
@@ -136,16 +150,23 @@ impl Fmu {
                 message: format!("modelIdentifier {identifier:?} is not a valid file name"),
             });
         }
+        // FMI 2.0 and 3.0 name the platform folders differently.
+        let platform = if description.is_fmi3() {
+            "x86_64-linux"
+        } else {
+            "linux64"
+        };
         let library_path = directory
             .path()
             .join("binaries")
-            .join("linux64")
+            .join(platform)
             .join(format!("{identifier}.so"));
         if !library_path.is_file() {
             return Err(MasterError::Library {
                 fmu: path.to_path_buf(),
                 message: format!(
-                    "the FMU has no binaries/linux64/{identifier}.so (no Linux x86_64 binary for modelIdentifier {identifier:?})"
+                    "the FMU has no binaries/{platform}/{identifier}.so (no Linux x86_64 binary for modelIdentifier {identifier:?}, FMI {})",
+                    description.fmi_version
                 ),
             });
         }
@@ -169,16 +190,21 @@ impl Fmu {
         let library = library.map_err(|e| MasterError::Library {
             fmu: path.to_path_buf(),
             message: format!(
-                "cannot load binaries/linux64/{identifier}.so: {}",
+                "cannot load binaries/{platform}/{identifier}.so: {}",
                 with_sources(&e)
             ),
         })?;
-        let functions = Functions::resolve(&library).map_err(|message| MasterError::Library {
+        let library_error = |message| MasterError::Library {
             fmu: path.to_path_buf(),
             message,
-        })?;
+        };
+        let api = if description.is_fmi3() {
+            Api::Fmi3(fmi3::Functions::resolve(&library).map_err(library_error)?)
+        } else {
+            Api::Fmi2(fmi2::Functions::resolve(&library).map_err(library_error)?)
+        };
         Ok(Fmu {
-            functions,
+            api,
             _library: library,
             description,
             path: path.to_path_buf(),
@@ -206,14 +232,20 @@ impl Fmu {
         file_uri(&self.directory.path().join("resources"))
     }
 
-    /// `fmi2Instantiate` as Co-Simulation, not visible. The FMU's log messages go to `log`
-    /// as they arrive (only the last few stay in memory, to quote in errors); with
+    /// `fmi2Instantiate` as Co-Simulation, not visible, or for FMI 3.0
+    /// `fmi3InstantiateCoSimulation` (not visible, `eventModeUsed` and `earlyReturnAllowed`
+    /// false, no intermediate variables or update callback). The FMU's log messages go to
+    /// `log` as they arrive (only the last few stay in memory, to quote in errors); with
     /// [`LogLevel::Info`] the FMU is asked to log (`loggingOn`).
     pub fn instantiate(
         &self,
         instance_name: &str,
         log: Arc<LogOutput>,
     ) -> Result<Instance<'_>, MasterError> {
+        let functions = match self.api {
+            Api::Fmi3(functions) => return self.instantiate3(functions, instance_name, log),
+            Api::Fmi2(functions) => functions,
+        };
         let name = c_string(instance_name, "instance name", &self.path)?;
         let guid = c_string(&self.description.guid, "GUID", &self.path)?;
         let resources = c_string(&self.resource_uri(), "resource URI", &self.path)?;
@@ -224,7 +256,7 @@ impl Fmu {
         // a callbacks struct and environment that are boxed in the returned `Instance` (or
         // dropped after the call if it fails), so they outlive the FMU instance.
         let component = unsafe {
-            (self.functions.instantiate)(
+            (functions.instantiate)(
                 name.as_ptr(),
                 fmi2::FMI2_CO_SIMULATION,
                 guid.as_ptr(),
@@ -242,33 +274,47 @@ impl Fmu {
             return Err(MasterError::Instantiate {
                 fmu: self.path.clone(),
                 instance: instance_name.to_string(),
+                function: "fmi2Instantiate",
                 log: environment.messages(),
             });
         };
         Ok(Instance {
             fmu: self,
+            api: Api::Fmi2(functions),
             component,
             name: instance_name.to_string(),
-            _callbacks: callbacks,
+            _callbacks: Some(callbacks),
             environment,
             warnings: 0,
             warnings_are_errors: false,
+            fmi3: None,
         })
     }
 }
 
-/// One FMU instance. Dropping it calls `fmi2FreeInstance`.
+/// One FMU instance. Dropping it calls `fmi2FreeInstance` (`fmi3FreeInstance`).
+///
+/// The calls are named after FMI 2.0 and take the master's numbers of
+/// [`ScalarVariable::value_reference`](crate::ScalarVariable::value_reference); for an FMI
+/// 3.0 FMU they map onto the 3.0 calls: [`Instance::get_real`] / [`Instance::set_real`] to
+/// `fmi3GetFloat64` / `fmi3SetFloat64` of the arrays the elements belong to (with `nValues`
+/// the number of their elements; an array is always set whole, the elements not given keep
+/// the values last set, at first their start values), the integer calls to `fmi3Get/SetInt32`
+/// or, for Enumeration and Int64 variables, `fmi3Get/SetInt64`.
 pub struct Instance<'a> {
     fmu: &'a Fmu,
+    api: Api,
     component: NonNull<c_void>,
     name: String,
     // Both must outlive the component: Drop frees the component first, then these fields drop.
-    _callbacks: Box<CallbackFunctions>,
+    _callbacks: Option<Box<CallbackFunctions>>,
     environment: Box<LogEnvironment>,
-    /// How many calls returned fmi2Warning.
+    /// How many calls returned fmi2Warning (fmi3Warning).
     warnings: u64,
     /// Whether fmi2Warning is treated as an error.
     warnings_are_errors: bool,
+    /// What an FMI 3.0 instance needs beyond the function table.
+    fmi3: Option<Box<fmu3::State>>,
 }
 
 impl std::fmt::Debug for Instance<'_> {
@@ -349,12 +395,18 @@ impl Instance<'_> {
         status: fmi2::Status,
         context: String,
     ) -> Result<(), MasterError> {
+        // fmi2Warning and fmi3Warning are both 1.
         if status == fmi2::FMI2_WARNING && !self.warnings_are_errors {
             self.warnings += 1;
+            let warning = if function.starts_with("fmi3") {
+                "fmi3Warning"
+            } else {
+                "fmi2Warning"
+            };
             self.environment.output.write(
                 LogLevel::Warning,
                 &format!(
-                    "warning: {}: instance {:?}: {function} returned fmi2Warning{context}",
+                    "warning: {}: instance {:?}: {function} returned {warning}{context}",
                     self.fmu.path.display(),
                     self.name
                 ),
@@ -371,15 +423,29 @@ impl Instance<'_> {
         })
     }
 
+    /// Whether outputs may be read after inputs were set without a step in between, so that
+    /// outputs with direct feedthrough can be seen at the same communication point. True for
+    /// FMI 2.0; FMI 3.0 forbids it in Step Mode ("fmi3Get{VariableType} is not allowed after
+    /// fmi3Set{VariableType} without calling fmi3DoStep in between"): such outputs are read
+    /// at the next point.
+    pub fn outputs_follow_inputs(&self) -> bool {
+        self.fmi3.is_none()
+    }
+
     fn component(&self) -> fmi2::Component {
         self.component.as_ptr()
     }
 
     /// `fmi2SetupExperiment` without tolerance; `stop` = None means stopTimeDefined = false.
+    /// FMI 3.0 has no such call: the times are passed at `fmi3EnterInitializationMode`.
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.setup_experiment3(start, stop),
+        };
         // SAFETY: a live component of this library; plain values only.
         let status = unsafe {
-            (self.fmu.functions.setup_experiment)(
+            (functions.setup_experiment)(
                 self.component(),
                 fmi2::FMI2_FALSE,
                 0.0,
@@ -397,17 +463,26 @@ impl Instance<'_> {
         })
     }
 
-    /// `fmi2EnterInitializationMode`
+    /// `fmi2EnterInitializationMode`; for FMI 3.0 `fmi3EnterInitializationMode` with the
+    /// times of [`Instance::setup_experiment`] (start 0, no stop time without it).
     pub fn enter_initialization_mode(&mut self) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.enter_initialization_mode3(),
+        };
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.functions.enter_initialization_mode)(self.component()) };
+        let status = unsafe { (functions.enter_initialization_mode)(self.component()) };
         self.check("fmi2EnterInitializationMode", status, String::new)
     }
 
     /// `fmi2ExitInitializationMode`
     pub fn exit_initialization_mode(&mut self) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.exit_initialization_mode3(),
+        };
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.functions.exit_initialization_mode)(self.component()) };
+        let status = unsafe { (functions.exit_initialization_mode)(self.component()) };
         self.check("fmi2ExitInitializationMode", status, String::new)
     }
 
@@ -440,15 +515,14 @@ impl Instance<'_> {
     /// `fmi2SetReal`
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.set_real3(vrs, values),
+        };
         self.check_lengths("fmi2SetReal", vrs.len(), values.len())?;
         // SAFETY: both arrays have `vrs.len()` elements and live for the call.
         let status = unsafe {
-            (self.fmu.functions.set_real)(
-                self.component(),
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-            )
+            (functions.set_real)(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr())
         };
         self.check("fmi2SetReal", status, || {
             format!(" for value references {vrs:?}")
@@ -458,11 +532,15 @@ impl Instance<'_> {
     /// `fmi2GetReal`
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.get_real3(vrs, values),
+        };
         self.check_lengths("fmi2GetReal", vrs.len(), values.len())?;
         // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
         // only `vrs.len()` values.
         let status = unsafe {
-            (self.fmu.functions.get_real)(
+            (functions.get_real)(
                 self.component(),
                 vrs.as_ptr(),
                 vrs.len(),
@@ -476,10 +554,12 @@ impl Instance<'_> {
 
     /// `fmi2SetInteger` (also for Enumeration variables)
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.set_integer3(vrs, values),
+        };
         self.check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
-        let function = self
-            .fmu
-            .functions
+        let function = functions
             .set_integer
             .ok_or_else(|| self.missing("fmi2SetInteger"))?;
         // SAFETY: both arrays have `vrs.len()` elements and live for the call; fmi2Integer is
@@ -493,10 +573,12 @@ impl Instance<'_> {
 
     /// `fmi2GetInteger` (also for Enumeration variables)
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.get_integer3(vrs, values),
+        };
         self.check_lengths("fmi2GetInteger", vrs.len(), values.len())?;
-        let function = self
-            .fmu
-            .functions
+        let function = functions
             .get_integer
             .ok_or_else(|| self.missing("fmi2GetInteger"))?;
         // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
@@ -514,35 +596,55 @@ impl Instance<'_> {
         })
     }
 
-    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = fmi2True)`
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = fmi2True)`; for FMI 3.0
+    /// `fmi3DoStep` with the same arguments, whose out-flags must say the step was taken
+    /// whole: `eventHandlingNeeded` (the master does not use Event Mode), `terminateSimulation`
+    /// and `earlyReturn` are errors, as is a `lastSuccessfulTime` other than `t + h`.
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.do_step3(t, h),
+        };
         // SAFETY: a live component of this library; plain values only.
-        let status =
-            unsafe { (self.fmu.functions.do_step)(self.component(), t, h, fmi2::FMI2_TRUE) };
+        let status = unsafe { (functions.do_step)(self.component(), t, h, fmi2::FMI2_TRUE) };
         self.check("fmi2DoStep", status, || format!(" at t={t} (step {h})"))
     }
 
     /// `fmi2Terminate`
     pub fn terminate(&mut self) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.terminate3(),
+        };
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.functions.terminate)(self.component()) };
+        let status = unsafe { (functions.terminate)(self.component()) };
         self.check("fmi2Terminate", status, String::new)
     }
 
     /// `fmi2Reset`
     pub fn reset(&mut self) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.reset3(),
+        };
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.functions.reset)(self.component()) };
+        let status = unsafe { (functions.reset)(self.component()) };
         self.check("fmi2Reset", status, String::new)
     }
 }
 
 impl Drop for Instance<'_> {
     fn drop(&mut self) {
-        // SAFETY: the component came from this library's fmi2Instantiate and is freed exactly
-        // once, here; the callbacks and environment it may use are dropped only afterwards.
-        unsafe { (self.fmu.functions.free_instance)(self.component()) }
+        // SAFETY: the component came from this library's fmi2Instantiate
+        // (fmi3InstantiateCoSimulation) and is freed exactly once, here; the callbacks and
+        // environment it may use are dropped only afterwards.
+        unsafe {
+            match self.api {
+                Api::Fmi2(functions) => (functions.free_instance)(self.component()),
+                Api::Fmi3(functions) => (functions.free_instance)(self.component()),
+            }
+        }
     }
 }
 

@@ -33,6 +33,7 @@
 mod cosim;
 mod error;
 mod fmi2;
+mod fmi3;
 mod fmu;
 mod model_description;
 mod model_description3;

@@ -386,7 +386,11 @@ impl<'a> Parser<'a> {
         })
     }
 
-    pub(super) fn required<'e>(&self, element: &'e Element, key: &str) -> Result<&'e str, MasterError> {
+    pub(super) fn required<'e>(
+        &self,
+        element: &'e Element,
+        key: &str,
+    ) -> Result<&'e str, MasterError> {
         element.get(key).ok_or_else(|| {
             self.error(
                 element.line,
@@ -412,7 +416,11 @@ impl<'a> Parser<'a> {
             .transpose()
     }
 
-    pub(super) fn boolean(&self, element: &Element, key: &str) -> Result<Option<bool>, MasterError> {
+    pub(super) fn boolean(
+        &self,
+        element: &Element,
+        key: &str,
+    ) -> Result<Option<bool>, MasterError> {
         element
             .get(key)
             .map(|text| match text.trim() {

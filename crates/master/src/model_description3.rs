@@ -215,11 +215,7 @@ impl Parser<'_> {
                             item_names: HashSet::new(),
                         };
                         if is_empty {
-                            self.finish_type3(
-                                simple_type,
-                                &mut type_definitions,
-                                &mut type_names,
-                            )?;
+                            self.finish_type3(simple_type, &mut type_definitions, &mut type_names)?;
                         } else {
                             pending_type = Some(simple_type);
                         }
@@ -770,26 +766,50 @@ mod tests {
             message.contains("\"x\" has 2 elements") && message.contains("1 start values"),
             "{message}"
         );
-        let (line, message) = error_of(&ARRAYS.replace("<Dimension start=\"2\"/>\n    </Float64>", "<Dimension start=\"two\"/>\n    </Float64>"));
+        let (line, message) = error_of(&ARRAYS.replace(
+            "<Dimension start=\"2\"/>\n    </Float64>",
+            "<Dimension start=\"two\"/>\n    </Float64>",
+        ));
         assert_eq!(line, 16);
         assert!(message.contains("\"two\""), "{message}");
-        let (line, message) = error_of(&ARRAYS.replace("causality=\"structuralParameter\"", "causality=\"parameter\""));
+        let (line, message) = error_of(&ARRAYS.replace(
+            "causality=\"structuralParameter\"",
+            "causality=\"parameter\"",
+        ));
         assert_eq!(line, 20);
-        assert!(message.contains("\"m\"") && message.contains("structuralParameter"), "{message}");
-        let (_, message) = error_of(&ARRAYS.replace("<Dimension valueReference=\"30\"/>", "<Dimension valueReference=\"99\"/>"));
+        assert!(
+            message.contains("\"m\"") && message.contains("structuralParameter"),
+            "{message}"
+        );
+        let (_, message) = error_of(&ARRAYS.replace(
+            "<Dimension valueReference=\"30\"/>",
+            "<Dimension valueReference=\"99\"/>",
+        ));
         assert!(message.contains("names no variable"), "{message}");
-        let (line, message) = error_of(&ARRAYS.replace("valueReference=\"18\" causality", "valueReference=\"17\" causality"));
+        let (line, message) = error_of(&ARRAYS.replace(
+            "valueReference=\"18\" causality",
+            "valueReference=\"17\" causality",
+        ));
         assert_eq!(line, 24);
         assert!(message.contains("\"law\" has already"), "{message}");
         let (line, message) = error_of(&ARRAYS.replace(" instantiationToken=\"{token}\"", ""));
         assert_eq!(line, 2);
         assert!(message.contains("instantiationToken"), "{message}");
-        let (line, message) = error_of(&ARRAYS.replace("<Output valueReference=\"18\"/>", "<Output valueReference=\"17\"/>"));
+        let (line, message) = error_of(&ARRAYS.replace(
+            "<Output valueReference=\"18\"/>",
+            "<Output valueReference=\"17\"/>",
+        ));
         assert_eq!(line, 31);
-        assert!(message.contains("\"law\"") && message.contains("parameter"), "{message}");
+        assert!(
+            message.contains("\"law\"") && message.contains("parameter"),
+            "{message}"
+        );
         let (_, message) = error_of(&ARRAYS.replace("dependencies=\"5\"", "dependencies=\"5 99\""));
         assert!(message.contains("dependency 99"), "{message}");
-        let (_, message) = error_of(&ARRAYS.replace("<Dimension start=\"2\"/>\n    </Float64>", "<Dimension start=\"4000000000\"/>\n    </Float64>"));
+        let (_, message) = error_of(&ARRAYS.replace(
+            "<Dimension start=\"2\"/>\n    </Float64>",
+            "<Dimension start=\"4000000000\"/>\n    </Float64>",
+        ));
         assert!(message.contains("1000000"), "{message}");
         let (_, message) = error_of(&ARRAYS.replace("name=\"n\"", "name=\"x[1]\""));
         assert!(message.contains("\"x[1]\" is used twice"), "{message}");
