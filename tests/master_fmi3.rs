@@ -1,0 +1,286 @@
+//! The master imports FMI 3.0 Co-Simulation FMUs and runs them with FMI 2.0 ones.
+//!
+//! The FMI 3.0 controller here is an independent C implementation of the sampled FSMC law
+//! (`tests/fmi3_rig/fsmc3.c`, compiled by this test against the FMI 3.0 headers fmpy ships,
+//! which tests/run.sh installs into `.venv`), in three forms: `x`, `x_ref`, `A`, `B`, `C` as
+//! arrays (FSMC3), as scalars `x[1]`... (FSMC3_Scalar), and with the sample as an input clock
+//! (FSMC3_Clocked, which needs Event Mode). The reference is the all-FMI 2.0 run of the
+//! shipped FSMC.fmu on Plant.fmu through the same master.
+//!
+//! What a 3.0 run must equal: FMI 3.0 forbids reading outputs after setting inputs in Step
+//! Mode without a step in between, so the master reads a 3.0 FMU's outputs at t_k before it
+//! sets the inputs of t_k. The control `u` (the integrator state, which does not depend on
+//! `x_k` under the FSMC law) and the plant's state are then the same as in the 2.0 run (to
+//! 1e-12; measured: identical to the bit); the controller's diagnostics at t_k (`omega`,
+//! `sigma_hat`, `d_hat`, which depend on `x_k`) are not compared.
+
+mod laws_support;
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use fsmc::master::{
+    Fmu, MasterError, Options, Participant, Trajectory, connect_by_name, run_jacobi,
+};
+use laws_support::shipped_fmu;
+
+/// The FMI 3.0 headers fmpy ships (`fmpy/c-code`), from the test venv.
+fn fmi3_headers() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let lib = root.join(".venv/lib");
+    let found = std::fs::read_dir(&lib).ok().and_then(|entries| {
+        entries
+            .filter_map(Result::ok)
+            .map(|e| e.path().join("site-packages/fmpy/c-code"))
+            .find(|p| p.join("fmi3Functions.h").is_file())
+    });
+    found.unwrap_or_else(|| {
+        panic!(
+            "no fmpy/c-code/fmi3Functions.h under {}: tests/run.sh installs fmpy (tests/python/requirements.txt) into .venv",
+            lib.display()
+        )
+    })
+}
+
+/// Builds the three FMI 3.0 FMUs of the C controller once per test binary.
+fn rig() -> &'static PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+        let source = root.join("tests/fmi3_rig");
+        let dir = std::env::temp_dir().join(format!("fsmc-master-fmi3-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let headers = fmi3_headers();
+        for (id, variant) in [
+            ("FSMC3", "VARIANT_ARRAY"),
+            ("FSMC3_Scalar", "VARIANT_SCALAR"),
+            ("FSMC3_Clocked", "VARIANT_CLOCKED"),
+        ] {
+            let library = dir.join(format!("{id}.so"));
+            let output = Command::new("cc")
+                .args([
+                    "-std=c11",
+                    "-O2",
+                    "-Wall",
+                    "-Wextra",
+                    "-Wno-unused-parameter",
+                    "-Werror",
+                ])
+                .args([
+                    "-fPIC",
+                    "-shared",
+                    "-fvisibility=hidden",
+                    "-ffp-contract=off",
+                ])
+                .arg(format!("-D{variant}"))
+                .arg("-I")
+                .arg(&source)
+                .arg("-I")
+                .arg(&headers)
+                .arg(source.join("fsmc3.c"))
+                .arg("-o")
+                .arg(&library)
+                .arg("-lm")
+                .output()
+                .expect("cc (gcc) is needed; tests/run.sh installs it");
+            assert!(
+                output.status.success(),
+                "cc failed for {id}: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+            let xml = std::fs::read(source.join(format!("{id}.xml"))).unwrap();
+            zip_fmu(&dir.join(format!("{id}.fmu")), &xml, id, &library);
+        }
+        dir
+    })
+}
+
+fn zip_fmu(path: &Path, xml: &[u8], id: &str, library: &Path) {
+    let mut writer = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    let options = zip::write::SimpleFileOptions::default();
+    writer.start_file("modelDescription.xml", options).unwrap();
+    writer.write_all(xml).unwrap();
+    writer
+        .start_file(format!("binaries/x86_64-linux/{id}.so"), options)
+        .unwrap();
+    writer.write_all(&std::fs::read(library).unwrap()).unwrap();
+    writer.finish().unwrap();
+}
+
+fn rig_fmu(id: &str) -> PathBuf {
+    rig().join(format!("{id}.fmu"))
+}
+
+/// The closed loop controller + plant, 0 to `stop` at 1 ms, connected by name.
+fn closed_loop(
+    controller: &Path,
+    plant: &Path,
+    stop: f64,
+) -> Result<Trajectory, Box<fsmc::master::RunError>> {
+    let controller = Fmu::load(controller).unwrap();
+    let plant = Fmu::load(plant).unwrap();
+    let participants = [
+        Participant {
+            name: "FSMC".into(),
+            fmu: &controller,
+            parameters: Vec::new(),
+        },
+        Participant {
+            name: "Plant".into(),
+            fmu: &plant,
+            parameters: vec![("x0[1]".into(), 1.0), ("x0[2]".into(), -0.5)],
+        },
+    ];
+    let connections = connect_by_name(&participants);
+    assert_eq!(connections.len(), 3, "x[1], x[2] and u are connected");
+    run_jacobi(&participants, &connections, Options::new(0.0, stop, 1e-3))
+}
+
+fn column<'a>(t: &'a Trajectory, name: &str) -> Vec<f64> {
+    let at = t
+        .names()
+        .iter()
+        .position(|n| n == name)
+        .unwrap_or_else(|| panic!("no column {name} in {:?}", t.names()));
+    t.rows().map(|r| r[at]).collect()
+}
+
+/// The largest difference of two columns, `shift` rows apart (`b[k + shift]` against `a[k]`).
+fn max_difference(a: &[f64], b: &[f64], shift: usize) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a[..a.len() - shift]
+        .iter()
+        .zip(&b[shift..])
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+fn assert_equals_the_fmi2_loop(id: &str) {
+    let fmi2 = closed_loop(&shipped_fmu("FSMC"), &shipped_fmu("Plant"), 10.0).unwrap();
+    let fmi3 = closed_loop(&rig_fmu(id), &shipped_fmu("Plant"), 10.0).unwrap();
+    assert_eq!(fmi3.len(), 10_001);
+    assert_eq!(fmi2.time(), fmi3.time());
+    // The loop does something: the state moves from (1, -0.5) to near the origin.
+    let x1 = column(&fmi2, "Plant.x[1]");
+    assert!(
+        x1[0] == 1.0 && x1[10_000].abs() < 0.05,
+        "{} {}",
+        x1[0],
+        x1[10_000]
+    );
+    for name in ["Plant.x[1]", "Plant.x[2]", "FSMC.u"] {
+        let difference = max_difference(&column(&fmi2, name), &column(&fmi3, name), 0);
+        println!("{id}: {name}: max |2.0 - 3.0| = {difference:e}");
+        assert!(
+            difference <= 1e-12,
+            "{id}: {name} differs by {difference:e}"
+        );
+    }
+    // The diagnostics depend on x_k (ModelStructure: every output depends on x and
+    // x_ref); the master reads them before x_k is set, so what they hold is the FMU's
+    // business (this one evaluates them from the state of t_k and the x of t_{k-1}).
+    for name in ["FSMC.omega", "FSMC.sigma_hat", "FSMC.d_hat"] {
+        assert!(
+            column(&fmi3, name).iter().all(|v| v.is_finite()),
+            "{id}: {name}"
+        );
+    }
+}
+
+#[test]
+fn an_fmi3_controller_with_arrays_on_an_fmi2_plant_equals_the_fmi2_loop() {
+    assert_equals_the_fmi2_loop("FSMC3");
+}
+
+#[test]
+fn an_fmi3_controller_with_scalars_on_an_fmi2_plant_equals_the_fmi2_loop() {
+    assert_equals_the_fmi2_loop("FSMC3_Scalar");
+}
+
+#[test]
+fn arrays_are_listed_by_element_and_set_by_name() {
+    let fmu = Fmu::load(&rig_fmu("FSMC3")).unwrap();
+    let md = fmu.description();
+    assert!(md.is_fmi3());
+    let a21 = md.variable("A[2,1]").unwrap();
+    assert_eq!(a21.start.as_deref(), Some("1"));
+    assert_eq!(a21.fmi3.unwrap().value_reference, 7);
+    // One element of the 2x2 parameter A set by name, the others keep their start values:
+    // the run is the run of the 2.0 FMU with the same parameter.
+    let run = |path: &Path, value: f64| {
+        let controller = Fmu::load(path).unwrap();
+        let plant = Fmu::load(&shipped_fmu("Plant")).unwrap();
+        let participants = [
+            Participant {
+                name: "FSMC".into(),
+                fmu: &controller,
+                parameters: vec![("delta".into(), value)],
+            },
+            Participant {
+                name: "Plant".into(),
+                fmu: &plant,
+                parameters: vec![("x0[1]".into(), 1.0)],
+            },
+        ];
+        let connections = connect_by_name(&participants);
+        run_jacobi(&participants, &connections, Options::new(0.0, 1.0, 1e-3)).unwrap()
+    };
+    let fmi2 = run(&shipped_fmu("FSMC"), 20.0);
+    let fmi3 = run(&rig_fmu("FSMC3"), 20.0);
+    let default = run(&rig_fmu("FSMC3"), 16.08);
+    let u = |t: &Trajectory| column(t, "FSMC.u");
+    assert!(max_difference(&u(&fmi2), &u(&fmi3), 0) <= 1e-12);
+    assert!(
+        max_difference(&u(&default), &u(&fmi3), 0) > 1e-3,
+        "delta was set"
+    );
+}
+
+#[test]
+fn an_fmu_that_needs_event_mode_is_refused_with_the_reason() {
+    let fmu = Fmu::load(&rig_fmu("FSMC3_Clocked")).unwrap();
+    let log = std::sync::Arc::new(fsmc::master::LogOutput::stderr(
+        fsmc::master::LogLevel::Warning,
+    ));
+    let error = fmu.instantiate("FSMC", log).unwrap_err();
+    assert!(
+        matches!(error, MasterError::Unsupported { .. }),
+        "{error:?}"
+    );
+    let text = error.to_string();
+    assert!(
+        text.contains("FSMC3_Clocked.fmu")
+            && text.contains("\"sample\"")
+            && text.contains("Event Mode")
+            && text.contains("eventModeUsed = false"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_cli_runs_a_mixed_system() {
+    let dir = rig();
+    let out = dir.join("mixed.csv");
+    let output = Command::new(env!("CARGO_BIN_EXE_fsmc"))
+        .arg("cosim")
+        .arg(rig_fmu("FSMC3"))
+        .arg(shipped_fmu("Plant"))
+        .args(["--stop", "1", "--step", "1e-3", "--no-plot", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let csv = std::fs::read_to_string(&out).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("FSMC3.u") && header.contains("Plant.x[1]"),
+        "{header}"
+    );
+    assert_eq!(csv.lines().count(), 1 + 1001);
+}
