@@ -14,7 +14,7 @@ use fsmc_control::synthesis::identify::{
     PILOT_AMPLITUDE, Plan, Records,
 };
 use fsmc_master::{
-    Fmu, Instance, LogLevel, LogOutput, ModelDescription, VariableKind, parameter_value,
+    Causality, Fmu, Instance, LogLevel, LogOutput, ModelDescription, VariableKind, parameter_value,
 };
 use nalgebra::{DMatrix, DVector};
 use std::path::{Path, PathBuf};
@@ -46,7 +46,7 @@ pub struct Parameter {
     pub value: f64,
 }
 
-fn real_with_causality<'a>(md: &'a ModelDescription, causality: &str) -> Vec<&'a str> {
+fn real_with_causality<'a>(md: &'a ModelDescription, causality: Causality) -> Vec<&'a str> {
     md.variables
         .iter()
         .filter(|v| v.kind == VariableKind::Real && v.causality == causality)
@@ -79,7 +79,7 @@ pub fn parse_parameters(
         let v = md
             .variable(name)
             .expect("parameter_value checked that it exists");
-        if v.causality == "output" || v.causality == "independent" {
+        if matches!(v.causality, Causality::Output | Causality::Independent) {
             return Err(format!(
                 "{flag} {spec}: '{name}' has causality {}: only parameters and inputs have start values to set",
                 v.causality
@@ -117,8 +117,8 @@ impl PlantFmu {
         }
         let fmu = Fmu::load(path).map_err(|e| e.to_string())?;
         let md = fmu.description();
-        let outputs = real_with_causality(md, "output");
-        let inputs = real_with_causality(md, "input");
+        let outputs = real_with_causality(md, Causality::Output);
+        let inputs = real_with_causality(md, Causality::Input);
         if outputs.is_empty() {
             return Err(format!(
                 "{shown}: the FMU has no Real outputs; `fsmc design` needs the plant's full state as outputs (--states names them)"
@@ -142,10 +142,10 @@ impl PlantFmu {
                         list(&outputs)
                     ));
                 }
-                Some(v) if !(v.kind == VariableKind::Real && v.causality == "output") => {
+                Some(v) if !(v.kind == VariableKind::Real && v.causality == Causality::Output) => {
                     return Err(format!(
                         "{shown}: --states: '{s}' is a{} {:?} {}, not a Real output; the state must be exposed as outputs (Real outputs: {})",
-                        if v.causality.starts_with(['a', 'e', 'i', 'o', 'u']) {
+                        if v.causality.as_str().starts_with(['a', 'e', 'i', 'o', 'u']) {
                             "n"
                         } else {
                             ""
@@ -164,7 +164,7 @@ impl PlantFmu {
                     "{shown}: {flag}: '{name}' is not a variable of the FMU; the FMU's Real inputs are: {}",
                     list(&inputs)
                 )),
-                Some(v) if !(v.kind == VariableKind::Real && v.causality == "input") => {
+                Some(v) if !(v.kind == VariableKind::Real && v.causality == Causality::Input) => {
                     Err(format!(
                         "{shown}: {flag}: '{name}' is a {:?} {}; the FMU's Real inputs are: {}",
                         v.kind,
@@ -408,7 +408,7 @@ pub fn parse_state_starts(plant: &PlantFmu, text: &str) -> Result<Vec<Parameter>
             })?;
         let v = md
             .variable(parameter)
-            .filter(|v| v.kind == VariableKind::Real && v.causality == "parameter")
+            .filter(|v| v.kind == VariableKind::Real && v.causality == Causality::Parameter)
             .ok_or_else(|| {
                 format!("{shown}: --state-start {pair}: '{parameter}' is not a Real parameter of the FMU")
             })?;

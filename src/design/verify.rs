@@ -10,7 +10,7 @@ use super::plant_fmu::{Parameter, PlantFmu};
 use crate::metrics;
 use crate::plot::{Panel, time_panels};
 use fsmc_control::numbers::readable;
-use fsmc_master::{Fmu, LogLevel, LogOutput, Trajectory, VariableKind};
+use fsmc_master::{Causality, Fmu, LogLevel, LogOutput, Trajectory, VariableKind};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -59,7 +59,7 @@ pub struct Metrics {
     pub failures: Vec<String>,
 }
 
-fn vr(fmu: &Fmu, name: &str, causality: &str) -> Result<u32, String> {
+fn vr(fmu: &Fmu, name: &str, causality: Causality) -> Result<u32, String> {
     match fmu.description().variable(name) {
         Some(v) if v.kind == VariableKind::Real && v.causality == causality => {
             Ok(v.value_reference)
@@ -80,15 +80,15 @@ pub fn run(
 ) -> Result<Run, String> {
     let n = plant.states.len();
     let x_in: Vec<u32> = (1..=n)
-        .map(|i| vr(controller, &format!("x[{i}]"), "input"))
+        .map(|i| vr(controller, &format!("x[{i}]"), Causality::Input))
         .collect::<Result<_, _>>()?;
     let x_ref_in: Vec<u32> = (1..=n)
-        .map(|i| vr(controller, &format!("x_ref[{i}]"), "input"))
+        .map(|i| vr(controller, &format!("x_ref[{i}]"), Causality::Input))
         .collect::<Result<_, _>>()?;
     let outs = [
-        vr(controller, "u", "output")?,
-        vr(controller, "sigma_hat", "output")?,
-        vr(controller, "d_hat", "output")?,
+        vr(controller, "u", Causality::Output)?,
+        vr(controller, "sigma_hat", Causality::Output)?,
+        vr(controller, "d_hat", Causality::Output)?,
     ];
     let ts = check.sample_period;
     let steps = (check.duration / ts).round() as usize;

@@ -12,6 +12,7 @@ use super::MasterError;
 use super::fmi2::{LogLevel, LogOutput};
 use super::fmu::{Fmu, Instance};
 use super::model_description::{ModelDescription, ScalarVariable, VariableKind};
+use fsmc_fmi::Causality;
 
 /// One FMU instance taking part in a co-simulation.
 pub struct Participant<'a> {
@@ -640,15 +641,15 @@ pub fn parse_connection_between(
             ));
         }
     };
-    if from.causality != "output" {
+    if from.causality != Causality::Output {
         return Err(error(format!(
-            "the source {:?} has causality {:?}, expected output",
+            "the source {:?} has causality {}, expected output",
             from.name, from.causality
         )));
     }
-    if to.causality != "input" {
+    if to.causality != Causality::Input {
         return Err(error(format!(
-            "the destination {:?} has causality {:?}, expected input",
+            "the destination {:?} has causality {}, expected input",
             to.name, to.causality
         )));
     }
@@ -752,7 +753,7 @@ fn non_finite_outputs(
 
 /// The name of the Real variable of participant `i` with this value reference and causality,
 /// for messages.
-fn variable_name(participants: &[Participant], i: usize, vr: u32, causality: &str) -> String {
+fn variable_name(participants: &[Participant], i: usize, vr: u32, causality: Causality) -> String {
     participants[i]
         .fmu
         .description()
@@ -766,7 +767,7 @@ fn variable_name(participants: &[Participant], i: usize, vr: u32, causality: &st
 
 /// `Source.output -> Destination.input` of a connection, by names.
 fn describe_connection(participants: &[Participant], connection: &Connection) -> String {
-    let side = |(i, vr): (usize, u32), causality: &str| match participants.get(i) {
+    let side = |(i, vr): (usize, u32), causality: Causality| match participants.get(i) {
         Some(p) => format!(
             "{}.{}",
             p.name,
@@ -776,8 +777,8 @@ fn describe_connection(participants: &[Participant], connection: &Connection) ->
     };
     format!(
         "{} -> {}",
-        side(connection.from, "output"),
-        side(connection.to, "input")
+        side(connection.from, Causality::Output),
+        side(connection.to, Causality::Input)
     )
 }
 
@@ -863,7 +864,7 @@ pub fn run_jacobi(
                 message: format!(
                     "{}.{} is connected twice: it is fed by {}.{} already",
                     participants[j].name,
-                    variable_name(participants, j, input_vr, "input"),
+                    variable_name(participants, j, input_vr, Causality::Input),
                     participants[source].name,
                     recorded[source].names[at]
                 ),
@@ -884,7 +885,7 @@ pub fn run_jacobi(
             let Some(variable) = participant.fmu.description().variable(name) else {
                 continue;
             };
-            if variable.causality != "input" {
+            if variable.causality != Causality::Input {
                 continue;
             }
             if let Some(&at) = inputs[j].by_vr.get(&variable.value_reference) {

@@ -4,8 +4,7 @@
 use std::fmt;
 use std::path::PathBuf;
 
-use super::fmi2::status_name;
-use super::fmi3;
+use fsmc_fmi::{FmiVersion, Status};
 
 /// Everything that can go wrong while importing an FMU or running a co-simulation.
 #[derive(Debug)]
@@ -195,11 +194,14 @@ impl fmt::Display for MasterError {
                     f,
                     "{}: instance {instance:?}: {function} returned {}{context}",
                     fmu.display(),
-                    if function.starts_with("fmi3") {
-                        fmi3::status_name(*status)
-                    } else {
-                        status_name(*status)
-                    }
+                    Status::describe(
+                        *status,
+                        if function.starts_with("fmi3") {
+                            FmiVersion::V3
+                        } else {
+                            FmiVersion::V2
+                        }
+                    )
                 )?;
                 write_log(f, log)
             }

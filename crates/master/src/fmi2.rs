@@ -24,20 +24,12 @@ pub(crate) const FMI2_FALSE: Boolean = 0;
 /// `fmi2CoSimulation` of the `fmi2Type` enum.
 pub(crate) const FMI2_CO_SIMULATION: c_int = 1;
 
-pub(crate) const FMI2_OK: Status = 0;
-pub(crate) const FMI2_WARNING: Status = 1;
+pub(crate) const FMI2_OK: Status = fsmc_fmi::Status::Ok as Status;
+pub(crate) const FMI2_WARNING: Status = fsmc_fmi::Status::Warning as Status;
 
-/// The C name of a status value.
+/// The C name of a status value of an FMI 2.0 function (`fmi2Error`, or `unknown status 7`).
 pub(crate) fn status_name(status: Status) -> String {
-    match status {
-        0 => "fmi2OK".into(),
-        1 => "fmi2Warning".into(),
-        2 => "fmi2Discard".into(),
-        3 => "fmi2Error".into(),
-        4 => "fmi2Fatal".into(),
-        5 => "fmi2Pending".into(),
-        other => format!("an invalid status ({other})"),
-    }
+    fsmc_fmi::Status::describe(status, fsmc_fmi::FmiVersion::V2)
 }
 
 /// `fmi2CallbackLogger`: C-variadic.
@@ -101,12 +93,12 @@ impl LogLevel {
         }
     }
 
-    /// The level of a message of this status.
+    /// The level of a message of this status (the codes of both versions are the same).
     fn of_status(status: Status) -> LogLevel {
-        match status {
-            FMI2_OK => LogLevel::Info,
-            // fmi2Warning, fmi2Discard, fmi2Pending
-            1 | 2 | 5 => LogLevel::Warning,
+        use fsmc_fmi::{FmiVersion, Status};
+        match Status::from_c(status, FmiVersion::V2) {
+            Some(Status::Ok) => LogLevel::Info,
+            Some(Status::Warning | Status::Discard | Status::Pending) => LogLevel::Warning,
             _ => LogLevel::Error,
         }
     }

@@ -23,19 +23,12 @@ pub(crate) type FmiString = *const c_char;
 /// `fmi3ValueReference`
 pub(crate) type ValueReference = u32;
 
-pub(crate) const FMI3_OK: Status = 0;
-pub(crate) const FMI3_WARNING: Status = 1;
+pub(crate) const FMI3_OK: Status = fsmc_fmi::Status::Ok as Status;
+pub(crate) const FMI3_WARNING: Status = fsmc_fmi::Status::Warning as Status;
 
-/// The C name of a status value.
+/// The C name of a status value of an FMI 3.0 function (`fmi3Error`, or `unknown status 5`).
 pub(crate) fn status_name(status: Status) -> String {
-    match status {
-        0 => "fmi3OK".into(),
-        1 => "fmi3Warning".into(),
-        2 => "fmi3Discard".into(),
-        3 => "fmi3Error".into(),
-        4 => "fmi3Fatal".into(),
-        other => format!("an invalid status ({other})"),
-    }
+    fsmc_fmi::Status::describe(status, fsmc_fmi::FmiVersion::V3)
 }
 
 /// `fmi3LogMessageCallback`: not variadic (the FMU passes the finished text), no instance

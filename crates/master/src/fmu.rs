@@ -151,11 +151,12 @@ impl Fmu {
             });
         }
         // FMI 2.0 and 3.0 name the platform folders differently.
-        let platform = if description.is_fmi3() {
-            "x86_64-linux"
-        } else {
-            "linux64"
-        };
+        let platform = fsmc_fmi::binary_folder(
+            description.version,
+            fsmc_fmi::Arch::X86_64,
+            fsmc_fmi::Os::Linux,
+        )
+        .expect("both versions name x86_64 Linux");
         let library_path = directory
             .path()
             .join("binaries")

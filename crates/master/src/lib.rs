@@ -50,6 +50,8 @@ pub use cosim::{
 pub use error::MasterError;
 pub use fmi2::{LogLevel, LogOutput};
 pub use fmu::{Fmu, Instance, LoadOptions, remove_stale_extraction_dirs};
+/// The FMI words the descriptions use (from the shared vocabulary crate `fsmc-fmi`).
+pub use fsmc_fmi::{Causality, FmiVersion, Variability};
 pub use model_description::{
     DefaultExperiment, EnumerationItem, Fmi3Description, Fmi3Element, Fmi3Variable, MAX_NESTING,
     ModelDescription, ScalarVariable, SimpleType, VariableKind,

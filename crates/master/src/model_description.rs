@@ -12,6 +12,7 @@ use std::collections::HashSet;
 use std::fmt::Write as _;
 
 use super::MasterError;
+use fsmc_fmi::{Causality, FmiVersion, Variability};
 
 /// The type of a scalar variable (the child element of `<ScalarVariable>`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,10 +60,11 @@ pub struct ScalarVariable {
     /// value reference, the variable's position in [`ModelDescription::variables`] (the FMI
     /// value reference and the element are in [`ScalarVariable::fmi3`]).
     pub value_reference: u32,
-    /// `parameter`, `calculatedParameter`, `input`, `output`, `local` (default) or `independent`.
-    pub causality: String,
-    /// `constant`, `fixed`, `tunable`, `discrete` or `continuous` (default).
-    pub variability: String,
+    /// `causality` (default `local`).
+    pub causality: Causality,
+    /// `variability` (default: FMI 2.0 `continuous`; FMI 3.0 `fixed` for parameters,
+    /// `continuous` for Float64, `discrete` for the other types).
+    pub variability: Variability,
     /// The type element.
     pub kind: VariableKind,
     /// The `start` attribute of the type element, unparsed.
@@ -147,8 +149,10 @@ pub struct DefaultExperiment {
 /// What the master knows about an FMU from its `modelDescription.xml`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDescription {
-    /// `fmiVersion`, starts with "2."
+    /// `fmiVersion` as written, e.g. `2.0`, `3.0.1`.
     pub fmi_version: String,
+    /// The version of the standard it follows.
+    pub version: FmiVersion,
     /// `modelName`
     pub model_name: String,
     /// `guid`, passed to fmi2Instantiate.
@@ -177,7 +181,7 @@ pub struct Fmi3Variable {
     /// The element type.
     pub kind: VariableKind,
     /// `causality`
-    pub causality: String,
+    pub causality: Causality,
     /// The size of each `<Dimension>`, outermost first (empty for a scalar); a dimension given
     /// by a structural parameter has that parameter's start value.
     pub dimensions: Vec<u64>,
@@ -209,15 +213,19 @@ impl ModelDescription {
     /// the XML came from (used in errors).
     pub fn parse(xml: &str, source: &str) -> Result<ModelDescription, MasterError> {
         let parser = Parser::new(xml, source);
-        match parser.root_version()? {
-            Some(version) if version.starts_with("3.") => parser.parse3(),
+        match parser
+            .root_version()?
+            .as_deref()
+            .map(FmiVersion::from_attribute)
+        {
+            Some(Some(FmiVersion::V3)) => parser.parse3(),
             _ => parser.parse(),
         }
     }
 
     /// Whether this is an FMI 3.0 description.
     pub fn is_fmi3(&self) -> bool {
-        self.fmi3.is_some()
+        self.version == FmiVersion::V3
     }
 
     /// The variable with this exact name.
@@ -237,12 +245,16 @@ impl ModelDescription {
 
     /// Variables with causality `output`, in document order.
     pub fn outputs(&self) -> impl Iterator<Item = &ScalarVariable> {
-        self.variables.iter().filter(|v| v.causality == "output")
+        self.variables
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
     }
 
     /// Variables with causality `input`, in document order.
     pub fn inputs(&self) -> impl Iterator<Item = &ScalarVariable> {
-        self.variables.iter().filter(|v| v.causality == "input")
+        self.variables
+            .iter()
+            .filter(|v| v.causality == Causality::Input)
     }
 }
 
@@ -267,8 +279,8 @@ struct PendingVariable {
     line: usize,
     name: String,
     value_reference: u32,
-    causality: String,
-    variability: String,
+    causality: Causality,
+    variability: Variability,
     description: Option<String>,
     /// The type element: kind, `start`, `declaredType`.
     kind: Option<(VariableKind, Option<String>, Option<String>)>,
@@ -412,6 +424,22 @@ impl<'a> Parser<'a> {
                         ),
                     )
                 })
+            })
+            .transpose()
+    }
+
+    /// An attribute that is one of the standard's words (`causality="output"`), if present.
+    pub(super) fn word<T: std::str::FromStr<Err = fsmc_fmi::UnknownName>>(
+        &self,
+        element: &Element,
+        key: &str,
+        variable: &str,
+    ) -> Result<Option<T>, MasterError> {
+        element
+            .get(key)
+            .map(|text| {
+                text.parse::<T>()
+                    .map_err(|e| self.error(element.line, format!("variable {variable:?}: {e}")))
             })
             .transpose()
     }
@@ -683,6 +711,7 @@ impl<'a> Parser<'a> {
         let attribute = |key: &str| root.get(key).unwrap_or_default().to_string();
         Ok(ModelDescription {
             fmi_version: attribute("fmiVersion"),
+            version: FmiVersion::V2,
             model_name: attribute("modelName"),
             guid: attribute("guid"),
             model_identifier,
@@ -703,15 +732,18 @@ impl<'a> Parser<'a> {
                 format!("variable {name:?}: valueReference={vr_text:?} is not an unsigned 32-bit integer"),
             )
         })?;
+        let causality = self
+            .word(element, "causality", &name)?
+            .unwrap_or(Causality::DEFAULT);
+        let variability = self
+            .word(element, "variability", &name)?
+            .unwrap_or(Variability::Continuous);
         Ok(PendingVariable {
             line: element.line,
             name,
             value_reference,
-            causality: element.get("causality").unwrap_or("local").to_string(),
-            variability: element
-                .get("variability")
-                .unwrap_or("continuous")
-                .to_string(),
+            causality,
+            variability,
             description: element.get("description").map(str::to_string),
             kind: None,
         })
@@ -877,12 +909,12 @@ mod tests {
         assert_eq!(u.kind, VariableKind::Real);
         assert_eq!(u.start.as_deref(), Some("0"));
         assert_eq!(u.description.as_deref(), Some("force & more"));
-        assert_eq!(u.variability, "continuous");
+        assert_eq!(u.variability, Variability::Continuous);
         let n = md.variable("n").unwrap();
         assert_eq!(n.kind, VariableKind::Integer);
         assert_eq!(n.start.as_deref(), Some("3"));
         let on = md.variable("on").unwrap();
-        assert_eq!(on.causality, "local");
+        assert_eq!(on.causality, Causality::Local);
         assert_eq!(on.kind, VariableKind::Boolean);
         let outputs: Vec<_> = md.outputs().map(|v| v.name.as_str()).collect();
         assert_eq!(outputs, ["x[1]"]);
@@ -973,6 +1005,16 @@ mod tests {
         let (line, message) = error_of(&GOOD.replace("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\""));
         assert_eq!(line, 2);
         assert!(message.contains("4.0"), "{message}");
+
+        let (line, message) = error_of(&GOOD.replace(
+            "causality=\"output\"><Real/>",
+            "causality=\"Output\"><Real/>",
+        ));
+        assert_eq!(line, 11);
+        assert!(
+            message.contains("\"x[1]\"") && message.contains("unknown causality \"Output\""),
+            "{message}"
+        );
 
         let (line, message) = error_of(&GOOD.replace("stepSize=\"1e-3\"", "stepSize=\"small\""));
         assert_eq!(line, 6);

@@ -16,6 +16,7 @@ use super::model_description::{
     DefaultExperiment, EnumerationItem, Fmi3Description, Fmi3Element, Fmi3Variable,
     ModelDescription, Parser, ROOT, ScalarVariable, SimpleType, VariableKind, is_path,
 };
+use fsmc_fmi::{BaseType3, Causality, FmiVersion, Variability};
 
 /// The most scalar elements (all arrays together) a description may list: each costs the
 /// master about 200 bytes, and a `<Dimension start="4000000000"/>` must be an error, not an
@@ -24,16 +25,14 @@ pub const MAX_ELEMENTS: u64 = 1_000_000;
 
 /// The variable element names of FMI 3.0 and what the master makes of them.
 fn kind_of_variable(element: &str) -> Option<VariableKind> {
-    Some(match element {
-        "Float64" => VariableKind::Real,
-        "Int32" => VariableKind::Integer,
-        "Int64" => VariableKind::Int64,
-        "Boolean" => VariableKind::Boolean,
-        "String" => VariableKind::String,
-        "Enumeration" => VariableKind::Enumeration,
-        "Float32" | "Int8" | "UInt8" | "Int16" | "UInt16" | "UInt32" | "UInt64" | "Binary"
-        | "Clock" => VariableKind::Other,
-        _ => return None,
+    Some(match element.parse::<BaseType3>().ok()? {
+        BaseType3::Float64 => VariableKind::Real,
+        BaseType3::Int32 => VariableKind::Integer,
+        BaseType3::Int64 => VariableKind::Int64,
+        BaseType3::Boolean => VariableKind::Boolean,
+        BaseType3::String => VariableKind::String,
+        BaseType3::Enumeration => VariableKind::Enumeration,
+        _ => VariableKind::Other,
     })
 }
 
@@ -57,8 +56,8 @@ struct Pending {
     name: String,
     value_reference: u32,
     kind: VariableKind,
-    causality: String,
-    variability: String,
+    causality: Causality,
+    variability: Variability,
     start: Option<String>,
     declared_type: Option<String>,
     description: Option<String>,
@@ -73,11 +72,14 @@ struct PendingType {
 }
 
 /// The default variability FMI 3.0 gives a variable without the attribute.
-fn default_variability(kind: VariableKind, causality: &str) -> &'static str {
+fn default_variability(kind: VariableKind, causality: Causality) -> Variability {
     match (causality, kind) {
-        ("parameter" | "calculatedParameter" | "structuralParameter", _) => "fixed",
-        (_, VariableKind::Real) => "continuous",
-        _ => "discrete",
+        (
+            Causality::Parameter | Causality::CalculatedParameter | Causality::StructuralParameter,
+            _,
+        ) => Variability::Fixed,
+        (_, VariableKind::Real) => Variability::Continuous,
+        _ => Variability::Discrete,
     }
 }
 
@@ -170,7 +172,7 @@ impl Parser<'_> {
                 (_, _) if stack.len() > 3 => {}
                 ([], ROOT) => {
                     let version = self.required(&element, "fmiVersion")?;
-                    if !version.starts_with("3.") {
+                    if FmiVersion::from_attribute(version) != Some(FmiVersion::V3) {
                         return Err(self.error(
                             element.line,
                             format!("fmiVersion {version:?} is not FMI 3.0"),
@@ -314,11 +316,11 @@ impl Parser<'_> {
                             format!("<{what} valueReference=\"{vr}\"> names no variable"),
                         ));
                     }
-                    Some(v) if what == "Output" && v.causality != "output" => {
+                    Some(v) if what == "Output" && v.causality != Causality::Output => {
                         return Err(self.error(
                             line,
                             format!(
-                                "<Output valueReference=\"{vr}\"> names {:?}, whose causality is {:?}, not \"output\"",
+                                "<Output valueReference=\"{vr}\"> names {:?}, whose causality is {}, not output",
                                 v.name, v.causality
                             ),
                         ));
@@ -346,6 +348,7 @@ impl Parser<'_> {
         let attribute = |key: &str| root.get(key).unwrap_or_default().to_string();
         Ok(ModelDescription {
             fmi_version: attribute("fmiVersion"),
+            version: FmiVersion::V3,
             model_name: attribute("modelName"),
             guid: attribute("instantiationToken"),
             model_identifier,
@@ -384,11 +387,12 @@ impl Parser<'_> {
     ) -> Result<Pending, MasterError> {
         let name = self.required(element, "name")?.to_string();
         let value_reference = self.value_reference(element, &format!("variable {name:?}"))?;
-        let causality = element.get("causality").unwrap_or("local").to_string();
-        let variability = element
-            .get("variability")
-            .unwrap_or(default_variability(kind, &causality))
-            .to_string();
+        let causality = self
+            .word(element, "causality", &name)?
+            .unwrap_or(Causality::DEFAULT);
+        let variability = self
+            .word(element, "variability", &name)?
+            .unwrap_or(default_variability(kind, causality));
         Ok(Pending {
             line: element.line,
             element: element.name.clone(),
@@ -510,7 +514,7 @@ impl Parser<'_> {
                                 ),
                             ));
                         };
-                        let size = (parameter.causality == "structuralParameter"
+                        let size = (parameter.causality == Causality::StructuralParameter
                             && parameter.dimensions.is_empty()
                             && matches!(
                                 parameter.element.as_str(),
@@ -607,8 +611,8 @@ impl Parser<'_> {
                 variables.push(ScalarVariable {
                     name,
                     value_reference: handle,
-                    causality: variable.causality.clone(),
-                    variability: variable.variability.clone(),
+                    causality: variable.causality,
+                    variability: variable.variability,
                     kind: variable.kind,
                     start,
                     declared_type: variable.declared_type.clone(),
@@ -727,16 +731,19 @@ mod tests {
             }
         );
         assert_eq!(md.variable("x[2]").unwrap().start.as_deref(), Some("-1"));
-        assert_eq!(md.variable("x[1]").unwrap().causality, "input");
+        assert_eq!(md.variable("x[1]").unwrap().causality, Causality::Input);
         assert_eq!(md.variable("A[1,2]").unwrap().kind, VariableKind::Real);
         assert_eq!(md.variable("law").unwrap().kind, VariableKind::Enumeration);
-        assert_eq!(md.variable("law").unwrap().variability, "fixed");
+        assert_eq!(md.variable("law").unwrap().variability, Variability::Fixed);
         assert_eq!(md.variable("n").unwrap().kind, VariableKind::Integer);
-        assert_eq!(md.variable("n").unwrap().variability, "discrete");
+        assert_eq!(md.variable("n").unwrap().variability, Variability::Discrete);
         assert_eq!(md.variable("big").unwrap().kind, VariableKind::Int64);
         assert_eq!(md.variable("on").unwrap().kind, VariableKind::Boolean);
         assert_eq!(md.variable("tick").unwrap().kind, VariableKind::Other);
-        assert_eq!(md.variable("u").unwrap().variability, "continuous");
+        assert_eq!(
+            md.variable("u").unwrap().variability,
+            Variability::Continuous
+        );
         let law = md.declared_type(md.variable("law").unwrap()).unwrap();
         assert_eq!(law.items_list(), "fsmc = 1, smc = 2");
         assert_eq!(md.simple_type("Time").unwrap().kind, VariableKind::Real);
