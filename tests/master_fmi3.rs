@@ -138,7 +138,7 @@ fn closed_loop(
     run_jacobi(&participants, &connections, Options::new(0.0, stop, 1e-3))
 }
 
-fn column<'a>(t: &'a Trajectory, name: &str) -> Vec<f64> {
+fn column(t: &Trajectory, name: &str) -> Vec<f64> {
     let at = t
         .names()
         .iter()

@@ -46,7 +46,7 @@ pub struct Parameter {
     pub value: f64,
 }
 
-fn real_with_causality<'a>(md: &'a ModelDescription, causality: Causality) -> Vec<&'a str> {
+fn real_with_causality(md: &ModelDescription, causality: Causality) -> Vec<&str> {
     md.variables
         .iter()
         .filter(|v| v.kind == VariableKind::Real && v.causality == causality)

@@ -629,7 +629,9 @@ impl Instance<'_> {
         let end = t + h;
         // Rounding, not a shorter step: as for the time grid.
         let tolerance = 1e-6 * h + 4.0 * f64::EPSILON * end.abs().max(t.abs());
-        if !((last_successful_time - end).abs() <= tolerance) {
+        // NaN is not within it either.
+        let within = (last_successful_time - end).abs() <= tolerance;
+        if !within {
             return Err(refuse(format!(
                 "the step from t = {t:e} (step {h:e}) reports lastSuccessfulTime = {last_successful_time:e}, not the end of the step {end:e}, without an early return"
             )));
