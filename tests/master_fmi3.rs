@@ -1,6 +1,7 @@
 //! The master imports FMI 3.0 Co-Simulation FMUs and runs them with FMI 2.0 ones.
 //!
-//! The FMI 3.0 controller here is an independent C implementation of the sampled FSMC law
+//! The FMI 3.0 FMUs are the project's own (the shipped set, exported as FMI 3.0 with arrays and
+//! as scalars), and an independent C implementation of the sampled FSMC law
 //! (`tests/fmi3_rig/fsmc3.c`, compiled by this test against the FMI 3.0 headers fmpy ships,
 //! which tests/run.sh installs into `.venv`), in three forms: `x`, `x_ref`, `A`, `B`, `C` as
 //! arrays (FSMC3), as scalars `x[1]`... (FSMC3_Scalar), and with the sample as an input clock
@@ -24,7 +25,18 @@ use std::sync::OnceLock;
 use fsmc::master::{
     Fmu, MasterError, Options, Participant, Trajectory, connect_by_name, run_jacobi,
 };
-use laws_support::shipped_fmu;
+use laws_support::{shipped, shipped_fmu};
+
+/// A shipped design exported as FMI 3.0: `fmi3/<id>.fmu` (arrays) or `fmi3/scalar/<id>.fmu`.
+fn shipped3(id: &str, scalar: bool) -> PathBuf {
+    let mut dir = shipped().ssp.parent().unwrap().join("fmi3");
+    if scalar {
+        dir.push("scalar");
+    }
+    let path = dir.join(format!("{id}.fmu"));
+    assert!(path.is_file(), "{} was not exported", path.display());
+    path
+}
 
 /// The FMI 3.0 headers fmpy ships (`fmpy/c-code`), from the test venv.
 fn fmi3_headers() -> PathBuf {
@@ -157,9 +169,13 @@ fn max_difference(a: &[f64], b: &[f64], shift: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn assert_equals_the_fmi2_loop(id: &str) {
+/// The loop of `controller` on `plant` equals the all-2.0 loop to 1e-12: the plant's columns
+/// and `u` always, the controller's diagnostics when the controller is FMI 2.0 (see the
+/// module documentation).
+fn assert_equals_the_fmi2_loop(controller: &Path, plant: &Path) {
+    let id = format!("{} + {}", controller.display(), plant.display());
     let fmi2 = closed_loop(&shipped_fmu("FSMC"), &shipped_fmu("Plant"), 10.0).unwrap();
-    let fmi3 = closed_loop(&rig_fmu(id), &shipped_fmu("Plant"), 10.0).unwrap();
+    let fmi3 = closed_loop(controller, plant, 10.0).unwrap();
     assert_eq!(fmi3.len(), 10_001);
     assert_eq!(fmi2.time(), fmi3.time());
     // The loop does something: the state moves from (1, -0.5) to near the origin.
@@ -170,7 +186,7 @@ fn assert_equals_the_fmi2_loop(id: &str) {
         x1[0],
         x1[10_000]
     );
-    for name in ["Plant.x[1]", "Plant.x[2]", "FSMC.u"] {
+    for name in ["Plant.x[1]", "Plant.x[2]", "Plant.d", "FSMC.u"] {
         let difference = max_difference(&column(&fmi2, name), &column(&fmi3, name), 0);
         println!("{id}: {name}: max |2.0 - 3.0| = {difference:e}");
         assert!(
@@ -190,13 +206,34 @@ fn assert_equals_the_fmi2_loop(id: &str) {
 }
 
 #[test]
-fn an_fmi3_controller_with_arrays_on_an_fmi2_plant_equals_the_fmi2_loop() {
-    assert_equals_the_fmi2_loop("FSMC3");
+fn the_c_fmi3_controller_with_arrays_on_the_fmi2_plant_equals_the_fmi2_loop() {
+    assert_equals_the_fmi2_loop(&rig_fmu("FSMC3"), &shipped_fmu("Plant"));
 }
 
 #[test]
-fn an_fmi3_controller_with_scalars_on_an_fmi2_plant_equals_the_fmi2_loop() {
-    assert_equals_the_fmi2_loop("FSMC3_Scalar");
+fn the_c_fmi3_controller_with_scalars_on_the_fmi2_plant_equals_the_fmi2_loop() {
+    assert_equals_the_fmi2_loop(&rig_fmu("FSMC3_Scalar"), &shipped_fmu("Plant"));
+}
+
+#[test]
+fn the_fmi3_controller_on_the_fmi2_plant_equals_the_fmi2_loop() {
+    assert_equals_the_fmi2_loop(&shipped3("FSMC", false), &shipped_fmu("Plant"));
+}
+
+#[test]
+fn the_fmi3_controller_on_the_fmi3_plant_equals_the_fmi2_loop() {
+    assert_equals_the_fmi2_loop(&shipped3("FSMC", false), &shipped3("Plant", false));
+    assert_equals_the_fmi2_loop(&shipped3("FSMC", true), &shipped3("Plant", true));
+}
+
+#[test]
+fn the_fmi2_controller_on_the_fmi3_plant_equals_the_fmi2_loop() {
+    assert_equals_the_fmi2_loop(&shipped_fmu("FSMC"), &shipped3("Plant", false));
+}
+
+#[test]
+fn the_c_fmi3_controller_on_the_fmi3_plant_equals_the_fmi2_loop() {
+    assert_equals_the_fmi2_loop(&rig_fmu("FSMC3"), &shipped3("Plant", false));
 }
 
 #[test]
@@ -207,7 +244,7 @@ fn arrays_are_listed_by_element_and_set_by_name() {
     let a21 = md.variable("A[2,1]").unwrap();
     assert_eq!(a21.start.as_deref(), Some("1"));
     assert_eq!(a21.fmi3.unwrap().value_reference, 7);
-    // One element of the 2x2 parameter A set by name, the others keep their start values:
+    // One element of the parameter array C set by name, the other keeps its start value:
     // the run is the run of the 2.0 FMU with the same parameter.
     let run = |path: &Path, value: f64| {
         let controller = Fmu::load(path).unwrap();
@@ -216,7 +253,7 @@ fn arrays_are_listed_by_element_and_set_by_name() {
             Participant {
                 name: "FSMC".into(),
                 fmu: &controller,
-                parameters: vec![("delta".into(), value)],
+                parameters: vec![("C[2]".into(), value)],
             },
             Participant {
                 name: "Plant".into(),
@@ -227,15 +264,26 @@ fn arrays_are_listed_by_element_and_set_by_name() {
         let connections = connect_by_name(&participants);
         run_jacobi(&participants, &connections, Options::new(0.0, 1.0, 1e-3)).unwrap()
     };
-    let fmi2 = run(&shipped_fmu("FSMC"), 20.0);
-    let fmi3 = run(&rig_fmu("FSMC3"), 20.0);
-    let default = run(&rig_fmu("FSMC3"), 16.08);
     let u = |t: &Trajectory| column(t, "FSMC.u");
-    assert!(max_difference(&u(&fmi2), &u(&fmi3), 0) <= 1e-12);
-    assert!(
-        max_difference(&u(&default), &u(&fmi3), 0) > 1e-3,
-        "delta was set"
-    );
+    let fmi2 = u(&run(&shipped_fmu("FSMC"), 2.0));
+    for fmi3 in [
+        rig_fmu("FSMC3"),
+        shipped3("FSMC", false),
+        shipped3("FSMC", true),
+    ] {
+        let changed = u(&run(&fmi3, 2.0));
+        let default = u(&run(&fmi3, 1.0));
+        assert!(
+            max_difference(&fmi2, &changed, 0) <= 1e-12,
+            "{}",
+            fmi3.display()
+        );
+        assert!(
+            max_difference(&default, &changed, 0) > 1e-3,
+            "{}: C[2] was set",
+            fmi3.display()
+        );
+    }
 }
 
 #[test]
