@@ -8,6 +8,9 @@
 //! (FSMC3_Clocked, which needs Event Mode). The reference is the all-FMI 2.0 run of the
 //! shipped FSMC.fmu on Plant.fmu through the same master.
 //!
+//! A small FMI 3.0 FMU (`tests/fmi3_rig/probe3.c`) checks `nValues` and the array values it
+//! is sent, and answers `fmi3DoStep` in each way the master must refuse.
+//!
 //! What a 3.0 run must equal: FMI 3.0 forbids reading outputs after setting inputs in Step
 //! Mode without a step in between, so the master reads a 3.0 FMU's outputs at t_k before it
 //! sets the inputs of t_k. The control `u` (the integrator state, which does not depend on
@@ -65,10 +68,11 @@ fn rig() -> &'static PathBuf {
         let dir = std::env::temp_dir().join(format!("fsmc-master-fmi3-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let headers = fmi3_headers();
-        for (id, variant) in [
-            ("FSMC3", "VARIANT_ARRAY"),
-            ("FSMC3_Scalar", "VARIANT_SCALAR"),
-            ("FSMC3_Clocked", "VARIANT_CLOCKED"),
+        for (id, file, variant) in [
+            ("FSMC3", "fsmc3", "VARIANT_ARRAY"),
+            ("FSMC3_Scalar", "fsmc3", "VARIANT_SCALAR"),
+            ("FSMC3_Clocked", "fsmc3", "VARIANT_CLOCKED"),
+            ("probe3", "probe3", "VARIANT_PROBE"),
         ] {
             let library = dir.join(format!("{id}.so"));
             let output = Command::new("cc")
@@ -91,7 +95,7 @@ fn rig() -> &'static PathBuf {
                 .arg(&source)
                 .arg("-I")
                 .arg(&headers)
-                .arg(source.join("fsmc3.c"))
+                .arg(source.join(format!("{file}.c")))
                 .arg("-o")
                 .arg(&library)
                 .arg("-lm")
@@ -331,4 +335,129 @@ fn the_cli_runs_a_mixed_system() {
         "{header}"
     );
     assert_eq!(csv.lines().count(), 1 + 1001);
+}
+
+/// The probe FMU alone from 0 to 1 s in steps of 0.1 s, told to misbehave from 0.5 s on.
+fn probe_run(mode: f64) -> Box<fsmc::master::RunError> {
+    let fmu = Fmu::load(&rig_fmu("probe3")).unwrap();
+    let participants = [Participant {
+        name: "Probe".into(),
+        fmu: &fmu,
+        parameters: vec![("mode".into(), mode)],
+    }];
+    let log = std::sync::Arc::new(fsmc::master::LogOutput::new(
+        fsmc::master::LogLevel::Error,
+        Box::new(|_| {}),
+    ));
+    let options = Options {
+        log,
+        ..Options::new(0.0, 1.0, 0.1)
+    };
+    run_jacobi(&participants, &[], options).unwrap_err()
+}
+
+#[test]
+fn do_step_results_the_master_cannot_follow_stop_the_run_with_the_reason() {
+    for (mode, expected) in [
+        (1.0, "set eventHandlingNeeded"),
+        (2.0, "set terminateSimulation"),
+        (3.0, "returned early"),
+        (
+            4.0,
+            "reports lastSuccessfulTime = 5e-1, not the end of the step 6e-1",
+        ),
+        (5.0, "fmi3DoStep returned fmi3Error at t=5e-1"),
+    ] {
+        let failure = probe_run(mode);
+        let text = failure.error.to_string();
+        assert!(
+            text.contains("probe3.fmu") && text.contains("\"Probe\"") && text.contains(expected),
+            "mode {mode}: {text}"
+        );
+        if mode == 5.0 {
+            assert!(
+                text.contains("told to fail"),
+                "the FMU's log is quoted: {text}"
+            );
+        } else {
+            assert!(
+                matches!(
+                    failure.error,
+                    MasterError::Unsupported {
+                        function: "fmi3DoStep",
+                        ..
+                    }
+                ),
+                "{:?}",
+                failure.error
+            );
+        }
+        // The points up to the step that failed are kept: 0, 0.1, ..., 0.5.
+        assert_eq!(failure.partial.len(), 6, "mode {mode}");
+        assert_eq!(column(&failure.partial, "Probe.y")[5], 0.5);
+    }
+}
+
+#[test]
+fn arrays_are_sent_whole_with_the_elements_not_given() {
+    let fmu = Fmu::load(&rig_fmu("probe3")).unwrap();
+    let md = fmu.description();
+    let handle = |name: &str| md.variable(name).unwrap().value_reference;
+    let echo = [handle("echo[1]"), handle("echo[2]"), handle("echo[3]")];
+    let log = std::sync::Arc::new(fsmc::master::LogOutput::stderr(
+        fsmc::master::LogLevel::Warning,
+    ));
+    let mut instance = fmu.instantiate("Probe", log).unwrap();
+    let mut values = [0.0; 3];
+    // Before initialization, getting after setting is allowed: x[2] alone goes with the start
+    // values of x[1] and x[3] (the probe refuses any nValues but 3 for x).
+    instance.set_real(&[handle("x[2]")], &[20.0]).unwrap();
+    instance.get_real(&echo, &mut values).unwrap();
+    assert_eq!(values, [1.0, 20.0, 3.0]);
+    // Elements in any order, and a read of part of an array.
+    instance
+        .set_real(&[handle("x[3]"), handle("x[1]")], &[30.0, 10.0])
+        .unwrap();
+    let mut two = [0.0; 2];
+    instance.get_real(&[echo[2], echo[0]], &mut two).unwrap();
+    assert_eq!(two, [30.0, 10.0]);
+    // An array without start values cannot be set in part.
+    let error = instance
+        .set_real(&[handle("z[1]")], &[1.0])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("\"z[2]\"") && error.contains("set all its elements"),
+        "{error}"
+    );
+    instance
+        .set_real(&[handle("z[2]"), handle("z[1]")], &[2.0, 1.0])
+        .unwrap();
+    instance.setup_experiment(0.0, Some(1.0)).unwrap();
+    instance.enter_initialization_mode().unwrap();
+    instance.exit_initialization_mode().unwrap();
+    assert!(!instance.outputs_follow_inputs());
+    // In Step Mode a read after a set waits for the step.
+    instance.set_real(&[handle("x[2]")], &[21.0]).unwrap();
+    let error = instance
+        .get_real(&echo, &mut values)
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("Step Mode"), "{error}");
+    instance.do_step(0.0, 0.1).unwrap();
+    instance.get_real(&echo, &mut values).unwrap();
+    assert_eq!(values, [10.0, 21.0, 30.0]);
+    let mut y = [0.0];
+    instance.get_real(&[handle("y")], &mut y).unwrap();
+    assert_eq!(y, [0.1]);
+    // An Integer call on a Float64 variable names it.
+    let error = instance
+        .set_integer(&[handle("mode")], &[1])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("\"mode\"") && error.contains("Real"),
+        "{error}"
+    );
+    instance.terminate().unwrap();
 }
