@@ -12,6 +12,8 @@
 
 #![allow(non_snake_case)]
 
+pub mod fmi3;
+
 use fmi_sys::fmi2 as official;
 use std::marker::PhantomData;
 
