@@ -1,5 +1,8 @@
-//! An FMI 2.0 Co-Simulation master: imports any FMI 2.0 CS FMU for Linux x86_64 and runs
-//! several of them with a fixed-step Jacobi (parallel) coupling.
+//! An FMI 2.0 and 3.0 Co-Simulation master: imports any FMI 2.0 or 3.0 CS FMU for Linux x86_64
+//! and runs several of them, of either version, with a fixed-step Jacobi (parallel) coupling.
+//! What follows names the FMI 2.0 calls; an FMI 3.0 FMU gets their 3.0 counterparts, its
+//! arrays listed element by element (`fmu.rs`, `fmu3.rs`, `model_description3.rs`;
+//! docs/fmi3-master.md).
 //!
 //! * [`Fmu::load`] extracts the FMU safely into a fresh temporary directory (removed on drop,
 //!   and by [`remove_live_extraction_dirs`] from a signal handler; directories left by a
