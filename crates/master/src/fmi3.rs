@@ -115,12 +115,14 @@ pub(crate) struct Functions {
     pub reset: unsafe extern "C" fn(Instance) -> Status,
     pub get_float64: Getter<f64>,
     pub set_float64: Setter<f64>,
-    /// The integer accessors are optional here (a missing one is an error only
+    /// The integer and boolean accessors are optional here (a missing one is an error only
     /// when it is called), as for 2.0.
     pub get_int32: Option<Getter<i32>>,
     pub set_int32: Option<Setter<i32>>,
     pub get_int64: Option<Getter<i64>>,
     pub set_int64: Option<Setter<i64>>,
+    pub get_boolean: Option<Getter<bool>>,
+    pub set_boolean: Option<Setter<bool>>,
     #[allow(clippy::type_complexity)]
     pub do_step: unsafe extern "C" fn(
         Instance,
@@ -168,6 +170,8 @@ impl Functions {
                 set_int32: get(library, "fmi3SetInt32").ok(),
                 get_int64: get(library, "fmi3GetInt64").ok(),
                 set_int64: get(library, "fmi3SetInt64").ok(),
+                get_boolean: get(library, "fmi3GetBoolean").ok(),
+                set_boolean: get(library, "fmi3SetBoolean").ok(),
                 do_step: get(library, "fmi3DoStep")?,
             })
         }

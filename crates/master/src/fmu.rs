@@ -218,9 +218,15 @@ impl Fmu {
         &self.description
     }
 
-    /// The path the FMU was loaded from.
+    /// The path the FMU was loaded from (for an FMU inside an SSP: `System.ssp!resources/X.fmu`).
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Names the FMU by `path` in messages from now on (an FMU unpacked from an SSP is named
+    /// by the SSP and its place inside, not by a temporary file).
+    pub(crate) fn set_path(&mut self, path: PathBuf) {
+        self.path = path;
     }
 
     /// The directory the FMU was extracted into.
@@ -593,6 +599,51 @@ impl Instance<'_> {
             )
         };
         self.check("fmi2GetInteger", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2SetBoolean` (fmi2Boolean is a C int: 0 false, anything else true); for FMI 3.0
+    /// `fmi3SetBoolean` (C99 `bool`), a scalar or a whole array at a time
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.set_boolean3(vrs, values),
+        };
+        self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
+        let function = functions
+            .set_boolean
+            .ok_or_else(|| self.missing("fmi2SetBoolean"))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call.
+        let status =
+            unsafe { function(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetBoolean", status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2GetBoolean` (fmi2Boolean is a C int: 0 false, anything else true); for FMI 3.0
+    /// `fmi3GetBoolean` (C99 `bool`, given as 0 and 1)
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
+        let functions = match self.api {
+            Api::Fmi2(functions) => functions,
+            Api::Fmi3(_) => return self.get_boolean3(vrs, values),
+        };
+        self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
+        let function = functions
+            .get_boolean
+            .ok_or_else(|| self.missing("fmi2GetBoolean"))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
+        // only `vrs.len()` values.
+        let status = unsafe {
+            function(
+                self.component(),
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetBoolean", status, || {
             format!(" for value references {vrs:?}")
         })
     }

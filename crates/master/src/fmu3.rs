@@ -61,6 +61,7 @@ enum Family {
     Float64,
     Int32,
     Int64,
+    Boolean,
 }
 
 impl Family {
@@ -69,6 +70,7 @@ impl Family {
             VariableKind::Real => Some(Family::Float64),
             VariableKind::Integer => Some(Family::Int32),
             VariableKind::Int64 | VariableKind::Enumeration => Some(Family::Int64),
+            VariableKind::Boolean => Some(Family::Boolean),
             _ => None,
         }
     }
@@ -78,6 +80,7 @@ impl Family {
             Family::Float64 => "Float64",
             Family::Int32 => "Int32",
             Family::Int64 => "Int64",
+            Family::Boolean => "Boolean",
         }
     }
 }
@@ -581,6 +584,87 @@ impl Instance<'_> {
             })?;
         }
         Ok(())
+    }
+
+    /// `fmi3GetBoolean`, the values as 0 and 1 (as `fmi2Boolean`).
+    pub(super) fn get_boolean3(
+        &mut self,
+        handles: &[u32],
+        values: &mut [i32],
+    ) -> Result<(), MasterError> {
+        self.check_lengths("fmi3GetBoolean", handles.len(), values.len())?;
+        let get = self
+            .functions3()
+            .get_boolean
+            .ok_or_else(|| self.missing("fmi3GetBoolean"))?;
+        let plan = self.plan(handles, Family::Boolean, "fmi3GetBoolean")?;
+        let mut packed = vec![false; plan.elements.len()];
+        // SAFETY: `plan.vrs` lives for the call; `packed` has room for the nValues passed.
+        let status = unsafe {
+            get(
+                self.component(),
+                plan.vrs.as_ptr(),
+                plan.vrs.len(),
+                packed.as_mut_ptr(),
+                packed.len(),
+            )
+        };
+        let fmu = self.fmu;
+        self.check("fmi3GetBoolean", status, || {
+            format!(" for the variables {}", names(fmu, handles))
+        })?;
+        for (value, &position) in values.iter_mut().zip(&plan.positions) {
+            *value = i32::from(packed[position]);
+        }
+        Ok(())
+    }
+
+    /// `fmi3SetBoolean` (any value but 0 is true); an array is set whole.
+    pub(super) fn set_boolean3(
+        &mut self,
+        handles: &[u32],
+        values: &[i32],
+    ) -> Result<(), MasterError> {
+        self.check_lengths("fmi3SetBoolean", handles.len(), values.len())?;
+        let set = self
+            .functions3()
+            .set_boolean
+            .ok_or_else(|| self.missing("fmi3SetBoolean"))?;
+        let plan = self.plan(handles, Family::Boolean, "fmi3SetBoolean")?;
+        let mut packed: Vec<Option<bool>> = vec![None; plan.elements.len()];
+        for (&position, &value) in plan.positions.iter().zip(values) {
+            packed[position] = Some(value != 0);
+        }
+        if let Some(k) = packed.iter().position(Option::is_none) {
+            return Err(MasterError::Variable {
+                origin: self.origin(),
+                variable: self.fmu.description().variables[plan.elements[k] as usize]
+                    .name
+                    .clone(),
+                message:
+                    "was not given: an FMI 3.0 Boolean array is set whole, so set all its elements"
+                        .into(),
+            });
+        }
+        let packed: Vec<bool> = packed.into_iter().flatten().collect();
+        // SAFETY: `plan.vrs` and `packed` (the nValues passed) live for the call.
+        let status = unsafe {
+            set(
+                self.component(),
+                plan.vrs.as_ptr(),
+                plan.vrs.len(),
+                packed.as_ptr(),
+                packed.len(),
+            )
+        };
+        if status == fmi3::FMI3_OK || status == fmi3::FMI3_WARNING {
+            let state = self.state3();
+            state.set_since_step = state.in_step_mode;
+        }
+        let fmu = self.fmu;
+        self.check("fmi3SetBoolean", status, || {
+            format!(" for the variables {}", names(fmu, handles))
+        })
     }
 
     pub(super) fn do_step3(&mut self, t: f64, h: f64) -> Result<(), MasterError> {
