@@ -119,10 +119,11 @@ bash tests/embedded/run.sh
 # being rewritten). A target directory of its own: tests/abi has its own Cargo.lock, and two lock files in one
 # target directory make rustc see two builds of the same crate (nalgebra) in one graph.
 # Debug profile: the proof is the compilation, and a debug build of the dependencies is quicker.
-step "C ABI proof against fmi-sys (tests/abi)"
+step "C ABI proof against fmi-sys, FMI 2.0 and 3.0 (tests/abi)"
 CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --locked --manifest-path tests/abi/Cargo.toml
-# rust-fmi hosts FSMC.fmu + Plant.fmu (its fmi-sys needs libclang too); target/abi shares bindgen.
-step "rust-fmi hosts the FMUs (tests/rust_fmi_host)"
+# rust-fmi hosts FSMC.fmu + Plant.fmu, and their FMI 3.0 exports (fmi3/, fmi3/scalar/) alone and
+# with the 2.0 plant (its fmi-sys needs libclang too); target/abi shares bindgen.
+step "rust-fmi hosts the FMUs, FMI 2.0 and 3.0 (tests/rust_fmi_host)"
 FSMC_CLI="${CARGO_TARGET_DIR:-$root/target}/release/fsmc" CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}/abi" cargo test --locked --manifest-path tests/rust_fmi_host/Cargo.toml
 
 # The closing line: every "N passed" the runners printed, added up (set -e stopped the run
