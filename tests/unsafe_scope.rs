@@ -1,13 +1,13 @@
 //! `unsafe` lives only in the FFI shells (README's code map): the FMU's `extern "C"` functions
 //! (`crates/fmi-slave/src/ffi.rs`, FMI 3.0: `ffi3.rs`), the direct C API (`crates/capi/src/lib.rs` and where it
 //! keeps controllers, `hosted.rs` or `embedded.rs`) and the master's calls into loaded FMUs
-//! (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`).
+//! (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`; FMI 3.0: `fmi3.rs`, `fmu3.rs`).
 //! The crates without FFI say `#![forbid(unsafe_code)]`; this test also reads every Rust file
 //! under `src/` and `crates/` and fails on the word `unsafe` anywhere else, outside comments.
 
 use std::path::{Path, PathBuf};
 
-const FFI_SHELLS: [&str; 7] = [
+const FFI_SHELLS: [&str; 9] = [
     "crates/fmi-slave/src/ffi.rs",
     "crates/fmi-slave/src/ffi3.rs",
     "crates/capi/src/lib.rs",
@@ -16,6 +16,8 @@ const FFI_SHELLS: [&str; 7] = [
     "crates/capi/src/embedded.rs",
     "crates/master/src/fmi2.rs",
     "crates/master/src/fmu.rs",
+    "crates/master/src/fmi3.rs",
+    "crates/master/src/fmu3.rs",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
