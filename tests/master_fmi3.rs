@@ -292,7 +292,18 @@ fn arrays_are_listed_by_element_and_set_by_name() {
 
 #[test]
 fn an_fmu_that_needs_event_mode_is_refused_with_the_reason() {
-    let fmu = Fmu::load(&rig_fmu("FSMC3_Clocked")).unwrap();
+    let clocked = shipped()
+        .ssp
+        .parent()
+        .unwrap()
+        .join("fmi3/clocked/FSMC.fmu");
+    for path in [rig_fmu("FSMC3_Clocked"), clocked] {
+        assert_refused_for_its_clock(&path);
+    }
+}
+
+fn assert_refused_for_its_clock(path: &Path) {
+    let fmu = Fmu::load(path).unwrap();
     let log = std::sync::Arc::new(fsmc::master::LogOutput::stderr(
         fsmc::master::LogLevel::Warning,
     ));
@@ -303,8 +314,11 @@ fn an_fmu_that_needs_event_mode_is_refused_with_the_reason() {
     );
     let text = error.to_string();
     assert!(
-        text.contains("FSMC3_Clocked.fmu")
-            && text.contains("\"sample\"")
+        text.contains(&path.display().to_string())
+            && text.contains(&format!(
+                "{:?}",
+                fmu.description().fmi3.as_ref().unwrap().clocks
+            ))
             && text.contains("Event Mode")
             && text.contains("eventModeUsed = false"),
         "{text}"
