@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="FSMC3_Scalar" instantiationToken="{7d3c1f4e-3a0b-4c55-9f3e-fsmc3-scalar-v1}" description="FMI 3.0 test rig: the sampled FSMC law (n = 2) in C" generationTool="fmi3 research rig (gen.py)" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="FSMC3_Scalar" instantiationToken="{7d3c1f4e-3a0b-4c55-9f3e-fsmc3-scalar-v1}" description="FMI 3.0 test rig: the sampled FSMC law (n = 2) in C" generationTool="tests/fmi3_rig (written with fsmc3.c and layout.h)" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="FSMC3_Scalar" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="true" canSerializeFMUState="true" canBeInstantiatedOnlyOncePerProcess="false" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" maxOutputDerivativeOrder="0"/>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/></Unit>
