@@ -12,6 +12,7 @@ use super::MasterError;
 use super::fmi2::{LogLevel, LogOutput};
 use super::fmu::{Fmu, Instance};
 use super::model_description::{ModelDescription, ScalarVariable, VariableKind};
+use fsmc_fmi::Causality;
 
 /// One FMU instance taking part in a co-simulation.
 pub struct Participant<'a> {
@@ -172,7 +173,9 @@ impl Transport {
             VariableKind::Real => Some(Transport::Real),
             VariableKind::Integer | VariableKind::Enumeration => Some(Transport::Integer),
             VariableKind::Boolean => Some(Transport::Boolean),
-            VariableKind::String => None,
+            // Int64 values need not fit the master's i32; the other FMI 3.0 types are listed
+            // only.
+            VariableKind::String | VariableKind::Int64 | VariableKind::Other => None,
         }
     }
 }
@@ -733,15 +736,15 @@ pub fn parse_connection_between(
             ));
         }
     };
-    if from.causality != "output" {
+    if from.causality != Causality::Output {
         return Err(error(format!(
-            "the source {:?} has causality {:?}, expected output",
+            "the source {:?} has causality {}, expected output",
             from.name, from.causality
         )));
     }
-    if to.causality != "input" {
+    if to.causality != Causality::Input {
         return Err(error(format!(
-            "the destination {:?} has causality {:?}, expected input",
+            "the destination {:?} has causality {}, expected input",
             to.name, to.causality
         )));
     }
@@ -1060,7 +1063,7 @@ fn variable_name(
     i: usize,
     kind: VariableKind,
     vr: u32,
-    causality: &str,
+    causality: Causality,
 ) -> String {
     participants[i]
         .fmu
@@ -1077,7 +1080,7 @@ fn variable_name(
 
 /// `Source.output -> Destination.input` of a connection, by names.
 fn describe_connection(participants: &[Participant], connection: &Connection) -> String {
-    let side = |(i, vr): (usize, u32), causality: &str| match participants.get(i) {
+    let side = |(i, vr): (usize, u32), causality: Causality| match participants.get(i) {
         Some(p) => format!(
             "{}.{}",
             p.name,
@@ -1087,8 +1090,8 @@ fn describe_connection(participants: &[Participant], connection: &Connection) ->
     };
     format!(
         "{} -> {}",
-        side(connection.from, "output"),
-        side(connection.to, "input")
+        side(connection.from, Causality::Output),
+        side(connection.to, Causality::Input)
     )
 }
 
@@ -1182,14 +1185,14 @@ pub fn run_jacobi(
                         && c.from.0 == source
                 })
                 .map_or_else(String::new, |c| {
-                    variable_name(participants, source, c.kind, c.from.1, "output")
+                    variable_name(participants, source, c.kind, c.from.1, Causality::Output)
                 });
             return Err(MasterError::Connection {
                 spec: describe(),
                 message: format!(
                     "{}.{} is connected twice: it is fed by {}.{earlier} already",
                     participants[j].name,
-                    variable_name(participants, j, connection.kind, input_vr, "input"),
+                    variable_name(participants, j, connection.kind, input_vr, Causality::Input),
                     participants[source].name,
                 ),
             }
@@ -1230,7 +1233,7 @@ pub fn run_jacobi(
             let Some(variable) = participant.fmu.description().variable(name) else {
                 continue;
             };
-            if variable.causality != "input" {
+            if variable.causality != Causality::Input {
                 continue;
             }
             let Some(transport) = Transport::of(variable.kind) else {
@@ -1245,7 +1248,7 @@ pub fn run_jacobi(
                             && Transport::of(c.kind) == Some(transport)
                     })
                     .map_or_else(String::new, |c| {
-                        variable_name(participants, source, c.kind, c.from.1, "output")
+                        variable_name(participants, source, c.kind, c.from.1, Causality::Output)
                     });
                 return Err(MasterError::Variable {
                     origin: participant.origin(),
@@ -1516,7 +1519,8 @@ fn step_through(
                 continue;
             }
             set_inputs(instance, destination, recorded, &mut input_values)?;
-            *set = true;
+            // FMI 3.0 in Step Mode: read again only after the step.
+            *set = instance.outputs_follow_inputs();
         }
         // Read again after the inputs of t_k are set: outputs with direct feedthrough then
         // belong to the inputs of t_k. If a connected output changed by that (feedthrough, e.g.
@@ -1566,7 +1570,7 @@ fn step_through(
                     continue;
                 }
                 set_inputs(instance, destination, recorded, &mut input_values)?;
-                inputs_set[j] = true;
+                inputs_set[j] = instance.outputs_follow_inputs();
                 again = true;
             }
             if !again {

@@ -1,5 +1,8 @@
-//! An FMI 2.0 Co-Simulation master: imports any FMI 2.0 CS FMU for Linux x86_64 and runs
-//! several of them with a fixed-step Jacobi (parallel) coupling.
+//! An FMI 2.0 and 3.0 Co-Simulation master: imports any FMI 2.0 or 3.0 CS FMU for Linux x86_64
+//! and runs several of them, of either version, with a fixed-step Jacobi (parallel) coupling.
+//! What follows names the FMI 2.0 calls; an FMI 3.0 FMU gets their 3.0 counterparts, its
+//! arrays listed element by element (`fmu.rs`, `fmu3.rs`, `model_description3.rs`;
+//! docs/fmi3-master.md).
 //!
 //! * [`Fmu::load`] extracts the FMU safely into a fresh temporary directory (removed on drop,
 //!   and by [`remove_live_extraction_dirs`] from a signal handler; directories left by a
@@ -37,8 +40,10 @@
 mod cosim;
 mod error;
 mod fmi2;
+mod fmi3;
 mod fmu;
 mod model_description;
+mod model_description3;
 mod ssp;
 mod system;
 mod unzip;
@@ -54,10 +59,13 @@ pub use cosim::{
 pub use error::MasterError;
 pub use fmi2::{LogLevel, LogOutput};
 pub use fmu::{Fmu, Instance, LoadOptions, remove_stale_extraction_dirs};
+/// The FMI words the descriptions use (from the shared vocabulary crate `fsmc-fmi`).
+pub use fsmc_fmi::{Causality, FmiVersion, Variability};
 pub use model_description::{
-    DefaultExperiment, EnumerationItem, MAX_NESTING, ModelDescription, ScalarVariable, SimpleType,
-    VariableKind,
+    DefaultExperiment, EnumerationItem, Fmi3Description, Fmi3Element, Fmi3Variable, MAX_NESTING,
+    ModelDescription, ScalarVariable, SimpleType, VariableKind,
 };
+pub use model_description3::MAX_ELEMENTS;
 pub use ssp::{Ssp, SspComponent, SspConnection, SspConnector, SspParameter};
 pub use system::System;
 pub use unzip::{ExtractionLimits, remove_live_directories as remove_live_extraction_dirs};
