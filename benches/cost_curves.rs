@@ -32,8 +32,6 @@ const CASES: [(&str, &str); 6] = [
 ];
 
 /// The state of one case at one n, kept across rounds (the FMUs stay instantiated).
-// One runner per case, built once: the size of the largest (two loaded FMUs) does not matter.
-#[allow(clippy::large_enum_variant)]
 enum Runner {
     Law(Fsmc, Vec<f64>, Vec<f64>),
     Fmu(order_n::FsmcSampleN, Vec<f64>),

@@ -3,8 +3,8 @@
 //! Every error names the file, the field and the reason.
 
 use crate::master::{
-    Connection, Fmu, LoadOptions, ModelDescription, Participant, VariableKind, connect_by_name,
-    parameter_value, parse_connection,
+    Causality, Connection, Fmu, LoadOptions, ModelDescription, Participant, Variability,
+    VariableKind, connect_by_name, parameter_value, parse_connection,
 };
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -496,7 +496,7 @@ impl Study {
                 )
             })?;
             let found = description.variable(&variable).expect("checked above");
-            if let Some(vr) = (found.causality == "input").then_some(found.value_reference)
+            if let Some(vr) = (found.causality == Causality::Input).then_some(found.value_reference)
                 && let Some(c) = connections
                     .iter()
                     .find(|c| c.to == (participant, vr) && c.kind == found.kind)
@@ -508,7 +508,7 @@ impl Study {
                     .iter()
                     .find(|x| {
                         x.value_reference == source_vr
-                            && x.causality == "output"
+                            && x.causality == Causality::Output
                             && x.kind == c.kind
                     })
                     .map_or("?", |x| x.name.as_str());
@@ -832,12 +832,16 @@ impl Study {
             let (participant, variable) = find(field, column)?;
             let description = fmus[participant].description();
             match description.variable(&variable) {
-                Some(v) if v.kind == VariableKind::Real && v.causality == "output" => Ok(()),
+                Some(v) if v.kind == VariableKind::Real && v.causality == Causality::Output => {
+                    Ok(())
+                }
                 found => {
                     let outputs: Vec<&str> = description
                         .variables
                         .iter()
-                        .filter(|v| v.kind == VariableKind::Real && v.causality == "output")
+                        .filter(|v| {
+                            v.kind == VariableKind::Real && v.causality == Causality::Output
+                        })
                         .map(|v| v.name.as_str())
                         .collect();
                     Err(fail(
@@ -1069,11 +1073,11 @@ fn check_settable(description: &ModelDescription, name: &str) -> Result<(), Stri
     let Some(v) = description.variable(name) else {
         return Err("no such variable in the model description".into());
     };
-    if v.variability == "constant" {
+    if v.variability == Variability::Constant {
         return Err("is a constant".into());
     }
-    match v.causality.as_str() {
-        "parameter" | "input" => Ok(()),
+    match v.causality {
+        Causality::Parameter | Causality::Input => Ok(()),
         other => Err(format!(
             "is a variable of causality {other:?}: only parameters and inputs take start values"
         )),
