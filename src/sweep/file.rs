@@ -1079,7 +1079,7 @@ fn check_settable(description: &ModelDescription, name: &str) -> Result<(), Stri
     match v.causality {
         Causality::Parameter | Causality::Input => Ok(()),
         other => Err(format!(
-            "is a variable of causality {other:?}: only parameters and inputs take start values"
+            "is a variable of causality \"{other}\": only parameters and inputs take start values"
         )),
     }
 }
