@@ -70,6 +70,9 @@ type FmuInstance<M> = Instance<M>;
 /// Tells a live component from a stray pointer (and from a freed one, most of the time).
 const MAGIC: u64 = 0x464d_4932_4653_4d43; // "FMI2FSMC"
 
+// `repr(C)`: the magic number is the first word, the only one read before it is checked
+// (Rust's own layout may place it after the instance, past the end of a smaller stray block).
+#[repr(C)]
 struct Component<M: Model> {
     magic: u64,
     instance: FmuInstance<M>,

@@ -69,6 +69,9 @@ const MAGIC: u64 = 0x464d_4933_4653_4d43; // "FMI3FSMC"
 /// Tells our FMU states from other pointers (checked after the owner list).
 const STATE_MAGIC: u64 = 0x5354_4133_4653_4d43; // "STA3FSMC"
 
+// `repr(C)`: the magic number is the first word, the only one read before it is checked
+// (Rust's own layout may place it after the instance, past the end of a smaller stray block).
+#[repr(C)]
 struct Component3<M: Model> {
     magic: u64,
     instance: Instance3<M>,
