@@ -1100,6 +1100,88 @@ pub fn run_jacobi(
     connections: &[Connection],
     options: Options,
 ) -> Result<Trajectory, Box<RunError>> {
+    jacobi(participants, connections, options, Phase::Whole).map(|(trajectory, _)| trajectory)
+}
+
+/// The serialized FMU states of every participant of a run at one communication point
+/// ([`snapshot_jacobi`]), from which [`run_jacobi_from`] continues the run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    /// The run's start time and step: its communication points are `start + k·step`.
+    pub start: f64,
+    pub step: f64,
+    /// The communication point of the states: `start + index·step`.
+    pub time: f64,
+    pub index: u64,
+    /// Per participant: its name, its FMU's GUID and its state (`fmi2SerializeFMUstate`),
+    /// taken after the step that reached `time`, before the inputs of `time` were set.
+    pub states: Vec<(String, String, Vec<u8>)>,
+}
+
+/// Runs like [`run_jacobi`] from `options.start` up to the communication point `until` (a
+/// whole number of steps after the start, before `options.stop`) and serializes every
+/// participant's state there: a [`Snapshot`] that [`run_jacobi_from`] continues from, as
+/// often as wanted, in this process or another. The trajectory holds the rows before
+/// `until`. Every participant must declare `canGetAndSetFMUstate` and
+/// `canSerializeFMUstate`.
+pub fn snapshot_jacobi(
+    participants: &[Participant],
+    connections: &[Connection],
+    options: Options,
+    until: f64,
+) -> Result<(Trajectory, Snapshot), Box<RunError>> {
+    let (trajectory, snapshot) = jacobi(participants, connections, options, Phase::Until(until))?;
+    Ok((
+        trajectory,
+        snapshot.expect("a run to a snapshot returns the snapshot"),
+    ))
+}
+
+/// Continues a run from a [`snapshot_jacobi`] snapshot to `options.stop`: each participant
+/// is instantiated and initialized as in [`run_jacobi`] (its `parameters` set before
+/// initialization, as for the snapshot), put into its serialized state
+/// (`fmi2DeSerializeFMUstate`, `fmi2SetFMUstate`), and then given the values `changes[i]`
+/// (participant `i`): inputs and tunable parameters only, which FMI allows to change after
+/// initialization. The loop then goes on from the snapshot's communication point exactly as
+/// the run that took it would have (the same time grid), with the changed values; the
+/// trajectory starts at that point. `options.start` and `options.step` must be the
+/// snapshot's.
+pub fn run_jacobi_from(
+    participants: &[Participant],
+    connections: &[Connection],
+    snapshot: &Snapshot,
+    changes: &[Vec<(String, f64)>],
+    options: Options,
+) -> Result<Trajectory, Box<RunError>> {
+    jacobi(
+        participants,
+        connections,
+        options,
+        Phase::From { snapshot, changes },
+    )
+    .map(|(trajectory, _)| trajectory)
+}
+
+/// Which part of a run [`jacobi`] does.
+enum Phase<'s> {
+    /// From the start to the stop time.
+    Whole,
+    /// From the start to this communication point, and the states there.
+    Until(f64),
+    /// From the snapshot's point to the stop time, with these values changed there.
+    From {
+        snapshot: &'s Snapshot,
+        changes: &'s [Vec<(String, f64)>],
+    },
+}
+
+/// The loop of [`run_jacobi`], [`snapshot_jacobi`] and [`run_jacobi_from`].
+fn jacobi(
+    participants: &[Participant],
+    connections: &[Connection],
+    options: Options,
+    phase: Phase<'_>,
+) -> Result<(Trajectory, Option<Snapshot>), Box<RunError>> {
     let Options {
         start,
         stop,
@@ -1260,8 +1342,35 @@ pub fn run_jacobi(
         }
     }
 
+    let steps = grid.steps();
+    // The communication points exchanged: `first..end`.
+    let (first, end) = match &phase {
+        Phase::Whole => (0, steps + 1),
+        Phase::Until(until) => (0, snapshot_index(&grid, *until)?),
+        Phase::From { snapshot, changes } => {
+            check_snapshot(participants, &grid, snapshot)?;
+            check_changes(participants, &inputs, changes)?;
+            (snapshot.index, steps + 1)
+        }
+    };
+    if let Phase::Until(_) = phase {
+        for participant in participants {
+            let description = participant.fmu.description();
+            if !(description.can_get_and_set_fmu_state && description.can_serialize_fmu_state) {
+                return Err(MasterError::Library {
+                    fmu: participant.fmu.path().to_path_buf(),
+                    message: format!(
+                        "participant {}: the FMU does not declare canGetAndSetFMUstate=\"true\" and canSerializeFMUstate=\"true\" in its modelDescription.xml, so its state cannot be saved for a warm start",
+                        participant.name
+                    ),
+                }
+                .into());
+            }
+        }
+    }
+
     let mut instances: Vec<Instance<'_>> = Vec::with_capacity(participants.len());
-    for participant in participants {
+    for (i, participant) in participants.iter().enumerate() {
         let mut instance = participant
             .fmu
             .instantiate(&participant.name, log.clone())?;
@@ -1272,15 +1381,23 @@ pub fn run_jacobi(
         }
         instance.enter_initialization_mode()?;
         instance.exit_initialization_mode()?;
+        if let Phase::From { snapshot, changes } = &phase {
+            instance.restore_state(&snapshot.states[i].2)?;
+            for (name, value) in changes.get(i).map_or(&[][..], |c| &c[..]) {
+                set_parameter(&mut instance, participant, name, *value)?;
+            }
+        }
         instances.push(instance);
     }
 
-    let steps = grid.steps();
     // Every `stride`-th point, and the stop time.
-    let rows = steps / stride + 1 + u64::from(steps % stride != 0);
+    let multiples = |k: u64| k.div_ceil(stride);
+    let rows = multiples(end) - multiples(first)
+        + u64::from(steps % stride != 0 && (first..end).contains(&steps));
     let mut trajectory = reserve_trajectory(names, rows)?;
     let stepped = step_through(
         &grid,
+        first..end,
         &mut instances,
         &mut recorded,
         &inputs,
@@ -1300,6 +1417,35 @@ pub fn run_jacobi(
             completed: false,
         }));
     }
+    let snapshot = match phase {
+        Phase::Until(_) => {
+            let mut states = Vec::with_capacity(instances.len());
+            for (instance, participant) in instances.iter_mut().zip(participants) {
+                match instance.save_state() {
+                    Ok(bytes) => states.push((
+                        participant.name.clone(),
+                        participant.fmu.description().guid.clone(),
+                        bytes,
+                    )),
+                    Err(error) => {
+                        return Err(Box::new(RunError {
+                            error,
+                            partial: trajectory,
+                            completed: false,
+                        }));
+                    }
+                }
+            }
+            Some(Snapshot {
+                start: grid.start,
+                step: grid.step,
+                time: grid.time(end),
+                index: end,
+                states,
+            })
+        }
+        _ => None,
+    };
     for instance in &mut instances {
         if let Err(error) = instance.terminate() {
             return Err(Box::new(RunError {
@@ -1309,7 +1455,126 @@ pub fn run_jacobi(
             }));
         }
     }
-    Ok(trajectory)
+    Ok((trajectory, snapshot))
+}
+
+/// The index of the communication point `until`, which must be one (to a millionth of a
+/// step) strictly between the start and the stop time.
+fn snapshot_index(grid: &TimeGrid, until: f64) -> Result<u64, MasterError> {
+    let refuse = |reason: String| MasterError::Options {
+        message: format!("snapshot time {until:e} s: {reason}"),
+    };
+    if !(until.is_finite() && until > grid.start && until < grid.stop) {
+        return Err(refuse(format!(
+            "must lie strictly between the start ({:e} s) and the stop time ({:e} s)",
+            grid.start, grid.stop
+        )));
+    }
+    let ratio = (until - grid.start) / grid.step;
+    let k = ratio.round();
+    if (ratio - k).abs() > 1e-6 * k.max(1.0) || k < 1.0 || k as u64 >= grid.steps() {
+        return Err(refuse(format!(
+            "is not a communication point (start + a whole number of steps of {:e} s; it is {} steps)",
+            grid.step,
+            short(ratio)
+        )));
+    }
+    Ok(k as u64)
+}
+
+/// A snapshot fits the run: the same time grid, participants and FMUs.
+fn check_snapshot(
+    participants: &[Participant],
+    grid: &TimeGrid,
+    snapshot: &Snapshot,
+) -> Result<(), MasterError> {
+    let refuse = |message: String| MasterError::Options {
+        message: format!("the snapshot at {:e} s: {message}", snapshot.time),
+    };
+    if snapshot.start.to_bits() != grid.start.to_bits()
+        || snapshot.step.to_bits() != grid.step.to_bits()
+    {
+        return Err(refuse(format!(
+            "was taken on the time grid {:e} s + k·{:e} s, the run is on {:e} s + k·{:e} s",
+            snapshot.start, snapshot.step, grid.start, grid.step
+        )));
+    }
+    if snapshot.index >= grid.steps()
+        || grid.time(snapshot.index).to_bits() != snapshot.time.to_bits()
+    {
+        return Err(refuse(format!(
+            "is not a communication point before the stop time {:e} s",
+            grid.stop
+        )));
+    }
+    if snapshot.states.len() != participants.len() {
+        return Err(refuse(format!(
+            "holds {} participants, the run has {}",
+            snapshot.states.len(),
+            participants.len()
+        )));
+    }
+    for ((name, guid, _), participant) in snapshot.states.iter().zip(participants) {
+        if *name != participant.name || *guid != participant.fmu.description().guid {
+            return Err(refuse(format!(
+                "holds participant {name} (GUID {guid}), the run has {} (GUID {}) in its place",
+                participant.name,
+                participant.fmu.description().guid
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The values changed after a snapshot: variables of inputs that are not connected, or of
+/// tunable parameters (FMI 2.0 allows no other variable to be set after initialization).
+fn check_changes(
+    participants: &[Participant],
+    inputs: &[Inputs],
+    changes: &[Vec<(String, f64)>],
+) -> Result<(), MasterError> {
+    if changes.len() > participants.len() {
+        return Err(MasterError::Options {
+            message: format!(
+                "changes for {} participants, the run has {}",
+                changes.len(),
+                participants.len()
+            ),
+        });
+    }
+    for (j, (participant, changed)) in participants.iter().zip(changes).enumerate() {
+        for (name, _) in changed {
+            let refuse = |message: String| MasterError::Variable {
+                origin: participant.origin(),
+                variable: name.clone(),
+                message,
+            };
+            let Some(variable) = participant.fmu.description().variable(name) else {
+                return Err(refuse("no such variable in the model description".into()));
+            };
+            let settable = match variable.causality.as_str() {
+                "input" => variable.variability != "constant",
+                "parameter" => variable.variability == "tunable",
+                _ => false,
+            };
+            if !settable {
+                return Err(refuse(format!(
+                    "is a {} {} variable: only inputs and tunable parameters can change after initialization, so it cannot take another value after the shared start (a fixed parameter is part of the snapshot)",
+                    variable.variability, variable.causality
+                )));
+            }
+            if let Some(transport) = Transport::of(variable.kind)
+                && inputs[j]
+                    .by_vr
+                    .contains_key(&(transport, variable.value_reference))
+            {
+                return Err(refuse(
+                    "is a connected input: the master sets it from its source at every communication point".into(),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Sets one start value before initialization, by the variable's type.
@@ -1481,6 +1746,7 @@ struct Recording<'r> {
 #[allow(clippy::too_many_arguments)]
 fn step_through(
     grid: &TimeGrid,
+    points: std::ops::Range<u64>,
     instances: &mut [Instance<'_>],
     recorded: &mut [Recorded],
     inputs: &[Inputs],
@@ -1504,8 +1770,8 @@ fn step_through(
     // change only with the inputs between two steps, so only these are read again.
     let mut inputs_set = vec![false; participants];
     // The next recorded point (every `stride`-th, and the last).
-    let mut next_row = 0;
-    for k in 0..=steps {
+    let mut next_row = points.start.div_ceil(stride) * stride;
+    for k in points {
         let t = grid.time(k);
         for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
             read_outputs(instance, outputs, t, non_finite)?;

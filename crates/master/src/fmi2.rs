@@ -18,6 +18,8 @@ pub(crate) type Boolean = c_int;
 pub(crate) type FmiString = *const c_char;
 /// `fmi2ValueReference`
 pub(crate) type ValueReference = u32;
+/// `fmi2FMUstate`
+pub(crate) type FmuStatePointer = *mut c_void;
 
 pub(crate) const FMI2_TRUE: Boolean = 1;
 pub(crate) const FMI2_FALSE: Boolean = 0;
@@ -366,6 +368,21 @@ pub(crate) struct Functions {
         unsafe extern "C" fn(Component, *const ValueReference, usize, *const Boolean) -> Status,
     >,
     pub do_step: unsafe extern "C" fn(Component, f64, f64, Boolean) -> Status,
+    /// The FMU-state functions: optional (only FMUs that declare canGetAndSetFMUstate /
+    /// canSerializeFMUstate must export working ones).
+    pub states: Option<StateFunctions>,
+}
+
+/// `fmi2GetFMUstate` ... `fmi2DeSerializeFMUstate`.
+#[derive(Clone, Copy)]
+pub(crate) struct StateFunctions {
+    pub get: unsafe extern "C" fn(Component, *mut FmuStatePointer) -> Status,
+    pub set: unsafe extern "C" fn(Component, FmuStatePointer) -> Status,
+    pub free: unsafe extern "C" fn(Component, *mut FmuStatePointer) -> Status,
+    pub serialized_size: unsafe extern "C" fn(Component, FmuStatePointer, *mut usize) -> Status,
+    pub serialize: unsafe extern "C" fn(Component, FmuStatePointer, *mut c_char, usize) -> Status,
+    pub deserialize:
+        unsafe extern "C" fn(Component, *const c_char, usize, *mut FmuStatePointer) -> Status,
 }
 
 impl Functions {
@@ -405,6 +422,17 @@ impl Functions {
                 get_boolean: get(library, "fmi2GetBoolean").ok(),
                 set_boolean: get(library, "fmi2SetBoolean").ok(),
                 do_step: get(library, "fmi2DoStep")?,
+                states: (|| -> Result<StateFunctions, String> {
+                    Ok(StateFunctions {
+                        get: get(library, "fmi2GetFMUstate")?,
+                        set: get(library, "fmi2SetFMUstate")?,
+                        free: get(library, "fmi2FreeFMUstate")?,
+                        serialized_size: get(library, "fmi2SerializedFMUstateSize")?,
+                        serialize: get(library, "fmi2SerializeFMUstate")?,
+                        deserialize: get(library, "fmi2DeSerializeFMUstate")?,
+                    })
+                })()
+                .ok(),
             })
         }
     }

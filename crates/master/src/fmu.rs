@@ -263,6 +263,24 @@ impl Fmu {
     }
 }
 
+/// An FMU state the FMU holds for one instance (`fmi2FMUstate`): from
+/// [`Instance::get_fmu_state`] or [`Instance::deserialize_fmu_state`], given back with
+/// [`Instance::free_fmu_state`] (else the FMU frees it in `fmi2FreeInstance`). Only the
+/// instance that made it accepts it.
+#[derive(Debug)]
+pub struct FmuState {
+    pointer: NonNull<c_void>,
+    /// The component it belongs to (compared, never dereferenced).
+    owner: *mut c_void,
+}
+
+/// Which FMU-state capability a function needs.
+#[derive(Clone, Copy)]
+enum StateCapability {
+    GetAndSet,
+    Serialize,
+}
+
 /// One FMU instance. Dropping it calls `fmi2FreeInstance`.
 pub struct Instance<'a> {
     fmu: &'a Fmu,
@@ -573,6 +591,174 @@ impl Instance<'_> {
         // SAFETY: a live component of this library.
         let status = unsafe { (self.fmu.functions.terminate)(self.component()) };
         self.check("fmi2Terminate", status, String::new)
+    }
+
+    /// The FMU-state functions, if the model description declares the capability (and the
+    /// library exports them); else an error naming the FMU, the function and the attribute.
+    fn state_functions(
+        &self,
+        function: &'static str,
+        capability: StateCapability,
+    ) -> Result<fmi2::StateFunctions, MasterError> {
+        let description = &self.fmu.description;
+        let (declared, attribute) = match capability {
+            StateCapability::GetAndSet => (
+                description.can_get_and_set_fmu_state,
+                "canGetAndSetFMUstate",
+            ),
+            StateCapability::Serialize => (
+                description.can_get_and_set_fmu_state && description.can_serialize_fmu_state,
+                "canGetAndSetFMUstate and canSerializeFMUstate",
+            ),
+        };
+        let refuse = |reason: String| MasterError::Library {
+            fmu: self.fmu.path.clone(),
+            message: format!("instance {:?}: {function}: {reason}", self.name),
+        };
+        if !declared {
+            return Err(refuse(format!(
+                "the FMU does not declare {attribute}=\"true\" in its modelDescription.xml, so the master cannot save and restore its state"
+            )));
+        }
+        self.fmu.functions.states.ok_or_else(|| {
+            refuse("the model description declares FMU states, but the FMU's library does not export all of fmi2GetFMUstate ... fmi2DeSerializeFMUstate".into())
+        })
+    }
+
+    fn check_owner(&self, function: &'static str, state: &FmuState) -> Result<(), MasterError> {
+        if state.owner == self.component() {
+            Ok(())
+        } else {
+            Err(MasterError::Variable {
+                origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
+                variable: "FMU state".into(),
+                message: format!("{function}: the FMU state was made by another instance"),
+            })
+        }
+    }
+
+    /// `fmi2GetFMUstate`: a new FMU state holding the instance's current state.
+    pub fn get_fmu_state(&mut self) -> Result<FmuState, MasterError> {
+        let functions = self.state_functions("fmi2GetFMUstate", StateCapability::GetAndSet)?;
+        let mut pointer: fmi2::FmuStatePointer = std::ptr::null_mut();
+        // SAFETY: a live component of this library; a valid out-pointer, NULL on entry (the
+        // FMU then allocates a new state).
+        let status = unsafe { (functions.get)(self.component(), &mut pointer) };
+        self.check("fmi2GetFMUstate", status, String::new)?;
+        self.owned_state("fmi2GetFMUstate", pointer)
+    }
+
+    fn owned_state(
+        &self,
+        function: &'static str,
+        pointer: fmi2::FmuStatePointer,
+    ) -> Result<FmuState, MasterError> {
+        let Some(pointer) = NonNull::new(pointer) else {
+            return Err(MasterError::Variable {
+                origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
+                variable: "FMU state".into(),
+                message: format!("{function} returned fmi2OK but no FMU state (NULL)"),
+            });
+        };
+        Ok(FmuState {
+            pointer,
+            owner: self.component(),
+        })
+    }
+
+    /// `fmi2SetFMUstate`: the instance takes the state `state` holds.
+    pub fn set_fmu_state(&mut self, state: &FmuState) -> Result<(), MasterError> {
+        let functions = self.state_functions("fmi2SetFMUstate", StateCapability::GetAndSet)?;
+        self.check_owner("fmi2SetFMUstate", state)?;
+        // SAFETY: a live component of this library and a state it made (checked above).
+        let status = unsafe { (functions.set)(self.component(), state.pointer.as_ptr()) };
+        self.check("fmi2SetFMUstate", status, String::new)
+    }
+
+    /// `fmi2FreeFMUstate`
+    pub fn free_fmu_state(&mut self, state: FmuState) -> Result<(), MasterError> {
+        let functions = self.state_functions("fmi2FreeFMUstate", StateCapability::GetAndSet)?;
+        self.check_owner("fmi2FreeFMUstate", &state)?;
+        let mut pointer = state.pointer.as_ptr();
+        // SAFETY: a live component of this library and a state it made, given back once
+        // (`state` is consumed).
+        let status = unsafe { (functions.free)(self.component(), &mut pointer) };
+        self.check("fmi2FreeFMUstate", status, String::new)
+    }
+
+    /// `fmi2SerializedFMUstateSize`
+    pub fn serialized_fmu_state_size(&mut self, state: &FmuState) -> Result<usize, MasterError> {
+        let functions =
+            self.state_functions("fmi2SerializedFMUstateSize", StateCapability::Serialize)?;
+        self.check_owner("fmi2SerializedFMUstateSize", state)?;
+        let mut size = 0usize;
+        // SAFETY: a live component, its own state, a valid out-pointer.
+        let status = unsafe {
+            (functions.serialized_size)(self.component(), state.pointer.as_ptr(), &mut size)
+        };
+        self.check("fmi2SerializedFMUstateSize", status, String::new)?;
+        Ok(size)
+    }
+
+    /// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate`: the state as bytes, which
+    /// [`Instance::deserialize_fmu_state`] of any instance of the same FMU (in this process or
+    /// another) turns back into a state.
+    pub fn serialize_fmu_state(&mut self, state: &FmuState) -> Result<Vec<u8>, MasterError> {
+        let size = self.serialized_fmu_state_size(state)?;
+        let functions =
+            self.state_functions("fmi2SerializeFMUstate", StateCapability::Serialize)?;
+        let mut bytes = vec![0u8; size];
+        // SAFETY: a live component, its own state, a buffer of `size` bytes.
+        let status = unsafe {
+            (functions.serialize)(
+                self.component(),
+                state.pointer.as_ptr(),
+                bytes.as_mut_ptr().cast(),
+                size,
+            )
+        };
+        self.check("fmi2SerializeFMUstate", status, || {
+            format!(" ({size} bytes)")
+        })?;
+        Ok(bytes)
+    }
+
+    /// `fmi2DeSerializeFMUstate`: a new FMU state from bytes of [`Instance::serialize_fmu_state`].
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuState, MasterError> {
+        let functions =
+            self.state_functions("fmi2DeSerializeFMUstate", StateCapability::Serialize)?;
+        let mut pointer: fmi2::FmuStatePointer = std::ptr::null_mut();
+        // SAFETY: a live component, a buffer of `bytes.len()` bytes, a valid out-pointer.
+        let status = unsafe {
+            (functions.deserialize)(
+                self.component(),
+                bytes.as_ptr().cast(),
+                bytes.len(),
+                &mut pointer,
+            )
+        };
+        let size = bytes.len();
+        self.check("fmi2DeSerializeFMUstate", status, || {
+            format!(" ({size} bytes)")
+        })?;
+        self.owned_state("fmi2DeSerializeFMUstate", pointer)
+    }
+
+    /// The instance's current state as bytes (get, serialize, free).
+    pub fn save_state(&mut self) -> Result<Vec<u8>, MasterError> {
+        let state = self.get_fmu_state()?;
+        let bytes = self.serialize_fmu_state(&state);
+        self.free_fmu_state(state)?;
+        bytes
+    }
+
+    /// Puts the instance into the state of bytes from [`Instance::save_state`] (deserialize,
+    /// set, free).
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<(), MasterError> {
+        let state = self.deserialize_fmu_state(bytes)?;
+        let set = self.set_fmu_state(&state);
+        self.free_fmu_state(state)?;
+        set
     }
 
     /// `fmi2Reset`

@@ -47,13 +47,13 @@ mod unzip;
 mod tests;
 
 pub use cosim::{
-    Connection, MIN_STEP_IN_ULPS, NonFinite, Options, Participant, RunError, TimeGrid, Trajectory,
-    connect_by_name, connect_descriptions_by_name, output_stride, parameter_value,
-    parse_connection, parse_connection_between, run_jacobi,
+    Connection, MIN_STEP_IN_ULPS, NonFinite, Options, Participant, RunError, Snapshot, TimeGrid,
+    Trajectory, connect_by_name, connect_descriptions_by_name, output_stride, parameter_value,
+    parse_connection, parse_connection_between, run_jacobi, run_jacobi_from, snapshot_jacobi,
 };
 pub use error::MasterError;
 pub use fmi2::{LogLevel, LogOutput};
-pub use fmu::{Fmu, Instance, LoadOptions, remove_stale_extraction_dirs};
+pub use fmu::{Fmu, FmuState, Instance, LoadOptions, remove_stale_extraction_dirs};
 pub use model_description::{
     DefaultExperiment, EnumerationItem, MAX_NESTING, ModelDescription, ScalarVariable, SimpleType,
     VariableKind,

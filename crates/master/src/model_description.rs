@@ -131,6 +131,12 @@ pub struct ModelDescription {
     pub model_identifier: String,
     /// `canHandleVariableCommunicationStepSize` of `<CoSimulation>`.
     pub can_handle_variable_step: bool,
+    /// `canGetAndSetFMUstate` of `<CoSimulation>`: fmi2GetFMUstate, fmi2SetFMUstate and
+    /// fmi2FreeFMUstate work.
+    pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate` of `<CoSimulation>`: fmi2SerializedFMUstateSize,
+    /// fmi2SerializeFMUstate and fmi2DeSerializeFMUstate work.
+    pub can_serialize_fmu_state: bool,
     /// `<TypeDefinitions>` in document order.
     pub type_definitions: Vec<SimpleType>,
     /// All scalar variables in document order.
@@ -363,6 +369,8 @@ impl<'a> Parser<'a> {
         let mut root: Option<Element> = None;
         let mut model_identifier: Option<String> = None;
         let mut can_handle_variable_step = false;
+        let mut can_get_and_set_fmu_state = false;
+        let mut can_serialize_fmu_state = false;
         let mut default_experiment = None;
         let mut variables: Vec<ScalarVariable> = Vec::new();
         let mut names = HashSet::new();
@@ -471,6 +479,12 @@ impl<'a> Parser<'a> {
                     can_handle_variable_step = self
                         .boolean(&element, "canHandleVariableCommunicationStepSize")?
                         .unwrap_or(false);
+                    can_get_and_set_fmu_state = self
+                        .boolean(&element, "canGetAndSetFMUstate")?
+                        .unwrap_or(false);
+                    can_serialize_fmu_state = self
+                        .boolean(&element, "canSerializeFMUstate")?
+                        .unwrap_or(false);
                 }
                 ([ROOT], "DefaultExperiment") => {
                     default_experiment = Some(DefaultExperiment {
@@ -576,6 +590,8 @@ impl<'a> Parser<'a> {
             guid: attribute("guid"),
             model_identifier,
             can_handle_variable_step,
+            can_get_and_set_fmu_state,
+            can_serialize_fmu_state,
             type_definitions,
             variables,
             default_experiment,
@@ -750,6 +766,14 @@ mod tests {
         assert_eq!(md.guid, "{abc}");
         assert_eq!(md.model_identifier, "plant");
         assert!(md.can_handle_variable_step);
+        // Not declared: FMU states are not available.
+        assert!(!md.can_get_and_set_fmu_state && !md.can_serialize_fmu_state);
+        let with_states = GOOD.replace(
+            "canHandleVariableCommunicationStepSize=\"true\"",
+            "canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"",
+        );
+        let md_states = ModelDescription::parse(&with_states, "test.xml").unwrap();
+        assert!(md_states.can_get_and_set_fmu_state && md_states.can_serialize_fmu_state);
         assert_eq!(
             md.default_experiment,
             Some(DefaultExperiment {
