@@ -34,6 +34,13 @@ struct RawStudy {
     #[serde(rename = "pass", default)]
     criteria: Vec<RawCriterion>,
     figures: Option<RawFigures>,
+    warm_start: Option<RawWarmStart>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWarmStart {
+    until: f64,
 }
 
 #[derive(Deserialize)]
@@ -315,6 +322,10 @@ pub struct Study {
     pub trace_points: usize,
     /// A grid or list quantity whose values split the summary and the figures.
     pub group: Option<usize>,
+    /// Warm start: the system runs once with the nominal values from `start` to this time,
+    /// every participant's state is serialized there, and each run continues from it with
+    /// its varied values (inputs and tunable parameters only); runs are recorded from it on.
+    pub warm_start: Option<f64>,
 }
 
 impl Study {
@@ -1024,7 +1035,96 @@ impl Study {
                 }
             },
         };
+        let warm_start = match &raw.warm_start {
+            None => None,
+            Some(warm) => {
+                let until = warm.until;
+                let steps = (until - start) / raw.step;
+                if !(until.is_finite() && start < until && until < raw.stop) {
+                    return Err(fail(
+                        "warm_start.until",
+                        format!(
+                            "{until:e} must lie strictly between the start ({start:e} s) and the stop time ({:e} s)",
+                            raw.stop
+                        ),
+                    ));
+                }
+                if (steps - steps.round()).abs() > 1e-6 * steps.round().max(1.0) {
+                    return Err(fail(
+                        "warm_start.until",
+                        format!(
+                            "{until:e} s is not a communication point: it must be the start plus a whole number of steps of {:e} s",
+                            raw.step
+                        ),
+                    ));
+                }
+                for (spec, fmu) in specs.iter().zip(fmus) {
+                    let d = fmu.description();
+                    if !(d.can_get_and_set_fmu_state && d.can_serialize_fmu_state) {
+                        return Err(fail(
+                            "warm_start",
+                            format!(
+                                "participant {} ({}) does not declare canGetAndSetFMUstate=\"true\" and canSerializeFMUstate=\"true\" in its modelDescription.xml: its state cannot be serialized, so the runs cannot start from a shared state (remove [warm_start])",
+                                spec.name,
+                                spec.fmu.display()
+                            ),
+                        ));
+                    }
+                }
+                let changed = quantities
+                    .iter()
+                    .enumerate()
+                    .map(|(i, q)| (format!("vary[{i}].variable"), q.participant, &q.variable))
+                    .chain(schedules.iter().enumerate().map(|(i, r)| {
+                        (
+                            format!("schedule[{i}].variable"),
+                            r.participant,
+                            &r.variable,
+                        )
+                    }));
+                for (field, participant, variable) in changed {
+                    let found = fmus[participant]
+                        .description()
+                        .variable(variable)
+                        .expect("checked above");
+                    let tunable = found.causality == "input"
+                        || (found.causality == "parameter" && found.variability == "tunable");
+                    if !tunable {
+                        return Err(fail(
+                            &field,
+                            format!(
+                                "\"{}.{variable}\" is a {} {} of {}: with [warm_start] a varied quantity is set after the shared start at {until:e} s, which FMI allows only for inputs and tunable parameters; a {} {} cannot change after the shared transient (vary it without [warm_start])",
+                                specs[participant].name,
+                                found.variability,
+                                found.causality,
+                                specs[participant].fmu.display(),
+                                found.variability,
+                                found.causality,
+                            ),
+                        ));
+                    }
+                }
+                for (i, (m, raw_metric)) in metrics.iter().zip(&raw.metrics).enumerate() {
+                    if m.from < until {
+                        let given = if raw_metric.from.is_some() {
+                            "from"
+                        } else {
+                            "from (not given: the start time)"
+                        };
+                        return Err(fail(
+                            &format!("metric[{i}].from"),
+                            format!(
+                                "{given} = {:e} s is before warm_start.until = {until:e} s: warm-started runs are recorded from {until:e} s on; give from = {until:e} or later",
+                                m.from
+                            ),
+                        ));
+                    }
+                }
+                Some(until)
+            }
+        };
         Ok(Study {
+            warm_start,
             path: path.to_path_buf(),
             text,
             start,
@@ -1052,6 +1152,11 @@ impl Study {
             .filter_map(|q| q.distribution.points())
             .map(|n| n as u64)
             .product()
+    }
+
+    /// The time from which each run is recorded: the warm start's, else the start time.
+    pub fn recorded_from(&self) -> f64 {
+        self.warm_start.unwrap_or(self.start)
     }
 
     /// The number of runs: samples × grid points.

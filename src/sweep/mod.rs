@@ -17,8 +17,8 @@ pub use file::Study;
 
 use crate::files::{Role, check_outputs, write_text};
 use crate::master::{
-    Connection, Fmu, LoadOptions, LogLevel, LogOutput, Options, Participant, Trajectory,
-    connect_by_name, parse_connection, run_jacobi,
+    Connection, Fmu, LoadOptions, LogLevel, LogOutput, Options, Participant, Snapshot, Trajectory,
+    connect_by_name, parse_connection, run_jacobi, run_jacobi_from, snapshot_jacobi,
 };
 use crate::metrics;
 use file::MetricKind;
@@ -107,6 +107,9 @@ fn traces_header(study: &Study) -> String {
 pub struct System {
     source: Source,
     connections: Vec<Connection>,
+    /// With a warm start: every participant's state at `warm_start.until` of the run with
+    /// the nominal values, which each run continues from.
+    snapshot: Option<Snapshot>,
 }
 
 enum Source {
@@ -120,10 +123,12 @@ impl System {
             let system = crate::master::System::from_ssp(ssp, &LoadOptions::default())
                 .map_err(|e| e.to_string())?;
             let connections = system.connections().to_vec();
-            return Ok(System {
+            return System {
                 source: Source::Ssp(system),
                 connections,
-            });
+                snapshot: None,
+            }
+            .warm(study);
         }
         let fmus = study
             .participants
@@ -140,10 +145,46 @@ impl System {
                 .map(|c| parse_connection(c, &participants).map_err(|e| format!("{c}: {e}")))
                 .collect::<Result<Vec<_>, _>>()?
         };
-        Ok(System {
+        System {
             source: Source::Fmus(fmus),
             connections,
-        })
+            snapshot: None,
+        }
+        .warm(study)
+    }
+
+    /// Takes the warm start's snapshot, if the study has one: the run with the nominal
+    /// values (the fixed start values of the study, the model descriptions' for the rest)
+    /// from the start to `warm_start.until`. Deterministic, so every thread, shard and
+    /// worker that takes it gets the same bytes.
+    fn warm(mut self, study: &Study) -> Result<System, String> {
+        let Some(until) = study.warm_start else {
+            return Ok(self);
+        };
+        let participants = participants(study, self.fmus(), &[]);
+        let mut options = Options::new(study.start, study.stop, study.step);
+        options.log = Arc::new(LogOutput::stderr(LogLevel::Warning));
+        // The shared transient's trajectory is not kept: record a single column.
+        options.record = study
+            .metrics
+            .first()
+            .map(|m| vec![m.column.clone()])
+            .or_else(|| study.traces.first().map(|t| vec![t.column.clone()]));
+        let (_, snapshot) = snapshot_jacobi(&participants, &self.connections, options, until)
+            .map_err(|e| {
+                format!(
+                    "{}: warm_start: the run with the nominal values to {until:e} s failed: {}",
+                    study.path.display(),
+                    e.error
+                )
+            })?;
+        self.snapshot = Some(snapshot);
+        Ok(self)
+    }
+
+    /// The warm start's snapshot, if the study has one.
+    pub fn snapshot(&self) -> Option<&Snapshot> {
+        self.snapshot.as_ref()
     }
 
     fn fmus(&self) -> &[Fmu] {
@@ -213,7 +254,6 @@ pub fn simulate(
             .iter()
             .map(|s| (s.participant, s.variable.as_str(), s.value(values[s.on]))),
     );
-    let participants = participants(study, system.fmus(), &varied);
     let mut options = Options::new(study.start, study.stop, study.step);
     options.log = log;
     options.cancel = cancel;
@@ -228,7 +268,28 @@ pub fn simulate(
         // Without metrics or traces, everything (a run records at least one column).
         options.record = (!columns.is_empty()).then_some(columns);
     }
-    run_jacobi(&participants, &system.connections, options).map_err(|e| e.error.to_string())
+    let result = match &system.snapshot {
+        None => run_jacobi(
+            &participants(study, system.fmus(), &varied),
+            &system.connections,
+            options,
+        ),
+        Some(snapshot) => {
+            // The nominal participants of the snapshot; the varied values are set at its time.
+            let mut changes: Vec<Vec<(String, f64)>> = vec![Vec::new(); system.fmus().len()];
+            for (participant, variable, value) in varied {
+                changes[participant].push((variable.to_string(), value));
+            }
+            run_jacobi_from(
+                &participants(study, system.fmus(), &[]),
+                &system.connections,
+                snapshot,
+                &changes,
+                options,
+            )
+        }
+    };
+    result.map_err(|e| e.error.to_string())
 }
 
 /// One metric of a trajectory.

@@ -95,6 +95,12 @@ pub fn write(
         study.stop,
         study.step
     );
+    if let Some(until) = study.warm_start {
+        let _ = writeln!(
+            s,
+            "Warm start: every run continues from the states at {until} s of one run with the nominal values; its varied values are set at {until} s.\n"
+        );
+    }
     if study.criteria.is_empty() {
         let _ = writeln!(s, "No pass criteria: every run that completes passes.\n");
     } else {
@@ -305,7 +311,10 @@ pub fn write(
     if !study.traces.is_empty() {
         let points = study.trace_points;
         let time: Vec<f64> = (0..points)
-            .map(|i| study.start + (study.stop - study.start) * i as f64 / (points - 1) as f64)
+            .map(|i| {
+                study.recorded_from()
+                    + (study.stop - study.recorded_from()) * i as f64 / (points - 1) as f64
+            })
             .collect();
         let mut envelopes: Vec<(String, Vec<f64>)> = Vec::new();
         for (t, trace) in study.traces.iter().enumerate() {
