@@ -109,7 +109,7 @@ pub struct System {
     connections: Vec<Connection>,
     /// With a warm start: every participant's state at `warm_start.until` of the run with
     /// the nominal values, which each run continues from.
-    snapshot: Option<Snapshot>,
+    snapshot: Option<Arc<Snapshot>>,
 }
 
 enum Source {
@@ -118,17 +118,29 @@ enum Source {
 }
 
 impl System {
+    /// Loads the study's FMUs and, with a warm start, takes its snapshot.
     pub fn load(study: &Study) -> Result<System, String> {
+        System::load_cold(study)?.warm(study)
+    }
+
+    /// Loads the study's FMUs; runs continue from `snapshot` if given (the warm start's,
+    /// taken once by [`System::load`] of another copy: its bytes are the same).
+    pub fn load_with(study: &Study, snapshot: Option<Arc<Snapshot>>) -> Result<System, String> {
+        let mut system = System::load_cold(study)?;
+        system.snapshot = snapshot;
+        Ok(system)
+    }
+
+    fn load_cold(study: &Study) -> Result<System, String> {
         if let Some(ssp) = &study.ssp {
             let system = crate::master::System::from_ssp(ssp, &LoadOptions::default())
                 .map_err(|e| e.to_string())?;
             let connections = system.connections().to_vec();
-            return System {
+            return Ok(System {
                 source: Source::Ssp(system),
                 connections,
                 snapshot: None,
-            }
-            .warm(study);
+            });
         }
         let fmus = study
             .participants
@@ -145,12 +157,11 @@ impl System {
                 .map(|c| parse_connection(c, &participants).map_err(|e| format!("{c}: {e}")))
                 .collect::<Result<Vec<_>, _>>()?
         };
-        System {
+        Ok(System {
             source: Source::Fmus(fmus),
             connections,
             snapshot: None,
-        }
-        .warm(study)
+        })
     }
 
     /// Takes the warm start's snapshot, if the study has one: the run with the nominal
@@ -178,12 +189,12 @@ impl System {
                     e.error
                 )
             })?;
-        self.snapshot = Some(snapshot);
+        self.snapshot = Some(Arc::new(snapshot));
         Ok(self)
     }
 
     /// The warm start's snapshot, if the study has one.
-    pub fn snapshot(&self) -> Option<&Snapshot> {
+    pub fn snapshot(&self) -> Option<&Arc<Snapshot>> {
         self.snapshot.as_ref()
     }
 
@@ -534,10 +545,16 @@ pub fn run_sweep(study: &Study, options: &SweepOptions) -> Result<Outcome, Strin
     };
     let cancel = options.cancel.clone();
     let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    // The warm start's shared run, once for this process (every copy of the system below
+    // continues from it), and only if there is a run to do.
+    let snapshot = match (study.warm_start, todo.is_empty()) {
+        (Some(_), false) => System::load(study)?.snapshot().cloned(),
+        _ => None,
+    };
     let execute = || -> Result<Vec<(Row, Vec<f32>)>, String> {
         todo.par_iter()
             .map_init(
-                || System::load(study),
+                || System::load_with(study, snapshot.clone()),
                 |system, &run| -> Result<Option<(Row, Vec<f32>)>, String> {
                     if cancelled() {
                         return Ok(None);
