@@ -19,7 +19,7 @@ sed -e "s|\"../target/fmu/|\"$PWD/target/fmu/|" -e "s/^samples = .*/samples = $s
   studies/remus_warm.toml >"$work/warm.toml"
 # Cold: the [warm_start] table and its line removed.
 sed -e '/^\[warm_start\]/,/^until/d' "$work/warm.toml" >"$work/cold.toml"
-grep -q warm_start "$work/cold.toml" && { echo "cold study still warm" >&2; exit 1; }
+grep -q "^\[warm_start\]\|^until" "$work/cold.toml" && { echo "cold study still warm" >&2; exit 1; }
 
 seconds() {
   local start end

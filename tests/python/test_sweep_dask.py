@@ -93,3 +93,20 @@ def test_a_killed_worker_loses_and_duplicates_no_row(study, cli, local_table, cl
     assert table.read_bytes() == local_table
     journal = (tmp_path / "out" / "runs.csv").read_bytes()
     assert sorted(rows(journal)) == list(range(50)), "every run once in the merged journal"
+
+
+def test_a_warm_started_study_on_dask_equals_the_local_one(cli, fmu_dir, client, tmp_path):
+    # studies/remus_warm.toml (a shared 20 s trim, [warm_start]) with 12 runs: every shard
+    # takes the snapshot itself, and the table is the local one byte for byte.
+    text = (ROOT / "studies" / "remus_warm.toml").read_text()
+    text = text.replace('"../target/fmu/', f'"{fmu_dir}/').replace("samples = 200", "samples = 12")
+    assert "[warm_start]" in text
+    warm = tmp_path / "warm.toml"
+    warm.write_text(text)
+    local = tmp_path / "local"
+    subprocess.run([str(cli), "sweep", str(warm), "--out", str(local), "--threads", "2",
+                    "--no-progress"], check=True, capture_output=True)
+    table = fsmc_dask_sweep.sweep(client, warm, tmp_path / "dask", cli=cli, shard_size=5,
+                                  log=lambda _: None)
+    assert table.read_bytes() == (local / "table.csv").read_bytes()
+    assert rows(table.read_bytes()) == list(range(12))
