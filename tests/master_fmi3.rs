@@ -475,3 +475,43 @@ fn arrays_are_sent_whole_with_the_elements_not_given() {
     );
     instance.terminate().unwrap();
 }
+
+#[test]
+fn fmu_states_of_an_fmi3_fmu_are_refused_with_the_reason() {
+    let controller = Fmu::load(&shipped3("FSMC", false)).unwrap();
+    let plant = Fmu::load(&shipped_fmu("Plant")).unwrap();
+    let participants = [
+        Participant {
+            name: "FSMC".into(),
+            fmu: &controller,
+            parameters: Vec::new(),
+        },
+        Participant {
+            name: "Plant".into(),
+            fmu: &plant,
+            parameters: Vec::new(),
+        },
+    ];
+    let connections = connect_by_name(&participants);
+    let error = fsmc::master::snapshot_jacobi(
+        &participants,
+        &connections,
+        Options::new(0.0, 2.0, 1e-3),
+        1.0,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        error.contains("FSMC.fmu") && error.contains("FMI 3.0") && error.contains("FMI 2.0"),
+        "{error}"
+    );
+    let log = std::sync::Arc::new(fsmc::master::LogOutput::stderr(
+        fsmc::master::LogLevel::Error,
+    ));
+    let mut instance = controller.instantiate("FSMC", log).unwrap();
+    let error = instance.get_fmu_state().unwrap_err().to_string();
+    assert!(
+        error.contains("fmi2GetFMUstate") && error.contains("FMI 3.0"),
+        "{error}"
+    );
+}
