@@ -3,8 +3,8 @@
 //! changes equals the uninterrupted run bit for bit; the warm-started study
 //! (studies/remus_warm.toml) equals cold runs, driven here through the FMI calls of the
 //! master's `Instance` one by one, in which the set point changes at the warm start's time
-//! (to 1e-12: restoring an FMU state is exact); the table is the same on 1 and 2 threads and
-//! from merged shards; a fixed parameter varied under warm start, a metric window before it
+//! (to 1e-12: restoring an FMU state is exact); the table is the same on 1 and 2 threads,
+//! from merged shards and resumed; a fixed parameter varied under warm start, a metric window before it
 //! and an FMU without canSerializeFMUstate are refused with the file, the field and the reason.
 
 mod laws_support;
@@ -302,9 +302,18 @@ fn a_warm_started_study_equals_cold_runs_that_step_the_set_point_at_until() {
         &merged,
         &["--merge", a.to_str().unwrap(), b.to_str().unwrap()],
     ));
+    // Resumed: a directory holding runs 0..3 already computes the other five only.
+    let resumed = dir.join("resumed");
+    ok(sweep(&study, &resumed, &["--runs", "0..3"]));
+    let journal = std::fs::read_to_string(resumed.join("runs.csv")).unwrap();
+    assert_eq!(journal.lines().count(), 1 + 3);
+    ok(sweep(&study, &resumed, &[]));
+    let journal = std::fs::read_to_string(resumed.join("runs.csv")).unwrap();
+    assert_eq!(journal.lines().count(), 1 + 8, "each run once: {journal}");
     let reference = std::fs::read(one.join("table.csv")).unwrap();
     assert_eq!(std::fs::read(two.join("table.csv")).unwrap(), reference);
     assert_eq!(std::fs::read(merged.join("table.csv")).unwrap(), reference);
+    assert_eq!(std::fs::read(resumed.join("table.csv")).unwrap(), reference);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
