@@ -353,6 +353,9 @@ impl Parser<'_> {
             guid: attribute("instantiationToken"),
             model_identifier,
             can_handle_variable_step,
+            // FMU states of FMI 3.0 FMUs are not used by this master.
+            can_get_and_set_fmu_state: false,
+            can_serialize_fmu_state: false,
             type_definitions,
             variables,
             default_experiment,
