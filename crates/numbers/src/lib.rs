@@ -1,5 +1,6 @@
-//! Numbers for people: messages and logs print at most six significant digits, in plain
-//! notation for magnitudes from 1e-4 to 1e6 and `{:e}`-style outside (never 300 digits).
+//! Numbers for people, never 300 digits: [`Six`] (and [`readable`], its `String`) writes a computed
+//! value with at most six significant digits, plain from 1e-4 to 1e6 and `{:e}`-style outside;
+//! [`Readable`] writes every digit of a value the user gave, so that they recognise it.
 
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
 #![forbid(unsafe_code)]
@@ -13,24 +14,7 @@ pub use six::Six;
 /// `x` with at most six significant digits: `-1.0000000000000002` → `-1`, `102.4` → `102.4`,
 /// `1e-300` → `1e-300`, `1.23456789e9` → `1.23457e9`; `-0` → `0`.
 pub fn readable(x: f64) -> String {
-    if x == 0.0 {
-        return "0".into();
-    }
-    if !x.is_finite() {
-        return format!("{x}");
-    }
-    let scientific = format!("{x:.5e}");
-    let rounded: f64 = scientific.parse().unwrap_or(x);
-    if (1e-4..1e6).contains(&rounded.abs()) {
-        return format!("{rounded}");
-    }
-    let (mantissa, exponent) = scientific.split_once('e').unwrap_or((&scientific, "0"));
-    let mantissa = if mantissa.contains('.') {
-        mantissa.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        mantissa
-    };
-    format!("{mantissa}e{exponent}")
+    Six(x).to_string()
 }
 
 #[cfg(feature = "std")]
@@ -82,8 +66,30 @@ mod tests {
         assert_eq!(readable_roots(&[]), "none");
     }
 
+    /// The straightforward form with a `String`, the reference the stack-buffer `Six` must match.
+    fn reference(x: f64) -> String {
+        if x == 0.0 {
+            return "0".into();
+        }
+        if !x.is_finite() {
+            return format!("{x}");
+        }
+        let scientific = format!("{x:.5e}");
+        let rounded: f64 = scientific.parse().unwrap_or(x);
+        if (1e-4..1e6).contains(&rounded.abs()) {
+            return format!("{rounded}");
+        }
+        let (mantissa, exponent) = scientific.split_once('e').unwrap_or((&scientific, "0"));
+        let mantissa = if mantissa.contains('.') {
+            mantissa.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            mantissa
+        };
+        format!("{mantissa}e{exponent}")
+    }
+
     #[test]
-    fn six_is_readable_without_allocation() {
+    fn six_matches_the_reference_without_allocation() {
         // Powers, decades, rounding boundaries and a spread of mantissas and exponents.
         let mut values = vec![0.0, -0.0, 1.0, -1.0, 0.5, 999999.5, 1e6, 1e-4, 9.999995e-5];
         values.extend([
@@ -105,7 +111,7 @@ mod tests {
             }
         }
         for v in values {
-            assert_eq!(Six(v).to_string(), readable(v), "{v:e}");
+            assert_eq!(Six(v).to_string(), reference(v), "{v:e}");
         }
     }
 }
