@@ -2,6 +2,7 @@
 //! connections, from FMU files or from an SSP. Loaded once, it can be run many times (each
 //! run instantiates the FMUs afresh), with other start values in between.
 
+use fsmc_fmi::Causality;
 use std::path::{Path, PathBuf};
 
 use super::MasterError;
@@ -120,10 +121,11 @@ impl System {
                         "kind \"inout\" is not supported by this master (docs/ssp.md)".into(),
                     ));
                 }
-                if connector.kind != variable.causality {
+                if connector.kind != variable.causality.as_str() {
                     return Err(at(format!(
                         "its kind {:?} differs from the variable's causality {:?}",
-                        connector.kind, variable.causality
+                        connector.kind,
+                        variable.causality.as_str()
                     )));
                 }
                 if let Some(type_name) = &connector.type_name {
@@ -216,11 +218,11 @@ impl System {
             let causality = system.fmus[i]
                 .description()
                 .variable(&p.variable)
-                .map(|v| v.causality.clone());
-            let refused = match causality.as_deref() {
-                Some("parameter" | "input") | None => None,
+                .map(|v| v.causality);
+            let refused = match causality {
+                Some(Causality::Parameter | Causality::Input) | None => None,
                 Some(other) => Some(format!(
-                    "is of causality {other:?}: parameter values go to parameters and inputs"
+                    "is of causality {other}: parameter values go to parameters and inputs"
                 )),
             };
             let result = match refused {
