@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use fsmc::control::Law;
 use fsmc::experiments::{CosimRequest, cosim, paper_example, write_outputs_titled};
-use fsmc::export::{Binaries, Form, Platform, export_fmu_with, find_library};
+use fsmc::export::{Binaries, Form, Requested, export_fmu_with, find_library};
 use fsmc::files::{Role, check_outputs};
 use fsmc::master::{ExtractionLimits, LogLevel, NonFinite};
 use fsmc::models::DesignFile;
@@ -238,8 +238,10 @@ enum Command {
         /// beside this executable).
         #[arg(long, conflicts_with_all = ["platforms", "library_dir"])]
         library: Option<PathBuf>,
-        /// The binaries to pack, e.g. `linux64,win64,darwin64` or `all`, each taken from
-        /// --library-dir (the release FMUs; docs/platforms.md). Without it: linux64 only.
+        /// The binaries to pack, e.g. `linux64,win64,darwin64,aarch64-linux` or `all`, each
+        /// taken from --library-dir (the release FMUs; docs/platforms.md). aarch64-linux goes
+        /// into FMI 3.0 FMUs only (FMI 2.0 has no folder for it; `all` in an FMI 2.0 FMU means
+        /// linux64, win64, darwin64). Without it: linux64 only.
         #[arg(long)]
         platforms: Option<String>,
         /// Where --platforms finds `<folder>/<library file>` (e.g. `win64/fsmc.dll`); default
@@ -844,7 +846,19 @@ fn run(cli: Cli) -> Result<(), String> {
             let binaries = match platforms {
                 None => Binaries::linux64(&library_or_default(library)?),
                 Some(list) => {
-                    let platforms = Platform::parse_list(&list)?;
+                    let requested = Requested::parse(&list)?;
+                    let platforms = match (&design, fmi) {
+                        (Some(_), fsmc_fmi::FmiVersion::V2) => requested.fmi2()?,
+                        _ => requested.platforms.clone(),
+                    };
+                    if design.is_none() {
+                        for p in requested.named.iter().filter(|p| p.fmi2_folder().is_none()) {
+                            eprintln!(
+                                "note: {} goes into the FMI 3.0 FMUs only (FMI 2.0 has no folder for it)",
+                                p.folder()
+                            );
+                        }
+                    }
                     let dir = library_dir
                         .or_else(|| std::env::var_os("FSMC_LIBRARY_DIR").map(PathBuf::from))
                         .unwrap_or_else(|| PathBuf::from(fsmc::export::CROSS_BINARIES_DIR));

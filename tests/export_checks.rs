@@ -150,6 +150,63 @@ fn a_library_that_is_not_an_fmi2_shared_object_is_refused() {
     assert!(String::from_utf8_lossy(&run.stderr).contains("not an object file"));
 }
 
+/// `fsmc export --platforms` with aarch64-linux: named in an FMI 2.0 export it is refused
+/// (FMI 2.0 has no folder for it); in an FMI 3.0 export its binary must be an AArch64 ELF.
+#[test]
+fn aarch64_linux_is_refused_by_fmi2_and_checked_by_fmi3() {
+    let dir = scratch("aarch64");
+    let library = find_library().unwrap();
+    let tree = dir.join("binaries");
+    for platform in ["linux64", "aarch64-linux"] {
+        std::fs::create_dir_all(tree.join(platform)).unwrap();
+        // The x86-64 library in both folders: right for linux64, wrong for aarch64-linux.
+        std::fs::copy(&library, tree.join(platform).join("libfsmc.so")).unwrap();
+    }
+    let export = |extra: &[&str], out: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_fsmc"))
+            .args(["export", "--design"])
+            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("fmu/FSMC.toml"))
+            .arg("--library-dir")
+            .arg(&tree)
+            .args(extra)
+            .arg("-o")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let out = dir.join("fmi2.fmu");
+    let run = export(&["--platforms", "linux64,aarch64-linux"], &out);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success() && !out.exists(), "{stderr}");
+    assert!(
+        stderr.contains("aarch64-linux: FMI 2.0 has no folder for aarch64 Linux")
+            && stderr.contains("--fmi 3"),
+        "{stderr}"
+    );
+    let out = dir.join("fmi3.fmu");
+    let run = export(
+        &["--fmi", "3", "--platforms", "linux64,aarch64-linux"],
+        &out,
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success() && !out.exists(), "{stderr}");
+    assert!(
+        stderr.contains("aarch64-linux/libfsmc.so is built for X86_64")
+            && stderr.contains("binaries/aarch64-linux needs a 64-bit AArch64 ELF"),
+        "{stderr}"
+    );
+    // linux64 alone is fine for both versions.
+    for fmi in ["2", "3"] {
+        let out = dir.join(format!("linux64-{fmi}.fmu"));
+        let run = export(&["--fmi", fmi, "--platforms", "linux64"], &out);
+        assert!(
+            run.status.success() && out.is_file(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+}
+
 /// The exporter's own plant at n = 200 (a modelDescription of about 8 MB with 40 000 entries
 /// of A): exported, loaded and run for 10 steps. A parser quadratic in the size took
 /// minutes to load it; the bound is generous for a shared machine.

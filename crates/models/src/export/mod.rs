@@ -12,7 +12,7 @@ use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable}
 pub use model_description::FmuInfo;
 use model_description::{model_description, xml_double};
 use model_description3::model_description3;
-pub use platforms::{Binaries, Platform};
+pub use platforms::{Binaries, Platform, Requested};
 use quick_xml::escape::escape;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -244,13 +244,24 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
 /// Refuses a `binaries/linux64` binary that hosts could not load: it must be a 64-bit
 /// x86-64 ELF shared object that exports every function of [`FMI2_CS_FUNCTIONS`].
 pub fn check_library(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    use object::{Architecture, BinaryFormat, Object, ObjectKind, ObjectSymbol};
-    let refuse = |why: String| {
-        Err(format!(
-            "the FMU binary {} {why}: binaries/linux64 needs a 64-bit x86-64 ELF shared object exporting the FMI 2.0 functions (the libfsmc.so of `cargo build --release`)",
-            path.display()
-        ))
-    };
+    check_elf_library(
+        path,
+        bytes,
+        object::Architecture::X86_64,
+        "binaries/linux64 needs a 64-bit x86-64 ELF shared object exporting the FMI 2.0 functions (the libfsmc.so of `cargo build --release`)",
+    )
+}
+
+/// [`check_library`] for the ELF of any architecture: `needs` says what the folder needs, in
+/// the message of a refusal.
+pub(crate) fn check_elf_library(
+    path: &Path,
+    bytes: &[u8],
+    architecture: object::Architecture,
+    needs: &str,
+) -> Result<(), String> {
+    use object::{BinaryFormat, Object, ObjectKind, ObjectSymbol};
+    let refuse = |why: String| Err(format!("the FMU binary {} {why}: {needs}", path.display()));
     let file = match object::File::parse(bytes) {
         Ok(file) => file,
         Err(e) => return refuse(format!("is not an object file ({e})")),
@@ -269,7 +280,7 @@ pub fn check_library(path: &Path, bytes: &[u8]) -> Result<(), String> {
             }
         ));
     }
-    if file.architecture() != Architecture::X86_64 || !file.is_64() {
+    if file.architecture() != architecture || !file.is_64() {
         return refuse(format!("is built for {:?}", file.architecture()));
     }
     let exported: std::collections::HashSet<&str> = file
@@ -458,13 +469,15 @@ pub fn export_fmu(design: &DesignFile, library: &Path, out: &Path) -> Result<Exp
 }
 
 /// [`export_fmu`] with a binary for each of several platforms: one modelDescription.xml and
-/// one set of resources, `binaries/<folder>/<modelIdentifier>.<extension>` per platform.
+/// one set of resources, `binaries/<folder>/<modelIdentifier>.<extension>` per platform that
+/// FMI 2.0 has a folder for (the others, aarch64 Linux, go into FMI 3.0 FMUs only).
 pub fn export_fmu_with(
     design: &DesignFile,
     binaries: &Binaries,
     out: &Path,
 ) -> Result<Exported, String> {
     check_binaries_are_not(binaries, out)?;
+    let binaries = &binaries.fmi2()?;
     let model = build_model(design)?;
     let table = model.variables();
     let design_toml = design.to_toml();
@@ -555,7 +568,7 @@ pub fn export_fmu3_with(
     };
     let packed = read_binaries(binaries, &id)?;
     for (platform, _, bytes) in &packed {
-        if *platform == Platform::Linux64 {
+        if matches!(platform, Platform::Linux64 | Platform::Aarch64Linux) {
             let (_, library) = binaries
                 .iter()
                 .find(|(p, _)| p == platform)
@@ -609,7 +622,8 @@ pub fn export_fmu3_with(
 /// (`binaries/<folder>/<id>.<extension>`) and its bytes.
 pub type PackedBinary = (Platform, String, Vec<u8>);
 
-/// The binaries of an FMU, read and checked, one per platform of `binaries`.
+/// The binaries of an FMU, read and checked, one per platform of `binaries`, each named by
+/// [`Platform::folder`] (the FMI 2.0 folder; the FMI 3.0 export renames them).
 pub fn read_binaries(binaries: &Binaries, id: &str) -> Result<Vec<PackedBinary>, String> {
     let mut packed = Vec::new();
     for (platform, library) in binaries.iter() {
@@ -692,7 +706,7 @@ pub fn export_model(
     out: &Path,
 ) -> Result<Vec<Platform>, String> {
     check_binaries_are_not(binaries, out)?;
-    let packed = read_binaries(binaries, info.model_identifier)?;
+    let packed = read_binaries(&binaries.fmi2()?, info.model_identifier)?;
     write_fmu(info, table, about, &packed, resources, out)
 }
 
@@ -857,6 +871,37 @@ mod tests {
             .read_to_string(&mut html)
             .unwrap();
         assert!(html.contains("binaries for win64, darwin64"), "{html}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_fmi2_fmu_leaves_the_aarch64_linux_binary_out() {
+        let dir = temp_dir("fmi2-aarch64");
+        let bins = dir.join("binaries");
+        fake_binaries(&bins);
+        // Not an ELF file: an FMI 2.0 export must not even read it.
+        std::fs::create_dir_all(bins.join("aarch64-linux")).unwrap();
+        std::fs::write(bins.join("aarch64-linux/libfsmc.so"), b"not read").unwrap();
+        let binaries = Binaries::from_dir(
+            &bins,
+            &[Platform::Win64, Platform::Darwin64, Platform::Aarch64Linux],
+        )
+        .unwrap();
+        let out = dir.join("FSMC.fmu");
+        let exported = export_fmu_with(&shipped_design("FSMC"), &binaries, &out).unwrap();
+        assert_eq!(exported.platforms, [Platform::Win64, Platform::Darwin64]);
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
+        let binaries_entries: Vec<String> = (0..zip.len())
+            .map(|i| zip.by_index(i).unwrap().name().unwrap().to_string())
+            .filter(|n| n.starts_with("binaries/"))
+            .collect();
+        assert_eq!(binaries_entries.len(), 2, "{binaries_entries:?}");
+        // With nothing else left, the FMI 2.0 export is refused and writes nothing.
+        let only = Binaries::from_dir(&bins, &[Platform::Aarch64Linux]).unwrap();
+        let out = dir.join("Only.fmu");
+        let e = export_fmu_with(&shipped_design("FSMC"), &only, &out).unwrap_err();
+        assert!(e.contains("no binary for the FMI 2.0 FMUs"), "{e}");
+        assert!(!out.exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

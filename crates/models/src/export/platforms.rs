@@ -1,12 +1,14 @@
 //! The platforms an FMU carries a binary for, and where the exporter finds each binary.
 //!
-//! FMI 2.0 names one folder per platform under `binaries/`; this project builds three of them
-//! (docs/platforms.md says how each is built and tested). Every binary is the same library,
-//! packed as `binaries/<folder>/<modelIdentifier>.<extension>`.
+//! FMI 2.0 names one folder per platform under `binaries/` (x86 systems only); FMI 3.0 names
+//! `<arch>-<os>` folders. This project builds four binaries (docs/platforms.md says how each is
+//! built and tested): three for both versions, aarch64 Linux for FMI 3.0 only. Every binary is
+//! the same library, packed as `binaries/<folder>/<modelIdentifier>.<extension>`.
 
 use std::path::{Path, PathBuf};
 
-/// An FMI 2.0 platform folder this project builds the FMU binary for.
+/// A platform this project builds the FMU binary for, by its name on `--platforms` and in the
+/// cross build's tree ([`Platform::folder`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Platform {
     /// x86_64 Linux: `binaries/linux64/<id>.so`.
@@ -15,17 +17,35 @@ pub enum Platform {
     Win64,
     /// macOS, one universal (x86_64 + arm64) binary: `binaries/darwin64/<id>.dylib`.
     Darwin64,
+    /// aarch64 Linux: FMI 3.0's `binaries/aarch64-linux/<id>.so`; FMI 2.0 has no folder for it.
+    Aarch64Linux,
 }
 
 impl Platform {
-    pub const ALL: [Platform; 3] = [Platform::Linux64, Platform::Win64, Platform::Darwin64];
+    pub const ALL: [Platform; 4] = [
+        Platform::Linux64,
+        Platform::Win64,
+        Platform::Darwin64,
+        Platform::Aarch64Linux,
+    ];
 
-    /// The folder under `binaries/`.
+    /// Its name on `--platforms` and its folder in the cross build's tree: the FMI 2.0 folder
+    /// where FMI 2.0 has one ([`Platform::fmi2_folder`]), else the FMI 3.0 one.
     pub fn folder(self) -> &'static str {
         match self {
             Platform::Linux64 => "linux64",
             Platform::Win64 => "win64",
             Platform::Darwin64 => "darwin64",
+            Platform::Aarch64Linux => "aarch64-linux",
+        }
+    }
+
+    /// The FMI 2.0 folder under `binaries/`, or `None` where FMI 2.0 names none (it names
+    /// x86 systems only; hosts that map aarch64 Linux to `linux64` would load an x86-64 file).
+    pub fn fmi2_folder(self) -> Option<&'static str> {
+        match self {
+            Platform::Aarch64Linux => None,
+            p => Some(p.folder()),
         }
     }
 
@@ -36,13 +56,14 @@ impl Platform {
             Platform::Linux64 => &["x86_64-linux"],
             Platform::Win64 => &["x86_64-windows"],
             Platform::Darwin64 => &["x86_64-darwin", "aarch64-darwin"],
+            Platform::Aarch64Linux => &["aarch64-linux"],
         }
     }
 
     /// The extension of the binary inside the FMU.
     pub fn extension(self) -> &'static str {
         match self {
-            Platform::Linux64 => "so",
+            Platform::Linux64 | Platform::Aarch64Linux => "so",
             Platform::Win64 => "dll",
             Platform::Darwin64 => "dylib",
         }
@@ -51,7 +72,7 @@ impl Platform {
     /// The file name cargo gives this crate's cdylib on the platform.
     pub fn library_file(self) -> &'static str {
         match self {
-            Platform::Linux64 => "libfsmc.so",
+            Platform::Linux64 | Platform::Aarch64Linux => "libfsmc.so",
             Platform::Win64 => "fsmc.dll",
             Platform::Darwin64 => "libfsmc.dylib",
         }
@@ -62,28 +83,10 @@ impl Platform {
         Platform::ALL.into_iter().find(|p| p.folder() == name)
     }
 
-    /// `linux64,win64,darwin64` or `all`: the platforms in the order of [`Platform::ALL`],
-    /// each once.
+    /// `linux64,win64,darwin64,aarch64-linux` or `all`: the platforms in the order of
+    /// [`Platform::ALL`], each once.
     pub fn parse_list(list: &str) -> Result<Vec<Platform>, String> {
-        let mut platforms = Vec::new();
-        for name in list.split(',').map(str::trim) {
-            if name == "all" {
-                platforms.extend(Platform::ALL);
-                continue;
-            }
-            let Some(p) = Platform::from_folder(name) else {
-                let known: Vec<_> = Platform::ALL.iter().map(|p| p.folder()).collect();
-                return Err(format!(
-                    "unknown platform \"{name}\": expected {} or all (FMI 2.0 has no folder \
-                     for other platforms; see docs/platforms.md)",
-                    known.join(", ")
-                ));
-            };
-            platforms.push(p);
-        }
-        platforms.sort();
-        platforms.dedup();
-        Ok(platforms)
+        Requested::parse(list).map(|r| r.platforms)
     }
 
     /// Whether `bytes`, read from `path`, are a shared library for this platform: checked
@@ -93,6 +96,14 @@ impl Platform {
     pub fn check_binary(self, path: &Path, bytes: &[u8]) -> Result<(), String> {
         let header = match self {
             Platform::Linux64 => return super::check_library(path, bytes),
+            Platform::Aarch64Linux => {
+                return super::check_elf_library(
+                    path,
+                    bytes,
+                    object::Architecture::Aarch64,
+                    "binaries/aarch64-linux needs a 64-bit AArch64 ELF shared object exporting the FMI functions (the aarch64-linux/libfsmc.so of tests/cross/build.sh)",
+                );
+            }
             Platform::Win64 => check_pe_x86_64(bytes),
             Platform::Darwin64 => check_mach_o(bytes),
         };
@@ -104,6 +115,73 @@ impl Platform {
             )
         })
     }
+}
+
+/// What `--platforms` asked for: the platforms, and those of them named in the list (not
+/// only implied by `all`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Requested {
+    pub platforms: Vec<Platform>,
+    pub named: Vec<Platform>,
+}
+
+impl Requested {
+    /// `linux64,aarch64-linux`, `all` ...: every platform once, in the order of
+    /// [`Platform::ALL`].
+    pub fn parse(list: &str) -> Result<Requested, String> {
+        let mut platforms = Vec::new();
+        let mut named = Vec::new();
+        for name in list.split(',').map(str::trim) {
+            if name == "all" {
+                platforms.extend(Platform::ALL);
+                continue;
+            }
+            let Some(p) = Platform::from_folder(name) else {
+                let known: Vec<_> = Platform::ALL.iter().map(|p| p.folder()).collect();
+                return Err(format!(
+                    "unknown platform \"{name}\": expected {} or all (see docs/platforms.md)",
+                    known.join(", ")
+                ));
+            };
+            platforms.push(p);
+            named.push(p);
+        }
+        for list in [&mut platforms, &mut named] {
+            list.sort();
+            list.dedup();
+        }
+        Ok(Requested { platforms, named })
+    }
+
+    /// The platforms of an FMI 2.0 FMU: `all` means every platform FMI 2.0 has a folder for,
+    /// and a platform named on its own that FMI 2.0 has no folder for is an error (the user
+    /// asked for a binary the FMU cannot carry).
+    pub fn fmi2(&self) -> Result<Vec<Platform>, String> {
+        if let Some(p) = self.named.iter().find(|p| p.fmi2_folder().is_none()) {
+            return Err(no_fmi2_folder(*p));
+        }
+        Ok(self
+            .platforms
+            .iter()
+            .copied()
+            .filter(|p| p.fmi2_folder().is_some())
+            .collect())
+    }
+}
+
+/// Why `platform` cannot go into an FMI 2.0 FMU.
+fn no_fmi2_folder(platform: Platform) -> String {
+    let folders: Vec<_> = Platform::ALL
+        .iter()
+        .filter_map(|p| p.fmi2_folder())
+        .collect();
+    format!(
+        "{}: FMI 2.0 has no folder for aarch64 Linux (its binaries/ folders are {} only), so \
+         only FMI 3.0 FMUs carry this binary (binaries/{}/): export with --fmi 3",
+        platform.folder(),
+        folders.join(", "),
+        platform.folders3().join(", binaries/")
+    )
 }
 
 /// The FMU binary for each platform an export packs.
@@ -141,6 +219,24 @@ impl Binaries {
             ));
         }
         Ok(Binaries(found))
+    }
+
+    /// The binaries an FMI 2.0 FMU carries: those with an FMI 2.0 folder; an error when
+    /// none is left.
+    pub fn fmi2(&self) -> Result<Binaries, String> {
+        let kept: Vec<_> = self
+            .0
+            .iter()
+            .filter(|(p, _)| p.fmi2_folder().is_some())
+            .cloned()
+            .collect();
+        match (kept.is_empty(), self.0.first()) {
+            (true, Some((p, _))) => Err(format!(
+                "no binary for the FMI 2.0 FMUs: {}",
+                no_fmi2_folder(*p)
+            )),
+            _ => Ok(Binaries(kept)),
+        }
     }
 
     pub fn platforms(&self) -> Vec<Platform> {
@@ -251,18 +347,151 @@ mod tests {
         use Platform::*;
         assert_eq!(
             Platform::parse_list("all").unwrap(),
-            [Linux64, Win64, Darwin64]
+            [Linux64, Win64, Darwin64, Aarch64Linux]
         );
         assert_eq!(
-            Platform::parse_list("darwin64, linux64,darwin64").unwrap(),
-            [Linux64, Darwin64]
+            Platform::parse_list("aarch64-linux,darwin64, linux64,darwin64").unwrap(),
+            [Linux64, Darwin64, Aarch64Linux]
         );
-        let e = Platform::parse_list("linux64,aarch64-linux").unwrap_err();
+        let e = Platform::parse_list("linux64,arm64-linux").unwrap_err();
         assert!(
-            e.contains("\"aarch64-linux\"") && e.contains("linux64, win64, darwin64"),
+            e.contains("\"arm64-linux\"")
+                && e.contains("linux64, win64, darwin64, aarch64-linux or all"),
             "{e}"
         );
         assert!(Platform::parse_list("").is_err());
+        // A name is its own folder in the cross build's tree.
+        for p in Platform::ALL {
+            assert_eq!(Platform::from_folder(p.folder()), Some(p));
+        }
+    }
+
+    #[test]
+    fn fmi2_and_fmi3_folders() {
+        use Platform::*;
+        let folders: Vec<_> = Platform::ALL
+            .iter()
+            .map(|p| (p.fmi2_folder(), p.folders3(), p.extension()))
+            .collect();
+        assert_eq!(
+            folders,
+            [
+                (Some("linux64"), &["x86_64-linux"][..], "so"),
+                (Some("win64"), &["x86_64-windows"][..], "dll"),
+                (
+                    Some("darwin64"),
+                    &["x86_64-darwin", "aarch64-darwin"][..],
+                    "dylib"
+                ),
+                (None, &["aarch64-linux"][..], "so"),
+            ]
+        );
+        // The folders of the shared vocabulary crate (FMI 2.0 names no aarch64 Linux folder).
+        use fsmc_fmi::FmiVersion::{V2, V3};
+        use fsmc_fmi::{Arch, Os, binary_folder};
+        assert_eq!(binary_folder(V2, Arch::Aarch64, Os::Linux), None);
+        assert_eq!(
+            binary_folder(V3, Arch::Aarch64, Os::Linux),
+            Some(Aarch64Linux.folders3()[0])
+        );
+        assert_eq!(
+            binary_folder(V2, Arch::X86_64, Os::Linux),
+            Linux64.fmi2_folder()
+        );
+    }
+
+    #[test]
+    fn fmi2_takes_all_but_refuses_aarch64_linux_by_name() {
+        use Platform::*;
+        // `all`: every platform FMI 2.0 has a folder for, aarch64-linux left out.
+        let all = Requested::parse("all").unwrap();
+        assert_eq!(all.fmi2().unwrap(), [Linux64, Win64, Darwin64]);
+        assert_eq!(all.platforms, Platform::ALL);
+        assert!(all.named.is_empty());
+        // Named (alone, with others, or besides `all`): refused, with the reason and the way out.
+        for list in [
+            "aarch64-linux",
+            "linux64,aarch64-linux",
+            "all,aarch64-linux",
+        ] {
+            let e = Requested::parse(list).unwrap().fmi2().unwrap_err();
+            assert!(
+                e.starts_with("aarch64-linux: FMI 2.0 has no folder for aarch64 Linux")
+                    && e.contains("linux64, win64, darwin64 only")
+                    && e.contains("binaries/aarch64-linux/")
+                    && e.contains("--fmi 3"),
+                "{list}: {e}"
+            );
+        }
+        assert_eq!(
+            Requested::parse("win64,linux64").unwrap().fmi2().unwrap(),
+            [Linux64, Win64]
+        );
+    }
+
+    #[test]
+    fn fmi2_binaries_leave_aarch64_linux_out() {
+        let both = Binaries(vec![
+            (Platform::Linux64, PathBuf::from("a/linux64/libfsmc.so")),
+            (
+                Platform::Aarch64Linux,
+                PathBuf::from("a/aarch64-linux/libfsmc.so"),
+            ),
+        ]);
+        assert_eq!(both.fmi2().unwrap().platforms(), [Platform::Linux64]);
+        let only = Binaries(vec![(
+            Platform::Aarch64Linux,
+            PathBuf::from("a/aarch64-linux/libfsmc.so"),
+        )]);
+        let e = only.fmi2().unwrap_err();
+        assert!(
+            e.starts_with("no binary for the FMI 2.0 FMUs: aarch64-linux: FMI 2.0 has no folder"),
+            "{e}"
+        );
+    }
+
+    /// A 64-bit little-endian ELF header of a shared object (ET_DYN) for `machine`, with no
+    /// sections or symbols.
+    fn elf_shared_object(machine: u16) -> Vec<u8> {
+        let mut b = vec![0u8; 64];
+        b[..8].copy_from_slice(b"\x7fELF\x02\x01\x01\0");
+        b[16..18].copy_from_slice(&3u16.to_le_bytes());
+        b[18..20].copy_from_slice(&machine.to_le_bytes());
+        b[20..24].copy_from_slice(&1u32.to_le_bytes());
+        b[52..54].copy_from_slice(&64u16.to_le_bytes());
+        b[54..56].copy_from_slice(&56u16.to_le_bytes());
+        b[58..60].copy_from_slice(&64u16.to_le_bytes());
+        b
+    }
+
+    #[test]
+    fn aarch64_linux_takes_only_an_aarch64_elf() {
+        const EM_X86_64: u16 = 62;
+        const EM_AARCH64: u16 = 183;
+        let path = Path::new("lib");
+        let arm = elf_shared_object(EM_AARCH64);
+        let x86 = elf_shared_object(EM_X86_64);
+        for (p, bytes, why) in [
+            (Platform::Aarch64Linux, x86.clone(), "is built for X86_64"),
+            (Platform::Linux64, arm.clone(), "is built for Aarch64"),
+            // The right architecture, but none of the FMI functions.
+            (
+                Platform::Aarch64Linux,
+                arm.clone(),
+                "does not export 34 of the 34 FMI 2.0",
+            ),
+            (
+                Platform::Aarch64Linux,
+                pe(0xaa64, 0x2022),
+                "not an object file",
+            ),
+        ] {
+            let e = p.check_binary(path, &bytes).unwrap_err();
+            assert!(e.contains(why), "{p:?}: {e}");
+            if p == Platform::Aarch64Linux {
+                assert!(e.contains("binaries/aarch64-linux needs"), "{e}");
+            }
+        }
     }
 
     #[test]
