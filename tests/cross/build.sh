@@ -11,7 +11,7 @@
 #   darwin64       libfsmc.dylib  universal x86_64 + arm64 macOS 11 or newer (cargo-zigbuild,
 #                                 llvm-lipo)
 #   aarch64-linux  libfsmc.so     aarch64 Linux, glibc 2.17 or newer; FMI 2.0 has no folder
-#                                 for it, so no FMU carries it (docs/platforms.md)
+#                                 for it, so only the FMI 3.0 FMUs carry it (docs/platforms.md)
 # --probe also builds, for each platform that a test can run here, a test build with
 # `--features panic-probe` to $CROSS/probe/<platform>/ (never packed into an FMU), including
 # linux64-default: this machine's own toolchain, as `cargo build --release` builds the

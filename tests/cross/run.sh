@@ -5,7 +5,9 @@
 #             host, the panic path, FMU states passed between linux64 and win64 both ways
 #   linux64   the glibc floor (2.17) and the closed loop of the release build, the panic path
 #             of the release build and of the default build (this machine's cargo)
-#   aarch64   the aarch64 build under qemu-aarch64: closed loop, panic path, FMU states
+#   aarch64   the aarch64 build under qemu-aarch64: closed loop, panic path, FMU states (the
+#             C hosts speak FMI 2.0); in the FMI 3.0 FMUs (binaries/aarch64-linux) a file
+#             check: the FMI 3.0 folders, an aarch64 ELF, the 75 fmi3* exports
 #   darwin64  built, never run: Mach-O checks only (architectures, exports, minimum macOS,
 #             linked libraries)
 # Needs: the release FMUs in $1 (default target/release-fmu), the cross binaries and the probe
@@ -233,8 +235,12 @@ floor=$(glibc_floor "$a64")
 check "aarch64: an aarch64 ELF shared object" eval 'readelf -h "$a64" | grep -q "Machine:.*AArch64"'
 check "aarch64: needs glibc 2.17 at most (it needs $floor)" version_le "$floor" 2.17
 check "aarch64: links only glibc, the loader, libgcc_s" only_system_libraries_elf "$a64"
-readelf -W --dyn-syms "$a64" | awk '$7 != "UND" && $5 == "GLOBAL" { print $8 }' | sed 's/@.*//' |
-  sort -u >"$work/symbols.aarch64"
+# readelf rather than nm: this machine's nm may not read a foreign architecture.
+exported_symbols_aarch64() { # .so: the names of the defined global dynamic symbols
+  readelf -W --dyn-syms "$1" | awk '$7 != "UND" && $5 == "GLOBAL" { print $8 }' | sed 's/@.*//' |
+    sort -u
+}
+exported_symbols_aarch64 "$a64" >"$work/symbols.aarch64"
 check "aarch64: exports what linux64 exports" cmp -s "$work/symbols.aarch64" "$work/symbols.linux64-default"
 check "aarch64 under qemu: fmi_host = linux64 master to 1e-12" \
   qemu_host fmi_host "$FA" "$PA" "$work/master.csv"
@@ -248,6 +254,40 @@ P=$PA
 state_pair "FMU state linux64 -> aarch64" native_host qemu_host
 F=$F_native
 P="$work/Plant"
+
+# ---- the FMI 3.0 release FMUs: the five <arch>-<os> folders, aarch64-linux among them --------
+# Arrays (fmi3/), scalars (fmi3/scalar/) of every shipped design, the clocked FSMC
+# (fmi3/clocked/). Their aarch64-linux binary is the file run under qemu above (through its
+# FMI 2.0 functions: the C hosts speak FMI 2.0); here it is checked as a file.
+FMI3_FOLDERS="aarch64-darwin:dylib aarch64-linux:so x86_64-darwin:dylib x86_64-linux:so x86_64-windows:dll"
+fmi3_fmus=()
+for id in FSMC Plant FSMC_Heading FSMC_Heading_Integral RemusSteering; do
+  fmi3_fmus+=("fmi3/$id.fmu" "fmi3/scalar/$id.fmu")
+done
+fmi3_fmus+=(fmi3/clocked/FSMC.fmu)
+for rel in "${fmi3_fmus[@]}"; do
+  fmu3="$fmu/$rel"
+  if [ ! -f "$fmu3" ]; then
+    check "FMI 3.0 $rel: exported" false
+    continue
+  fi
+  id=$(basename "$rel" .fmu)
+  for entry in $FMI3_FOLDERS; do
+    echo "binaries/${entry%%:*}/$id.${entry##*:}"
+  done >"$work/fmi3-expected"
+  unzip -Z1 "$fmu3" | grep '^binaries/.' | grep -v '/$' | sort >"$work/fmi3-binaries"
+  check "FMI 3.0 $rel: one binary in each of the 5 folders ($(tr '\n' ' ' <"$work/fmi3-binaries"))" \
+    cmp -s "$work/fmi3-binaries" "$work/fmi3-expected"
+  so3="$work/fmi3-$id.so"
+  rm -f "$so3"
+  unzip -p "$fmu3" "binaries/aarch64-linux/$id.so" >"$so3" || true
+  check "FMI 3.0 $rel: binaries/aarch64-linux/$id.so is an aarch64 ELF shared object" \
+    eval 'readelf -h "$so3" | grep -q "Machine:.*AArch64" && readelf -h "$so3" | grep -q "Type:.*DYN"'
+  exported_symbols_aarch64 "$so3" >"$work/symbols.fmi3-$id" 2>/dev/null || true
+  check "FMI 3.0 $rel: its aarch64 binary exports the 75 fmi3* functions ($(fmi3_count "$work/symbols.fmi3-$id") fmi3*), as linux64 does" \
+    eval '[ "$(fmi3_count "$work/symbols.fmi3-$id")" = 75 ] && cmp -s "$work/symbols.fmi3-$id" "$work/symbols.linux64-default"'
+  check "FMI 3.0 $rel: its aarch64 binary is the one run under qemu above" cmp -s "$so3" "$a64"
+done
 
 # ---- darwin64: built, never run -------------------------------------------------------------
 dylib="$F/binaries/darwin64/FSMC.dylib"
