@@ -41,15 +41,21 @@ cc "${CFLAGS[@]}" tests/c/fmi_host.c -o "$work/fmi_host" -ldl -lm
 cc "${CFLAGS[@]}" tests/c/strict_host.c -o "$work/strict_host" -ldl -lm
 cc "${CFLAGS[@]}" tests/c/panic_host.c -o "$work/panic_host" -ldl
 cc "${CFLAGS[@]}" tests/c/state_host.c -o "$work/state_host" -ldl -lm
+cc "${CFLAGS[@]}" tests/c/fmi3_host.c -o "$work/fmi3_host" -ldl -lm
+for id in FSMC Plant; do
+  unzip -q "$fmu/fmi3/scalar/$id.fmu" -d "$work/$id-fmi3"
+done
 # The flags README and docs/use-from-c.md name (cc -std=c99 -Wall -Wextra -Werror, without
 # -pedantic), too.
 cc -std=c99 -Wall -Wextra -Werror -I include -fsyntax-only tests/c/closed_loop.c tests/c/fmi_host.c \
-  tests/c/strict_host.c tests/c/panic_host.c tests/c/state_host.c
+  tests/c/strict_host.c tests/c/panic_host.c tests/c/state_host.c tests/c/fmi3_host.c
 
 check "closed_loop (direct API, exact C plant, = master: x to 1e-11, the law to 1e-10) under valgrind" \
   "${VALGRIND[@]}" "$work/closed_loop" "$work/master.csv" "$work/Plant"
 check "fmi_host (dlopen FSMC.so + Plant.so, = master to 1e-12) under valgrind" \
   "${VALGRIND[@]}" "$work/fmi_host" "$work/FSMC" "$work/Plant" "$work/master.csv"
+check "fmi3_host (dlopen the FMI 3.0 FSMC.so + Plant.so, fmi3* only, = master to 1e-12) under valgrind" \
+  "${VALGRIND[@]}" "$work/fmi3_host" "$work/FSMC-fmi3" "$work/Plant-fmi3" "$work/master.csv"
 check "readme_example under valgrind" "${VALGRIND[@]}" "$work/readme_example"
 # fmusim-like: stops on any status but fmi2OK, no stop time, fmi2Terminate at the end; every
 # step 0.1 ms to 0.1 s, jittered, accumulated and variable (about 6 s and 16 s under valgrind).

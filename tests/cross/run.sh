@@ -6,8 +6,8 @@
 #   linux64   the glibc floor (2.17) and the closed loop of the release build, the panic path
 #             of the release build and of the default build (this machine's cargo)
 #   aarch64   the aarch64 build under qemu-aarch64: closed loop, panic path, FMU states (the
-#             C hosts speak FMI 2.0); in the FMI 3.0 FMUs (binaries/aarch64-linux) a file
-#             check: the FMI 3.0 folders, an aarch64 ELF, the 75 fmi3* exports
+#             C hosts of FMI 2.0); in the FMI 3.0 FMUs (binaries/aarch64-linux): the 3.0
+#             folders, an aarch64 ELF, the 75 fmi3* exports, and fmi3_host's closed loop
 #   darwin64  built, never run: Mach-O checks only (architectures, exports, minimum macOS,
 #             linked libraries)
 # Needs: the release FMUs in $1 (default target/release-fmu), the cross binaries and the probe
@@ -258,7 +258,7 @@ P="$work/Plant"
 # ---- the FMI 3.0 release FMUs: the five <arch>-<os> folders, aarch64-linux among them --------
 # Arrays (fmi3/), scalars (fmi3/scalar/) of every shipped design, the clocked FSMC
 # (fmi3/clocked/). Their aarch64-linux binary is the file run under qemu above (through its
-# FMI 2.0 functions: the C hosts speak FMI 2.0); here it is checked as a file.
+# FMI 2.0 functions); here it is checked as a file, and fmi3_host runs its fmi3* functions.
 FMI3_FOLDERS="aarch64-darwin:dylib aarch64-linux:so x86_64-darwin:dylib x86_64-linux:so x86_64-windows:dll"
 fmi3_fmus=()
 for id in FSMC Plant FSMC_Heading FSMC_Heading_Integral RemusSteering; do
@@ -288,6 +288,15 @@ for rel in "${fmi3_fmus[@]}"; do
     eval '[ "$(fmi3_count "$work/symbols.fmi3-$id")" = 75 ] && cmp -s "$work/symbols.fmi3-$id" "$work/symbols.linux64-default"'
   check "FMI 3.0 $rel: its aarch64 binary is the one run under qemu above" cmp -s "$so3" "$a64"
 done
+# The FMI 3.0 closed loop (scalar form: x[1], x[2] as in 2.0) through the fmi3* functions:
+# the x86_64-linux binary natively, the aarch64-linux one under qemu, each equal to the
+# linux64 master's run of the FMI 2.0 FMUs to 1e-12.
+unzip -q "$fmu/fmi3/scalar/FSMC.fmu" -d "$work/FSMC3"
+unzip -q "$fmu/fmi3/scalar/Plant.fmu" -d "$work/Plant3"
+check "FMI 3.0 release x86_64-linux: fmi3_host = linux64 master to 1e-12" \
+  native_host fmi3_host "$work/FSMC3" "$work/Plant3" "$work/master.csv"
+check "FMI 3.0 aarch64-linux under qemu: fmi3_host = linux64 master to 1e-12" \
+  qemu_host fmi3_host "$work/FSMC3" "$work/Plant3" "$work/master.csv"
 
 # ---- darwin64: built, never run -------------------------------------------------------------
 dylib="$F/binaries/darwin64/FSMC.dylib"
