@@ -195,6 +195,27 @@ fn aarch64_linux_is_refused_by_fmi2_and_checked_by_fmi3() {
             && stderr.contains("binaries/aarch64-linux needs a 64-bit AArch64 ELF"),
         "{stderr}"
     );
+    // The shipped set (both versions) takes it for its FMI 3.0 FMUs, and says so.
+    let run = Command::new(env!("CARGO_BIN_EXE_fsmc"))
+        .args([
+            "export",
+            "--platforms",
+            "linux64,aarch64-linux",
+            "--library-dir",
+        ])
+        .arg(&tree)
+        .arg("--out-dir")
+        .arg(dir.join("shipped"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("note: aarch64-linux goes into the FMI 3.0 FMUs only")
+            && stderr.contains("is built for X86_64"),
+        "{stderr}"
+    );
+    assert!(!run.status.success());
     // linux64 alone is fine for both versions.
     for fmi in ["2", "3"] {
         let out = dir.join(format!("linux64-{fmi}.fmu"));
