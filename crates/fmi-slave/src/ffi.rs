@@ -78,65 +78,81 @@ struct Component<M: Model> {
     instance: FmuInstance<M>,
     /// FNV-1a of the GUID: ties serialized FMU states to this FMU.
     fingerprint: u64,
-    fmu_states: FmuStates,
+    fmu_states: FmuStates<Snapshot>,
 }
 
 /// Tells our FMU states from other pointers (checked after the owner list).
 const STATE_MAGIC: u64 = 0x5354_4154_4653_4d43; // "STATFSMC"
 
-struct FmuState {
+/// One FMU state handed to the host: a boxed snapshot behind a magic number.
+pub(crate) struct FmuState<S> {
     magic: u64,
-    snapshot: Snapshot,
+    snapshot: S,
 }
 
-/// The FMU states an instance handed out (`fmi2GetFMUstate`, `fmi2DeSerializeFMUstate`) and
-/// that were not freed yet. A pointer from the host is only dereferenced if it is in this list,
-/// so a foreign, stale or garbage pointer is refused without being touched.
-#[derive(Default)]
-struct FmuStates(Vec<*mut FmuState>);
+/// The FMU states an instance handed out (`fmi2GetFMUstate`, `fmi2DeSerializeFMUstate`, and
+/// their FMI 3.0 twins) and that were not freed yet. A pointer from the host is only
+/// dereferenced if it is in this list, so a foreign, stale or garbage pointer is refused
+/// without being touched.
+pub(crate) struct FmuStates<S> {
+    live: Vec<*mut FmuState<S>>,
+    /// Tells this version's states from other pointers.
+    magic: u64,
+    /// The standard's word in messages: `FMUstate` (2.0) or `FMUState` (3.0).
+    word: &'static str,
+}
 
-impl FmuStates {
-    /// The snapshot behind `ptr`, if this instance handed it out and has not freed it.
-    fn get(&self, ptr: Fmi2FmuState) -> Result<&Snapshot, String> {
-        let ptr = ptr as *mut FmuState;
-        if ptr.is_null() {
-            return Err("FMUstate is NULL".into());
+impl<S> FmuStates<S> {
+    pub(crate) fn new(magic: u64, word: &'static str) -> Self {
+        FmuStates {
+            live: Vec::new(),
+            magic,
+            word,
         }
-        if !self.0.contains(&ptr) {
+    }
+
+    /// The snapshot behind `ptr`, if this instance handed it out and has not freed it.
+    pub(crate) fn get(&self, ptr: *mut c_void) -> Result<&S, String> {
+        let word = self.word;
+        let ptr = ptr as *mut FmuState<S>;
+        if ptr.is_null() {
+            return Err(format!("{word} is NULL"));
+        }
+        if !self.live.contains(&ptr) {
             return Err(format!(
-                "FMUstate {ptr:p} was not created by this instance or was already freed"
+                "{word} {ptr:p} was not created by this instance or was already freed"
             ));
         }
         // SAFETY: in the list, so it is a live Box<FmuState> this instance created.
         let state = unsafe { &*ptr };
-        if state.magic != STATE_MAGIC {
-            return Err(format!("FMUstate {ptr:p} is corrupted"));
+        if state.magic != self.magic {
+            return Err(format!("{word} {ptr:p} is corrupted"));
         }
         Ok(&state.snapshot)
     }
 
     /// Stores `snapshot` in `*out`: a new FMU state if `*out` is NULL, else the existing one
     /// of this instance is overwritten (as the standard allows).
-    fn store(&mut self, out: &mut Fmi2FmuState, snapshot: Snapshot) -> Result<(), String> {
+    pub(crate) fn store(&mut self, out: &mut *mut c_void, snapshot: S) -> Result<(), String> {
         if out.is_null() {
             let ptr = Box::into_raw(Box::new(FmuState {
-                magic: STATE_MAGIC,
+                magic: self.magic,
                 snapshot,
             }));
-            self.0.push(ptr);
-            *out = ptr as Fmi2FmuState;
+            self.live.push(ptr);
+            *out = ptr as *mut c_void;
             return Ok(());
         }
         self.get(*out)?;
         // SAFETY: validated just above: a live box of this instance.
-        unsafe { (*(*out as *mut FmuState)).snapshot = snapshot };
+        unsafe { (*(*out as *mut FmuState<S>)).snapshot = snapshot };
         Ok(())
     }
 
-    fn free(&mut self, ptr: Fmi2FmuState) -> Result<(), String> {
+    pub(crate) fn free(&mut self, ptr: *mut c_void) -> Result<(), String> {
         self.get(ptr)?;
-        let ptr = ptr as *mut FmuState;
-        self.0.retain(|p| *p != ptr);
+        let ptr = ptr as *mut FmuState<S>;
+        self.live.retain(|p| *p != ptr);
         // SAFETY: validated, and removed from the list, so it is freed exactly once.
         let mut boxed = unsafe { Box::from_raw(ptr) };
         boxed.magic = 0;
@@ -145,9 +161,9 @@ impl FmuStates {
     }
 }
 
-impl Drop for FmuStates {
+impl<S> Drop for FmuStates<S> {
     fn drop(&mut self) {
-        for ptr in self.0.drain(..) {
+        for ptr in self.live.drain(..) {
             // SAFETY: every pointer in the list is a live box this instance created.
             drop(unsafe { Box::from_raw(ptr) });
         }
@@ -457,7 +473,7 @@ pub unsafe fn instantiate<M: Model>(
             magic: MAGIC,
             instance,
             fingerprint: fnv1a(guid.as_bytes()),
-            fmu_states: FmuStates::default(),
+            fmu_states: FmuStates::new(STATE_MAGIC, "FMUstate"),
         })) as Fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())

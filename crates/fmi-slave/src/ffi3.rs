@@ -6,7 +6,7 @@
 // The safety contract of every function here is the FMI 3.0 standard's, not repeated per item.
 #![allow(clippy::missing_safety_doc)]
 
-use super::ffi::{array, array_mut, c_str, panic_message, slice, slice_mut};
+use super::ffi::{FmuStates, array, array_mut, c_str, panic_message, slice, slice_mut};
 use super::fmi3::{Form, Function3, Instance3, Snapshot3, parse_token};
 use super::fmu_state::fnv1a;
 use super::instance::{LOG_CATEGORIES, LogSink, Status};
@@ -78,74 +78,7 @@ struct Component3<M: Model> {
     /// FNV-1a of "fmi3" and the instantiation token: ties serialized FMU states to this FMU
     /// and this version.
     fingerprint: u64,
-    fmu_states: FmuStates3,
-}
-
-struct FmuState3 {
-    magic: u64,
-    snapshot: Snapshot3,
-}
-
-/// The FMU states an instance handed out and has not freed: a pointer from the host is
-/// dereferenced only if it is in this list.
-#[derive(Default)]
-struct FmuStates3(Vec<*mut FmuState3>);
-
-impl FmuStates3 {
-    fn get(&self, ptr: Fmi3FmuState) -> Result<&Snapshot3, String> {
-        let ptr = ptr as *mut FmuState3;
-        if ptr.is_null() {
-            return Err("FMUState is NULL".into());
-        }
-        if !self.0.contains(&ptr) {
-            return Err(format!(
-                "FMUState {ptr:p} was not created by this instance or was already freed"
-            ));
-        }
-        // SAFETY: in the list, so it is a live Box<FmuState3> this instance created.
-        let state = unsafe { &*ptr };
-        if state.magic != STATE_MAGIC {
-            return Err(format!("FMUState {ptr:p} is corrupted"));
-        }
-        Ok(&state.snapshot)
-    }
-
-    /// A new FMU state if `*out` is NULL, else this instance's state `*out` overwritten.
-    fn store(&mut self, out: &mut Fmi3FmuState, snapshot: Snapshot3) -> Result<(), String> {
-        if out.is_null() {
-            let ptr = Box::into_raw(Box::new(FmuState3 {
-                magic: STATE_MAGIC,
-                snapshot,
-            }));
-            self.0.push(ptr);
-            *out = ptr as Fmi3FmuState;
-            return Ok(());
-        }
-        self.get(*out)?;
-        // SAFETY: validated just above: a live box of this instance.
-        unsafe { (*(*out as *mut FmuState3)).snapshot = snapshot };
-        Ok(())
-    }
-
-    fn free(&mut self, ptr: Fmi3FmuState) -> Result<(), String> {
-        self.get(ptr)?;
-        let ptr = ptr as *mut FmuState3;
-        self.0.retain(|p| *p != ptr);
-        // SAFETY: validated and removed from the list: freed exactly once.
-        let mut boxed = unsafe { Box::from_raw(ptr) };
-        boxed.magic = 0;
-        drop(boxed);
-        Ok(())
-    }
-}
-
-impl Drop for FmuStates3 {
-    fn drop(&mut self) {
-        for ptr in self.0.drain(..) {
-            // SAFETY: every pointer in the list is a live box this instance created.
-            drop(unsafe { Box::from_raw(ptr) });
-        }
-    }
+    fmu_states: FmuStates<Snapshot3>,
 }
 
 /// Sends messages to the host's `logMessage` callback.
@@ -323,7 +256,7 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
             magic: MAGIC,
             instance: Instance3::new(name, model, sink, logging_on, form),
             fingerprint: fnv1a(&fingerprint_input),
-            fmu_states: FmuStates3::default(),
+            fmu_states: FmuStates::new(STATE_MAGIC, "FMUState"),
         });
         Box::into_raw(component) as Fmi3Instance
     }));
