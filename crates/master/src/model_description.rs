@@ -225,7 +225,7 @@ impl ModelDescription {
             .map(FmiVersion::from_attribute)
         {
             Some(Some(FmiVersion::V3)) => parser.parse3(),
-            _ => parser.parse(),
+            _ => parser.parse2(),
         }
     }
 
@@ -278,29 +278,11 @@ impl Element {
             .find(|(k, _)| k == key)
             .map(|(_, v)| v.as_str())
     }
-}
 
-/// A `<ScalarVariable>` whose type element has not been seen yet.
-struct PendingVariable {
-    line: usize,
-    name: String,
-    value_reference: u32,
-    causality: Causality,
-    variability: Variability,
-    description: Option<String>,
-    /// The type element: kind, `start`, `declaredType`.
-    kind: Option<(VariableKind, Option<String>, Option<String>)>,
-}
-
-/// A `<SimpleType>` whose end tag has not been seen yet.
-struct PendingType {
-    line: usize,
-    name: String,
-    description: Option<String>,
-    kind: Option<VariableKind>,
-    items: Vec<EnumerationItem>,
-    /// The names in `items`.
-    item_names: HashSet<String>,
+    /// An optional text attribute, owned.
+    pub(super) fn text(&self, key: &str) -> Option<String> {
+        self.get(key).map(str::to_string)
+    }
 }
 
 /// The root element's name.
@@ -312,14 +294,218 @@ pub(super) const ROOT: &str = "fmiModelDescription";
 /// instead of keeping a stack of its depth.
 pub const MAX_NESTING: usize = 256;
 
-/// The deepest path of open elements at which a recognised element sits
-/// (`fmiModelDescription/TypeDefinitions/SimpleType/Enumeration`): below it every element is
-/// skipped without looking at its path.
-const DEEPEST_KNOWN_PATH: usize = 4;
-
 /// The open elements are exactly `path`, outermost first.
 pub(super) fn is_path(stack: &[String], path: &[&str]) -> bool {
     stack.len() == path.len() && stack.iter().zip(path).all(|(open, p)| open == p)
+}
+
+/// The attributes every variable has in both versions.
+pub(super) struct VariableAttributes {
+    pub(super) line: usize,
+    pub(super) name: String,
+    pub(super) value_reference: u32,
+    pub(super) causality: Causality,
+    /// None: not given (the versions' defaults differ).
+    pub(super) variability: Option<Variability>,
+    pub(super) description: Option<String>,
+}
+
+/// What one version's reader makes of the elements that [`Parser::walk`] hands it: the loop,
+/// the well-formedness checks, the root and `<CoSimulation>`/`<DefaultExperiment>` are shared;
+/// the variables and types are each version's own.
+pub(super) trait Reader {
+    /// The version this reader reads.
+    const VERSION: FmiVersion;
+    /// The root attribute passed to instantiation (`guid`, `instantiationToken`).
+    const TOKEN: &'static str;
+    /// The most open elements above a recognised one: deeper down every element is skipped
+    /// without looking at its path.
+    const DEEPEST_KNOWN_PATH: usize;
+    /// How `<CoSimulation>` spells the FMU-state capabilities (`canGetAndSetFMUstate`,
+    /// `canSerializeFMUstate`; FMI 3.0 writes `FMUState`).
+    const FMU_STATE_ATTRIBUTES: [&'static str; 2];
+    /// A start or empty tag below the root; `path` holds the open elements around it,
+    /// outermost first.
+    fn start(
+        &mut self,
+        parser: &Parser<'_>,
+        path: &[&str],
+        element: &Element,
+        is_empty: bool,
+    ) -> Result<(), MasterError>;
+    /// The end tag of `name` at `line`; `stack` holds the elements still open around it.
+    fn end(
+        &mut self,
+        parser: &Parser<'_>,
+        stack: &[String],
+        name: &str,
+        line: usize,
+    ) -> Result<(), MasterError>;
+}
+
+/// What both versions read the same way: the root, `<CoSimulation>`, `<DefaultExperiment>`.
+pub(super) struct Document {
+    root: Element,
+    model_identifier: String,
+    can_handle_variable_step: bool,
+    can_get_and_set_fmu_state: bool,
+    can_serialize_fmu_state: bool,
+    default_experiment: Option<DefaultExperiment>,
+}
+
+impl Document {
+    /// The description of this document with what the version's reader `R` found.
+    pub(super) fn describe<R: Reader>(
+        self,
+        types: TypeDefinitions,
+        variables: Vec<ScalarVariable>,
+        fmi3: Option<Fmi3Description>,
+    ) -> ModelDescription {
+        let attribute = |key: &str| self.root.get(key).unwrap_or_default().to_string();
+        ModelDescription {
+            fmi_version: attribute("fmiVersion"),
+            version: R::VERSION,
+            model_name: attribute("modelName"),
+            guid: attribute(R::TOKEN),
+            model_identifier: self.model_identifier,
+            can_handle_variable_step: self.can_handle_variable_step,
+            can_get_and_set_fmu_state: self.can_get_and_set_fmu_state,
+            can_serialize_fmu_state: self.can_serialize_fmu_state,
+            type_definitions: types.list,
+            variables,
+            default_experiment: self.default_experiment,
+            fmi3,
+        }
+    }
+}
+
+/// A type definition whose end tag has not been seen yet.
+struct PendingType {
+    line: usize,
+    name: String,
+    description: Option<String>,
+    /// FMI 2.0 names the kind by a child element, FMI 3.0 by the element itself.
+    kind: Option<VariableKind>,
+    items: Vec<EnumerationItem>,
+    /// The names in `items`.
+    item_names: HashSet<String>,
+}
+
+/// `<TypeDefinitions>` as read so far: the finished types, their names, the open one.
+#[derive(Default)]
+pub(super) struct TypeDefinitions {
+    list: Vec<SimpleType>,
+    names: HashSet<String>,
+    pending: Option<PendingType>,
+}
+
+impl TypeDefinitions {
+    /// A type definition element with its `name` and `description`; an empty one is finished
+    /// at once.
+    pub(super) fn open(
+        &mut self,
+        parser: &Parser<'_>,
+        element: &Element,
+        kind: Option<VariableKind>,
+        is_empty: bool,
+    ) -> Result<(), MasterError> {
+        let pending = PendingType {
+            line: element.line,
+            name: parser.required(element, "name")?.to_string(),
+            description: element.text("description"),
+            kind,
+            items: Vec::new(),
+            item_names: HashSet::new(),
+        };
+        if is_empty {
+            self.finish(parser, pending)
+        } else {
+            self.pending = Some(pending);
+            Ok(())
+        }
+    }
+
+    /// The kind of the open type, given by a child element (FMI 2.0).
+    pub(super) fn set_kind(
+        &mut self,
+        parser: &Parser<'_>,
+        element: &Element,
+        kind: VariableKind,
+    ) -> Result<(), MasterError> {
+        let Some(pending) = self.pending.as_mut() else {
+            return Ok(());
+        };
+        if pending.kind.is_some() {
+            return Err(parser.error(
+                element.line,
+                format!(
+                    "type {:?} has a second type element <{}>",
+                    pending.name, element.name
+                ),
+            ));
+        }
+        pending.kind = Some(kind);
+        Ok(())
+    }
+
+    /// One `<Item name=".." value=".."/>` of the open enumeration type.
+    pub(super) fn item(
+        &mut self,
+        parser: &Parser<'_>,
+        element: &Element,
+    ) -> Result<(), MasterError> {
+        let Some(pending) = self.pending.as_mut() else {
+            return Ok(());
+        };
+        let name = parser.required(element, "name")?.to_string();
+        let text = parser.required(element, "value")?;
+        let value = text.trim().parse::<i32>().map_err(|_| {
+            parser.error(
+                element.line,
+                format!(
+                    "item {name:?} of type {:?}: value={text:?} is not an integer in the 32-bit range",
+                    pending.name
+                ),
+            )
+        })?;
+        if !pending.item_names.insert(name.clone()) {
+            return Err(parser.error(
+                element.line,
+                format!(
+                    "item name {name:?} is used twice in type {:?}",
+                    pending.name
+                ),
+            ));
+        }
+        pending.items.push(EnumerationItem {
+            name,
+            value,
+            description: element.text("description"),
+        });
+        Ok(())
+    }
+
+    /// The end tag of the open type (none is open after a type element the reader skips).
+    pub(super) fn close(&mut self, parser: &Parser<'_>) -> Result<(), MasterError> {
+        match self.pending.take() {
+            Some(pending) => self.finish(parser, pending),
+            None => Ok(()),
+        }
+    }
+
+    fn finish(&mut self, parser: &Parser<'_>, pending: PendingType) -> Result<(), MasterError> {
+        let Some(kind) = pending.kind else {
+            return Err(parser.no_type_element(pending.line, "type", &pending.name));
+        };
+        parser.unique(&mut self.names, &pending.name, pending.line, "type")?;
+        self.list.push(SimpleType {
+            name: pending.name,
+            description: pending.description,
+            kind,
+            items: pending.items,
+        });
+        Ok(())
+    }
 }
 
 pub(super) struct Parser<'a> {
@@ -471,60 +657,116 @@ impl<'a> Parser<'a> {
             .transpose()
     }
 
+    /// The next event and the byte offset after it.
+    fn next_event<'x>(
+        &self,
+        reader: &mut quick_xml::Reader<&'x [u8]>,
+    ) -> Result<(Event<'x>, u64), MasterError> {
+        let event = reader.read_event().map_err(|e| {
+            self.error(
+                self.line_of(reader.error_position()),
+                format!("not well-formed XML: {e}"),
+            )
+        })?;
+        Ok((event, reader.buffer_position()))
+    }
+
     /// The `fmiVersion` of the first element, if it is the root and has one (the 2.0 reader
     /// reports every other case).
     fn root_version(&self) -> Result<Option<String>, MasterError> {
         let mut reader = quick_xml::Reader::from_str(self.xml);
         loop {
-            let event = reader.read_event().map_err(|e| {
-                self.error(
-                    self.line_of(reader.error_position()),
-                    format!("not well-formed XML: {e}"),
-                )
-            })?;
-            let end = reader.buffer_position();
-            match event {
-                Event::Start(tag) | Event::Empty(tag) => {
+            match self.next_event(&mut reader)? {
+                (Event::Start(tag) | Event::Empty(tag), end) => {
                     let element = self.element(&tag, end)?;
                     if element.name != ROOT {
                         return Ok(None);
                     }
-                    return Ok(element.get("fmiVersion").map(str::to_string));
+                    return Ok(element.text("fmiVersion"));
                 }
-                Event::Eof => return Ok(None),
+                (Event::Eof, _) => return Ok(None),
                 _ => {}
             }
         }
     }
 
-    fn parse(&self) -> Result<ModelDescription, MasterError> {
-        let mut reader = quick_xml::Reader::from_str(self.xml);
-        reader.config_mut().check_end_names = true;
+    /// An attribute `valueReference`, required; `what` names the element in the error.
+    pub(super) fn value_reference(
+        &self,
+        element: &Element,
+        what: &str,
+    ) -> Result<u32, MasterError> {
+        let text = self.required(element, "valueReference")?;
+        text.trim().parse::<u32>().map_err(|_| {
+            self.error(
+                element.line,
+                format!("{what}: valueReference={text:?} is not an unsigned 32-bit integer"),
+            )
+        })
+    }
+
+    /// The attributes every variable has in both versions.
+    pub(super) fn variable_attributes(
+        &self,
+        element: &Element,
+    ) -> Result<VariableAttributes, MasterError> {
+        let name = self.required(element, "name")?.to_string();
+        let value_reference = self.value_reference(element, &format!("variable {name:?}"))?;
+        let causality = self
+            .word(element, "causality", &name)?
+            .unwrap_or(Causality::DEFAULT);
+        let variability = self.word(element, "variability", &name)?;
+        Ok(VariableAttributes {
+            line: element.line,
+            name,
+            value_reference,
+            causality,
+            variability,
+            description: element.text("description"),
+        })
+    }
+
+    /// Adds `name` to `names`, or says that the `what` (`variable`, `type`) at `line` repeats
+    /// one.
+    pub(super) fn unique(
+        &self,
+        names: &mut HashSet<String>,
+        name: &str,
+        line: usize,
+        what: &str,
+    ) -> Result<(), MasterError> {
+        if names.insert(name.to_string()) {
+            Ok(())
+        } else {
+            Err(self.error(line, format!("{what} name {name:?} is used twice")))
+        }
+    }
+
+    /// The error for a variable or type (`what`) without a type element.
+    pub(super) fn no_type_element(&self, line: usize, what: &str, name: &str) -> MasterError {
+        self.error(
+            line,
+            format!(
+                "{what} {name:?} has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)"
+            ),
+        )
+    }
+
+    /// Reads the whole document: well-formedness, one root `<fmiModelDescription>`, the
+    /// nesting limit, `<CoSimulation>` and `<DefaultExperiment>` here; every element at most
+    /// `R::DEEPEST_KNOWN_PATH` deep goes to `reader` with its path, every end tag too.
+    pub(super) fn walk<R: Reader>(&self, reader: &mut R) -> Result<Document, MasterError> {
+        let mut xml = quick_xml::Reader::from_str(self.xml);
+        xml.config_mut().check_end_names = true;
 
         // Names of the open elements, outermost first.
         let mut stack: Vec<String> = Vec::new();
         let mut root: Option<Element> = None;
-        let mut model_identifier: Option<String> = None;
-        let mut can_handle_variable_step = false;
-        let mut can_get_and_set_fmu_state = false;
-        let mut can_serialize_fmu_state = false;
+        let mut co_simulation: Option<(String, [bool; 3])> = None;
         let mut default_experiment = None;
-        let mut variables: Vec<ScalarVariable> = Vec::new();
-        let mut names = HashSet::new();
-        let mut pending: Option<PendingVariable> = None;
-        let mut type_definitions: Vec<SimpleType> = Vec::new();
-        let mut type_names = HashSet::new();
-        let mut pending_type: Option<PendingType> = None;
         let mut seen_root_end = false;
-
         loop {
-            let event = reader.read_event().map_err(|e| {
-                self.error(
-                    self.line_of(reader.error_position()),
-                    format!("not well-formed XML: {e}"),
-                )
-            })?;
-            let end = reader.buffer_position();
+            let (event, end) = self.next_event(&mut xml)?;
             let (tag, is_empty) = match event {
                 Event::Start(tag) => (tag, false),
                 Event::Empty(tag) => (tag, true),
@@ -534,21 +776,7 @@ impl<'a> Parser<'a> {
                     if stack.pop().as_deref() != Some(name.as_str()) {
                         return Err(self.error(line, format!("unexpected </{name}>")));
                     }
-                    // Only at these exact paths was a pending variable or type opened (an
-                    // element of the same name deeper down, e.g. inside an annotation, is
-                    // skipped like any unknown element).
-                    if name == "ScalarVariable" && is_path(&stack, &[ROOT, "ModelVariables"]) {
-                        let Some(variable) = pending.take() else {
-                            return Err(self.error(line, "</ScalarVariable> without its start tag"));
-                        };
-                        self.finish_variable(variable, &mut variables, &mut names)?;
-                    }
-                    if name == "SimpleType" && is_path(&stack, &[ROOT, "TypeDefinitions"]) {
-                        let Some(simple_type) = pending_type.take() else {
-                            return Err(self.error(line, "</SimpleType> without its start tag"));
-                        };
-                        self.finish_type(simple_type, &mut type_definitions, &mut type_names)?;
-                    }
+                    reader.end(self, &stack, &name, line)?;
                     if stack.is_empty() {
                         seen_root_end = true;
                     }
@@ -564,14 +792,14 @@ impl<'a> Parser<'a> {
                 _ => continue,
             };
             let element = self.element(&tag, end)?;
+            let is_root = stack.is_empty();
             if seen_root_end {
                 return Err(self.error(
                     element.line,
                     format!("second root element <{}>", element.name),
                 ));
             }
-            let open_name = (!is_empty).then(|| element.name.clone());
-            if open_name.is_some() && stack.len() == MAX_NESTING {
+            if !is_empty && stack.len() == MAX_NESTING {
                 return Err(self.error(
                     element.line,
                     format!(
@@ -585,124 +813,62 @@ impl<'a> Parser<'a> {
             // alone: a <ModelVariables> or <TypeDefinitions> nested anywhere else (inside a
             // <ScalarVariable>, an <Enumeration>, ...) is an unknown element and skipped.
             // (Deeper down nothing is recognised, so the path is not even looked at there.)
-            let path: Vec<&str> = if stack.len() <= DEEPEST_KNOWN_PATH {
-                stack.iter().map(String::as_str).collect()
-            } else {
-                Vec::new()
-            };
-            match (path.as_slice(), element.name.as_str()) {
-                (_, _) if stack.len() > DEEPEST_KNOWN_PATH => {}
-                ([], "fmiModelDescription") => {
-                    let version = self.required(&element, "fmiVersion")?;
-                    if !version.starts_with("2.") {
+            if stack.len() <= R::DEEPEST_KNOWN_PATH {
+                let path: Vec<&str> = stack.iter().map(String::as_str).collect();
+                match (path.as_slice(), element.name.as_str()) {
+                    ([], ROOT) => {
+                        let version = self.required(&element, "fmiVersion")?;
+                        if FmiVersion::from_attribute(version) != Some(R::VERSION) {
+                            return Err(self.error(
+                                element.line,
+                                format!(
+                                    "fmiVersion {version:?} is not supported (FMI 2.0 and 3.0 only)"
+                                ),
+                            ));
+                        }
+                        self.required(&element, "modelName")?;
+                        self.required(&element, R::TOKEN)?;
+                    }
+                    ([], other) => {
                         return Err(self.error(
                             element.line,
-                            format!(
-                                "fmiVersion {version:?} is not supported (FMI 2.0 and 3.0 only)"
-                            ),
+                            format!("the root element is <{other}>, expected <{ROOT}>"),
                         ));
                     }
-                    self.required(&element, "modelName")?;
-                    self.required(&element, "guid")?;
-                    root = Some(element);
-                }
-                ([], other) => {
-                    return Err(self.error(
-                        element.line,
-                        format!("the root element is <{other}>, expected <fmiModelDescription>"),
-                    ));
-                }
-                ([ROOT], "CoSimulation") => {
-                    model_identifier =
-                        Some(self.required(&element, "modelIdentifier")?.to_string());
-                    can_handle_variable_step = self
-                        .boolean(&element, "canHandleVariableCommunicationStepSize")?
-                        .unwrap_or(false);
-                    can_get_and_set_fmu_state = self
-                        .boolean(&element, "canGetAndSetFMUstate")?
-                        .unwrap_or(false);
-                    can_serialize_fmu_state = self
-                        .boolean(&element, "canSerializeFMUstate")?
-                        .unwrap_or(false);
-                }
-                ([ROOT], "DefaultExperiment") => {
-                    default_experiment = Some(DefaultExperiment {
-                        start_time: self.real(&element, "startTime")?,
-                        stop_time: self.real(&element, "stopTime")?,
-                        step_size: self.real(&element, "stepSize")?,
-                        tolerance: self.real(&element, "tolerance")?,
-                    });
-                }
-                ([ROOT, "ModelVariables"], "ScalarVariable") => {
-                    let variable = self.start_variable(&element)?;
-                    if is_empty {
-                        self.finish_variable(variable, &mut variables, &mut names)?;
-                    } else {
-                        pending = Some(variable);
-                    }
-                }
-                ([ROOT, "ModelVariables", "ScalarVariable"], type_name) => {
-                    if let (Some(kind), Some(variable)) =
-                        (VariableKind::from_element(type_name), pending.as_mut())
-                    {
-                        if variable.kind.is_some() {
-                            return Err(self.error(
-                                element.line,
-                                format!(
-                                    "variable {:?} has a second type element <{type_name}>",
-                                    variable.name
-                                ),
-                            ));
-                        }
-                        variable.kind = Some((
-                            kind,
-                            element.get("start").map(str::to_string),
-                            element.get("declaredType").map(str::to_string),
+                    ([ROOT], "CoSimulation") => {
+                        let flag = |key: &str| -> Result<bool, MasterError> {
+                            Ok(self.boolean(&element, key)?.unwrap_or(false))
+                        };
+                        let [get_and_set, serialize] = R::FMU_STATE_ATTRIBUTES;
+                        co_simulation = Some((
+                            self.required(&element, "modelIdentifier")?.to_string(),
+                            [
+                                flag("canHandleVariableCommunicationStepSize")?,
+                                flag(get_and_set)?,
+                                flag(serialize)?,
+                            ],
                         ));
                     }
-                }
-                ([ROOT, "TypeDefinitions"], "SimpleType") => {
-                    let simple_type = PendingType {
-                        line: element.line,
-                        name: self.required(&element, "name")?.to_string(),
-                        description: element.get("description").map(str::to_string),
-                        kind: None,
-                        items: Vec::new(),
-                        item_names: HashSet::new(),
-                    };
-                    if is_empty {
-                        self.finish_type(simple_type, &mut type_definitions, &mut type_names)?;
-                    } else {
-                        pending_type = Some(simple_type);
+                    ([ROOT], "DefaultExperiment") => {
+                        default_experiment = Some(DefaultExperiment {
+                            start_time: self.real(&element, "startTime")?,
+                            stop_time: self.real(&element, "stopTime")?,
+                            step_size: self.real(&element, "stepSize")?,
+                            tolerance: self.real(&element, "tolerance")?,
+                        });
                     }
+                    _ => {}
                 }
-                ([ROOT, "TypeDefinitions", "SimpleType"], type_name) => {
-                    if let (Some(kind), Some(simple_type)) =
-                        (VariableKind::from_element(type_name), pending_type.as_mut())
-                    {
-                        if simple_type.kind.is_some() {
-                            return Err(self.error(
-                                element.line,
-                                format!(
-                                    "type {:?} has a second type element <{type_name}>",
-                                    simple_type.name
-                                ),
-                            ));
-                        }
-                        simple_type.kind = Some(kind);
-                    }
+                if !is_root {
+                    reader.start(self, &path, &element, is_empty)?;
                 }
-                ([ROOT, "TypeDefinitions", "SimpleType", "Enumeration"], "Item") => {
-                    if let Some(simple_type) = pending_type.as_mut() {
-                        let item = self.item(&element, simple_type)?;
-                        simple_type.item_names.insert(item.name.clone());
-                        simple_type.items.push(item);
-                    }
-                }
-                _ => {}
             }
-            if let Some(name) = open_name {
-                stack.push(name);
+            if !is_empty {
+                stack.push(element.name.clone());
+            }
+            if is_root {
+                seen_root_end = is_empty;
+                root = Some(element);
             }
         }
 
@@ -714,153 +880,162 @@ impl<'a> Parser<'a> {
             ));
         }
         let Some(root) = root else {
-            return Err(self.error(last_line, "no <fmiModelDescription> element"));
+            return Err(self.error(last_line, format!("no <{ROOT}> element")));
         };
-        let Some(model_identifier) = model_identifier else {
+        let Some((model_identifier, [variable_step, get_and_set, serialize])) = co_simulation
+        else {
             return Err(self.error(
                 root.line,
                 "no <CoSimulation> element: this FMU does not support Co-Simulation",
             ));
         };
-        let attribute = |key: &str| root.get(key).unwrap_or_default().to_string();
-        Ok(ModelDescription {
-            fmi_version: attribute("fmiVersion"),
-            version: FmiVersion::V2,
-            model_name: attribute("modelName"),
-            guid: attribute("guid"),
+        Ok(Document {
+            root,
             model_identifier,
-            can_handle_variable_step,
-            can_get_and_set_fmu_state,
-            can_serialize_fmu_state,
-            type_definitions,
-            variables,
+            can_handle_variable_step: variable_step,
+            can_get_and_set_fmu_state: get_and_set,
+            can_serialize_fmu_state: serialize,
             default_experiment,
-            fmi3: None,
         })
     }
+}
 
-    fn start_variable(&self, element: &Element) -> Result<PendingVariable, MasterError> {
-        let name = self.required(element, "name")?.to_string();
-        let vr_text = self.required(element, "valueReference")?;
-        let value_reference = vr_text.trim().parse::<u32>().map_err(|_| {
-            self.error(
-                element.line,
-                format!("variable {name:?}: valueReference={vr_text:?} is not an unsigned 32-bit integer"),
-            )
-        })?;
-        let causality = self
-            .word(element, "causality", &name)?
-            .unwrap_or(Causality::DEFAULT);
-        let variability = self
-            .word(element, "variability", &name)?
-            .unwrap_or(Variability::Continuous);
-        Ok(PendingVariable {
-            line: element.line,
-            name,
-            value_reference,
-            causality,
-            variability,
-            description: element.get("description").map(str::to_string),
-            kind: None,
-        })
-    }
+/// A `<ScalarVariable>` whose type element has not been seen yet.
+struct PendingVariable {
+    attributes: VariableAttributes,
+    /// The type element: kind, `start`, `declaredType`.
+    kind: Option<(VariableKind, Option<String>, Option<String>)>,
+}
 
-    /// One `<Item name=".." value=".."/>` of the enumeration `simple_type`.
-    fn item(
-        &self,
+/// What only the FMI 2.0 reader knows: `<ScalarVariable>` with a type element inside, and
+/// `<SimpleType>` likewise.
+#[derive(Default)]
+struct Reader2 {
+    variables: Vec<ScalarVariable>,
+    names: HashSet<String>,
+    pending: Option<PendingVariable>,
+    types: TypeDefinitions,
+}
+
+impl Reader for Reader2 {
+    const VERSION: FmiVersion = FmiVersion::V2;
+    const TOKEN: &'static str = "guid";
+    /// `fmiModelDescription/TypeDefinitions/SimpleType/Enumeration`.
+    const DEEPEST_KNOWN_PATH: usize = 4;
+    const FMU_STATE_ATTRIBUTES: [&'static str; 2] =
+        ["canGetAndSetFMUstate", "canSerializeFMUstate"];
+
+    fn start(
+        &mut self,
+        parser: &Parser<'_>,
+        path: &[&str],
         element: &Element,
-        simple_type: &PendingType,
-    ) -> Result<EnumerationItem, MasterError> {
-        let name = self.required(element, "name")?.to_string();
-        let value_text = self.required(element, "value")?;
-        let value = value_text.trim().parse::<i32>().map_err(|_| {
-            self.error(
-                element.line,
-                format!(
-                    "item {name:?} of type {:?}: value={value_text:?} is not a 32-bit integer",
-                    simple_type.name
-                ),
-            )
-        })?;
-        if simple_type.item_names.contains(&name) {
-            return Err(self.error(
-                element.line,
-                format!(
-                    "item name {name:?} is used twice in type {:?}",
-                    simple_type.name
-                ),
-            ));
-        }
-        Ok(EnumerationItem {
-            name,
-            value,
-            description: element.get("description").map(str::to_string),
-        })
-    }
-
-    fn finish_type(
-        &self,
-        simple_type: PendingType,
-        type_definitions: &mut Vec<SimpleType>,
-        type_names: &mut HashSet<String>,
+        is_empty: bool,
     ) -> Result<(), MasterError> {
-        let Some(kind) = simple_type.kind else {
-            return Err(self.error(
-                simple_type.line,
-                format!(
-                    "type {:?} has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)",
-                    simple_type.name
-                ),
-            ));
-        };
-        if !type_names.insert(simple_type.name.clone()) {
-            return Err(self.error(
-                simple_type.line,
-                format!("type name {:?} is used twice", simple_type.name),
-            ));
+        match (path, element.name.as_str()) {
+            ([ROOT, "ModelVariables"], "ScalarVariable") => {
+                let variable = PendingVariable {
+                    attributes: parser.variable_attributes(element)?,
+                    kind: None,
+                };
+                if is_empty {
+                    self.finish_variable(parser, variable)?;
+                } else {
+                    self.pending = Some(variable);
+                }
+            }
+            ([ROOT, "ModelVariables", "ScalarVariable"], type_name) => {
+                if let (Some(kind), Some(variable)) =
+                    (VariableKind::from_element(type_name), self.pending.as_mut())
+                {
+                    if variable.kind.is_some() {
+                        return Err(parser.error(
+                            element.line,
+                            format!(
+                                "variable {:?} has a second type element <{type_name}>",
+                                variable.attributes.name
+                            ),
+                        ));
+                    }
+                    variable.kind =
+                        Some((kind, element.text("start"), element.text("declaredType")));
+                }
+            }
+            ([ROOT, "TypeDefinitions"], "SimpleType") => {
+                self.types.open(parser, element, None, is_empty)?;
+            }
+            ([ROOT, "TypeDefinitions", "SimpleType"], type_name) => {
+                if let Some(kind) = VariableKind::from_element(type_name) {
+                    self.types.set_kind(parser, element, kind)?;
+                }
+            }
+            ([ROOT, "TypeDefinitions", "SimpleType", "Enumeration"], "Item") => {
+                self.types.item(parser, element)?;
+            }
+            _ => {}
         }
-        type_definitions.push(SimpleType {
-            name: simple_type.name,
-            description: simple_type.description,
-            kind,
-            items: simple_type.items,
-        });
         Ok(())
     }
 
-    fn finish_variable(
-        &self,
-        variable: PendingVariable,
-        variables: &mut Vec<ScalarVariable>,
-        names: &mut HashSet<String>,
+    fn end(
+        &mut self,
+        parser: &Parser<'_>,
+        stack: &[String],
+        name: &str,
+        line: usize,
     ) -> Result<(), MasterError> {
-        let Some((kind, start, declared_type)) = variable.kind else {
-            return Err(self.error(
-                variable.line,
-                format!(
-                    "variable {:?} has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)",
-                    variable.name
-                ),
-            ));
-        };
-        if !names.insert(variable.name.clone()) {
-            return Err(self.error(
-                variable.line,
-                format!("variable name {:?} is used twice", variable.name),
-            ));
+        // Only at these exact paths was a pending variable or type opened (an element of the
+        // same name deeper down, e.g. inside an annotation, is skipped like any unknown one).
+        if name == "ScalarVariable" && is_path(stack, &[ROOT, "ModelVariables"]) {
+            let Some(variable) = self.pending.take() else {
+                return Err(parser.error(line, "</ScalarVariable> without its start tag"));
+            };
+            self.finish_variable(parser, variable)?;
         }
-        variables.push(ScalarVariable {
-            name: variable.name,
-            value_reference: variable.value_reference,
-            causality: variable.causality,
-            variability: variable.variability,
+        if name == "SimpleType" && is_path(stack, &[ROOT, "TypeDefinitions"]) {
+            self.types.close(parser)?;
+        }
+        Ok(())
+    }
+}
+
+impl Reader2 {
+    fn finish_variable(
+        &mut self,
+        parser: &Parser<'_>,
+        variable: PendingVariable,
+    ) -> Result<(), MasterError> {
+        let PendingVariable { attributes, kind } = variable;
+        let Some((kind, start, declared_type)) = kind else {
+            return Err(parser.no_type_element(attributes.line, "variable", &attributes.name));
+        };
+        parser.unique(
+            &mut self.names,
+            &attributes.name,
+            attributes.line,
+            "variable",
+        )?;
+        self.variables.push(ScalarVariable {
+            name: attributes.name,
+            value_reference: attributes.value_reference,
+            causality: attributes.causality,
+            variability: attributes.variability.unwrap_or(Variability::Continuous),
             kind,
             start,
             declared_type,
-            description: variable.description,
+            description: attributes.description,
             fmi3: None,
         });
         Ok(())
+    }
+}
+
+impl Parser<'_> {
+    /// Reads an FMI 2.0 description.
+    fn parse2(&self) -> Result<ModelDescription, MasterError> {
+        let mut reader = Reader2::default();
+        let document = self.walk(&mut reader)?;
+        Ok(document.describe::<Reader2>(reader.types, reader.variables, None))
     }
 }
 

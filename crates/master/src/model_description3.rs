@@ -8,13 +8,12 @@
 //! the instance needs to pack `fmi3Get/SetFloat64`'s values. Unknown elements (units, log
 //! categories, annotations, ...) are skipped; every error names the source and the line.
 
-use quick_xml::events::Event;
 use std::collections::{HashMap, HashSet};
 
 use super::MasterError;
 use super::model_description::{
-    DefaultExperiment, EnumerationItem, Fmi3Description, Fmi3Element, Fmi3Variable,
-    ModelDescription, Parser, ROOT, ScalarVariable, SimpleType, VariableKind, is_path,
+    Element, Fmi3Description, Fmi3Element, Fmi3Variable, ModelDescription, Parser, ROOT, Reader,
+    ScalarVariable, TypeDefinitions, VariableKind, is_path,
 };
 use fsmc_fmi::{BaseType3, Causality, FmiVersion, Variability};
 
@@ -64,13 +63,6 @@ struct Pending {
     dimensions: Vec<(usize, Dimension)>,
 }
 
-/// An `<EnumerationType>` (or other type definition) whose end tag has not been seen yet.
-struct PendingType {
-    line: usize,
-    simple_type: SimpleType,
-    item_names: HashSet<String>,
-}
-
 /// The default variability FMI 3.0 gives a variable without the attribute.
 fn default_variability(kind: VariableKind, causality: Causality) -> Variability {
     match (causality, kind) {
@@ -83,230 +75,126 @@ fn default_variability(kind: VariableKind, causality: Causality) -> Variability 
     }
 }
 
+/// What only the FMI 3.0 reader knows: variables named by their type, with `<Dimension>`s;
+/// `<Float64Type>` ... `<EnumerationType>`; `<ModelStructure>`; `hasEventMode`.
+#[derive(Default)]
+struct Reader3 {
+    declared: Vec<Pending>,
+    pending: Option<Pending>,
+    types: TypeDefinitions,
+    /// `<Output>` and `<InitialUnknown>`: line, value reference, dependencies.
+    outputs: Vec<Unknown>,
+    initial_unknowns: Vec<Unknown>,
+    has_event_mode: bool,
+}
+
+/// An `<Output>` or `<InitialUnknown>` as written: its line, value reference, dependencies.
+type Unknown = (usize, u32, Option<Vec<u32>>);
+
+impl Reader for Reader3 {
+    const VERSION: FmiVersion = FmiVersion::V3;
+    const TOKEN: &'static str = "instantiationToken";
+    /// `fmiModelDescription/ModelVariables/Float64`.
+    const DEEPEST_KNOWN_PATH: usize = 3;
+    const FMU_STATE_ATTRIBUTES: [&'static str; 2] =
+        ["canGetAndSetFMUState", "canSerializeFMUState"];
+
+    fn start(
+        &mut self,
+        parser: &Parser<'_>,
+        path: &[&str],
+        element: &Element,
+        is_empty: bool,
+    ) -> Result<(), MasterError> {
+        match (path, element.name.as_str()) {
+            ([ROOT], "CoSimulation") => {
+                self.has_event_mode = parser.boolean(element, "hasEventMode")?.unwrap_or(false);
+            }
+            ([ROOT, "TypeDefinitions"], type_element) => {
+                if let Some(kind) = kind_of_type(type_element) {
+                    self.types.open(parser, element, Some(kind), is_empty)?;
+                }
+            }
+            ([ROOT, "TypeDefinitions", "EnumerationType"], "Item") => {
+                self.types.item(parser, element)?;
+            }
+            ([ROOT, "ModelVariables"], variable_element) => {
+                if let Some(kind) = kind_of_variable(variable_element) {
+                    let variable = start_variable(parser, element, kind)?;
+                    if is_empty {
+                        self.declared.push(variable);
+                    } else {
+                        self.pending = Some(variable);
+                    }
+                }
+            }
+            ([ROOT, "ModelVariables", _], "Dimension") => {
+                if let Some(variable) = self.pending.as_mut() {
+                    let dimension = dimension(parser, element, &variable.name)?;
+                    variable.dimensions.push((element.line, dimension));
+                }
+            }
+            ([ROOT, "ModelStructure"], unknown @ ("Output" | "InitialUnknown")) => {
+                let vr = parser.value_reference(element, &format!("<{unknown}>"))?;
+                let dependencies = element
+                    .get("dependencies")
+                    .map(|text| {
+                        text.split_ascii_whitespace()
+                            .map(|t| {
+                                t.parse::<u32>().map_err(|_| {
+                                    parser.error(
+                                        element.line,
+                                        format!(
+                                            "<{unknown} valueReference=\"{vr}\">: dependency {t:?} is not a value reference"
+                                        ),
+                                    )
+                                })
+                            })
+                            .collect::<Result<Vec<u32>, _>>()
+                    })
+                    .transpose()?;
+                let list = if unknown == "Output" {
+                    &mut self.outputs
+                } else {
+                    &mut self.initial_unknowns
+                };
+                list.push((element.line, vr, dependencies));
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn end(
+        &mut self,
+        parser: &Parser<'_>,
+        stack: &[String],
+        _name: &str,
+        _line: usize,
+    ) -> Result<(), MasterError> {
+        if is_path(stack, &[ROOT, "ModelVariables"])
+            && let Some(variable) = self.pending.take()
+        {
+            self.declared.push(variable);
+        }
+        if is_path(stack, &[ROOT, "TypeDefinitions"]) {
+            self.types.close(parser)?;
+        }
+        Ok(())
+    }
+}
+
 impl Parser<'_> {
     pub(super) fn parse3(&self) -> Result<ModelDescription, MasterError> {
-        let mut reader = quick_xml::Reader::from_str(self.xml);
-        reader.config_mut().check_end_names = true;
-
-        let mut stack: Vec<String> = Vec::new();
-        let mut root = None;
-        let mut model_identifier: Option<String> = None;
-        let mut can_handle_variable_step = false;
-        let mut has_event_mode = false;
-        let mut default_experiment = None;
-        let mut declared: Vec<Pending> = Vec::new();
-        let mut pending: Option<Pending> = None;
-        let mut type_definitions: Vec<SimpleType> = Vec::new();
-        let mut type_names = HashSet::new();
-        let mut pending_type: Option<PendingType> = None;
-        let mut outputs = Vec::new();
-        let mut initial_unknowns = Vec::new();
-        let mut seen_root_end = false;
-
-        loop {
-            let event = reader.read_event().map_err(|e| {
-                self.error(
-                    self.line_of(reader.error_position()),
-                    format!("not well-formed XML: {e}"),
-                )
-            })?;
-            let end = reader.buffer_position();
-            let (tag, is_empty) = match event {
-                Event::Start(tag) => (tag, false),
-                Event::Empty(tag) => (tag, true),
-                Event::End(tag) => {
-                    let name = tag.name().as_ref().to_string();
-                    let line = self.line_of(end);
-                    if stack.pop().as_deref() != Some(name.as_str()) {
-                        return Err(self.error(line, format!("unexpected </{name}>")));
-                    }
-                    if is_path(&stack, &[ROOT, "ModelVariables"])
-                        && let Some(variable) = pending.take()
-                    {
-                        declared.push(variable);
-                    }
-                    if is_path(&stack, &[ROOT, "TypeDefinitions"])
-                        && let Some(simple_type) = pending_type.take()
-                    {
-                        self.finish_type3(simple_type, &mut type_definitions, &mut type_names)?;
-                    }
-                    if stack.is_empty() {
-                        seen_root_end = true;
-                    }
-                    continue;
-                }
-                Event::Eof => break,
-                Event::Text(text) => {
-                    if stack.is_empty() && !text.trim().is_empty() {
-                        return Err(self.error(self.line_of(end), "text outside the root element"));
-                    }
-                    continue;
-                }
-                _ => continue,
-            };
-            let element = self.element(&tag, end)?;
-            if seen_root_end {
-                return Err(self.error(
-                    element.line,
-                    format!("second root element <{}>", element.name),
-                ));
-            }
-            let open_name = (!is_empty).then(|| element.name.clone());
-            if open_name.is_some() && stack.len() == super::MAX_NESTING {
-                return Err(self.error(
-                    element.line,
-                    format!(
-                        "<{}> is nested {} elements deep, more than the {} this reader accepts",
-                        element.name,
-                        stack.len() + 1,
-                        super::MAX_NESTING
-                    ),
-                ));
-            }
-            let path: Vec<&str> = if stack.len() <= 3 {
-                stack.iter().map(String::as_str).collect()
-            } else {
-                Vec::new()
-            };
-            match (path.as_slice(), element.name.as_str()) {
-                (_, _) if stack.len() > 3 => {}
-                ([], ROOT) => {
-                    let version = self.required(&element, "fmiVersion")?;
-                    if FmiVersion::from_attribute(version) != Some(FmiVersion::V3) {
-                        return Err(self.error(
-                            element.line,
-                            format!("fmiVersion {version:?} is not FMI 3.0"),
-                        ));
-                    }
-                    self.required(&element, "modelName")?;
-                    self.required(&element, "instantiationToken")?;
-                    root = Some(element);
-                }
-                ([], other) => {
-                    return Err(self.error(
-                        element.line,
-                        format!("the root element is <{other}>, expected <{ROOT}>"),
-                    ));
-                }
-                ([ROOT], "CoSimulation") => {
-                    model_identifier =
-                        Some(self.required(&element, "modelIdentifier")?.to_string());
-                    can_handle_variable_step = self
-                        .boolean(&element, "canHandleVariableCommunicationStepSize")?
-                        .unwrap_or(false);
-                    has_event_mode = self.boolean(&element, "hasEventMode")?.unwrap_or(false);
-                }
-                ([ROOT], "DefaultExperiment") => {
-                    default_experiment = Some(DefaultExperiment {
-                        start_time: self.real(&element, "startTime")?,
-                        stop_time: self.real(&element, "stopTime")?,
-                        step_size: self.real(&element, "stepSize")?,
-                        tolerance: self.real(&element, "tolerance")?,
-                    });
-                }
-                ([ROOT, "TypeDefinitions"], type_element) => {
-                    if let Some(kind) = kind_of_type(type_element) {
-                        let simple_type = PendingType {
-                            line: element.line,
-                            simple_type: SimpleType {
-                                name: self.required(&element, "name")?.to_string(),
-                                description: element.get("description").map(str::to_string),
-                                kind,
-                                items: Vec::new(),
-                            },
-                            item_names: HashSet::new(),
-                        };
-                        if is_empty {
-                            self.finish_type3(simple_type, &mut type_definitions, &mut type_names)?;
-                        } else {
-                            pending_type = Some(simple_type);
-                        }
-                    }
-                }
-                ([ROOT, "TypeDefinitions", "EnumerationType"], "Item") => {
-                    if let Some(pending) = pending_type.as_mut() {
-                        let item = self.item3(&element, pending)?;
-                        pending.item_names.insert(item.name.clone());
-                        pending.simple_type.items.push(item);
-                    }
-                }
-                ([ROOT, "ModelVariables"], variable_element) => {
-                    if let Some(kind) = kind_of_variable(variable_element) {
-                        let variable = self.start_variable3(&element, kind)?;
-                        if is_empty {
-                            declared.push(variable);
-                        } else {
-                            pending = Some(variable);
-                        }
-                    }
-                }
-                ([ROOT, "ModelVariables", _], "Dimension") => {
-                    if let Some(variable) = pending.as_mut() {
-                        let dimension = self.dimension(&element, &variable.name)?;
-                        variable.dimensions.push((element.line, dimension));
-                    }
-                }
-                ([ROOT, "ModelStructure"], unknown) => {
-                    let list = match unknown {
-                        "Output" => &mut outputs,
-                        "InitialUnknown" => &mut initial_unknowns,
-                        _ => {
-                            if let Some(name) = open_name {
-                                stack.push(name);
-                            }
-                            continue;
-                        }
-                    };
-                    let vr = self.value_reference(&element, &format!("<{unknown}>"))?;
-                    let dependencies = element
-                        .get("dependencies")
-                        .map(|text| {
-                            text.split_ascii_whitespace()
-                                .map(|t| {
-                                    t.parse::<u32>().map_err(|_| {
-                                        self.error(
-                                            element.line,
-                                            format!(
-                                                "<{unknown} valueReference=\"{vr}\">: dependency {t:?} is not a value reference"
-                                            ),
-                                        )
-                                    })
-                                })
-                                .collect::<Result<Vec<u32>, _>>()
-                        })
-                        .transpose()?;
-                    list.push((element.line, vr, dependencies));
-                }
-                _ => {}
-            }
-            if let Some(name) = open_name {
-                stack.push(name);
-            }
-        }
-
-        let last_line = self.line_of(self.xml.len() as u64);
-        if let Some(open) = stack.last() {
-            return Err(self.error(
-                last_line,
-                format!("unexpected end of file: <{open}> is not closed"),
-            ));
-        }
-        let Some(root) = root else {
-            return Err(self.error(last_line, format!("no <{ROOT}> element")));
-        };
-        let Some(model_identifier) = model_identifier else {
-            return Err(self.error(
-                root.line,
-                "no <CoSimulation> element: this FMU does not support Co-Simulation",
-            ));
-        };
-        let (variables, fmi3_declared, clocks) = self.flatten(declared)?;
+        let mut reader = Reader3::default();
+        let document = self.walk(&mut reader)?;
+        let (variables, fmi3_declared, clocks) = self.flatten(reader.declared)?;
         // Every <Output> and <InitialUnknown> names a declared variable.
         let by_vr: HashMap<u32, &Fmi3Variable> = fmi3_declared
             .iter()
             .map(|v| (v.value_reference, v))
             .collect();
-        let check = |list: Vec<(usize, u32, Option<Vec<u32>>)>, what: &str| {
+        let check = |list: Vec<Unknown>, what: &str| {
             let mut checked = Vec::with_capacity(list.len());
             for (line, vr, dependencies) in list {
                 match by_vr.get(&vr) {
@@ -343,143 +231,67 @@ impl Parser<'_> {
             }
             Ok(checked)
         };
-        let outputs = check(outputs, "Output")?;
-        let initial_unknowns = check(initial_unknowns, "InitialUnknown")?;
-        let attribute = |key: &str| root.get(key).unwrap_or_default().to_string();
-        Ok(ModelDescription {
-            fmi_version: attribute("fmiVersion"),
-            version: FmiVersion::V3,
-            model_name: attribute("modelName"),
-            guid: attribute("instantiationToken"),
-            model_identifier,
-            can_handle_variable_step,
-            // FMU states of FMI 3.0 FMUs are not used by this master.
-            can_get_and_set_fmu_state: false,
-            can_serialize_fmu_state: false,
-            type_definitions,
-            variables,
-            default_experiment,
-            fmi3: Some(Fmi3Description {
-                declared: fmi3_declared,
-                has_event_mode,
-                clocks,
-                outputs,
-                initial_unknowns,
-            }),
-        })
+        let outputs = check(reader.outputs, "Output")?;
+        let initial_unknowns = check(reader.initial_unknowns, "InitialUnknown")?;
+        let fmi3 = Fmi3Description {
+            declared: fmi3_declared,
+            has_event_mode: reader.has_event_mode,
+            clocks,
+            outputs,
+            initial_unknowns,
+        };
+        Ok(document.describe::<Reader3>(reader.types, variables, Some(fmi3)))
     }
+}
 
-    fn value_reference(
-        &self,
-        element: &super::model_description::Element,
-        what: &str,
-    ) -> Result<u32, MasterError> {
-        let text = self.required(element, "valueReference")?;
-        text.trim().parse::<u32>().map_err(|_| {
-            self.error(
+fn start_variable(
+    parser: &Parser<'_>,
+    element: &Element,
+    kind: VariableKind,
+) -> Result<Pending, MasterError> {
+    let attributes = parser.variable_attributes(element)?;
+    Ok(Pending {
+        line: attributes.line,
+        element: element.name.clone(),
+        name: attributes.name,
+        value_reference: attributes.value_reference,
+        kind,
+        causality: attributes.causality,
+        variability: attributes
+            .variability
+            .unwrap_or(default_variability(kind, attributes.causality)),
+        description: attributes.description,
+        start: element.text("start"),
+        declared_type: element.text("declaredType"),
+        dimensions: Vec::new(),
+    })
+}
+
+fn dimension(
+    parser: &Parser<'_>,
+    element: &Element,
+    variable: &str,
+) -> Result<Dimension, MasterError> {
+    match (element.get("start"), element.get("valueReference")) {
+        (Some(start), None) => start.trim().parse::<u64>().map(Dimension::Fixed).map_err(|_| {
+            parser.error(
                 element.line,
-                format!("{what}: valueReference={text:?} is not an unsigned 32-bit integer"),
+                format!("variable {variable:?}: <Dimension start={start:?}> is not a size (an unsigned integer)"),
             )
-        })
+        }),
+        (None, Some(_)) => Ok(Dimension::Parameter(
+            parser.value_reference(element, &format!("variable {variable:?}: <Dimension>"))?,
+        )),
+        _ => Err(parser.error(
+            element.line,
+            format!(
+                "variable {variable:?}: a <Dimension> needs exactly one of start and valueReference"
+            ),
+        )),
     }
+}
 
-    fn start_variable3(
-        &self,
-        element: &super::model_description::Element,
-        kind: VariableKind,
-    ) -> Result<Pending, MasterError> {
-        let name = self.required(element, "name")?.to_string();
-        let value_reference = self.value_reference(element, &format!("variable {name:?}"))?;
-        let causality = self
-            .word(element, "causality", &name)?
-            .unwrap_or(Causality::DEFAULT);
-        let variability = self
-            .word(element, "variability", &name)?
-            .unwrap_or(default_variability(kind, causality));
-        Ok(Pending {
-            line: element.line,
-            element: element.name.clone(),
-            name,
-            value_reference,
-            kind,
-            causality,
-            variability,
-            start: element.get("start").map(str::to_string),
-            declared_type: element.get("declaredType").map(str::to_string),
-            description: element.get("description").map(str::to_string),
-            dimensions: Vec::new(),
-        })
-    }
-
-    fn dimension(
-        &self,
-        element: &super::model_description::Element,
-        variable: &str,
-    ) -> Result<Dimension, MasterError> {
-        match (element.get("start"), element.get("valueReference")) {
-            (Some(start), None) => start.trim().parse::<u64>().map(Dimension::Fixed).map_err(|_| {
-                self.error(
-                    element.line,
-                    format!("variable {variable:?}: <Dimension start={start:?}> is not a size (an unsigned integer)"),
-                )
-            }),
-            (None, Some(_)) => Ok(Dimension::Parameter(
-                self.value_reference(element, &format!("variable {variable:?}: <Dimension>"))?,
-            )),
-            _ => Err(self.error(
-                element.line,
-                format!(
-                    "variable {variable:?}: a <Dimension> needs exactly one of start and valueReference"
-                ),
-            )),
-        }
-    }
-
-    fn item3(
-        &self,
-        element: &super::model_description::Element,
-        pending: &PendingType,
-    ) -> Result<EnumerationItem, MasterError> {
-        let name = self.required(element, "name")?.to_string();
-        let text = self.required(element, "value")?;
-        let type_name = &pending.simple_type.name;
-        let value = text.trim().parse::<i32>().map_err(|_| {
-            self.error(
-                element.line,
-                format!(
-                    "item {name:?} of type {type_name:?}: value={text:?} is not an integer in the 32-bit range"
-                ),
-            )
-        })?;
-        if pending.item_names.contains(&name) {
-            return Err(self.error(
-                element.line,
-                format!("item name {name:?} is used twice in type {type_name:?}"),
-            ));
-        }
-        Ok(EnumerationItem {
-            name,
-            value,
-            description: element.get("description").map(str::to_string),
-        })
-    }
-
-    fn finish_type3(
-        &self,
-        pending: PendingType,
-        type_definitions: &mut Vec<SimpleType>,
-        type_names: &mut HashSet<String>,
-    ) -> Result<(), MasterError> {
-        if !type_names.insert(pending.simple_type.name.clone()) {
-            return Err(self.error(
-                pending.line,
-                format!("type name {:?} is used twice", pending.simple_type.name),
-            ));
-        }
-        type_definitions.push(pending.simple_type);
-        Ok(())
-    }
-
+impl Parser<'_> {
     /// The declared variables as scalars, the declarations with their resolved sizes, and
     /// the clocks' names.
     #[allow(clippy::type_complexity)]
@@ -599,12 +411,7 @@ impl Parser<'_> {
                 } else {
                     variable.name.clone()
                 };
-                if !names.insert(name.clone()) {
-                    return Err(self.error(
-                        variable.line,
-                        format!("variable name {name:?} is used twice"),
-                    ));
-                }
+                self.unique(&mut names, &name, variable.line, "variable")?;
                 let start = match (&starts, is_array) {
                     (Some(starts), true) => Some(starts[index].to_string()),
                     (Some(_), false) => variable.start.clone(),
