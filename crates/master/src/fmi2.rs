@@ -327,6 +327,13 @@ impl CallbackFunctions {
     }
 }
 
+/// `fmi2Get*`: component, value references, their number, values.
+pub(crate) type Getter<T> =
+    unsafe extern "C" fn(Component, *const ValueReference, usize, *mut T) -> Status;
+/// `fmi2Set*`, as [`Getter`].
+pub(crate) type Setter<T> =
+    unsafe extern "C" fn(Component, *const ValueReference, usize, *const T) -> Status;
+
 /// The FMI 2.0 functions the master calls, resolved from the FMU's library.
 #[derive(Clone, Copy)]
 pub(crate) struct Functions {
@@ -346,22 +353,14 @@ pub(crate) struct Functions {
     pub exit_initialization_mode: unsafe extern "C" fn(Component) -> Status,
     pub terminate: unsafe extern "C" fn(Component) -> Status,
     pub reset: unsafe extern "C" fn(Component) -> Status,
-    pub get_real: unsafe extern "C" fn(Component, *const ValueReference, usize, *mut f64) -> Status,
-    pub set_real:
-        unsafe extern "C" fn(Component, *const ValueReference, usize, *const f64) -> Status,
+    pub get_real: Getter<f64>,
+    pub set_real: Setter<f64>,
     /// Optional here (a missing one is an error only when it is called), so that FMUs with
     /// Real variables only still load even if they leave them out.
-    pub get_integer:
-        Option<unsafe extern "C" fn(Component, *const ValueReference, usize, *mut c_int) -> Status>,
-    pub set_integer: Option<
-        unsafe extern "C" fn(Component, *const ValueReference, usize, *const c_int) -> Status,
-    >,
-    pub get_boolean: Option<
-        unsafe extern "C" fn(Component, *const ValueReference, usize, *mut Boolean) -> Status,
-    >,
-    pub set_boolean: Option<
-        unsafe extern "C" fn(Component, *const ValueReference, usize, *const Boolean) -> Status,
-    >,
+    pub get_integer: Option<Getter<c_int>>,
+    pub set_integer: Option<Setter<c_int>>,
+    pub get_boolean: Option<Getter<Boolean>>,
+    pub set_boolean: Option<Setter<Boolean>>,
     pub do_step: unsafe extern "C" fn(Component, f64, f64, Boolean) -> Status,
     /// The FMU-state functions: optional (only FMUs that declare canGetAndSetFMUstate /
     /// canSerializeFMUstate must export working ones).

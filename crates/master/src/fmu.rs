@@ -537,133 +537,128 @@ impl Instance<'_> {
         }
     }
 
-    /// `fmi2SetReal`
+    /// An `fmi2Get*` call: `values[k]` receives the value of `vrs[k]`.
+    #[inline]
+    fn get2<T>(
+        &mut self,
+        function: &'static str,
+        entry: Option<fmi2::Getter<T>>,
+        vrs: &[u32],
+        values: &mut [T],
+    ) -> Result<(), MasterError> {
+        self.check_lengths(function, vrs.len(), values.len())?;
+        let entry = entry.ok_or_else(|| self.missing(function))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
+        // only `vrs.len()` values; `T` is the C type of `entry`'s values (fmi2.rs).
+        let status = unsafe {
+            entry(
+                self.component(),
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check(function, status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// An `fmi2Set*` call: `vrs[k]` takes `values[k]`.
+    #[inline]
+    fn set2<T>(
+        &mut self,
+        function: &'static str,
+        entry: Option<fmi2::Setter<T>>,
+        vrs: &[u32],
+        values: &[T],
+    ) -> Result<(), MasterError> {
+        self.check_lengths(function, vrs.len(), values.len())?;
+        let entry = entry.ok_or_else(|| self.missing(function))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; `T` is the C
+        // type of `entry`'s values (fmi2.rs).
+        let status = unsafe { entry(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check(function, status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2SetReal`; for FMI 3.0 `fmi3SetFloat64`
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.set_real3(vrs, values),
-        };
-        self.check_lengths("fmi2SetReal", vrs.len(), values.len())?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call.
-        let status = unsafe {
-            (functions.set_real)(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr())
-        };
-        self.check("fmi2SetReal", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.set2("fmi2SetReal", Some(f.set_real), vrs, values),
+            Api::Fmi3(_) => self.set_real3(vrs, values),
+        }
     }
 
-    /// `fmi2GetReal`
+    /// `fmi2GetReal`; for FMI 3.0 `fmi3GetFloat64`
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.get_real3(vrs, values),
-        };
-        self.check_lengths("fmi2GetReal", vrs.len(), values.len())?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
-        // only `vrs.len()` values.
-        let status = unsafe {
-            (functions.get_real)(
-                self.component(),
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetReal", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.get2("fmi2GetReal", Some(f.get_real), vrs, values),
+            Api::Fmi3(_) => self.get_real3(vrs, values),
+        }
     }
 
-    /// `fmi2SetInteger` (also for Enumeration variables)
+    /// `fmi2SetInteger` (also for Enumeration variables); for FMI 3.0 `fmi3SetInt32`, and
+    /// `fmi3SetInt64` for Enumeration variables
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.set_integer3(vrs, values),
-        };
-        self.check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
-        let function = functions
-            .set_integer
-            .ok_or_else(|| self.missing("fmi2SetInteger"))?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call; fmi2Integer is
-        // a C int, which is i32 on the supported targets.
-        let status =
-            unsafe { function(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetInteger", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.set2("fmi2SetInteger", f.set_integer, vrs, values),
+            Api::Fmi3(_) => self.set_integer3(vrs, values),
+        }
     }
 
-    /// `fmi2GetInteger` (also for Enumeration variables)
+    /// `fmi2GetInteger` (also for Enumeration variables); for FMI 3.0 `fmi3GetInt32`, and
+    /// `fmi3GetInt64` for Enumeration variables
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.get_integer3(vrs, values),
-        };
-        self.check_lengths("fmi2GetInteger", vrs.len(), values.len())?;
-        let function = functions
-            .get_integer
-            .ok_or_else(|| self.missing("fmi2GetInteger"))?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
-        // only `vrs.len()` values.
-        let status = unsafe {
-            function(
-                self.component(),
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetInteger", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.get2("fmi2GetInteger", f.get_integer, vrs, values),
+            Api::Fmi3(_) => self.get_integer3(vrs, values),
+        }
     }
 
     /// `fmi2SetBoolean` (fmi2Boolean is a C int: 0 false, anything else true); for FMI 3.0
     /// `fmi3SetBoolean` (C99 `bool`), a scalar or a whole array at a time
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.set_boolean3(vrs, values),
-        };
-        self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
-        let function = functions
-            .set_boolean
-            .ok_or_else(|| self.missing("fmi2SetBoolean"))?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call.
-        let status =
-            unsafe { function(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetBoolean", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.set2("fmi2SetBoolean", f.set_boolean, vrs, values),
+            Api::Fmi3(_) => self.set_boolean3(vrs, values),
+        }
     }
 
     /// `fmi2GetBoolean` (fmi2Boolean is a C int: 0 false, anything else true); for FMI 3.0
     /// `fmi3GetBoolean` (C99 `bool`, given as 0 and 1)
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.get_boolean3(vrs, values),
-        };
-        self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
-        let function = functions
-            .get_boolean
-            .ok_or_else(|| self.missing("fmi2GetBoolean"))?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
-        // only `vrs.len()` values.
-        let status = unsafe {
-            function(
-                self.component(),
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetBoolean", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.get2("fmi2GetBoolean", f.get_boolean, vrs, values),
+            Api::Fmi3(_) => self.get_boolean3(vrs, values),
+        }
+    }
+
+    /// `fmi3SetInt64` of Int64 variables (FMI 3.0 only: FMI 2.0 has no 64-bit integers)
+    pub fn set_int64(&mut self, vrs: &[u32], values: &[i64]) -> Result<(), MasterError> {
+        match self.api {
+            Api::Fmi2(_) => Err(self.no_int64("fmi3SetInt64")),
+            Api::Fmi3(_) => self.set_int64_3(vrs, values),
+        }
+    }
+
+    /// `fmi3GetInt64` of Int64 variables (FMI 3.0 only)
+    pub fn get_int64(&mut self, vrs: &[u32], values: &mut [i64]) -> Result<(), MasterError> {
+        match self.api {
+            Api::Fmi2(_) => Err(self.no_int64("fmi3GetInt64")),
+            Api::Fmi3(_) => self.get_int64_3(vrs, values),
+        }
+    }
+
+    #[cold]
+    fn no_int64(&self, function: &str) -> MasterError {
+        MasterError::Variable {
+            origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
+            variable: function.to_string(),
+            message: "an FMI 2.0 FMU has no Int64 variables".into(),
+        }
     }
 
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = fmi2True)`; for FMI 3.0

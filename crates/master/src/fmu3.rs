@@ -416,8 +416,82 @@ fn names(fmu: &Fmu, handles: &[u32]) -> String {
 }
 
 impl Instance<'_> {
-    /// Splits `handles` into the Int32 ones and the Int64 (and Enumeration) ones: the
-    /// positions in `handles` of each.
+    /// `fmi3Get{Type}` of the variables of `plan`: their values, packed (arrays whole).
+    fn get_packed<C: Copy + Default>(
+        &mut self,
+        function: &'static str,
+        entry: Option<fmi3::Getter<C>>,
+        plan: &Plan,
+    ) -> Result<Vec<C>, MasterError> {
+        let entry = entry.ok_or_else(|| self.missing(function))?;
+        let mut packed = vec![C::default(); plan.elements.len()];
+        // SAFETY: `plan.vrs` lives for the call; `packed` has room for the nValues passed;
+        // `C` is the C type of `entry`'s values (fmi3.rs).
+        let status = unsafe {
+            entry(
+                self.component(),
+                plan.vrs.as_ptr(),
+                plan.vrs.len(),
+                packed.as_mut_ptr(),
+                packed.len(),
+            )
+        };
+        let fmu = self.fmu;
+        self.check(function, status, || {
+            format!(" for the variables {}", names(fmu, &plan.handles))
+        })?;
+        Ok(packed)
+    }
+
+    /// `fmi3Set{Type}` of the variables of `plan` to `values` (one per scalar asked for). An
+    /// FMI 3.0 array is set whole, so every element of it must be among them.
+    fn set_packed<C: Copy>(
+        &mut self,
+        function: &'static str,
+        entry: Option<fmi3::Setter<C>>,
+        plan: &Plan,
+        values: impl Iterator<Item = C>,
+    ) -> Result<(), MasterError> {
+        let entry = entry.ok_or_else(|| self.missing(function))?;
+        let mut packed: Vec<Option<C>> = vec![None; plan.elements.len()];
+        for (&position, value) in plan.positions.iter().zip(values) {
+            packed[position] = Some(value);
+        }
+        if let Some(k) = packed.iter().position(Option::is_none) {
+            return Err(MasterError::Variable {
+                origin: self.origin(),
+                variable: self.fmu.description().variables[plan.elements[k] as usize]
+                    .name
+                    .clone(),
+                message: format!(
+                    "was not given: {function} sets an FMI 3.0 array whole, so set all its elements"
+                ),
+            });
+        }
+        let packed: Vec<C> = packed.into_iter().flatten().collect();
+        // SAFETY: `plan.vrs` and `packed` (the nValues passed) live for the call; `C` is the
+        // C type of `entry`'s values (fmi3.rs).
+        let status = unsafe {
+            entry(
+                self.component(),
+                plan.vrs.as_ptr(),
+                plan.vrs.len(),
+                packed.as_ptr(),
+                packed.len(),
+            )
+        };
+        if status == fmi3::FMI3_OK || status == fmi3::FMI3_WARNING {
+            let state = self.state3();
+            state.set_since_step = state.in_step_mode;
+        }
+        let fmu = self.fmu;
+        self.check(function, status, || {
+            format!(" for the variables {}", names(fmu, &plan.handles))
+        })
+    }
+
+    /// Splits `handles` into the Int32 ones and the Enumeration ones (`fmi3Get/SetInt64`):
+    /// the positions in `handles` of each.
     fn integer_families(
         &self,
         handles: &[u32],
@@ -426,9 +500,9 @@ impl Instance<'_> {
         let variables = &self.fmu.description().variables;
         let mut families = [Vec::new(), Vec::new()];
         for (k, &handle) in handles.iter().enumerate() {
-            match variables.get(handle as usize).map(|v| Family::of(v.kind)) {
-                Some(Some(Family::Int32)) => families[0].push(k),
-                Some(Some(Family::Int64)) => families[1].push(k),
+            match variables.get(handle as usize).map(|v| v.kind) {
+                Some(VariableKind::Integer) => families[0].push(k),
+                Some(VariableKind::Enumeration) => families[1].push(k),
                 // `plan` names the variable and says what is wrong.
                 _ => {
                     self.plan(&[handle], Family::Int32, function)?;
@@ -445,66 +519,28 @@ impl Instance<'_> {
     ) -> Result<(), MasterError> {
         self.check_lengths("fmi3GetInt32/fmi3GetInt64", handles.len(), values.len())?;
         let functions = self.functions3();
-        let [int32, int64] = self.integer_families(handles, "fmi3GetInt32/fmi3GetInt64")?;
-        for (family, positions) in [(Family::Int32, int32), (Family::Int64, int64)] {
-            if positions.is_empty() {
-                continue;
+        let [int32, enumerations] = self.integer_families(handles, "fmi3GetInt32/fmi3GetInt64")?;
+        if !int32.is_empty() {
+            let subset: Vec<u32> = int32.iter().map(|&k| handles[k]).collect();
+            let plan = self.plan(&subset, Family::Int32, "fmi3GetInt32")?;
+            let packed = self.get_packed("fmi3GetInt32", functions.get_int32, &plan)?;
+            for (&k, &position) in int32.iter().zip(&plan.positions) {
+                values[k] = packed[position];
             }
-            let subset: Vec<u32> = positions.iter().map(|&k| handles[k]).collect();
-            let plan = self.plan(&subset, family, "fmi3GetInt64")?;
-            let mut packed = vec![0i64; plan.elements.len()];
-            let (status, function) = match family {
-                Family::Int32 => {
-                    let get = functions
-                        .get_int32
-                        .ok_or_else(|| self.missing("fmi3GetInt32"))?;
-                    let mut narrow = vec![0i32; packed.len()];
-                    // SAFETY: `plan.vrs` lives for the call; `narrow` has room for the nValues
-                    // passed.
-                    let status = unsafe {
-                        get(
-                            self.component(),
-                            plan.vrs.as_ptr(),
-                            plan.vrs.len(),
-                            narrow.as_mut_ptr(),
-                            narrow.len(),
-                        )
-                    };
-                    packed
-                        .iter_mut()
-                        .zip(&narrow)
-                        .for_each(|(p, &n)| *p = n.into());
-                    (status, "fmi3GetInt32")
-                }
-                _ => {
-                    let get = functions
-                        .get_int64
-                        .ok_or_else(|| self.missing("fmi3GetInt64"))?;
-                    // SAFETY: as above.
-                    let status = unsafe {
-                        get(
-                            self.component(),
-                            plan.vrs.as_ptr(),
-                            plan.vrs.len(),
-                            packed.as_mut_ptr(),
-                            packed.len(),
-                        )
-                    };
-                    (status, "fmi3GetInt64")
-                }
-            };
-            let fmu = self.fmu;
-            self.check(function, status, || {
-                format!(" for the variables {}", names(fmu, &subset))
-            })?;
-            for (&k, &position) in positions.iter().zip(&plan.positions) {
+        }
+        if !enumerations.is_empty() {
+            let subset: Vec<u32> = enumerations.iter().map(|&k| handles[k]).collect();
+            let plan = self.plan(&subset, Family::Int64, "fmi3GetInt64")?;
+            let packed = self.get_packed("fmi3GetInt64", functions.get_int64, &plan)?;
+            for (&k, &position) in enumerations.iter().zip(&plan.positions) {
+                // The items of an enumeration type are 32-bit (the reader refuses others).
                 values[k] = i32::try_from(packed[position]).map_err(|_| MasterError::Variable {
                     origin: self.origin(),
                     variable: self.fmu.description().variables[handles[k] as usize]
                         .name
                         .clone(),
                     message: format!(
-                        "{function} gave {}, outside the 32-bit range the master reads integers in",
+                        "fmi3GetInt64 gave {}, which is not the value of any item of its enumeration type (they are 32-bit integers)",
                         packed[position]
                     ),
                 })?;
@@ -520,70 +556,47 @@ impl Instance<'_> {
     ) -> Result<(), MasterError> {
         self.check_lengths("fmi3SetInt32/fmi3SetInt64", handles.len(), values.len())?;
         let functions = self.functions3();
-        let [int32, int64] = self.integer_families(handles, "fmi3SetInt32/fmi3SetInt64")?;
-        for (family, positions) in [(Family::Int32, int32), (Family::Int64, int64)] {
-            if positions.is_empty() {
-                continue;
-            }
-            let subset: Vec<u32> = positions.iter().map(|&k| handles[k]).collect();
-            let plan = self.plan(&subset, family, "fmi3SetInt64")?;
-            let mut packed: Vec<Option<i64>> = vec![None; plan.elements.len()];
-            for (&k, &position) in positions.iter().zip(&plan.positions) {
-                packed[position] = Some(values[k].into());
-            }
-            if let Some(k) = packed.iter().position(Option::is_none) {
-                return Err(MasterError::Variable {
-                    origin: self.origin(),
-                    variable: self.fmu.description().variables[plan.elements[k] as usize].name.clone(),
-                    message: "was not given: an FMI 3.0 integer array is set whole, so set all its elements".into(),
-                });
-            }
-            let packed: Vec<i64> = packed.into_iter().flatten().collect();
-            let (status, function) = match family {
-                Family::Int32 => {
-                    let set = functions
-                        .set_int32
-                        .ok_or_else(|| self.missing("fmi3SetInt32"))?;
-                    let narrow: Vec<i32> = packed.iter().map(|&p| p as i32).collect();
-                    // SAFETY: `plan.vrs` and `narrow` (the nValues passed) live for the call.
-                    let status = unsafe {
-                        set(
-                            self.component(),
-                            plan.vrs.as_ptr(),
-                            plan.vrs.len(),
-                            narrow.as_ptr(),
-                            narrow.len(),
-                        )
-                    };
-                    (status, "fmi3SetInt32")
-                }
-                _ => {
-                    let set = functions
-                        .set_int64
-                        .ok_or_else(|| self.missing("fmi3SetInt64"))?;
-                    // SAFETY: as above.
-                    let status = unsafe {
-                        set(
-                            self.component(),
-                            plan.vrs.as_ptr(),
-                            plan.vrs.len(),
-                            packed.as_ptr(),
-                            packed.len(),
-                        )
-                    };
-                    (status, "fmi3SetInt64")
-                }
-            };
-            if status == fmi3::FMI3_OK || status == fmi3::FMI3_WARNING {
-                let state = self.state3();
-                state.set_since_step = state.in_step_mode;
-            }
-            let fmu = self.fmu;
-            self.check(function, status, || {
-                format!(" for the variables {}", names(fmu, &subset))
-            })?;
+        let [int32, enumerations] = self.integer_families(handles, "fmi3SetInt32/fmi3SetInt64")?;
+        if !int32.is_empty() {
+            let subset: Vec<u32> = int32.iter().map(|&k| handles[k]).collect();
+            let plan = self.plan(&subset, Family::Int32, "fmi3SetInt32")?;
+            let given = int32.iter().map(|&k| values[k]);
+            self.set_packed("fmi3SetInt32", functions.set_int32, &plan, given)?;
+        }
+        if !enumerations.is_empty() {
+            let subset: Vec<u32> = enumerations.iter().map(|&k| handles[k]).collect();
+            let plan = self.plan(&subset, Family::Int64, "fmi3SetInt64")?;
+            let given = enumerations.iter().map(|&k| i64::from(values[k]));
+            self.set_packed("fmi3SetInt64", functions.set_int64, &plan, given)?;
         }
         Ok(())
+    }
+
+    /// `fmi3GetInt64` of Int64 (and Enumeration) variables, the values exact.
+    pub(super) fn get_int64_3(
+        &mut self,
+        handles: &[u32],
+        values: &mut [i64],
+    ) -> Result<(), MasterError> {
+        self.check_lengths("fmi3GetInt64", handles.len(), values.len())?;
+        let plan = self.plan(handles, Family::Int64, "fmi3GetInt64")?;
+        let packed = self.get_packed("fmi3GetInt64", self.functions3().get_int64, &plan)?;
+        for (value, &position) in values.iter_mut().zip(&plan.positions) {
+            *value = packed[position];
+        }
+        Ok(())
+    }
+
+    /// `fmi3SetInt64` of Int64 (and Enumeration) variables; an array is set whole.
+    pub(super) fn set_int64_3(
+        &mut self,
+        handles: &[u32],
+        values: &[i64],
+    ) -> Result<(), MasterError> {
+        self.check_lengths("fmi3SetInt64", handles.len(), values.len())?;
+        let plan = self.plan(handles, Family::Int64, "fmi3SetInt64")?;
+        let set = self.functions3().set_int64;
+        self.set_packed("fmi3SetInt64", set, &plan, values.iter().copied())
     }
 
     /// `fmi3GetBoolean`, the values as 0 and 1 (as `fmi2Boolean`).
@@ -593,26 +606,8 @@ impl Instance<'_> {
         values: &mut [i32],
     ) -> Result<(), MasterError> {
         self.check_lengths("fmi3GetBoolean", handles.len(), values.len())?;
-        let get = self
-            .functions3()
-            .get_boolean
-            .ok_or_else(|| self.missing("fmi3GetBoolean"))?;
         let plan = self.plan(handles, Family::Boolean, "fmi3GetBoolean")?;
-        let mut packed = vec![false; plan.elements.len()];
-        // SAFETY: `plan.vrs` lives for the call; `packed` has room for the nValues passed.
-        let status = unsafe {
-            get(
-                self.component(),
-                plan.vrs.as_ptr(),
-                plan.vrs.len(),
-                packed.as_mut_ptr(),
-                packed.len(),
-            )
-        };
-        let fmu = self.fmu;
-        self.check("fmi3GetBoolean", status, || {
-            format!(" for the variables {}", names(fmu, handles))
-        })?;
+        let packed = self.get_packed("fmi3GetBoolean", self.functions3().get_boolean, &plan)?;
         for (value, &position) in values.iter_mut().zip(&plan.positions) {
             *value = i32::from(packed[position]);
         }
@@ -626,45 +621,9 @@ impl Instance<'_> {
         values: &[i32],
     ) -> Result<(), MasterError> {
         self.check_lengths("fmi3SetBoolean", handles.len(), values.len())?;
-        let set = self
-            .functions3()
-            .set_boolean
-            .ok_or_else(|| self.missing("fmi3SetBoolean"))?;
         let plan = self.plan(handles, Family::Boolean, "fmi3SetBoolean")?;
-        let mut packed: Vec<Option<bool>> = vec![None; plan.elements.len()];
-        for (&position, &value) in plan.positions.iter().zip(values) {
-            packed[position] = Some(value != 0);
-        }
-        if let Some(k) = packed.iter().position(Option::is_none) {
-            return Err(MasterError::Variable {
-                origin: self.origin(),
-                variable: self.fmu.description().variables[plan.elements[k] as usize]
-                    .name
-                    .clone(),
-                message:
-                    "was not given: an FMI 3.0 Boolean array is set whole, so set all its elements"
-                        .into(),
-            });
-        }
-        let packed: Vec<bool> = packed.into_iter().flatten().collect();
-        // SAFETY: `plan.vrs` and `packed` (the nValues passed) live for the call.
-        let status = unsafe {
-            set(
-                self.component(),
-                plan.vrs.as_ptr(),
-                plan.vrs.len(),
-                packed.as_ptr(),
-                packed.len(),
-            )
-        };
-        if status == fmi3::FMI3_OK || status == fmi3::FMI3_WARNING {
-            let state = self.state3();
-            state.set_since_step = state.in_step_mode;
-        }
-        let fmu = self.fmu;
-        self.check("fmi3SetBoolean", status, || {
-            format!(" for the variables {}", names(fmu, handles))
-        })
+        let set = self.functions3().set_boolean;
+        self.set_packed("fmi3SetBoolean", set, &plan, values.iter().map(|&v| v != 0))
     }
 
     pub(super) fn do_step3(&mut self, t: f64, h: f64) -> Result<(), MasterError> {
