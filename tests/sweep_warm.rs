@@ -2,7 +2,7 @@
 //! there and continues each run from it. Checked here: the master's snapshot continued without
 //! changes equals the uninterrupted run bit for bit; the warm-started study
 //! (studies/remus_warm.toml) equals cold runs, driven here through the FMI calls of the
-//! master's `Instance` one by one, in which the set point changes at the warm start's time
+//! master's `InstanceHandle` one by one, in which the set point changes at the warm start's time
 //! (to 1e-12: restoring an FMU state is exact); the table is the same on 1 and 2 threads,
 //! from merged shards and resumed; a fixed parameter varied under warm start, a metric window before it
 //! and an FMU without canSerializeFMUstate are refused with the file, the field and the reason.
@@ -10,7 +10,7 @@
 mod laws_support;
 
 use fsmc::master::{
-    Fmu, Instance, LogLevel, LogOutput, Options, Participant, parse_connection, run_jacobi,
+    Fmu, InstanceHandle, LogLevel, LogOutput, Options, Participant, parse_connection, run_jacobi,
     run_jacobi_from, snapshot_jacobi,
 };
 use std::io::{Read, Write};
@@ -178,7 +178,7 @@ fn a_snapshot_continued_unchanged_equals_the_uninterrupted_run() {
     assert!(error.contains("not a communication point"), "{error}");
 }
 
-fn vr(instance: &Instance, name: &str) -> u32 {
+fn vr(instance: &InstanceHandle, name: &str) -> u32 {
     instance
         .fmu()
         .description()

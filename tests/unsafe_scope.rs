@@ -1,7 +1,7 @@
 //! `unsafe` lives only in the FFI shells (README's code map): the FMU's `extern "C"` functions
 //! (`crates/fmi-slave/src/ffi.rs`, FMI 3.0: `ffi3.rs`), the direct C API (`crates/capi/src/lib.rs` and where it
 //! keeps controllers, `hosted.rs` or `embedded.rs`) and the master's calls into loaded FMUs
-//! (`crates/master/src/fmi2.rs`, `crates/master/src/fmu.rs`; FMI 3.0: `fmi3.rs`, `fmu3.rs`).
+//! (`crates/master/src/fmi2_api.rs`, `crates/master/src/fmu.rs`; FMI 3.0: `fmi3_api.rs`, `fmu3.rs`).
 //! The crates without FFI say `#![forbid(unsafe_code)]`; this test also reads every Rust file
 //! under `src/` and `crates/` and fails on the word `unsafe` anywhere else, outside comments.
 
@@ -14,9 +14,9 @@ const FFI_SHELLS: [&str; 9] = [
     // Where the C API keeps its controllers: the heap (std) or a static pool (Cortex-M).
     "crates/capi/src/hosted.rs",
     "crates/capi/src/embedded.rs",
-    "crates/master/src/fmi2.rs",
+    "crates/master/src/fmi2_api.rs",
     "crates/master/src/fmu.rs",
-    "crates/master/src/fmi3.rs",
+    "crates/master/src/fmi3_api.rs",
     "crates/master/src/fmu3.rs",
 ];
 

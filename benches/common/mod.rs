@@ -99,7 +99,7 @@ pub type SetReal = unsafe extern "C" fn(Fmi2Component, *const u32, usize, *const
 pub type DoStep = unsafe extern "C" fn(Fmi2Component, f64, f64, c_int) -> Fmi2Status;
 
 /// The logger a host hands in: counts messages and prints errors. Declared without the
-/// variadic tail (see `crates/master/src/fmi2.rs` for why that is sound on x86_64/AArch64 Linux).
+/// variadic tail (see `crates/master/src/fmi2_api.rs` for why that is sound on x86_64/AArch64 Linux).
 extern "C" fn logger(
     _environment: Fmi2ComponentEnvironment,
     _instance: Fmi2String,

@@ -14,7 +14,8 @@ use fsmc_control::synthesis::identify::{
     PILOT_AMPLITUDE, Plan, Records,
 };
 use fsmc_master::{
-    Causality, Fmu, Instance, LogLevel, LogOutput, ModelDescription, VariableKind, parameter_value,
+    Causality, Fmu, InstanceHandle, LogLevel, LogOutput, ModelDescription, VariableKind,
+    parameter_value,
 };
 use nalgebra::{DMatrix, DVector};
 use std::path::{Path, PathBuf};
@@ -214,7 +215,12 @@ impl PlantFmu {
 
     /// A fresh instance initialised with the parameters (and `extra` on top of them), the
     /// input at `u`, the disturbance input at 0: at time 0, ready for `fmi2DoStep`.
-    pub fn start(&self, name: &str, extra: &[Parameter], u: f64) -> Result<Instance<'_>, String> {
+    pub fn start(
+        &self,
+        name: &str,
+        extra: &[Parameter],
+        u: f64,
+    ) -> Result<InstanceHandle<'_>, String> {
         let log = Arc::new(LogOutput::stderr(LogLevel::Warning));
         let mut instance = self.fmu.instantiate(name, log).map_err(|e| e.to_string())?;
         instance
@@ -245,7 +251,7 @@ impl PlantFmu {
     }
 
     /// The named states of an instance.
-    pub fn read_states(&self, instance: &mut Instance<'_>) -> Result<DVector<f64>, String> {
+    pub fn read_states(&self, instance: &mut InstanceHandle<'_>) -> Result<DVector<f64>, String> {
         let mut x = vec![0.0; self.state_vrs.len()];
         instance
             .get_real(&self.state_vrs, &mut x)

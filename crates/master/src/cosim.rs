@@ -9,8 +9,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::MasterError;
-use super::fmi2::{LogLevel, LogOutput};
-use super::fmu::{Fmu, Instance};
+use super::fmu::{Fmu, InstanceHandle};
+use super::log::{LogLevel, LogOutput};
 use super::model_description::{ModelDescription, ScalarVariable, VariableKind};
 use fsmc_fmi::{Causality, Variability};
 
@@ -959,7 +959,7 @@ struct InputBuffers {
 /// Sets the inputs of `destination` to the recorded outputs they are connected to.
 #[inline(always)]
 fn set_inputs(
-    instance: &mut Instance<'_>,
+    instance: &mut InstanceHandle<'_>,
     destination: &Inputs,
     recorded: &[Recorded],
     buffers: &mut InputBuffers,
@@ -1002,7 +1002,7 @@ fn integer_values<'b>(
 /// non-finite values.
 #[inline(always)]
 fn read_outputs(
-    instance: &mut Instance<'_>,
+    instance: &mut InstanceHandle<'_>,
     outputs: &mut Recorded,
     t: f64,
     policy: NonFinite,
@@ -1024,7 +1024,7 @@ fn read_outputs(
 #[cold]
 #[inline(never)]
 fn non_finite_outputs(
-    instance: &mut Instance<'_>,
+    instance: &mut InstanceHandle<'_>,
     outputs: &mut Recorded,
     t: f64,
     policy: NonFinite,
@@ -1382,7 +1382,7 @@ fn jacobi(
         }
     }
 
-    let mut instances: Vec<Instance<'_>> = Vec::with_capacity(participants.len());
+    let mut instances: Vec<InstanceHandle<'_>> = Vec::with_capacity(participants.len());
     for (i, participant) in participants.iter().enumerate() {
         let mut instance = participant
             .fmu
@@ -1592,7 +1592,7 @@ fn check_changes(
 
 /// Sets one start value before initialization, by the variable's type.
 fn set_parameter(
-    instance: &mut Instance<'_>,
+    instance: &mut InstanceHandle<'_>,
     participant: &Participant,
     name: &str,
     value: f64,
@@ -1760,7 +1760,7 @@ struct Recording<'r> {
 fn step_through(
     grid: &TimeGrid,
     points: std::ops::Range<u64>,
-    instances: &mut [Instance<'_>],
+    instances: &mut [InstanceHandle<'_>],
     recorded: &mut [Recorded],
     inputs: &[Inputs],
     recording: Recording<'_>,

@@ -9,19 +9,20 @@ use std::sync::Arc;
 use libloading::Library;
 
 use super::MasterError;
-use super::fmi2::{self, CallbackFunctions, LogEnvironment, LogLevel, LogOutput};
-use super::fmi3;
+use super::fmi2_api::{self, CallbackFunctions};
+use super::fmi3_api;
+use super::log::{LogEnvironment, LogLevel, LogOutput};
 use super::model_description::ModelDescription;
 
-// The FMI 3.0 side of `Instance` (it reaches the private fields, so it is a child module).
+// The FMI 3.0 side of `InstanceHandle` (it reaches the private fields, so it is a child module).
 #[path = "fmu3.rs"]
 mod fmu3;
 
 /// The function table of the FMU's FMI version.
 #[derive(Clone, Copy)]
 enum Api {
-    Fmi2(fmi2::Functions),
-    Fmi3(fmi3::Functions),
+    Fmi2(fmi2_api::Functions),
+    Fmi3(fmi3_api::Functions),
 }
 use super::unzip::{self, EXTRACTION_PREFIX, ExtractionLimits, TempDir};
 
@@ -200,9 +201,9 @@ impl Fmu {
             message,
         };
         let api = if description.is_fmi3() {
-            Api::Fmi3(fmi3::Functions::resolve(&library).map_err(library_error)?)
+            Api::Fmi3(fmi3_api::Functions::resolve(&library).map_err(library_error)?)
         } else {
-            Api::Fmi2(fmi2::Functions::resolve(&library).map_err(library_error)?)
+            Api::Fmi2(fmi2_api::Functions::resolve(&library).map_err(library_error)?)
         };
         Ok(Fmu {
             api,
@@ -248,7 +249,7 @@ impl Fmu {
         &self,
         instance_name: &str,
         log: Arc<LogOutput>,
-    ) -> Result<Instance<'_>, MasterError> {
+    ) -> Result<InstanceHandle<'_>, MasterError> {
         let functions = match self.api {
             Api::Fmi3(functions) => return self.instantiate3(functions, instance_name, log),
             Api::Fmi2(functions) => functions,
@@ -260,20 +261,20 @@ impl Fmu {
         let environment = Box::new(LogEnvironment::new(log));
         let callbacks = Box::new(CallbackFunctions::new(&*environment));
         // SAFETY: fmi2Instantiate with valid NUL-terminated strings that live for the call, and
-        // a callbacks struct and environment that are boxed in the returned `Instance` (or
+        // a callbacks struct and environment that are boxed in the returned `InstanceHandle` (or
         // dropped after the call if it fails), so they outlive the FMU instance.
         let component = unsafe {
             (functions.instantiate)(
                 name.as_ptr(),
-                fmi2::FMI2_CO_SIMULATION,
+                fmi2_api::FMI2_CO_SIMULATION,
                 guid.as_ptr(),
                 resources.as_ptr(),
                 &*callbacks,
-                fmi2::FMI2_FALSE,
+                fmi2_api::FMI2_FALSE,
                 if logging_on {
-                    fmi2::FMI2_TRUE
+                    fmi2_api::FMI2_TRUE
                 } else {
-                    fmi2::FMI2_FALSE
+                    fmi2_api::FMI2_FALSE
                 },
             )
         };
@@ -285,7 +286,7 @@ impl Fmu {
                 log: environment.messages(),
             });
         };
-        Ok(Instance {
+        Ok(InstanceHandle {
             fmu: self,
             api: Api::Fmi2(functions),
             component,
@@ -300,8 +301,8 @@ impl Fmu {
 }
 
 /// An FMU state the FMU holds for one instance (`fmi2FMUstate`): from
-/// [`Instance::get_fmu_state`] or [`Instance::deserialize_fmu_state`], given back with
-/// [`Instance::free_fmu_state`] (else the FMU frees it in `fmi2FreeInstance`). Only the
+/// [`InstanceHandle::get_fmu_state`] or [`InstanceHandle::deserialize_fmu_state`], given back with
+/// [`InstanceHandle::free_fmu_state`] (else the FMU frees it in `fmi2FreeInstance`). Only the
 /// instance that made it accepts it.
 #[derive(Debug)]
 pub struct FmuState {
@@ -321,12 +322,12 @@ enum StateCapability {
 ///
 /// The calls are named after FMI 2.0 and take the master's numbers of
 /// [`ScalarVariable::value_reference`](crate::ScalarVariable::value_reference); for an FMI
-/// 3.0 FMU they map onto the 3.0 calls: [`Instance::get_real`] / [`Instance::set_real`] to
+/// 3.0 FMU they map onto the 3.0 calls: [`InstanceHandle::get_real`] / [`InstanceHandle::set_real`] to
 /// `fmi3GetFloat64` / `fmi3SetFloat64` of the arrays the elements belong to (with `nValues`
 /// the number of their elements; an array is always set whole, the elements not given keep
 /// the values last set, at first their start values), the integer calls to `fmi3Get/SetInt32`
 /// or, for Enumeration and Int64 variables, `fmi3Get/SetInt64`.
-pub struct Instance<'a> {
+pub struct InstanceHandle<'a> {
     fmu: &'a Fmu,
     api: Api,
     component: NonNull<c_void>,
@@ -342,16 +343,16 @@ pub struct Instance<'a> {
     fmi3: Option<Box<fmu3::State>>,
 }
 
-impl std::fmt::Debug for Instance<'_> {
+impl std::fmt::Debug for InstanceHandle<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Instance")
+        f.debug_struct("InstanceHandle")
             .field("fmu", &self.fmu.path)
             .field("name", &self.name)
             .finish_non_exhaustive()
     }
 }
 
-impl Instance<'_> {
+impl InstanceHandle<'_> {
     /// The instance name.
     pub fn name(&self) -> &str {
         &self.name
@@ -402,10 +403,10 @@ impl Instance<'_> {
     fn check(
         &mut self,
         function: &'static str,
-        status: fmi2::Status,
+        status: fmi2_api::Status,
         context: impl FnOnce() -> String,
     ) -> Result<(), MasterError> {
-        if status == fmi2::FMI2_OK {
+        if status == fmi2_api::FMI2_OK {
             Ok(())
         } else {
             self.not_ok(function, status, context())
@@ -417,11 +418,11 @@ impl Instance<'_> {
     fn not_ok(
         &mut self,
         function: &'static str,
-        status: fmi2::Status,
+        status: fmi2_api::Status,
         context: String,
     ) -> Result<(), MasterError> {
         // fmi2Warning and fmi3Warning are both 1.
-        if status == fmi2::FMI2_WARNING && !self.warnings_are_errors {
+        if status == fmi2_api::FMI2_WARNING && !self.warnings_are_errors {
             self.warnings += 1;
             let warning = if function.starts_with("fmi3") {
                 "fmi3Warning"
@@ -457,7 +458,7 @@ impl Instance<'_> {
         self.fmi3.is_none()
     }
 
-    fn component(&self) -> fmi2::Component {
+    fn component(&self) -> fmi2_api::Component {
         self.component.as_ptr()
     }
 
@@ -472,13 +473,13 @@ impl Instance<'_> {
         let status = unsafe {
             (functions.setup_experiment)(
                 self.component(),
-                fmi2::FMI2_FALSE,
+                fmi2_api::FMI2_FALSE,
                 0.0,
                 start,
                 if stop.is_some() {
-                    fmi2::FMI2_TRUE
+                    fmi2_api::FMI2_TRUE
                 } else {
-                    fmi2::FMI2_FALSE
+                    fmi2_api::FMI2_FALSE
                 },
                 stop.unwrap_or(0.0),
             )
@@ -489,7 +490,7 @@ impl Instance<'_> {
     }
 
     /// `fmi2EnterInitializationMode`; for FMI 3.0 `fmi3EnterInitializationMode` with the
-    /// times of [`Instance::setup_experiment`] (start 0, no stop time without it).
+    /// times of [`InstanceHandle::setup_experiment`] (start 0, no stop time without it).
     pub fn enter_initialization_mode(&mut self) -> Result<(), MasterError> {
         let functions = match self.api {
             Api::Fmi2(functions) => functions,
@@ -542,7 +543,7 @@ impl Instance<'_> {
     fn get2<T>(
         &mut self,
         function: &'static str,
-        entry: Option<fmi2::Getter<T>>,
+        entry: Option<fmi2_api::Getter<T>>,
         vrs: &[u32],
         values: &mut [T],
     ) -> Result<(), MasterError> {
@@ -568,7 +569,7 @@ impl Instance<'_> {
     fn set2<T>(
         &mut self,
         function: &'static str,
-        entry: Option<fmi2::Setter<T>>,
+        entry: Option<fmi2_api::Setter<T>>,
         vrs: &[u32],
         values: &[T],
     ) -> Result<(), MasterError> {
@@ -672,7 +673,7 @@ impl Instance<'_> {
             Api::Fmi3(_) => return self.do_step3(t, h),
         };
         // SAFETY: a live component of this library; plain values only.
-        let status = unsafe { (functions.do_step)(self.component(), t, h, fmi2::FMI2_TRUE) };
+        let status = unsafe { (functions.do_step)(self.component(), t, h, fmi2_api::FMI2_TRUE) };
         self.check("fmi2DoStep", status, || format!(" at t={t} (step {h})"))
     }
 
@@ -693,7 +694,7 @@ impl Instance<'_> {
         &self,
         function: &'static str,
         capability: StateCapability,
-    ) -> Result<fmi2::StateFunctions, MasterError> {
+    ) -> Result<fmi2_api::StateFunctions, MasterError> {
         let refuse = |reason: String| MasterError::Library {
             fmu: self.fmu.path.clone(),
             message: format!("instance {:?}: {function}: {reason}", self.name),
@@ -743,7 +744,7 @@ impl Instance<'_> {
     /// `fmi2GetFMUstate`: a new FMU state holding the instance's current state.
     pub fn get_fmu_state(&mut self) -> Result<FmuState, MasterError> {
         let functions = self.state_functions("fmi2GetFMUstate", StateCapability::GetAndSet)?;
-        let mut pointer: fmi2::FmuStatePointer = std::ptr::null_mut();
+        let mut pointer: fmi2_api::FmuStatePointer = std::ptr::null_mut();
         // SAFETY: a live component of this library; a valid out-pointer, NULL on entry (the
         // FMU then allocates a new state).
         let status = unsafe { (functions.get)(self.component(), &mut pointer) };
@@ -754,7 +755,7 @@ impl Instance<'_> {
     fn owned_state(
         &self,
         function: &'static str,
-        pointer: fmi2::FmuStatePointer,
+        pointer: fmi2_api::FmuStatePointer,
     ) -> Result<FmuState, MasterError> {
         let Some(pointer) = NonNull::new(pointer) else {
             return Err(MasterError::Variable {
@@ -804,7 +805,7 @@ impl Instance<'_> {
     }
 
     /// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate`: the state as bytes, which
-    /// [`Instance::deserialize_fmu_state`] of any instance of the same FMU (in this process or
+    /// [`InstanceHandle::deserialize_fmu_state`] of any instance of the same FMU (in this process or
     /// another) turns back into a state.
     pub fn serialize_fmu_state(&mut self, state: &FmuState) -> Result<Vec<u8>, MasterError> {
         let size = self.serialized_fmu_state_size(state)?;
@@ -826,11 +827,11 @@ impl Instance<'_> {
         Ok(bytes)
     }
 
-    /// `fmi2DeSerializeFMUstate`: a new FMU state from bytes of [`Instance::serialize_fmu_state`].
+    /// `fmi2DeSerializeFMUstate`: a new FMU state from bytes of [`InstanceHandle::serialize_fmu_state`].
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuState, MasterError> {
         let functions =
             self.state_functions("fmi2DeSerializeFMUstate", StateCapability::Serialize)?;
-        let mut pointer: fmi2::FmuStatePointer = std::ptr::null_mut();
+        let mut pointer: fmi2_api::FmuStatePointer = std::ptr::null_mut();
         // SAFETY: a live component, a buffer of `bytes.len()` bytes, a valid out-pointer.
         let status = unsafe {
             (functions.deserialize)(
@@ -855,7 +856,7 @@ impl Instance<'_> {
         bytes
     }
 
-    /// Puts the instance into the state of bytes from [`Instance::save_state`] (deserialize,
+    /// Puts the instance into the state of bytes from [`InstanceHandle::save_state`] (deserialize,
     /// set, free).
     pub fn restore_state(&mut self, bytes: &[u8]) -> Result<(), MasterError> {
         let state = self.deserialize_fmu_state(bytes)?;
@@ -876,7 +877,7 @@ impl Instance<'_> {
     }
 }
 
-impl Drop for Instance<'_> {
+impl Drop for InstanceHandle<'_> {
     fn drop(&mut self) {
         // SAFETY: the component came from this library's fmi2Instantiate
         // (fmi3InstantiateCoSimulation) and is freed exactly once, here; the callbacks and

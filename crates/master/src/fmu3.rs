@@ -1,4 +1,4 @@
-//! The FMI 3.0 side of [`Instance`]: instantiation, and the mapping of the master's scalar
+//! The FMI 3.0 side of [`InstanceHandle`]: instantiation, and the mapping of the master's scalar
 //! calls onto FMI 3.0's whole-variable calls.
 //!
 //! The master addresses scalars by their position in [`ModelDescription::variables`] (an
@@ -89,10 +89,10 @@ impl Fmu {
     /// `fmi3InstantiateCoSimulation`: see [`Fmu::instantiate`].
     pub(super) fn instantiate3(
         &self,
-        functions: fmi3::Functions,
+        functions: fmi3_api::Functions,
         instance_name: &str,
         log: Arc<LogOutput>,
-    ) -> Result<Instance<'_>, MasterError> {
+    ) -> Result<InstanceHandle<'_>, MasterError> {
         let description = self.description();
         let fmi3 = description.fmi3.as_ref().expect("an FMI 3.0 description");
         if !fmi3.clocks.is_empty() {
@@ -118,7 +118,7 @@ impl Fmu {
         let environment_pointer = &*environment as *const LogEnvironment as *mut c_void;
         // SAFETY: fmi3InstantiateCoSimulation with valid NUL-terminated strings that live for
         // the call, no required intermediate variables (NULL, 0), and an environment that is
-        // boxed in the returned `Instance` (or dropped after the call if it fails), so it
+        // boxed in the returned `InstanceHandle` (or dropped after the call if it fails), so it
         // outlives the FMU instance; the log callback matches fmi3LogMessageCallback.
         let instance = unsafe {
             (functions.instantiate_co_simulation)(
@@ -132,7 +132,7 @@ impl Fmu {
                 std::ptr::null(),
                 0,
                 environment_pointer,
-                Some(fmi3::log_message),
+                Some(fmi3_api::log_message),
                 None,
             )
         };
@@ -144,7 +144,7 @@ impl Fmu {
                 log: environment.messages(),
             });
         };
-        Ok(Instance {
+        Ok(InstanceHandle {
             fmu: self,
             api: Api::Fmi3(functions),
             component,
@@ -166,8 +166,8 @@ impl Fmu {
     }
 }
 
-impl Instance<'_> {
-    fn functions3(&self) -> fmi3::Functions {
+impl InstanceHandle<'_> {
+    fn functions3(&self) -> fmi3_api::Functions {
         match self.api {
             Api::Fmi3(functions) => functions,
             Api::Fmi2(_) => unreachable!("an FMI 3.0 call on an FMI 2.0 instance"),
@@ -390,7 +390,7 @@ impl Instance<'_> {
                 buffer.len(),
             )
         };
-        if status == fmi3::FMI3_OK || status == fmi3::FMI3_WARNING {
+        if status == fmi3_api::FMI3_OK || status == fmi3_api::FMI3_WARNING {
             for (&handle, &value) in handles.iter().zip(values) {
                 shadow[handle as usize] = Some(value);
             }
@@ -415,12 +415,12 @@ fn names(fmu: &Fmu, handles: &[u32]) -> String {
     }
 }
 
-impl Instance<'_> {
+impl InstanceHandle<'_> {
     /// `fmi3Get{Type}` of the variables of `plan`: their values, packed (arrays whole).
     fn get_packed<C: Copy + Default>(
         &mut self,
         function: &'static str,
-        entry: Option<fmi3::Getter<C>>,
+        entry: Option<fmi3_api::Getter<C>>,
         plan: &Plan,
     ) -> Result<Vec<C>, MasterError> {
         let entry = entry.ok_or_else(|| self.missing(function))?;
@@ -448,7 +448,7 @@ impl Instance<'_> {
     fn set_packed<C: Copy>(
         &mut self,
         function: &'static str,
-        entry: Option<fmi3::Setter<C>>,
+        entry: Option<fmi3_api::Setter<C>>,
         plan: &Plan,
         values: impl Iterator<Item = C>,
     ) -> Result<(), MasterError> {
@@ -480,7 +480,7 @@ impl Instance<'_> {
                 packed.len(),
             )
         };
-        if status == fmi3::FMI3_OK || status == fmi3::FMI3_WARNING {
+        if status == fmi3_api::FMI3_OK || status == fmi3_api::FMI3_WARNING {
             let state = self.state3();
             state.set_since_step = state.in_step_mode;
         }

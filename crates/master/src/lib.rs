@@ -10,7 +10,7 @@
 //!   `modelDescription.xml` ([`ModelDescription`], linear in its size, nesting at most
 //!   [`MAX_NESTING`] deep), loads `binaries/linux64/<modelIdentifier>.so` and resolves the
 //!   FMI functions.
-//! * [`Fmu::instantiate`] gives an [`Instance`], a thin checked wrapper of the FMI calls;
+//! * [`Fmu::instantiate`] gives an [`InstanceHandle`], a thin checked wrapper of the FMI calls;
 //!   dropping it calls `fmi2FreeInstance`. The FMU's log messages stream to a [`LogOutput`]
 //!   (stderr or a file, by [`LogLevel`]); only the last few stay in memory.
 //! * [`System`] is a set of loaded FMUs with participant names, start values and
@@ -39,9 +39,10 @@
 
 mod cosim;
 mod error;
-mod fmi2;
-mod fmi3;
+mod fmi2_api;
+mod fmi3_api;
 mod fmu;
+mod log;
 mod model_description;
 mod model_description3;
 mod ssp;
@@ -57,10 +58,10 @@ pub use cosim::{
     parse_connection, parse_connection_between, run_jacobi, run_jacobi_from, snapshot_jacobi,
 };
 pub use error::MasterError;
-pub use fmi2::{LogLevel, LogOutput};
-pub use fmu::{Fmu, FmuState, Instance, LoadOptions, remove_stale_extraction_dirs};
+pub use fmu::{Fmu, FmuState, InstanceHandle, LoadOptions, remove_stale_extraction_dirs};
 /// The FMI words the descriptions use (from the shared vocabulary crate `fsmc-fmi`).
 pub use fsmc_fmi::{Causality, FmiVersion, Variability};
+pub use log::{LogLevel, LogOutput};
 pub use model_description::{
     DefaultExperiment, EnumerationItem, Fmi3Description, Fmi3Element, Fmi3Variable, MAX_NESTING,
     ModelDescription, ScalarVariable, SimpleType, VariableKind,

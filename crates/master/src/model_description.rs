@@ -55,7 +55,7 @@ impl VariableKind {
 pub struct ScalarVariable {
     /// The unique variable name, e.g. `x[1]`.
     pub name: String,
-    /// The number the master's [`Instance`](crate::Instance) calls take for this variable:
+    /// The number the master's [`InstanceHandle`](crate::Instance) calls take for this variable:
     /// for FMI 2.0 its value reference; for FMI 3.0, where the elements of an array share one
     /// value reference, the variable's position in [`ModelDescription::variables`] (the FMI
     /// value reference and the element are in [`ScalarVariable::fmi3`]).

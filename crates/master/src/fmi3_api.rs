@@ -10,7 +10,7 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 
 use libloading::Library;
 
-use super::fmi2::LogEnvironment;
+use super::log::LogEnvironment;
 
 /// `fmi3Instance`
 pub(crate) type Instance = *mut c_void;
@@ -71,7 +71,7 @@ pub(crate) unsafe extern "C" fn log_message(
         return;
     }
     // SAFETY: the only instanceEnvironment the master hands out is a pointer to a
-    // `LogEnvironment` boxed in the `Instance`, which outlives the FMU instance (it is dropped
+    // `LogEnvironment` boxed in the `InstanceHandle`, which outlives the FMU instance (it is dropped
     // only after fmi3FreeInstance returned). Only shared access is made (a Mutex inside).
     let environment = unsafe { &*(environment as *const LogEnvironment) };
     let text = format!(
