@@ -9,7 +9,8 @@
 //! shipped FSMC.fmu on Plant.fmu through the same master.
 //!
 //! A small FMI 3.0 FMU (`tests/fmi3_rig/probe3.c`) checks `nValues` and the array values it
-//! is sent, and answers `fmi3DoStep` in each way the master must refuse.
+//! is sent, and answers `fmi3DoStep` in each way the master must refuse; another
+//! (`tests/fmi3_rig/counter3.c`) has Int64 and Boolean inputs and outputs.
 //!
 //! What a 3.0 run must equal: FMI 3.0 forbids reading outputs after setting inputs in Step
 //! Mode without a step in between, so the master reads a 3.0 FMU's outputs at t_k before it
@@ -73,6 +74,7 @@ fn rig() -> &'static PathBuf {
             ("FSMC3_Scalar", "fsmc3", "VARIANT_SCALAR"),
             ("FSMC3_Clocked", "fsmc3", "VARIANT_CLOCKED"),
             ("probe3", "probe3", "VARIANT_PROBE"),
+            ("counter3", "counter3", "VARIANT_COUNTER"),
         ] {
             let library = dir.join(format!("{id}.so"));
             let output = Command::new("cc")
@@ -514,4 +516,129 @@ fn fmu_states_of_an_fmi3_fmu_are_refused_with_the_reason() {
         error.contains("fmi2GetFMUstate") && error.contains("FMI 3.0"),
         "{error}"
     );
+}
+
+/// 2^53 + 1: the smallest positive integer a double cannot hold.
+const BEYOND_A_DOUBLE: i64 = (1 << 53) + 1;
+
+/// Two Counter3 FMUs, each one's Int64 `n` and Boolean `odd` feeding the other's `m` and
+/// `flag`: the closed form of the Jacobi scheme (`m_seen` at point k is the other's `n` at
+/// k - 1) to the last unit beyond 2^53, where a double would round every other value, and
+/// Booleans through fmi3Get/SetBoolean.
+#[test]
+fn int64_values_are_carried_exactly_and_booleans_pass_through_fmi3_boolean_calls() {
+    let fmu = Fmu::load(&rig_fmu("counter3")).unwrap();
+    let mut participants = [
+        Participant {
+            name: "A".into(),
+            fmu: &fmu,
+            parameters: Vec::new(),
+        },
+        Participant {
+            name: "B".into(),
+            fmu: &fmu,
+            parameters: Vec::new(),
+        },
+    ];
+    // An Int64 parameter set by the master (the start value is 2).
+    for participant in &mut participants {
+        participant.add_parameter("stride", "5").unwrap();
+    }
+    // A value a double cannot carry is refused with the reason, not rounded.
+    let refused = participants[0]
+        .add_parameter("n0", "9007199254740993")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        refused.contains("\"n0\"") && refused.contains("2^53"),
+        "{refused}"
+    );
+    let connections: Vec<_> = ["A.n=B.m", "A.odd=B.flag", "B.n=A.m", "B.odd=A.flag"]
+        .iter()
+        .map(|spec| fsmc::master::parse_connection(spec, &participants).unwrap())
+        .collect();
+    let lines = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
+    let seen = lines.clone();
+    let mut options = Options::new(0.0, 1.0, 0.1);
+    options.log = std::sync::Arc::new(fsmc::master::LogOutput::new(
+        fsmc::master::LogLevel::Warning,
+        Box::new(move |line| seen.lock().unwrap().push(line.to_string())),
+    ));
+    let trajectory = run_jacobi(&participants, &connections, options).unwrap();
+    assert_eq!(trajectory.len(), 11);
+    for who in ["A", "B"] {
+        let n = column(&trajectory, &format!("{who}.n"));
+        let odd = column(&trajectory, &format!("{who}.odd"));
+        let m_seen = column(&trajectory, &format!("{who}.m_seen"));
+        let flag_seen = column(&trajectory, &format!("{who}.flag_seen"));
+        let gap = column(&trajectory, &format!("{who}.gap"));
+        for k in 0..=10i64 {
+            let row = k as usize;
+            // The recorded column holds the nearest double of the exact value.
+            assert_eq!(
+                n[row],
+                (BEYOND_A_DOUBLE + 5 * k) as f64,
+                "{who}.n at k = {k}"
+            );
+            assert_eq!(odd[row], (k % 2) as f64, "{who}.odd at k = {k}");
+            // The FMU's own check that m was the other's n of the point before, exactly.
+            assert_eq!(gap[row], 0.0, "{who}.gap at k = {k}");
+            if k >= 1 {
+                let expected = BEYOND_A_DOUBLE + 5 * (k - 1);
+                assert_eq!(m_seen[row], expected as f64, "{who}.m_seen at k = {k}");
+                assert_eq!(
+                    flag_seen[row],
+                    ((k - 1) % 2) as f64,
+                    "{who}.flag_seen at k = {k}"
+                );
+            } else {
+                assert_eq!((m_seen[row], flag_seen[row]), (0.0, 0.0));
+            }
+        }
+    }
+    // Each Int64 column beyond 2^53 is reported once: n and m_seen of both.
+    let lines = lines.lock().unwrap();
+    let reports: Vec<&String> = lines.iter().filter(|l| l.contains("beyond 2^53")).collect();
+    assert_eq!(reports.len(), 4, "{lines:#?}");
+    for name in ["\"n\"", "\"m_seen\""] {
+        assert_eq!(
+            reports.iter().filter(|l| l.contains(name)).count(),
+            2,
+            "{reports:#?}"
+        );
+    }
+
+    // Read back through the handle: the values themselves, not their doubles.
+    let log = std::sync::Arc::new(fsmc::master::LogOutput::stderr(
+        fsmc::master::LogLevel::Error,
+    ));
+    let mut instance = fmu.instantiate("C", log).unwrap();
+    let vr = |name: &str| fmu.description().variable(name).unwrap().value_reference;
+    instance.setup_experiment(0.0, Some(1.0)).unwrap();
+    instance.enter_initialization_mode().unwrap();
+    instance.exit_initialization_mode().unwrap();
+    instance.set_int64(&[vr("m")], &[i64::MAX]).unwrap();
+    instance.set_boolean(&[vr("flag")], &[1]).unwrap();
+    instance.do_step(0.0, 0.1).unwrap();
+    let mut values = [0i64; 2];
+    instance
+        .get_int64(&[vr("n"), vr("m_seen")], &mut values)
+        .unwrap();
+    assert_eq!(values, [BEYOND_A_DOUBLE + 2, i64::MAX]);
+    let mut flags = [0i32; 2];
+    instance
+        .get_boolean(&[vr("odd"), vr("flag_seen")], &mut flags)
+        .unwrap();
+    assert_eq!(flags, [1, 1]);
+    // An Int64 variable through the 32-bit call is refused, naming it.
+    let mut narrow = [0i32];
+    let error = instance
+        .get_integer(&[vr("n")], &mut narrow)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("\"n\"") && error.contains("Int64"),
+        "{error}"
+    );
+    instance.terminate().unwrap();
 }

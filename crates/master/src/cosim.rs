@@ -76,7 +76,7 @@ pub fn parameter_value(
     }
     if found.kind == VariableKind::String {
         return Err(
-            "is a String variable; the master sets Real, Integer, Enumeration and Boolean ones"
+            "is a String variable; the master sets Real, Integer, Enumeration, Boolean and Int64 ones"
                 .into(),
         );
     }
@@ -95,6 +95,18 @@ pub fn parameter_value(
             return Err(format!(
                 "{text:?} is not an integer (the variable is {:?})",
                 found.kind
+            ));
+        }
+        // The text, not the double: "9007199254740993" rounds to an integer, but another one.
+        if found.kind == VariableKind::Int64
+            && text
+                .parse::<i64>()
+                .map_or(exact_int64(number).is_none(), |i| {
+                    i.unsigned_abs() > EXACT_IN_A_DOUBLE
+                })
+        {
+            return Err(format!(
+                "{text:?} is not an integer of at most 2^53 in magnitude (the variable is Int64; a value given to the master is a double, exact only up to 2^53)"
             ));
         }
         if let (VariableKind::Enumeration, Some(simple_type)) = (found.kind, simple_type)
@@ -127,6 +139,12 @@ pub fn parameter_value(
             (kind, _, _) => format!("{text:?} is not a number (the variable is {kind:?})"),
         },
     )
+}
+
+/// `value` as an `fmi3Int64`, if it is an integer a double holds exactly (at most 2^53 in
+/// magnitude: above, the double may already be another integer than the one written).
+fn exact_int64(value: f64) -> Option<i64> {
+    (value.fract() == 0.0 && value.abs() <= EXACT_IN_A_DOUBLE as f64).then_some(value as i64)
 }
 
 /// `value` as an `fmi2Integer`, if it is an integer in its 32-bit range.
@@ -163,6 +181,8 @@ impl Connection {
 enum Transport {
     Real,
     Integer,
+    /// FMI 3.0 Int64 variables, carried as `i64` (exact).
+    Int64,
     Boolean,
 }
 
@@ -172,10 +192,10 @@ impl Transport {
         match kind {
             VariableKind::Real => Some(Transport::Real),
             VariableKind::Integer | VariableKind::Enumeration => Some(Transport::Integer),
+            VariableKind::Int64 => Some(Transport::Int64),
             VariableKind::Boolean => Some(Transport::Boolean),
-            // Int64 values need not fit the master's i32; the other FMI 3.0 types are listed
-            // only.
-            VariableKind::String | VariableKind::Int64 | VariableKind::Other => None,
+            // The other FMI 3.0 types are listed only.
+            VariableKind::String | VariableKind::Other => None,
         }
     }
 }
@@ -214,9 +234,10 @@ pub struct Options {
     /// When set (e.g. by a signal handler), the run stops before the next step with
     /// [`MasterError::Interrupted`], keeping the rows computed so far.
     pub cancel: Option<Arc<AtomicBool>>,
-    /// The recorded columns, `Participant.variable` each (any Real, Integer, Enumeration or
-    /// Boolean variable, of any causality), in this order. `None`: every Real, Integer,
-    /// Enumeration and Boolean output of every participant.
+    /// The recorded columns, `Participant.variable` each (any Real, Integer, Enumeration,
+    /// Boolean or Int64 variable, of any causality), in this order. `None`: every such output
+    /// of every participant. A column holds doubles: an Int64 beyond 2^53 is recorded as the
+    /// nearest one (and reported once); connections pass Int64 values exactly.
     pub record: Option<Vec<String>>,
     /// Record every this many seconds instead of at every communication point: a whole
     /// number of steps (else the run is refused); the stop time is always recorded.
@@ -680,7 +701,7 @@ fn resolve<'p>(
     };
     if found.kind == VariableKind::String {
         return Err(format!(
-            "{participant}.{variable} is a String variable; Real, Integer, Enumeration and Boolean variables can be connected"
+            "{participant}.{variable} is a String variable; Real, Integer, Enumeration, Boolean and Int64 variables can be connected"
         ));
     }
     Ok((index, found))
@@ -781,6 +802,12 @@ struct Recorded {
     /// Recorded Boolean variables (read with fmi2GetBoolean).
     boolean_vrs: Vec<u32>,
     booleans: Vec<i32>,
+    /// Int64 variables (FMI 3.0, read with fmi3GetInt64), their names, and whether a value
+    /// beyond 2^53 (which a column of doubles cannot hold exactly) was reported already.
+    int64_vrs: Vec<u32>,
+    int64s: Vec<i64>,
+    int64_names: Vec<String>,
+    int64_reported: Vec<bool>,
 }
 
 impl Recorded {
@@ -796,6 +823,10 @@ impl Recorded {
             integers: Vec::new(),
             boolean_vrs: Vec::new(),
             booleans: Vec::new(),
+            int64_vrs: Vec::new(),
+            int64s: Vec::new(),
+            int64_names: Vec::new(),
+            int64_reported: Vec::new(),
         }
     }
 
@@ -813,6 +844,15 @@ impl Recorded {
                 &mut self.booleans,
                 vr,
             )),
+            VariableKind::Int64 => {
+                let before = self.int64_vrs.len();
+                let at = position_or_push(&mut self.int64_vrs, &mut self.int64s, vr);
+                if at == before {
+                    self.int64_names.push(variable.name.clone());
+                    self.int64_reported.push(false);
+                }
+                Slot::Int64(at)
+            }
             // Strings are refused before (`recorded_columns`).
             _ => {
                 let before = self.vrs.len();
@@ -826,12 +866,13 @@ impl Recorded {
         }
     }
 
-    /// The value in an Integer or Boolean `slot`, as FMI passes it.
+    /// The value in an Integer, Boolean or Int64 `slot`, exact.
     #[inline(always)]
-    fn integer(&self, slot: Slot) -> i32 {
+    fn integer(&self, slot: Slot) -> i64 {
         match slot {
-            Slot::Integer(at) => self.integers[at],
-            Slot::Boolean(at) => self.booleans[at],
+            Slot::Integer(at) => self.integers[at].into(),
+            Slot::Boolean(at) => self.booleans[at].into(),
+            Slot::Int64(at) => self.int64s[at],
             Slot::Real(_) => unreachable!("a Real slot feeds a Real input"),
         }
     }
@@ -843,6 +884,8 @@ impl Recorded {
             Slot::Real(at) => self.values[at],
             Slot::Integer(at) => f64::from(self.integers[at]),
             Slot::Boolean(at) => f64::from(u8::from(self.booleans[at] != 0)),
+            // The nearest double: exact up to 2^53 (larger values are reported).
+            Slot::Int64(at) => self.int64s[at] as f64,
         }
     }
 }
@@ -911,6 +954,7 @@ enum Slot {
     Real(usize),
     Integer(usize),
     Boolean(usize),
+    Int64(usize),
 }
 
 /// The connected inputs of one participant of one type.
@@ -937,6 +981,7 @@ struct Inputs {
     real: Feed<usize>,
     integer: Feed<Slot>,
     boolean: Feed<Slot>,
+    int64: Feed<Slot>,
     /// (type, input value reference) → its source, to refuse a second one.
     by_vr: HashMap<(Transport, u32), (usize, Slot)>,
     /// The participants that feed these inputs, each once.
@@ -954,6 +999,7 @@ impl Inputs {
 struct InputBuffers {
     real: Vec<f64>,
     integer: Vec<i32>,
+    int64: Vec<i64>,
 }
 
 /// Sets the inputs of `destination` to the recorded outputs they are connected to.
@@ -981,19 +1027,25 @@ fn set_inputs(
         let buffer = integer_values(&destination.boolean, recorded, &mut buffers.integer);
         instance.set_boolean(&destination.boolean.vrs, buffer)?;
     }
+    if !destination.int64.vrs.is_empty() {
+        let buffer = integer_values(&destination.int64, recorded, &mut buffers.int64);
+        instance.set_int64(&destination.int64.vrs, buffer)?;
+    }
     Ok(())
 }
 
-/// The values of an Integer or Boolean feed, in `buffer` (resized once, then reused).
+/// The values of an Integer, Boolean or Int64 feed, in `buffer` (resized once, then reused).
+/// A feed's sources are of its own transport, so each value fits `T`.
 #[inline(always)]
-fn integer_values<'b>(
+fn integer_values<'b, T: TryFrom<i64> + Default + Clone>(
     feed: &Feed<Slot>,
     recorded: &[Recorded],
-    buffer: &'b mut Vec<i32>,
-) -> &'b [i32] {
-    buffer.resize(feed.sources.len(), 0);
+    buffer: &'b mut Vec<T>,
+) -> &'b [T] {
+    buffer.resize(feed.sources.len(), T::default());
     for (value, &(i, slot)) in buffer.iter_mut().zip(&feed.sources) {
-        *value = recorded[i].integer(slot);
+        *value = T::try_from(recorded[i].integer(slot))
+            .unwrap_or_else(|_| unreachable!("an Integer or Boolean source holds an i32"));
     }
     buffer
 }
@@ -1014,10 +1066,44 @@ fn read_outputs(
     if !outputs.boolean_vrs.is_empty() {
         instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
     }
+    if !outputs.int64_vrs.is_empty() {
+        instance.get_int64(&outputs.int64_vrs, &mut outputs.int64s)?;
+        if outputs
+            .int64s
+            .iter()
+            .any(|v| v.unsigned_abs() > EXACT_IN_A_DOUBLE)
+        {
+            beyond_a_double(instance, outputs, t);
+        }
+    }
     if outputs.values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
         non_finite_outputs(instance, outputs, t, policy)
+    }
+}
+
+/// The largest magnitude up to which every integer is a double: 2^53.
+const EXACT_IN_A_DOUBLE: u64 = 1 << 53;
+
+/// Reports (once per variable) Int64 values that a column of the trajectory, which holds
+/// doubles, can only hold rounded; connections pass them on exactly.
+#[cold]
+#[inline(never)]
+fn beyond_a_double(instance: &InstanceHandle<'_>, outputs: &mut Recorded, t: f64) {
+    for (at, &value) in outputs.int64s.iter().enumerate() {
+        if value.unsigned_abs() <= EXACT_IN_A_DOUBLE || outputs.int64_reported[at] {
+            continue;
+        }
+        outputs.int64_reported[at] = true;
+        let line = format!(
+            "warning: {}: instance {:?}: Int64 {:?} is {value} at t = {t}, beyond 2^53: a recorded column holds it as the nearest double, {:e} (connected inputs get it exactly; reported once per variable)",
+            instance.fmu().path().display(),
+            instance.name(),
+            outputs.int64_names[at],
+            value as f64
+        );
+        instance.log_output().write(LogLevel::Warning, &line);
     }
 }
 
@@ -1290,6 +1376,10 @@ fn jacobi(
                 destination.integer.vrs.push(input_vr);
                 destination.integer.sources.push((i, slot));
             }
+            (Transport::Int64, _) => {
+                destination.int64.vrs.push(input_vr);
+                destination.int64.sources.push((i, slot));
+            }
             _ => {
                 destination.boolean.vrs.push(input_vr);
                 destination.boolean.sources.push((i, slot));
@@ -1302,7 +1392,9 @@ fn jacobi(
             Slot::Real(at) if !recorded[i].connected.contains(&at) => {
                 recorded[i].connected.push(at)
             }
-            Slot::Integer(_) | Slot::Boolean(_) if !recorded[i].connected_other.contains(&slot) => {
+            Slot::Integer(_) | Slot::Boolean(_) | Slot::Int64(_)
+                if !recorded[i].connected_other.contains(&slot) =>
+            {
                 recorded[i].connected_other.push(slot)
             }
             _ => {}
@@ -1629,11 +1721,23 @@ fn set_parameter(
             variable: name.to_string(),
             message: format!("is Boolean: {value} is neither 0 (false) nor 1 (true)"),
         }),
+        VariableKind::Int64 => {
+            let Some(integer) = exact_int64(value) else {
+                return Err(MasterError::Variable {
+                    origin: origin(),
+                    variable: name.to_string(),
+                    message: format!(
+                        "is Int64: {value:e} is not an integer of at most 2^53 in magnitude (a value given to the master is a double, exact only up to 2^53)"
+                    ),
+                });
+            };
+            instance.set_int64(&vr, &[integer])
+        }
         kind => Err(MasterError::Variable {
             origin: origin(),
             variable: name.to_string(),
             message: format!(
-                "is {kind:?}; only Real, Integer, Enumeration and Boolean parameters can be set"
+                "is {kind:?}; only Real, Integer, Enumeration, Boolean and Int64 parameters can be set"
             ),
         }),
     }
@@ -1676,7 +1780,7 @@ pub fn output_stride(interval: f64, step: f64) -> Result<u64, String> {
     Ok(whole as u64)
 }
 
-/// The recorded columns: by default every Real, Integer, Enumeration and Boolean output of
+/// The recorded columns: by default every Real, Integer, Enumeration, Boolean and Int64 output of
 /// each participant (participant order, then modelDescription order); else the named
 /// `Participant.variable`s, in the order given. Adds each to its participant's read set.
 fn recorded_columns(
@@ -1691,6 +1795,7 @@ fn recorded_columns(
                 | VariableKind::Integer
                 | VariableKind::Enumeration
                 | VariableKind::Boolean
+                | VariableKind::Int64
         )
     };
     let mut names = Vec::new();
@@ -1732,7 +1837,7 @@ fn recorded_columns(
         };
         if !recordable(found) {
             return Err(error(format!(
-                "is a {:?} variable; Real, Integer, Enumeration and Boolean ones can be recorded",
+                "is a {:?} variable; Real, Integer, Enumeration, Boolean and Int64 ones can be recorded",
                 found.kind
             )));
         }
@@ -1777,7 +1882,7 @@ fn step_through(
     let participants = instances.len();
     let mut input_values = InputBuffers::default();
     let mut previous: Vec<f64> = Vec::new();
-    let mut previous_other: Vec<i32> = Vec::new();
+    let mut previous_other: Vec<i64> = Vec::new();
     let mut changed = vec![false; participants];
     // Whether a participant's inputs were set since its outputs were last read: outputs
     // change only with the inputs between two steps, so only these are read again.
