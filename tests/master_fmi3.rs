@@ -479,43 +479,33 @@ fn arrays_are_sent_whole_with_the_elements_not_given() {
 }
 
 #[test]
-fn fmu_states_of_an_fmi3_fmu_are_refused_with_the_reason() {
-    let controller = Fmu::load(&shipped3("FSMC", false)).unwrap();
-    let plant = Fmu::load(&shipped_fmu("Plant")).unwrap();
-    let participants = [
-        Participant {
-            name: "FSMC".into(),
-            fmu: &controller,
-            parameters: Vec::new(),
-        },
-        Participant {
-            name: "Plant".into(),
-            fmu: &plant,
-            parameters: Vec::new(),
-        },
-    ];
-    let connections = connect_by_name(&participants);
-    let error = fsmc::master::snapshot_jacobi(
-        &participants,
-        &connections,
-        Options::new(0.0, 2.0, 1e-3),
-        1.0,
-    )
-    .unwrap_err()
-    .to_string();
+fn fmu_states_of_an_fmi3_fmu_that_does_not_declare_them_are_refused_with_the_reason() {
+    // probe3.xml declares neither canGetAndSetFMUState nor canSerializeFMUState.
+    let fmu = Fmu::load(&rig_fmu("probe3")).unwrap();
+    let participants = [Participant {
+        name: "Probe".into(),
+        fmu: &fmu,
+        parameters: Vec::new(),
+    }];
+    let error = fsmc::master::snapshot_jacobi(&participants, &[], Options::new(0.0, 1.0, 0.1), 0.5)
+        .unwrap_err()
+        .to_string();
     assert!(
-        error.contains("FSMC.fmu") && error.contains("FMI 3.0") && error.contains("FMI 2.0"),
+        error.contains("probe3.fmu")
+            && error.contains("canGetAndSetFMUState and canSerializeFMUState"),
         "{error}"
     );
     let log = std::sync::Arc::new(fsmc::master::LogOutput::stderr(
         fsmc::master::LogLevel::Error,
     ));
-    let mut instance = controller.instantiate("FSMC", log).unwrap();
+    let mut instance = fmu.instantiate("Probe", log).unwrap();
     let error = instance.get_fmu_state().unwrap_err().to_string();
     assert!(
-        error.contains("fmi2GetFMUstate") && error.contains("FMI 3.0"),
+        error.contains("fmi3GetFMUState") && error.contains("canGetAndSetFMUState=\"true\""),
         "{error}"
     );
+    let error = instance.save_state().unwrap_err().to_string();
+    assert!(error.contains("fmi3GetFMUState"), "{error}");
 }
 
 /// 2^53 + 1: the smallest positive integer a double cannot hold.

@@ -432,3 +432,148 @@ fn an_fmu_that_cannot_serialize_its_state_is_refused() {
     instance.free_fmu_state(state).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The study's FMUs exported as FMI 3.0 (`fmi3/` beside the 2.0 ones).
+fn fmu3_dir() -> PathBuf {
+    fmu_dir().join("fmi3")
+}
+
+#[test]
+fn an_fmi3_snapshot_continued_unchanged_equals_the_uninterrupted_run() {
+    let dir = fmu3_dir();
+    let controller = Fmu::load(&dir.join("FSMC_Heading.fmu")).unwrap();
+    let plant = Fmu::load(&dir.join("RemusSteering.fmu")).unwrap();
+    assert!(controller.description().is_fmi3() && plant.description().is_fmi3());
+    let participants = participants(&controller, &plant);
+    let connections: Vec<_> = CONNECTIONS
+        .iter()
+        .map(|c| parse_connection(c, &participants).unwrap())
+        .collect();
+    let cold = run_jacobi(&participants, &connections, quiet_options(0.0, STOP)).unwrap();
+    let (before, snapshot) =
+        snapshot_jacobi(&participants, &connections, quiet_options(0.0, STOP), UNTIL).unwrap();
+    assert_eq!((snapshot.index, before.len()), (2000, 2000));
+    for k in 0..before.len() {
+        assert_eq!(before.row(k), cold.row(k), "row {k}");
+    }
+    let changes = vec![Vec::new(), Vec::new()];
+    let warm = run_jacobi_from(
+        &participants,
+        &connections,
+        &snapshot,
+        &changes,
+        quiet_options(0.0, STOP),
+    )
+    .unwrap();
+    assert_eq!(warm.len(), cold.len() - 2000);
+    for k in 0..warm.len() {
+        let (w, c) = (warm.row(k), cold.row(k + 2000));
+        assert!(
+            w.iter().zip(c).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "row at {} s: {w:?} != {c:?}",
+            warm.time()[k]
+        );
+    }
+    // The state through bytes on a fresh instance: the same bytes again.
+    let log = Arc::new(LogOutput::stderr(LogLevel::Error));
+    let mut instance = controller.instantiate("again", log).unwrap();
+    instance.setup_experiment(0.0, Some(STOP)).unwrap();
+    instance.enter_initialization_mode().unwrap();
+    instance.exit_initialization_mode().unwrap();
+    let bytes = &snapshot.states[0].2;
+    instance.restore_state(bytes).unwrap();
+    assert_eq!(&instance.save_state().unwrap(), bytes);
+    instance.terminate().unwrap();
+}
+
+/// `cold_run` in the order a strict FMI 3.0 host keeps in Step Mode (no read after a set
+/// before the step): at each point the outputs are read first, then the set point (at 20 s)
+/// and the inputs are set, then both step.
+fn cold_run3(controller: &Fmu, plant: &Fmu, set_point: f64) -> (f64, f64) {
+    let log = Arc::new(LogOutput::stderr(LogLevel::Error));
+    let mut c = controller.instantiate("FSMC_Heading", log.clone()).unwrap();
+    let mut p = plant.instantiate("RemusSteering", log).unwrap();
+    for (instance, values) in [
+        (&mut c, &[("x_ref[3]", 0.0), ("sample_period", 0.01)][..]),
+        (
+            &mut p,
+            &[
+                ("U", 1.5),
+                ("psi0", 0.5),
+                ("sway_force", 2.0),
+                ("yaw_moment", 0.5),
+            ][..],
+        ),
+    ] {
+        instance.setup_experiment(0.0, Some(STOP)).unwrap();
+        for (name, value) in values {
+            let vr = vr(instance, name);
+            instance.set_real(&[vr], &[*value]).unwrap();
+        }
+        instance.enter_initialization_mode().unwrap();
+        instance.exit_initialization_mode().unwrap();
+    }
+    let x_in: Vec<u32> = ["x[1]", "x[2]", "x[3]"].map(|n| vr(&c, n)).to_vec();
+    let x_out: Vec<u32> = ["x[1]", "x[2]", "x[3]"].map(|n| vr(&p, n)).to_vec();
+    let (u_out, rudder_in, x_ref) = (vr(&c, "u"), vr(&p, "rudder"), vr(&c, "x_ref[3]"));
+    let steps = (STOP / STEP).round() as u64;
+    let k_until = (UNTIL / STEP).round() as u64;
+    let (mut final_heading, mut max_rudder) = (f64::NAN, 0.0f64);
+    for k in 0..=steps {
+        let t = k as f64 * STEP;
+        let mut x = [0.0; 3];
+        let mut u = [0.0];
+        p.get_real(&x_out, &mut x).unwrap();
+        c.get_real(&[u_out], &mut u).unwrap();
+        if k >= k_until {
+            final_heading = x[2] * DEG;
+            max_rudder = max_rudder.max((u[0] * DEG).abs());
+        }
+        if k == steps {
+            break;
+        }
+        if k == k_until {
+            c.set_real(&[x_ref], &[set_point]).unwrap();
+        }
+        c.set_real(&x_in, &x).unwrap();
+        p.set_real(&[rudder_in], &u).unwrap();
+        c.do_step(t, STEP).unwrap();
+        p.do_step(t, STEP).unwrap();
+    }
+    (final_heading, max_rudder)
+}
+
+#[test]
+fn a_warm_started_study_of_fmi3_fmus_equals_cold_runs_in_the_fmi3_call_order() {
+    let dir = scratch("equal3");
+    let study = warm_study(&dir, &fmu3_dir(), |t| {
+        t.replace("samples = 8", "samples = 4")
+    });
+    let out = dir.join("out");
+    ok(sweep(&study, &out, &["--threads", "2"]));
+    let rows = table(&out);
+    assert_eq!(rows.len(), 4);
+    let controller = Fmu::load(&fmu3_dir().join("FSMC_Heading.fmu")).unwrap();
+    let plant = Fmu::load(&fmu3_dir().join("RemusSteering.fmu")).unwrap();
+    let mut spread = Vec::new();
+    for row in &rows {
+        assert_eq!(row[6], "ok", "{row:?}");
+        let set_point: f64 = row[1].parse().unwrap();
+        let (final_heading, max_rudder) = cold_run3(&controller, &plant, set_point);
+        let (warm_heading, warm_rudder): (f64, f64) =
+            (row[2].parse().unwrap(), row[3].parse().unwrap());
+        assert!(
+            (warm_heading - final_heading).abs() <= 1e-12 * final_heading.abs().max(1.0),
+            "run {}: final heading warm {warm_heading:e} cold {final_heading:e}",
+            row[0]
+        );
+        assert!(
+            (warm_rudder - max_rudder).abs() <= 1e-12 * max_rudder.max(1.0),
+            "run {}: max rudder warm {warm_rudder:e} cold {max_rudder:e}",
+            row[0]
+        );
+        spread.push(final_heading);
+    }
+    assert!(spread.iter().any(|h| (h - spread[0]).abs() > 1.0));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -3,8 +3,8 @@
 //! Every error names the file, the field and the reason.
 
 use crate::master::{
-    Causality, Connection, FmiVersion, Fmu, LoadOptions, ModelDescription, Participant,
-    Variability, VariableKind, connect_by_name, parameter_value, parse_connection,
+    Causality, Connection, Fmu, LoadOptions, ModelDescription, Participant, Variability,
+    VariableKind, connect_by_name, parameter_value, parse_connection,
 };
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -1064,23 +1064,14 @@ impl Study {
                 }
                 for (spec, fmu) in specs.iter().zip(fmus) {
                     let d = fmu.description();
-                    if d.version == FmiVersion::V3 {
-                        return Err(fail(
-                            "warm_start",
-                            format!(
-                                "participant {} ({}) is an FMI 3.0 FMU: the warm start restores FMI 2.0 FMU states only (remove [warm_start])",
-                                spec.name,
-                                spec.fmu.display()
-                            ),
-                        ));
-                    }
                     if !(d.can_get_and_set_fmu_state && d.can_serialize_fmu_state) {
                         return Err(fail(
                             "warm_start",
                             format!(
-                                "participant {} ({}) does not declare canGetAndSetFMUstate=\"true\" and canSerializeFMUstate=\"true\" in its modelDescription.xml: its state cannot be serialized, so the runs cannot start from a shared state (remove [warm_start])",
+                                "participant {} ({}) does not declare {}=\"true\" in its modelDescription.xml: its state cannot be serialized, so the runs cannot start from a shared state (remove [warm_start])",
                                 spec.name,
-                                spec.fmu.display()
+                                spec.fmu.display(),
+                                fsmc_master::state_attributes(d.version)
                             ),
                         ));
                     }

@@ -1451,22 +1451,13 @@ fn jacobi(
     if let Phase::Until(_) = phase {
         for participant in participants {
             let description = participant.fmu.description();
-            if description.version == fsmc_fmi::FmiVersion::V3 {
-                return Err(MasterError::Library {
-                    fmu: participant.fmu.path().to_path_buf(),
-                    message: format!(
-                        "participant {}: an FMI 3.0 FMU: snapshots are supported for FMI 2.0 FMUs only",
-                        participant.name
-                    ),
-                }
-                .into());
-            }
             if !(description.can_get_and_set_fmu_state && description.can_serialize_fmu_state) {
                 return Err(MasterError::Library {
                     fmu: participant.fmu.path().to_path_buf(),
                     message: format!(
-                        "participant {}: the FMU does not declare canGetAndSetFMUstate=\"true\" and canSerializeFMUstate=\"true\" in its modelDescription.xml, so its state cannot be saved for a warm start",
-                        participant.name
+                        "participant {}: the FMU does not declare {}=\"true\" in its modelDescription.xml, so its state cannot be saved for a warm start",
+                        participant.name,
+                        state_attributes(description.version)
                     ),
                 }
                 .into());
@@ -1488,12 +1479,33 @@ fn jacobi(
         instance.exit_initialization_mode()?;
         if let Phase::From { snapshot, changes } = &phase {
             instance.restore_state(&snapshot.states[i].2)?;
-            for (name, value) in changes.get(i).map_or(&[][..], |c| &c[..]) {
-                set_parameter(&mut instance, participant, name, *value)?;
+            // FMI 3.0 forbids reading outputs after a set in Step Mode without a step: the
+            // changes then go in with the inputs of the snapshot's point, after its outputs
+            // are read (as a call-by-call run that changes them there would do).
+            if instance.outputs_follow_inputs() {
+                for (name, value) in changes.get(i).map_or(&[][..], |c| &c[..]) {
+                    set_parameter(&mut instance, participant, name, *value)?;
+                }
             }
         }
         instances.push(instance);
     }
+    let mut deferred_changes = |instances: &mut [InstanceHandle<'_>]| {
+        let Phase::From { changes, .. } = &phase else {
+            return Ok(());
+        };
+        for ((instance, participant), changed) in
+            instances.iter_mut().zip(participants).zip(*changes)
+        {
+            if instance.outputs_follow_inputs() {
+                continue;
+            }
+            for (name, value) in changed {
+                set_parameter(instance, participant, name, *value)?;
+            }
+        }
+        Ok(())
+    };
 
     // Every `stride`-th point, and the stop time.
     let multiples = |k: u64| k.div_ceil(stride);
@@ -1514,6 +1526,7 @@ fn jacobi(
         non_finite,
         cancel.as_deref(),
         &mut progress,
+        &mut deferred_changes,
     );
     if let Err(error) = stepped {
         return Err(Box::new(RunError {
@@ -1561,6 +1574,15 @@ fn jacobi(
         }
     }
     Ok((trajectory, snapshot))
+}
+
+/// The model description attributes that make an FMU's state serializable, as the version
+/// spells them.
+pub fn state_attributes(version: fsmc_fmi::FmiVersion) -> &'static str {
+    match version {
+        fsmc_fmi::FmiVersion::V2 => "canGetAndSetFMUstate and canSerializeFMUstate",
+        fsmc_fmi::FmiVersion::V3 => "canGetAndSetFMUState and canSerializeFMUState",
+    }
 }
 
 /// The index of the communication point `until`, which must be one (to a millionth of a
@@ -1872,6 +1894,7 @@ fn step_through(
     non_finite: NonFinite,
     cancel: Option<&AtomicBool>,
     progress: &mut Option<Box<dyn FnMut(f64)>>,
+    at_first_point: &mut dyn FnMut(&mut [InstanceHandle<'_>]) -> Result<(), MasterError>,
 ) -> Result<(), MasterError> {
     let Recording {
         pieces,
@@ -1889,10 +1912,14 @@ fn step_through(
     let mut inputs_set = vec![false; participants];
     // The next recorded point (every `stride`-th, and the last).
     let mut next_row = points.start.div_ceil(stride) * stride;
+    let first = points.start;
     for k in points {
         let t = grid.time(k);
         for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
             read_outputs(instance, outputs, t, non_finite)?;
+        }
+        if k == first {
+            at_first_point(instances)?;
         }
         for ((instance, destination), set) in instances.iter_mut().zip(inputs).zip(&mut inputs_set)
         {

@@ -186,66 +186,111 @@ pub(crate) struct Functions {
     pub states: Option<StateFunctions>,
 }
 
-/// `fmi2GetFMUstate` ... `fmi2DeSerializeFMUstate`.
+/// The FMU-state functions, `fmi2GetFMUstate` ... `fmi2DeSerializeFMUstate` or FMI 3.0's
+/// `fmi3GetFMUState` ... `fmi3DeserializeFMUState`: the same C shapes in both versions (the
+/// instance and the state are `void*`, the status an `int`; the bytes are `char` in 2.0 and
+/// `uint8_t` in 3.0, passed by pointer alike).
 #[derive(Clone, Copy)]
 pub(crate) struct StateFunctions {
     pub get: unsafe extern "C" fn(Component, *mut FmuStatePointer) -> Status,
     pub set: unsafe extern "C" fn(Component, FmuStatePointer) -> Status,
     pub free: unsafe extern "C" fn(Component, *mut FmuStatePointer) -> Status,
     pub serialized_size: unsafe extern "C" fn(Component, FmuStatePointer, *mut usize) -> Status,
-    pub serialize: unsafe extern "C" fn(Component, FmuStatePointer, *mut c_char, usize) -> Status,
+    pub serialize: unsafe extern "C" fn(Component, FmuStatePointer, *mut u8, usize) -> Status,
     pub deserialize:
-        unsafe extern "C" fn(Component, *const c_char, usize, *mut FmuStatePointer) -> Status,
+        unsafe extern "C" fn(Component, *const u8, usize, *mut FmuStatePointer) -> Status,
+}
+
+/// One of the FMU-state functions (an index into [`FMI2_STATE_NAMES`], [`FMI3_STATE_NAMES`]).
+#[derive(Clone, Copy)]
+pub(crate) enum StateCall {
+    Get,
+    Set,
+    Free,
+    SerializedSize,
+    Serialize,
+    Deserialize,
+}
+
+/// The FMU-state functions' names in FMI 2.0.
+pub(crate) const FMI2_STATE_NAMES: [&str; 6] = [
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+];
+
+/// The FMU-state functions' names in FMI 3.0.
+pub(crate) const FMI3_STATE_NAMES: [&str; 6] = [
+    "fmi3GetFMUState",
+    "fmi3SetFMUState",
+    "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState",
+    "fmi3DeserializeFMUState",
+];
+
+impl StateFunctions {
+    /// The six functions of `names`, or the first one missing.
+    pub(crate) fn resolve(library: &Library, names: &[&str; 6]) -> Result<StateFunctions, String> {
+        // SAFETY: each type is the prototype of that function in fmi2FunctionTypes.h and
+        // fmi3FunctionTypes.h (see the type's documentation); the pointers stay valid as long
+        // as `library` is loaded, which the owning `Fmu` guarantees.
+        unsafe {
+            Ok(StateFunctions {
+                get: symbol(library, names[StateCall::Get as usize])?,
+                set: symbol(library, names[StateCall::Set as usize])?,
+                free: symbol(library, names[StateCall::Free as usize])?,
+                serialized_size: symbol(library, names[StateCall::SerializedSize as usize])?,
+                serialize: symbol(library, names[StateCall::Serialize as usize])?,
+                deserialize: symbol(library, names[StateCall::Deserialize as usize])?,
+            })
+        }
+    }
+}
+
+/// Looks up one symbol of an FMU's library and copies the function pointer out of it; the
+/// error names the symbol and the loader's reason.
+///
+/// # Safety
+/// `T` must be the function pointer type of the C function `name`.
+pub(crate) unsafe fn symbol<T: Copy>(library: &Library, name: &str) -> Result<T, String> {
+    // SAFETY: the caller guarantees that `T` matches the symbol's C type.
+    unsafe { library.get::<T>(name) }
+        .map(|symbol| *symbol)
+        .map_err(|e| {
+            let reason = std::error::Error::source(&e)
+                .map_or_else(|| e.to_string(), |source| format!("{e}: {source}"));
+            format!("the FMU's library lacks the symbol {name}: {reason}")
+        })
 }
 
 impl Functions {
     /// Resolves every function; the error names the first missing symbol.
     pub(crate) fn resolve(library: &Library) -> Result<Functions, String> {
-        /// Looks up one symbol and copies the function pointer out of it.
-        ///
-        /// # Safety
-        /// `T` must be the function pointer type of the C function `name`.
-        unsafe fn get<T: Copy>(library: &Library, name: &str) -> Result<T, String> {
-            // SAFETY: the caller guarantees that `T` matches the symbol's C type.
-            unsafe { library.get::<T>(name) }
-                .map(|symbol| *symbol)
-                .map_err(|e| {
-                    let reason = std::error::Error::source(&e)
-                        .map_or_else(|| e.to_string(), |source| format!("{e}: {source}"));
-                    format!("the FMU's library lacks the symbol {name}: {reason}")
-                })
-        }
         // SAFETY: each type is the prototype of that function in fmi2FunctionTypes.h (FMI 2.0),
         // with fmi2Component = void*, fmi2Status/fmi2Boolean/fmi2Type = int, fmi2Real = double,
         // fmi2ValueReference = unsigned int, size_t = usize. The copied pointers stay valid as
         // long as `library` is loaded, which the owning `Fmu` guarantees.
         unsafe {
             Ok(Functions {
-                instantiate: get(library, "fmi2Instantiate")?,
-                free_instance: get(library, "fmi2FreeInstance")?,
-                setup_experiment: get(library, "fmi2SetupExperiment")?,
-                enter_initialization_mode: get(library, "fmi2EnterInitializationMode")?,
-                exit_initialization_mode: get(library, "fmi2ExitInitializationMode")?,
-                terminate: get(library, "fmi2Terminate")?,
-                reset: get(library, "fmi2Reset")?,
-                get_real: get(library, "fmi2GetReal")?,
-                set_real: get(library, "fmi2SetReal")?,
-                get_integer: get(library, "fmi2GetInteger").ok(),
-                set_integer: get(library, "fmi2SetInteger").ok(),
-                get_boolean: get(library, "fmi2GetBoolean").ok(),
-                set_boolean: get(library, "fmi2SetBoolean").ok(),
-                do_step: get(library, "fmi2DoStep")?,
-                states: (|| -> Result<StateFunctions, String> {
-                    Ok(StateFunctions {
-                        get: get(library, "fmi2GetFMUstate")?,
-                        set: get(library, "fmi2SetFMUstate")?,
-                        free: get(library, "fmi2FreeFMUstate")?,
-                        serialized_size: get(library, "fmi2SerializedFMUstateSize")?,
-                        serialize: get(library, "fmi2SerializeFMUstate")?,
-                        deserialize: get(library, "fmi2DeSerializeFMUstate")?,
-                    })
-                })()
-                .ok(),
+                instantiate: symbol(library, "fmi2Instantiate")?,
+                free_instance: symbol(library, "fmi2FreeInstance")?,
+                setup_experiment: symbol(library, "fmi2SetupExperiment")?,
+                enter_initialization_mode: symbol(library, "fmi2EnterInitializationMode")?,
+                exit_initialization_mode: symbol(library, "fmi2ExitInitializationMode")?,
+                terminate: symbol(library, "fmi2Terminate")?,
+                reset: symbol(library, "fmi2Reset")?,
+                get_real: symbol(library, "fmi2GetReal")?,
+                set_real: symbol(library, "fmi2SetReal")?,
+                get_integer: symbol(library, "fmi2GetInteger").ok(),
+                set_integer: symbol(library, "fmi2SetInteger").ok(),
+                get_boolean: symbol(library, "fmi2GetBoolean").ok(),
+                set_boolean: symbol(library, "fmi2SetBoolean").ok(),
+                do_step: symbol(library, "fmi2DoStep")?,
+                states: StateFunctions::resolve(library, &FMI2_STATE_NAMES).ok(),
             })
         }
     }

@@ -10,6 +10,7 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 
 use libloading::Library;
 
+use super::fmi2_api::{FMI3_STATE_NAMES, StateFunctions, symbol};
 use super::log::LogEnvironment;
 
 /// `fmi3Instance`
@@ -134,45 +135,35 @@ pub(crate) struct Functions {
         *mut bool,
         *mut f64,
     ) -> Status,
+    /// The FMU-state functions: optional (only FMUs that declare canGetAndSetFMUState /
+    /// canSerializeFMUState must export working ones).
+    pub states: Option<StateFunctions>,
 }
 
 impl Functions {
     /// Resolves every function; the error names the first missing symbol.
     pub(crate) fn resolve(library: &Library) -> Result<Functions, String> {
-        /// Looks up one symbol and copies the function pointer out of it.
-        ///
-        /// # Safety
-        /// `T` must be the function pointer type of the C function `name`.
-        unsafe fn get<T: Copy>(library: &Library, name: &str) -> Result<T, String> {
-            // SAFETY: the caller guarantees that `T` matches the symbol's C type.
-            unsafe { library.get::<T>(name) }
-                .map(|symbol| *symbol)
-                .map_err(|e| {
-                    let reason = std::error::Error::source(&e)
-                        .map_or_else(|| e.to_string(), |source| format!("{e}: {source}"));
-                    format!("the FMU's library lacks the symbol {name}: {reason}")
-                })
-        }
         // SAFETY: each type is the prototype of that function in fmi3FunctionTypes.h (FMI
         // 3.0), with the types of the module documentation. The copied pointers stay valid as
         // long as `library` is loaded, which the owning `Fmu` guarantees.
         unsafe {
             Ok(Functions {
-                instantiate_co_simulation: get(library, "fmi3InstantiateCoSimulation")?,
-                free_instance: get(library, "fmi3FreeInstance")?,
-                enter_initialization_mode: get(library, "fmi3EnterInitializationMode")?,
-                exit_initialization_mode: get(library, "fmi3ExitInitializationMode")?,
-                terminate: get(library, "fmi3Terminate")?,
-                reset: get(library, "fmi3Reset")?,
-                get_float64: get(library, "fmi3GetFloat64")?,
-                set_float64: get(library, "fmi3SetFloat64")?,
-                get_int32: get(library, "fmi3GetInt32").ok(),
-                set_int32: get(library, "fmi3SetInt32").ok(),
-                get_int64: get(library, "fmi3GetInt64").ok(),
-                set_int64: get(library, "fmi3SetInt64").ok(),
-                get_boolean: get(library, "fmi3GetBoolean").ok(),
-                set_boolean: get(library, "fmi3SetBoolean").ok(),
-                do_step: get(library, "fmi3DoStep")?,
+                instantiate_co_simulation: symbol(library, "fmi3InstantiateCoSimulation")?,
+                free_instance: symbol(library, "fmi3FreeInstance")?,
+                enter_initialization_mode: symbol(library, "fmi3EnterInitializationMode")?,
+                exit_initialization_mode: symbol(library, "fmi3ExitInitializationMode")?,
+                terminate: symbol(library, "fmi3Terminate")?,
+                reset: symbol(library, "fmi3Reset")?,
+                get_float64: symbol(library, "fmi3GetFloat64")?,
+                set_float64: symbol(library, "fmi3SetFloat64")?,
+                get_int32: symbol(library, "fmi3GetInt32").ok(),
+                set_int32: symbol(library, "fmi3SetInt32").ok(),
+                get_int64: symbol(library, "fmi3GetInt64").ok(),
+                set_int64: symbol(library, "fmi3SetInt64").ok(),
+                get_boolean: symbol(library, "fmi3GetBoolean").ok(),
+                set_boolean: symbol(library, "fmi3SetBoolean").ok(),
+                do_step: symbol(library, "fmi3DoStep")?,
+                states: StateFunctions::resolve(library, &FMI3_STATE_NAMES).ok(),
             })
         }
     }

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use libloading::Library;
 
 use super::MasterError;
-use super::fmi2_api::{self, CallbackFunctions};
+use super::fmi2_api::{self, CallbackFunctions, StateCall};
 use super::fmi3_api;
 use super::log::{LogEnvironment, LogLevel, LogOutput};
 use super::model_description::ModelDescription;
@@ -300,7 +300,7 @@ impl Fmu {
     }
 }
 
-/// An FMU state the FMU holds for one instance (`fmi2FMUstate`): from
+/// An FMU state the FMU holds for one instance (`fmi2FMUstate`, `fmi3FMUState`): from
 /// [`InstanceHandle::get_fmu_state`] or [`InstanceHandle::deserialize_fmu_state`], given back with
 /// [`InstanceHandle::free_fmu_state`] (else the FMU frees it in `fmi2FreeInstance`). Only the
 /// instance that made it accepts it.
@@ -309,13 +309,6 @@ pub struct FmuState {
     pointer: NonNull<c_void>,
     /// The component it belongs to (compared, never dereferenced).
     owner: *mut c_void,
-}
-
-/// Which FMU-state capability a function needs.
-#[derive(Clone, Copy)]
-enum StateCapability {
-    GetAndSet,
-    Serialize,
 }
 
 /// One FMU instance. Dropping it calls `fmi2FreeInstance` (`fmi3FreeInstance`).
@@ -688,45 +681,50 @@ impl InstanceHandle<'_> {
         self.check("fmi2Terminate", status, String::new)
     }
 
-    /// The FMU-state functions, if the model description declares the capability (and the
-    /// library exports them); else an error naming the FMU, the function and the attribute.
+    /// The FMU-state functions for `call`, if the model description declares the capability
+    /// (and the library exports them): the function table and the C name of `call`; else an
+    /// error naming the FMU, the function and the attribute.
     fn state_functions(
         &self,
-        function: &'static str,
-        capability: StateCapability,
-    ) -> Result<fmi2_api::StateFunctions, MasterError> {
+        call: StateCall,
+    ) -> Result<(fmi2_api::StateFunctions, &'static str), MasterError> {
+        let (exported, names, spelling) = match self.api {
+            Api::Fmi2(f) => (f.states, &fmi2_api::FMI2_STATE_NAMES, "FMUstate"),
+            Api::Fmi3(f) => (f.states, &fmi2_api::FMI3_STATE_NAMES, "FMUState"),
+        };
+        let function = names[call as usize];
         let refuse = |reason: String| MasterError::Library {
             fmu: self.fmu.path.clone(),
             message: format!("instance {:?}: {function}: {reason}", self.name),
         };
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => {
-                return Err(refuse(
-                    "FMU states of FMI 3.0 FMUs are not supported by this master (only FMI 2.0 ones)"
-                        .into(),
-                ));
-            }
-        };
         let description = &self.fmu.description;
-        let (declared, attribute) = match capability {
-            StateCapability::GetAndSet => (
-                description.can_get_and_set_fmu_state,
-                "canGetAndSetFMUstate",
-            ),
-            StateCapability::Serialize => (
+        let serializing = matches!(
+            call,
+            StateCall::SerializedSize | StateCall::Serialize | StateCall::Deserialize
+        );
+        let (declared, attribute) = if serializing {
+            (
                 description.can_get_and_set_fmu_state && description.can_serialize_fmu_state,
-                "canGetAndSetFMUstate and canSerializeFMUstate",
-            ),
+                format!("canGetAndSet{spelling} and canSerialize{spelling}"),
+            )
+        } else {
+            (
+                description.can_get_and_set_fmu_state,
+                format!("canGetAndSet{spelling}"),
+            )
         };
         if !declared {
             return Err(refuse(format!(
                 "the FMU does not declare {attribute}=\"true\" in its modelDescription.xml, so the master cannot save and restore its state"
             )));
         }
-        functions.states.ok_or_else(|| {
-            refuse("the model description declares FMU states, but the FMU's library does not export all of fmi2GetFMUstate ... fmi2DeSerializeFMUstate".into())
-        })
+        let functions = exported.ok_or_else(|| {
+            refuse(format!(
+                "the model description declares FMU states, but the FMU's library does not export all of {} ... {}",
+                names[0], names[5]
+            ))
+        })?;
+        Ok((functions, function))
     }
 
     fn check_owner(&self, function: &'static str, state: &FmuState) -> Result<(), MasterError> {
@@ -741,15 +739,16 @@ impl InstanceHandle<'_> {
         }
     }
 
-    /// `fmi2GetFMUstate`: a new FMU state holding the instance's current state.
+    /// `fmi2GetFMUstate` (`fmi3GetFMUState`): a new FMU state holding the instance's current
+    /// state.
     pub fn get_fmu_state(&mut self) -> Result<FmuState, MasterError> {
-        let functions = self.state_functions("fmi2GetFMUstate", StateCapability::GetAndSet)?;
+        let (functions, function) = self.state_functions(StateCall::Get)?;
         let mut pointer: fmi2_api::FmuStatePointer = std::ptr::null_mut();
         // SAFETY: a live component of this library; a valid out-pointer, NULL on entry (the
         // FMU then allocates a new state).
         let status = unsafe { (functions.get)(self.component(), &mut pointer) };
-        self.check("fmi2GetFMUstate", status, String::new)?;
-        self.owned_state("fmi2GetFMUstate", pointer)
+        self.check(function, status, String::new)?;
+        self.owned_state(function, pointer)
     }
 
     fn owned_state(
@@ -761,7 +760,7 @@ impl InstanceHandle<'_> {
             return Err(MasterError::Variable {
                 origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
                 variable: "FMU state".into(),
-                message: format!("{function} returned fmi2OK but no FMU state (NULL)"),
+                message: format!("{function} returned OK but no FMU state (NULL)"),
             });
         };
         Ok(FmuState {
@@ -770,82 +769,71 @@ impl InstanceHandle<'_> {
         })
     }
 
-    /// `fmi2SetFMUstate`: the instance takes the state `state` holds.
+    /// `fmi2SetFMUstate` (`fmi3SetFMUState`): the instance takes the state `state` holds.
     pub fn set_fmu_state(&mut self, state: &FmuState) -> Result<(), MasterError> {
-        let functions = self.state_functions("fmi2SetFMUstate", StateCapability::GetAndSet)?;
-        self.check_owner("fmi2SetFMUstate", state)?;
+        let (functions, function) = self.state_functions(StateCall::Set)?;
+        self.check_owner(function, state)?;
         // SAFETY: a live component of this library and a state it made (checked above).
         let status = unsafe { (functions.set)(self.component(), state.pointer.as_ptr()) };
-        self.check("fmi2SetFMUstate", status, String::new)
+        self.check(function, status, String::new)
     }
 
-    /// `fmi2FreeFMUstate`
+    /// `fmi2FreeFMUstate` (`fmi3FreeFMUState`)
     pub fn free_fmu_state(&mut self, state: FmuState) -> Result<(), MasterError> {
-        let functions = self.state_functions("fmi2FreeFMUstate", StateCapability::GetAndSet)?;
-        self.check_owner("fmi2FreeFMUstate", &state)?;
+        let (functions, function) = self.state_functions(StateCall::Free)?;
+        self.check_owner(function, &state)?;
         let mut pointer = state.pointer.as_ptr();
         // SAFETY: a live component of this library and a state it made, given back once
         // (`state` is consumed).
         let status = unsafe { (functions.free)(self.component(), &mut pointer) };
-        self.check("fmi2FreeFMUstate", status, String::new)
+        self.check(function, status, String::new)
     }
 
-    /// `fmi2SerializedFMUstateSize`
+    /// `fmi2SerializedFMUstateSize` (`fmi3SerializedFMUStateSize`)
     pub fn serialized_fmu_state_size(&mut self, state: &FmuState) -> Result<usize, MasterError> {
-        let functions =
-            self.state_functions("fmi2SerializedFMUstateSize", StateCapability::Serialize)?;
-        self.check_owner("fmi2SerializedFMUstateSize", state)?;
+        let (functions, function) = self.state_functions(StateCall::SerializedSize)?;
+        self.check_owner(function, state)?;
         let mut size = 0usize;
         // SAFETY: a live component, its own state, a valid out-pointer.
         let status = unsafe {
             (functions.serialized_size)(self.component(), state.pointer.as_ptr(), &mut size)
         };
-        self.check("fmi2SerializedFMUstateSize", status, String::new)?;
+        self.check(function, status, String::new)?;
         Ok(size)
     }
 
-    /// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate`: the state as bytes, which
-    /// [`InstanceHandle::deserialize_fmu_state`] of any instance of the same FMU (in this process or
-    /// another) turns back into a state.
+    /// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate` (FMI 3.0: `...FMUState`): the
+    /// state as bytes, which [`InstanceHandle::deserialize_fmu_state`] of any instance of the
+    /// same FMU (in this process or another) turns back into a state.
     pub fn serialize_fmu_state(&mut self, state: &FmuState) -> Result<Vec<u8>, MasterError> {
         let size = self.serialized_fmu_state_size(state)?;
-        let functions =
-            self.state_functions("fmi2SerializeFMUstate", StateCapability::Serialize)?;
+        let (functions, function) = self.state_functions(StateCall::Serialize)?;
         let mut bytes = vec![0u8; size];
         // SAFETY: a live component, its own state, a buffer of `size` bytes.
         let status = unsafe {
             (functions.serialize)(
                 self.component(),
                 state.pointer.as_ptr(),
-                bytes.as_mut_ptr().cast(),
+                bytes.as_mut_ptr(),
                 size,
             )
         };
-        self.check("fmi2SerializeFMUstate", status, || {
-            format!(" ({size} bytes)")
-        })?;
+        self.check(function, status, || format!(" ({size} bytes)"))?;
         Ok(bytes)
     }
 
-    /// `fmi2DeSerializeFMUstate`: a new FMU state from bytes of [`InstanceHandle::serialize_fmu_state`].
+    /// `fmi2DeSerializeFMUstate` (`fmi3DeserializeFMUState`): a new FMU state from bytes of
+    /// [`InstanceHandle::serialize_fmu_state`].
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuState, MasterError> {
-        let functions =
-            self.state_functions("fmi2DeSerializeFMUstate", StateCapability::Serialize)?;
+        let (functions, function) = self.state_functions(StateCall::Deserialize)?;
         let mut pointer: fmi2_api::FmuStatePointer = std::ptr::null_mut();
         // SAFETY: a live component, a buffer of `bytes.len()` bytes, a valid out-pointer.
         let status = unsafe {
-            (functions.deserialize)(
-                self.component(),
-                bytes.as_ptr().cast(),
-                bytes.len(),
-                &mut pointer,
-            )
+            (functions.deserialize)(self.component(), bytes.as_ptr(), bytes.len(), &mut pointer)
         };
         let size = bytes.len();
-        self.check("fmi2DeSerializeFMUstate", status, || {
-            format!(" ({size} bytes)")
-        })?;
-        self.owned_state("fmi2DeSerializeFMUstate", pointer)
+        self.check(function, status, || format!(" ({size} bytes)"))?;
+        self.owned_state(function, pointer)
     }
 
     /// The instance's current state as bytes (get, serialize, free).

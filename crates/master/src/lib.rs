@@ -56,6 +56,7 @@ pub use cosim::{
     Connection, MIN_STEP_IN_ULPS, NonFinite, Options, Participant, RunError, Snapshot, TimeGrid,
     Trajectory, connect_by_name, connect_descriptions_by_name, output_stride, parameter_value,
     parse_connection, parse_connection_between, run_jacobi, run_jacobi_from, snapshot_jacobi,
+    state_attributes,
 };
 pub use error::MasterError;
 pub use fmu::{Fmu, FmuState, InstanceHandle, LoadOptions, remove_stale_extraction_dirs};

@@ -23,9 +23,12 @@ pub fn unit_type_name(unit: &Unit) -> String {
         "m/s" => "Velocity".into(),
         "N" => "Force".into(),
         "N.m" => "Torque".into(),
+        // `/` spelled out: `kg.m` and `kg/m` must not both become `Float64_kg_m`.
         other => format!(
             "Float64_{}",
-            other.replace(|c: char| !c.is_ascii_alphanumeric(), "_")
+            other
+                .replace('/', "_per_")
+                .replace(|c: char| !c.is_ascii_alphanumeric(), "_")
         ),
     }
 }
