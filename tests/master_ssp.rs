@@ -468,3 +468,72 @@ fn bad_ssps_name_the_file_the_element_and_the_reason() {
         text(&output)
     );
 }
+
+/// Two REMUS steering plants, an output of the first (`source`) feeding the second's rudder (unit
+/// `rad`): `x[3]` (rad) is accepted, `x[2]` (rad/s) refused with the line and both units, in
+/// the FMI 2.0 and the FMI 3.0 export (whose units come through declared types).
+const TWO_PLANTS: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="Two">
+  <ssd:System name="Two">
+    <ssd:Elements>
+      <ssd:Component name="A" source="resources/RemusSteering.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="source" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="B" source="resources/RemusSteering.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="rudder" kind="input"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="A" startConnector="source" endElement="B" endConnector="rudder"/>
+    </ssd:Connections>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#;
+
+#[test]
+fn a_connection_between_different_units_is_refused_with_the_line_and_both_units() {
+    let s = Scratch::new("units");
+    for (version, fmu) in [
+        ("2.0", s.fmu("RemusSteering")),
+        ("3.0", s.dir.join("fmu/fmi3/RemusSteering.fmu")),
+    ] {
+        let write = |file: &str, source: &str| {
+            let path = s.path(file);
+            let mut writer = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+            let options = zip::write::SimpleFileOptions::default();
+            writer.start_file("SystemStructure.ssd", options).unwrap();
+            writer
+                .write_all(TWO_PLANTS.replace("\"source\"", source).as_bytes())
+                .unwrap();
+            writer
+                .start_file("resources/RemusSteering.fmu", options)
+                .unwrap();
+            writer.write_all(&std::fs::read(&fmu).unwrap()).unwrap();
+            writer.finish().unwrap();
+            path
+        };
+        let same = write(&format!("same{version}.ssp"), "\"x[3]\"");
+        System::from_ssp(&same, &LoadOptions::default())
+            .unwrap_or_else(|e| panic!("FMI {version}: rad to rad: {e}"));
+        let different = write(&format!("different{version}.ssp"), "\"x[2]\"");
+        let error = System::from_ssp(&different, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
+        for needed in [
+            &format!("different{version}.ssp!SystemStructure.ssd:18"),
+            "<Connection A.x[2] -> B.rudder>",
+            "A.x[2] is in \"rad/s\", B.rudder in \"rad\"",
+            "does not convert units",
+        ] {
+            assert!(
+                error.contains(needed),
+                "FMI {version}: {needed:?} in {error}"
+            );
+        }
+    }
+}

@@ -775,6 +775,14 @@ pub fn parse_connection_between(
             from.name, from.kind, to.name, to.kind
         )));
     }
+    if let (Some(from_unit), Some(to_unit)) = (&from.unit, &to.unit)
+        && from_unit != to_unit
+    {
+        return Err(error(format!(
+            "the units differ: the source {:?} is in {from_unit:?}, the destination {:?} in {to_unit:?}; the master does not convert units",
+            from.name, to.name
+        )));
+    }
     Ok(Connection {
         from: (from_index, from.value_reference),
         to: (to_index, to.value_reference),

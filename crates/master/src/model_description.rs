@@ -8,7 +8,7 @@
 
 use quick_xml::XmlVersion;
 use quick_xml::events::{BytesStart, Event};
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 
 use super::MasterError;
@@ -74,6 +74,8 @@ pub struct ScalarVariable {
     pub declared_type: Option<String>,
     /// The `description` attribute.
     pub description: Option<String>,
+    /// The unit: the type element's `unit` attribute, else that of its declared type.
+    pub unit: Option<String>,
     /// FMI 3.0 only: which declared variable and which of its elements this is.
     pub fmi3: Option<Fmi3Element>,
 }
@@ -109,6 +111,8 @@ pub struct SimpleType {
     pub description: Option<String>,
     /// The type element (`<Real>`, `<Integer>`, ..., `<Enumeration>`).
     pub kind: VariableKind,
+    /// The `unit` attribute of the type element.
+    pub unit: Option<String>,
     /// The `<Item>`s of an Enumeration in document order (empty for the other kinds).
     pub items: Vec<EnumerationItem>,
 }
@@ -361,6 +365,19 @@ impl Document {
         variables: Vec<ScalarVariable>,
         fmi3: Option<Fmi3Description>,
     ) -> ModelDescription {
+        let mut variables = variables;
+        let units: HashMap<&str, &str> = types
+            .list
+            .iter()
+            .filter_map(|t| Some((t.name.as_str(), t.unit.as_deref()?)))
+            .collect();
+        for variable in &mut variables {
+            if variable.unit.is_none()
+                && let Some(declared) = variable.declared_type.as_deref()
+            {
+                variable.unit = units.get(declared).map(|u| u.to_string());
+            }
+        }
         let attribute = |key: &str| self.root.get(key).unwrap_or_default().to_string();
         ModelDescription {
             fmi_version: attribute("fmiVersion"),
@@ -386,6 +403,8 @@ struct PendingType {
     description: Option<String>,
     /// FMI 2.0 names the kind by a child element, FMI 3.0 by the element itself.
     kind: Option<VariableKind>,
+    /// Likewise the `unit`.
+    unit: Option<String>,
     items: Vec<EnumerationItem>,
     /// The names in `items`.
     item_names: HashSet<String>,
@@ -414,6 +433,7 @@ impl TypeDefinitions {
             name: parser.required(element, "name")?.to_string(),
             description: element.text("description"),
             kind,
+            unit: element.text("unit"),
             items: Vec::new(),
             item_names: HashSet::new(),
         };
@@ -445,6 +465,7 @@ impl TypeDefinitions {
             ));
         }
         pending.kind = Some(kind);
+        pending.unit = element.text("unit");
         Ok(())
     }
 
@@ -502,6 +523,7 @@ impl TypeDefinitions {
             name: pending.name,
             description: pending.description,
             kind,
+            unit: pending.unit,
             items: pending.items,
         });
         Ok(())
@@ -903,8 +925,16 @@ impl<'a> Parser<'a> {
 /// A `<ScalarVariable>` whose type element has not been seen yet.
 struct PendingVariable {
     attributes: VariableAttributes,
-    /// The type element: kind, `start`, `declaredType`.
-    kind: Option<(VariableKind, Option<String>, Option<String>)>,
+    /// The type element.
+    kind: Option<TypeElement>,
+}
+
+/// The type element of a `<ScalarVariable>`: its kind, `start`, `declaredType` and `unit`.
+struct TypeElement {
+    kind: VariableKind,
+    start: Option<String>,
+    declared_type: Option<String>,
+    unit: Option<String>,
 }
 
 /// What only the FMI 2.0 reader knows: `<ScalarVariable>` with a type element inside, and
@@ -957,8 +987,12 @@ impl Reader for Reader2 {
                             ),
                         ));
                     }
-                    variable.kind =
-                        Some((kind, element.text("start"), element.text("declaredType")));
+                    variable.kind = Some(TypeElement {
+                        kind,
+                        start: element.text("start"),
+                        declared_type: element.text("declaredType"),
+                        unit: element.text("unit"),
+                    });
                 }
             }
             ([ROOT, "TypeDefinitions"], "SimpleType") => {
@@ -1006,7 +1040,13 @@ impl Reader2 {
         variable: PendingVariable,
     ) -> Result<(), MasterError> {
         let PendingVariable { attributes, kind } = variable;
-        let Some((kind, start, declared_type)) = kind else {
+        let Some(TypeElement {
+            kind,
+            start,
+            declared_type,
+            unit,
+        }) = kind
+        else {
             return Err(parser.no_type_element(attributes.line, "variable", &attributes.name));
         };
         parser.unique(
@@ -1024,6 +1064,7 @@ impl Reader2 {
             start,
             declared_type,
             description: attributes.description,
+            unit,
             fmi3: None,
         });
         Ok(())
@@ -1283,6 +1324,19 @@ mod tests {
         assert_eq!(variable.declared_type.as_deref(), Some("Law"));
         assert_eq!(md.declared_type(variable), Some(law));
         assert_eq!(md.declared_type(md.variable("psi").unwrap()), Some(angle));
+        // The unit comes from the declared type unless the variable gives its own.
+        assert_eq!(angle.unit.as_deref(), Some("rad"));
+        assert_eq!(md.variable("psi").unwrap().unit.as_deref(), Some("rad"));
+        let own = ModelDescription::parse(
+            &TYPES.replace(
+                "<Real declaredType=\"Angle\"/>",
+                "<Real declaredType=\"Angle\" unit=\"deg\"/>",
+            ),
+            "types.xml",
+        )
+        .unwrap();
+        assert_eq!(own.variable("psi").unwrap().unit.as_deref(), Some("deg"));
+        assert_eq!(md.variable("law").unwrap().unit, None);
         let n = md.variable("n").unwrap();
         assert_eq!(
             (n.declared_type.as_deref(), md.declared_type(n)),

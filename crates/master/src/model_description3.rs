@@ -60,6 +60,7 @@ struct Pending {
     start: Option<String>,
     declared_type: Option<String>,
     description: Option<String>,
+    unit: Option<String>,
     dimensions: Vec<(usize, Dimension)>,
 }
 
@@ -263,6 +264,7 @@ fn start_variable(
         description: attributes.description,
         start: element.text("start"),
         declared_type: element.text("declaredType"),
+        unit: element.text("unit"),
         dimensions: Vec::new(),
     })
 }
@@ -427,6 +429,7 @@ impl Parser<'_> {
                     start,
                     declared_type: variable.declared_type.clone(),
                     description: variable.description.clone(),
+                    unit: variable.unit.clone(),
                     fmi3: Some(Fmi3Element {
                         value_reference: variable.value_reference,
                         declared: position,
@@ -557,6 +560,8 @@ mod tests {
         let law = md.declared_type(md.variable("law").unwrap()).unwrap();
         assert_eq!(law.items_list(), "fsmc = 1, smc = 2");
         assert_eq!(md.simple_type("Time").unwrap().kind, VariableKind::Real);
+        assert_eq!(md.variable("time").unwrap().unit.as_deref(), Some("s"));
+        assert_eq!(md.variable("u").unwrap().unit, None);
 
         let fmi3 = md.fmi3.as_ref().unwrap();
         assert_eq!(fmi3.clocks, ["tick"]);

@@ -179,6 +179,20 @@ impl System {
                     ),
                 ));
             }
+            // The master passes numbers as they are: a value in one unit read as another
+            // would be wrong by a factor nobody sees.
+            if let (Some(from_unit), Some(to_unit)) = (&from.unit, &to.unit)
+                && from_unit != to_unit
+            {
+                return Err(ssp.error(
+                    c.line,
+                    format!(
+                        "<Connection {}.{} -> {}.{}>: the units differ: {}.{} is in {from_unit:?}, {}.{} in {to_unit:?}; this master does not convert units (connect variables of one unit, or give one of them no unit; docs/ssp.md)",
+                        c.start_element, c.start_connector, c.end_element, c.end_connector,
+                        c.start_element, c.start_connector, c.end_element, c.end_connector
+                    ),
+                ));
+            }
             connections.push(Connection {
                 from: (i, from.value_reference),
                 to: (j, to.value_reference),

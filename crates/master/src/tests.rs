@@ -105,6 +105,31 @@ fn parses_connections() {
 }
 
 #[test]
+fn a_connection_between_different_units_is_refused() {
+    let a = description(
+        "A",
+        &[
+            ("w", 0, "output", "Real unit=\"rad/s\""),
+            ("psi", 1, "output", "Real unit=\"rad\""),
+            ("free", 2, "output", "Real"),
+        ],
+    );
+    let b = description("B", &[("rudder", 5, "input", "Real unit=\"rad\"")]);
+    let table = [("A", &a), ("B", &b)];
+    let text = parse_connection_between("A.w=B.rudder", &table)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.contains("A.w=B.rudder") && text.contains("\"rad/s\"") && text.contains("in \"rad\""),
+        "{text}"
+    );
+    // The same unit, or a side without one, connects.
+    for spec in ["A.psi=B.rudder", "A.free=B.rudder"] {
+        parse_connection_between(spec, &table).unwrap();
+    }
+}
+
+#[test]
 fn a_variable_name_may_contain_dots_and_equals() {
     let a = description("A", &[("b.c='=d'", 0, "output", "Real")]);
     let b = description("B", &[("in.x", 1, "input", "Real")]);
