@@ -6,6 +6,8 @@
 //! (to 1e-12: restoring an FMU state is exact); the table is the same on 1 and 2 threads,
 //! from merged shards and resumed; a fixed parameter varied under warm start, a metric window before it
 //! and an FMU without canSerializeFMUstate are refused with the file, the field and the reason.
+//! The same with the FMI 3.0 exports of both FMUs (`fmi3/`): the snapshot continued unchanged,
+//! and the warm study against cold runs in the order a strict FMI 3.0 host keeps.
 
 mod laws_support;
 
@@ -109,73 +111,85 @@ fn quiet_options(start: f64, stop: f64) -> Options {
 }
 
 #[test]
-fn a_snapshot_continued_unchanged_equals_the_uninterrupted_run() {
-    let dir = fmu_dir();
-    let controller = Fmu::load(&dir.join("FSMC_Heading.fmu")).unwrap();
-    let plant = Fmu::load(&dir.join("RemusSteering.fmu")).unwrap();
-    let participants = participants(&controller, &plant);
-    let connections: Vec<_> = CONNECTIONS
-        .iter()
-        .map(|c| parse_connection(c, &participants).unwrap())
-        .collect();
-    let cold = run_jacobi(&participants, &connections, quiet_options(0.0, STOP)).unwrap();
-    let (before, snapshot) =
-        snapshot_jacobi(&participants, &connections, quiet_options(0.0, STOP), UNTIL).unwrap();
-    assert_eq!(snapshot.index, 2000);
-    assert_eq!(snapshot.time, 20.0);
-    // The rows before the snapshot's time are the cold run's.
-    assert_eq!(before.len(), 2000);
-    for k in 0..before.len() {
-        assert_eq!(before.row(k), cold.row(k), "row {k}");
-    }
-    // Taken twice, the same bytes (what every thread, shard and worker relies on).
-    let (_, again) =
-        snapshot_jacobi(&participants, &connections, quiet_options(0.0, STOP), UNTIL).unwrap();
-    assert_eq!(again, snapshot);
-    let changes = vec![Vec::new(), Vec::new()];
-    let warm = run_jacobi_from(
-        &participants,
-        &connections,
-        &snapshot,
-        &changes,
-        quiet_options(0.0, STOP),
-    )
-    .unwrap();
-    assert_eq!(warm.len(), cold.len() - 2000);
-    for k in 0..warm.len() {
-        assert_eq!(warm.time()[k].to_bits(), cold.time()[k + 2000].to_bits());
-        let (w, c) = (warm.row(k), cold.row(k + 2000));
+fn a_snapshot_continued_unchanged_equals_the_uninterrupted_run_in_both_versions() {
+    // The FMI 2.0 FMUs, and their FMI 3.0 exports.
+    for dir in [fmu_dir(), fmu3_dir()] {
+        let controller = Fmu::load(&dir.join("FSMC_Heading.fmu")).unwrap();
+        let plant = Fmu::load(&dir.join("RemusSteering.fmu")).unwrap();
+        let participants = participants(&controller, &plant);
+        let connections: Vec<_> = CONNECTIONS
+            .iter()
+            .map(|c| parse_connection(c, &participants).unwrap())
+            .collect();
+        let cold = run_jacobi(&participants, &connections, quiet_options(0.0, STOP)).unwrap();
+        let (before, snapshot) =
+            snapshot_jacobi(&participants, &connections, quiet_options(0.0, STOP), UNTIL).unwrap();
+        assert_eq!(snapshot.index, 2000);
+        assert_eq!(snapshot.time, 20.0);
+        // The rows before the snapshot's time are the cold run's.
+        assert_eq!(before.len(), 2000);
+        for k in 0..before.len() {
+            assert_eq!(before.row(k), cold.row(k), "row {k}");
+        }
+        // Taken twice, the same bytes (what every thread, shard and worker relies on).
+        let (_, again) =
+            snapshot_jacobi(&participants, &connections, quiet_options(0.0, STOP), UNTIL).unwrap();
+        assert_eq!(again, snapshot);
+        let changes = vec![Vec::new(), Vec::new()];
+        let warm = run_jacobi_from(
+            &participants,
+            &connections,
+            &snapshot,
+            &changes,
+            quiet_options(0.0, STOP),
+        )
+        .unwrap();
+        assert_eq!(warm.len(), cold.len() - 2000);
+        for k in 0..warm.len() {
+            assert_eq!(warm.time()[k].to_bits(), cold.time()[k + 2000].to_bits());
+            let (w, c) = (warm.row(k), cold.row(k + 2000));
+            assert!(
+                w.iter().zip(c).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "row at {} s: {w:?} != {c:?}",
+                warm.time()[k]
+            );
+        }
+        // The state through bytes on a fresh instance: the same bytes again.
+        let log = Arc::new(LogOutput::stderr(LogLevel::Error));
+        let mut instance = controller.instantiate("again", log).unwrap();
+        instance.setup_experiment(0.0, Some(STOP)).unwrap();
+        instance.enter_initialization_mode().unwrap();
+        instance.exit_initialization_mode().unwrap();
+        let bytes = &snapshot.states[0].2;
+        instance.restore_state(bytes).unwrap();
+        assert_eq!(&instance.save_state().unwrap(), bytes);
+        instance.terminate().unwrap();
+        // A fixed parameter cannot be changed at the snapshot's time.
+        let changes = vec![Vec::new(), vec![("U".to_string(), 1.2)]];
+        let error = run_jacobi_from(
+            &participants,
+            &connections,
+            &snapshot,
+            &changes,
+            quiet_options(0.0, STOP),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(
-            w.iter().zip(c).all(|(a, b)| a.to_bits() == b.to_bits()),
-            "row at {} s: {w:?} != {c:?}",
-            warm.time()[k]
+            error.contains("U") && error.contains("fixed parameter"),
+            "{error}"
         );
+        // Nor a snapshot time off the grid.
+        let error = snapshot_jacobi(
+            &participants,
+            &connections,
+            quiet_options(0.0, STOP),
+            20.005,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(error.contains("not a communication point"), "{error}");
     }
-    // A fixed parameter cannot be changed at the snapshot's time.
-    let changes = vec![Vec::new(), vec![("U".to_string(), 1.2)]];
-    let error = run_jacobi_from(
-        &participants,
-        &connections,
-        &snapshot,
-        &changes,
-        quiet_options(0.0, STOP),
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        error.contains("U") && error.contains("fixed parameter"),
-        "{error}"
-    );
-    // Nor a snapshot time off the grid.
-    let error = snapshot_jacobi(
-        &participants,
-        &connections,
-        quiet_options(0.0, STOP),
-        20.005,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(error.contains("not a communication point"), "{error}");
 }
 
 fn vr(instance: &InstanceHandle, name: &str) -> u32 {
@@ -187,9 +201,8 @@ fn vr(instance: &InstanceHandle, name: &str) -> u32 {
         .value_reference
 }
 
-/// (final heading, max |rudder command|) in degrees over [20 s, 40 s] of a cold run, driven
-/// call by call, whose set point steps to `set_point` at 20 s.
-fn cold_run(controller: &Fmu, plant: &Fmu, set_point: f64) -> (f64, f64) {
+/// The study's two FMUs instantiated with its fixed values and initialized, ready to step.
+fn started<'a>(controller: &'a Fmu, plant: &'a Fmu) -> (InstanceHandle<'a>, InstanceHandle<'a>) {
     let log = Arc::new(LogOutput::stderr(LogLevel::Error));
     let mut c = controller.instantiate("FSMC_Heading", log.clone()).unwrap();
     let mut p = plant.instantiate("RemusSteering", log).unwrap();
@@ -213,6 +226,13 @@ fn cold_run(controller: &Fmu, plant: &Fmu, set_point: f64) -> (f64, f64) {
         instance.enter_initialization_mode().unwrap();
         instance.exit_initialization_mode().unwrap();
     }
+    (c, p)
+}
+
+/// (final heading, max |rudder command|) in degrees over [20 s, 40 s] of a cold run, driven
+/// call by call, whose set point steps to `set_point` at 20 s.
+fn cold_run(controller: &Fmu, plant: &Fmu, set_point: f64) -> (f64, f64) {
+    let (mut c, mut p) = started(controller, plant);
     let x_in: Vec<u32> = ["x[1]", "x[2]", "x[3]"].map(|n| vr(&c, n)).to_vec();
     let x_out: Vec<u32> = ["x[1]", "x[2]", "x[3]"].map(|n| vr(&p, n)).to_vec();
     let (u_out, rudder_in, x_ref) = (vr(&c, "u"), vr(&p, "rudder"), vr(&c, "x_ref[3]"));
@@ -249,6 +269,31 @@ fn cold_run(controller: &Fmu, plant: &Fmu, set_point: f64) -> (f64, f64) {
     (final_heading, max_rudder)
 }
 
+/// Each warm row (set point, final heading, max rudder) equals the cold run `cold` of its set
+/// point to 1e-12, and the runs differ (the set point took effect).
+fn assert_rows_equal_cold_runs(rows: &[Vec<String>], cold: impl Fn(f64) -> (f64, f64)) {
+    let mut spread = Vec::new();
+    for row in rows {
+        assert_eq!(row[6], "ok", "{row:?}");
+        let set_point: f64 = row[1].parse().unwrap();
+        let (final_heading, max_rudder) = cold(set_point);
+        let (warm_heading, warm_rudder): (f64, f64) =
+            (row[2].parse().unwrap(), row[3].parse().unwrap());
+        assert!(
+            (warm_heading - final_heading).abs() <= 1e-12 * final_heading.abs().max(1.0),
+            "run {}: final heading warm {warm_heading:e} cold {final_heading:e}",
+            row[0]
+        );
+        assert!(
+            (warm_rudder - max_rudder).abs() <= 1e-12 * max_rudder.max(1.0),
+            "run {}: max rudder warm {warm_rudder:e} cold {max_rudder:e}",
+            row[0]
+        );
+        spread.push(final_heading);
+    }
+    assert!(spread.iter().any(|h| (h - spread[0]).abs() > 1.0));
+}
+
 fn table(out: &Path) -> Vec<Vec<String>> {
     std::fs::read_to_string(out.join("table.csv"))
         .unwrap()
@@ -269,27 +314,7 @@ fn a_warm_started_study_equals_cold_runs_that_step_the_set_point_at_until() {
     let fmus = fmu_dir();
     let controller = Fmu::load(&fmus.join("FSMC_Heading.fmu")).unwrap();
     let plant = Fmu::load(&fmus.join("RemusSteering.fmu")).unwrap();
-    let mut spread = Vec::new();
-    for row in &rows {
-        assert_eq!(row[6], "ok", "{row:?}");
-        let set_point: f64 = row[1].parse().unwrap();
-        let (final_heading, max_rudder) = cold_run(&controller, &plant, set_point);
-        let (warm_heading, warm_rudder): (f64, f64) =
-            (row[2].parse().unwrap(), row[3].parse().unwrap());
-        assert!(
-            (warm_heading - final_heading).abs() <= 1e-12 * final_heading.abs().max(1.0),
-            "run {}: final heading warm {warm_heading:e} cold {final_heading:e}",
-            row[0]
-        );
-        assert!(
-            (warm_rudder - max_rudder).abs() <= 1e-12 * max_rudder.max(1.0),
-            "run {}: max rudder warm {warm_rudder:e} cold {max_rudder:e}",
-            row[0]
-        );
-        spread.push(final_heading);
-    }
-    // The runs differ (the set point took effect), and the heading followed it.
-    assert!(spread.iter().any(|h| (h - spread[0]).abs() > 1.0));
+    assert_rows_equal_cold_runs(&rows, |set_point| cold_run(&controller, &plant, set_point));
 
     // The same table on 2 threads and from two merged shards.
     let two = dir.join("two");
@@ -438,81 +463,11 @@ fn fmu3_dir() -> PathBuf {
     fmu_dir().join("fmi3")
 }
 
-#[test]
-fn an_fmi3_snapshot_continued_unchanged_equals_the_uninterrupted_run() {
-    let dir = fmu3_dir();
-    let controller = Fmu::load(&dir.join("FSMC_Heading.fmu")).unwrap();
-    let plant = Fmu::load(&dir.join("RemusSteering.fmu")).unwrap();
-    assert!(controller.description().is_fmi3() && plant.description().is_fmi3());
-    let participants = participants(&controller, &plant);
-    let connections: Vec<_> = CONNECTIONS
-        .iter()
-        .map(|c| parse_connection(c, &participants).unwrap())
-        .collect();
-    let cold = run_jacobi(&participants, &connections, quiet_options(0.0, STOP)).unwrap();
-    let (before, snapshot) =
-        snapshot_jacobi(&participants, &connections, quiet_options(0.0, STOP), UNTIL).unwrap();
-    assert_eq!((snapshot.index, before.len()), (2000, 2000));
-    for k in 0..before.len() {
-        assert_eq!(before.row(k), cold.row(k), "row {k}");
-    }
-    let changes = vec![Vec::new(), Vec::new()];
-    let warm = run_jacobi_from(
-        &participants,
-        &connections,
-        &snapshot,
-        &changes,
-        quiet_options(0.0, STOP),
-    )
-    .unwrap();
-    assert_eq!(warm.len(), cold.len() - 2000);
-    for k in 0..warm.len() {
-        let (w, c) = (warm.row(k), cold.row(k + 2000));
-        assert!(
-            w.iter().zip(c).all(|(a, b)| a.to_bits() == b.to_bits()),
-            "row at {} s: {w:?} != {c:?}",
-            warm.time()[k]
-        );
-    }
-    // The state through bytes on a fresh instance: the same bytes again.
-    let log = Arc::new(LogOutput::stderr(LogLevel::Error));
-    let mut instance = controller.instantiate("again", log).unwrap();
-    instance.setup_experiment(0.0, Some(STOP)).unwrap();
-    instance.enter_initialization_mode().unwrap();
-    instance.exit_initialization_mode().unwrap();
-    let bytes = &snapshot.states[0].2;
-    instance.restore_state(bytes).unwrap();
-    assert_eq!(&instance.save_state().unwrap(), bytes);
-    instance.terminate().unwrap();
-}
-
 /// `cold_run` in the order a strict FMI 3.0 host keeps in Step Mode (no read after a set
 /// before the step): at each point the outputs are read first, then the set point (at 20 s)
 /// and the inputs are set, then both step.
 fn cold_run3(controller: &Fmu, plant: &Fmu, set_point: f64) -> (f64, f64) {
-    let log = Arc::new(LogOutput::stderr(LogLevel::Error));
-    let mut c = controller.instantiate("FSMC_Heading", log.clone()).unwrap();
-    let mut p = plant.instantiate("RemusSteering", log).unwrap();
-    for (instance, values) in [
-        (&mut c, &[("x_ref[3]", 0.0), ("sample_period", 0.01)][..]),
-        (
-            &mut p,
-            &[
-                ("U", 1.5),
-                ("psi0", 0.5),
-                ("sway_force", 2.0),
-                ("yaw_moment", 0.5),
-            ][..],
-        ),
-    ] {
-        instance.setup_experiment(0.0, Some(STOP)).unwrap();
-        for (name, value) in values {
-            let vr = vr(instance, name);
-            instance.set_real(&[vr], &[*value]).unwrap();
-        }
-        instance.enter_initialization_mode().unwrap();
-        instance.exit_initialization_mode().unwrap();
-    }
+    let (mut c, mut p) = started(controller, plant);
     let x_in: Vec<u32> = ["x[1]", "x[2]", "x[3]"].map(|n| vr(&c, n)).to_vec();
     let x_out: Vec<u32> = ["x[1]", "x[2]", "x[3]"].map(|n| vr(&p, n)).to_vec();
     let (u_out, rudder_in, x_ref) = (vr(&c, "u"), vr(&p, "rudder"), vr(&c, "x_ref[3]"));
@@ -555,25 +510,6 @@ fn a_warm_started_study_of_fmi3_fmus_equals_cold_runs_in_the_fmi3_call_order() {
     assert_eq!(rows.len(), 4);
     let controller = Fmu::load(&fmu3_dir().join("FSMC_Heading.fmu")).unwrap();
     let plant = Fmu::load(&fmu3_dir().join("RemusSteering.fmu")).unwrap();
-    let mut spread = Vec::new();
-    for row in &rows {
-        assert_eq!(row[6], "ok", "{row:?}");
-        let set_point: f64 = row[1].parse().unwrap();
-        let (final_heading, max_rudder) = cold_run3(&controller, &plant, set_point);
-        let (warm_heading, warm_rudder): (f64, f64) =
-            (row[2].parse().unwrap(), row[3].parse().unwrap());
-        assert!(
-            (warm_heading - final_heading).abs() <= 1e-12 * final_heading.abs().max(1.0),
-            "run {}: final heading warm {warm_heading:e} cold {final_heading:e}",
-            row[0]
-        );
-        assert!(
-            (warm_rudder - max_rudder).abs() <= 1e-12 * max_rudder.max(1.0),
-            "run {}: max rudder warm {warm_rudder:e} cold {max_rudder:e}",
-            row[0]
-        );
-        spread.push(final_heading);
-    }
-    assert!(spread.iter().any(|h| (h - spread[0]).abs() > 1.0));
+    assert_rows_equal_cold_runs(&rows, |set_point| cold_run3(&controller, &plant, set_point));
     let _ = std::fs::remove_dir_all(&dir);
 }

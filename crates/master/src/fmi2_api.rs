@@ -80,7 +80,7 @@ unsafe extern "C" fn free_memory(pointer: *mut c_void) {
 ///
 /// # Safety
 /// `text` is NULL or points to a NUL-terminated string valid for the duration of the call.
-unsafe fn c_text(text: FmiString) -> String {
+pub(crate) unsafe fn c_text(text: FmiString) -> String {
     if text.is_null() {
         String::new()
     } else {

@@ -6,11 +6,11 @@
 //! `fmi3Boolean` C99 `bool` (one byte, Rust `bool`), `fmi3ValueReference` `uint32_t`, and
 //! `size_t` is `usize`.
 
-use std::ffi::{CStr, c_char, c_int, c_void};
+use std::ffi::{c_char, c_int, c_void};
 
 use libloading::Library;
 
-use super::fmi2_api::{FMI3_STATE_NAMES, StateFunctions, symbol};
+use super::fmi2_api::{FMI3_STATE_NAMES, StateFunctions, c_text, symbol};
 use super::log::LogEnvironment;
 
 /// `fmi3Instance`
@@ -41,21 +41,6 @@ pub(crate) type LogMessageCallback =
 /// updates).
 pub(crate) type IntermediateUpdateCallback =
     unsafe extern "C" fn(InstanceEnvironment, f64, bool, bool, bool, bool, *mut bool, *mut f64);
-
-/// Reads a C string the FMU passed, NULL meaning empty.
-///
-/// # Safety
-/// `text` is NULL or points to a NUL-terminated string valid for the duration of the call.
-unsafe fn c_text(text: FmiString) -> String {
-    if text.is_null() {
-        String::new()
-    } else {
-        // SAFETY: non-NULL and NUL-terminated by the caller's contract.
-        unsafe { CStr::from_ptr(text) }
-            .to_string_lossy()
-            .into_owned()
-    }
-}
 
 /// The log callback the master hands to every FMI 3.0 instance.
 pub(crate) unsafe extern "C" fn log_message(

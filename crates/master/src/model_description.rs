@@ -328,23 +328,27 @@ pub(super) trait Reader {
     /// How `<CoSimulation>` spells the FMU-state capabilities (`canGetAndSetFMUstate`,
     /// `canSerializeFMUstate`; FMI 3.0 writes `FMUState`).
     const FMU_STATE_ATTRIBUTES: [&'static str; 2];
-    /// A start or empty tag below the root; `path` holds the open elements around it,
-    /// outermost first.
-    fn start(
-        &mut self,
-        parser: &Parser<'_>,
-        path: &[&str],
-        element: &Element,
-        is_empty: bool,
-    ) -> Result<(), MasterError>;
-    /// The end tag of `name` at `line`; `stack` holds the elements still open around it.
-    fn end(
-        &mut self,
-        parser: &Parser<'_>,
-        stack: &[String],
-        name: &str,
-        line: usize,
-    ) -> Result<(), MasterError>;
+    /// A start or empty tag below the root.
+    fn start(&mut self, parser: &Parser<'_>, tag: Tag<'_>) -> Result<(), MasterError>;
+    /// An end tag.
+    fn end(&mut self, parser: &Parser<'_>, tag: EndTag<'_>) -> Result<(), MasterError>;
+}
+
+/// A start or empty tag as [`Parser::walk`] hands it to a [`Reader`].
+#[derive(Clone, Copy)]
+pub(super) struct Tag<'t> {
+    /// The open elements around it, outermost first.
+    pub(super) path: &'t [&'t str],
+    pub(super) element: &'t Element,
+    pub(super) is_empty: bool,
+}
+
+/// An end tag: its name and line, and the elements still open around it.
+#[derive(Clone, Copy)]
+pub(super) struct EndTag<'t> {
+    pub(super) stack: &'t [String],
+    pub(super) name: &'t str,
+    pub(super) line: usize,
 }
 
 /// What both versions read the same way: the root, `<CoSimulation>`, `<DefaultExperiment>`.
@@ -798,7 +802,12 @@ impl<'a> Parser<'a> {
                     if stack.pop().as_deref() != Some(name.as_str()) {
                         return Err(self.error(line, format!("unexpected </{name}>")));
                     }
-                    reader.end(self, &stack, &name, line)?;
+                    let tag = EndTag {
+                        stack: &stack,
+                        name: &name,
+                        line,
+                    };
+                    reader.end(self, tag)?;
                     if stack.is_empty() {
                         seen_root_end = true;
                     }
@@ -882,7 +891,12 @@ impl<'a> Parser<'a> {
                     _ => {}
                 }
                 if !is_root {
-                    reader.start(self, &path, &element, is_empty)?;
+                    let tag = Tag {
+                        path: &path,
+                        element: &element,
+                        is_empty,
+                    };
+                    reader.start(self, tag)?;
                 }
             }
             if !is_empty {
@@ -955,14 +969,9 @@ impl Reader for Reader2 {
     const FMU_STATE_ATTRIBUTES: [&'static str; 2] =
         ["canGetAndSetFMUstate", "canSerializeFMUstate"];
 
-    fn start(
-        &mut self,
-        parser: &Parser<'_>,
-        path: &[&str],
-        element: &Element,
-        is_empty: bool,
-    ) -> Result<(), MasterError> {
-        match (path, element.name.as_str()) {
+    fn start(&mut self, parser: &Parser<'_>, tag: Tag<'_>) -> Result<(), MasterError> {
+        let (element, is_empty) = (tag.element, tag.is_empty);
+        match (tag.path, element.name.as_str()) {
             ([ROOT, "ModelVariables"], "ScalarVariable") => {
                 let variable = PendingVariable {
                     attributes: parser.variable_attributes(element)?,
@@ -1011,13 +1020,8 @@ impl Reader for Reader2 {
         Ok(())
     }
 
-    fn end(
-        &mut self,
-        parser: &Parser<'_>,
-        stack: &[String],
-        name: &str,
-        line: usize,
-    ) -> Result<(), MasterError> {
+    fn end(&mut self, parser: &Parser<'_>, tag: EndTag<'_>) -> Result<(), MasterError> {
+        let EndTag { stack, name, line } = tag;
         // Only at these exact paths was a pending variable or type opened (an element of the
         // same name deeper down, e.g. inside an annotation, is skipped like any unknown one).
         if name == "ScalarVariable" && is_path(stack, &[ROOT, "ModelVariables"]) {

@@ -12,8 +12,8 @@ use std::collections::{HashMap, HashSet};
 
 use super::MasterError;
 use super::model_description::{
-    Element, Fmi3Description, Fmi3Element, Fmi3Variable, ModelDescription, Parser, ROOT, Reader,
-    ScalarVariable, TypeDefinitions, VariableKind, is_path,
+    Element, EndTag, Fmi3Description, Fmi3Element, Fmi3Variable, ModelDescription, Parser, ROOT,
+    Reader, ScalarVariable, Tag, TypeDefinitions, VariableKind, is_path,
 };
 use fsmc_fmi::{BaseType3, Causality, FmiVersion, Variability};
 
@@ -100,14 +100,9 @@ impl Reader for Reader3 {
     const FMU_STATE_ATTRIBUTES: [&'static str; 2] =
         ["canGetAndSetFMUState", "canSerializeFMUState"];
 
-    fn start(
-        &mut self,
-        parser: &Parser<'_>,
-        path: &[&str],
-        element: &Element,
-        is_empty: bool,
-    ) -> Result<(), MasterError> {
-        match (path, element.name.as_str()) {
+    fn start(&mut self, parser: &Parser<'_>, tag: Tag<'_>) -> Result<(), MasterError> {
+        let (element, is_empty) = (tag.element, tag.is_empty);
+        match (tag.path, element.name.as_str()) {
             ([ROOT], "CoSimulation") => {
                 self.has_event_mode = parser.boolean(element, "hasEventMode")?.unwrap_or(false);
             }
@@ -166,13 +161,8 @@ impl Reader for Reader3 {
         Ok(())
     }
 
-    fn end(
-        &mut self,
-        parser: &Parser<'_>,
-        stack: &[String],
-        _name: &str,
-        _line: usize,
-    ) -> Result<(), MasterError> {
+    fn end(&mut self, parser: &Parser<'_>, tag: EndTag<'_>) -> Result<(), MasterError> {
+        let stack = tag.stack;
         if is_path(stack, &[ROOT, "ModelVariables"])
             && let Some(variable) = self.pending.take()
         {
