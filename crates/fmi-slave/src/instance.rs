@@ -62,68 +62,108 @@ impl Family {
             Family::Integer => "Integer",
         }
     }
+}
 
-    /// The [`Access`] flag of variables accessed through this family.
-    fn flag(self) -> u8 {
-        match self {
-            Family::Real => Access::REAL,
-            Family::Integer => Access::INTEGER,
-        }
+/// What a Get/Set call does to a value reference: read it, or set it before or after
+/// initialization (the settability rules differ).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Operation {
+    Read,
+    SetBeforeInit,
+    SetAfterInit,
+}
+
+/// A kind of call: its family and operation, as an index into [`Access::verdicts`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Call(usize);
+
+impl Call {
+    const COUNT: usize = 6;
+    const ALL: [(Family, Operation); Call::COUNT] = [
+        (Family::Real, Operation::Read),
+        (Family::Real, Operation::SetBeforeInit),
+        (Family::Real, Operation::SetAfterInit),
+        (Family::Integer, Operation::Read),
+        (Family::Integer, Operation::SetBeforeInit),
+        (Family::Integer, Operation::SetAfterInit),
+    ];
+
+    #[inline(always)]
+    fn of(family: Family, operation: Operation) -> Call {
+        let family = match family {
+            Family::Real => 0,
+            Family::Integer => 3,
+        };
+        let operation = match operation {
+            Operation::Read => 0,
+            Operation::SetBeforeInit => 1,
+            Operation::SetAfterInit => 2,
+        };
+        Call(family + operation)
+    }
+}
+
+/// The verdict of the rules that do not depend on the value (the variable's type and
+/// settability) on one value reference for one kind of call. Decided once per variable at
+/// instantiation by [`verdict`]; a call only looks it up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+enum Verdict {
+    /// Accepted (a Set still needs a finite value).
+    Open,
+    /// Accepted if the value (finite) is an item of the variable's enumeration.
+    Item,
+    /// A variable of the other family (`fmi2GetInteger` of a Real, ...).
+    OtherType,
+    /// Not settable in this state.
+    NotSettable,
+}
+
+/// The type and settability rules of the Get/Set calls, in this order: a variable of the
+/// call's family; for a set, settable in the call's state; an enumeration set through
+/// `fmi2SetInteger` must get one of its items.
+fn verdict(v: &Variable, family: Family, operation: Operation) -> Verdict {
+    let settable = match operation {
+        Operation::Read => true,
+        Operation::SetBeforeInit => v.settable_before_init(),
+        Operation::SetAfterInit => v.settable_after_init(),
+    };
+    if v.ty.access_name() != family.name() {
+        Verdict::OtherType
+    } else if !settable {
+        Verdict::NotSettable
+    } else if operation != Operation::Read && matches!(v.ty, VarType::Enumeration(_)) {
+        Verdict::Item
+    } else {
+        Verdict::Open
     }
 }
 
 /// What the access rules need to know of one variable, precomputed from the variable table
-/// at instantiation so that `fmi2Get*`/`fmi2Set*` do one bounds check and a flag test per
-/// value reference. The error messages still come from the [`Variable`] (on the cold path).
+/// at instantiation, so that `fmi2Get*`/`fmi2Set*` do one bounds check and one lookup per
+/// value reference. The messages come from the [`Variable`] (on the cold path), worded from
+/// the [`Refusal`] the rules gave. Eight bytes, so that a value reference indexes it with a
+/// shift.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C, align(8))]
 struct Access {
-    flags: u8,
-    /// Index into [`VariableTable::enumerations`] if `flags` has [`Access::ENUMERATION`].
-    enumeration: u32,
+    /// By [`Call`].
+    verdicts: [Verdict; Call::COUNT],
+    /// [`Variable::is_parameter`]
+    parameter: bool,
 }
 
 impl Access {
-    /// `fmi2GetReal`/`fmi2SetReal` (type Real).
-    const REAL: u8 = 1 << 0;
-    /// `fmi2GetInteger`/`fmi2SetInteger` (type Integer or Enumeration).
-    const INTEGER: u8 = 1 << 1;
-    /// [`Variable::settable_before_init`]
-    const SET_BEFORE_INIT: u8 = 1 << 2;
-    /// [`Variable::settable_after_init`]
-    const SET_AFTER_INIT: u8 = 1 << 3;
-    /// [`Variable::is_parameter`]
-    const PARAMETER: u8 = 1 << 4;
-    /// An enumeration: a value set must be one of its items.
-    const ENUMERATION: u8 = 1 << 5;
-
     fn of(v: &Variable) -> Access {
-        // The family is the type's access name.
-        let mut flags = [Family::Real, Family::Integer]
-            .into_iter()
-            .filter(|family| v.ty.access_name() == family.name())
-            .fold(0, |flags, family| flags | family.flag());
-        if v.settable_before_init() {
-            flags |= Access::SET_BEFORE_INIT;
+        Access {
+            verdicts: Call::ALL.map(|(family, operation)| verdict(v, family, operation)),
+            parameter: v.is_parameter(),
         }
-        if v.settable_after_init() {
-            flags |= Access::SET_AFTER_INIT;
-        }
-        if v.is_parameter() {
-            flags |= Access::PARAMETER;
-        }
-        let mut enumeration = 0;
-        if let VarType::Enumeration(e) = v.ty {
-            flags |= Access::ENUMERATION;
-            enumeration = e as u32;
-        }
-        Access { flags, enumeration }
     }
 
     /// One entry per value reference of `table`.
     fn table(table: &VariableTable) -> Box<[Access]> {
-        (0..table.len() as u32)
-            .map(|vr| Access::of(table.get(vr).expect("vr < len")))
-            .collect()
+        table.iter().map(|(_, v)| Access::of(v)).collect()
     }
 }
 
@@ -163,8 +203,8 @@ fn span(mut vrs: impl Iterator<Item = usize>) -> Range<usize> {
     }
 }
 
-/// Why a value reference of a Get/Set call is refused: decided once by [`readable`] or
-/// [`writable`] on the fast path and worded on the cold path.
+/// Why a value reference of a Get/Set call is refused: decided once, from the verdict
+/// ([`read_refusal`]) or by [`writable`], and only worded on the cold path.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Refusal {
     /// No such value reference.
@@ -178,39 +218,50 @@ enum Refusal {
     NotAnItem(usize, f64),
 }
 
-/// The rule of `fmi2Get<family>` at `vr`: a variable of that family.
+/// Why a Get call refuses a value reference whose verdict for the call is `verdict` (not
+/// open; `None`: an unknown value reference). A read has no rules on the value: its verdict
+/// is the whole decision.
 #[inline(always)]
-fn readable(access: &[Access], vr: u32, family: Family) -> Result<Access, Refusal> {
-    match access.get(vr as usize) {
-        None => Err(Refusal::Unknown),
-        Some(&a) if a.flags & family.flag() == 0 => Err(Refusal::OtherType),
-        Some(&a) => Ok(a),
+fn read_refusal(verdict: Option<Verdict>) -> Refusal {
+    match verdict {
+        None => Refusal::Unknown,
+        // A read's verdict is open or of the other type.
+        Some(_) => Refusal::OtherType,
     }
 }
 
-/// The rule of `fmi2Set<family>` at `vr`, in this order: readable, settable now (`settable`
-/// is the state's flag), a finite value, an item of its enumeration.
+/// The usual Set request at `vr`: a known value reference, open for `call`, a finite value.
+/// What it does not accept goes to [`settable`], which applies all the rules in their order.
 #[inline(always)]
+fn open_and_finite(access: &[Access], vr: u32, call: Call, value: f64) -> bool {
+    access
+        .get(vr as usize)
+        .is_some_and(|a| a.verdicts[call.0] == Verdict::Open)
+        && value.is_finite()
+}
+
+/// The rules of a Set call at `vr` with `value`, in this order: a known value reference (its
+/// `verdict` is `None` if it is unknown), its verdict (the type, settable now), a finite
+/// value, an item of its enumeration.
+#[inline(never)]
 fn writable(
-    access: &[Access],
-    enumerations: &[EnumerationType],
+    verdict: Option<Verdict>,
+    variables: &VariableTable,
     vr: u32,
-    family: Family,
-    settable: u8,
     value: f64,
-) -> Result<Access, Refusal> {
-    let a = readable(access, vr, family)?;
-    if a.flags & settable == 0 {
-        Err(Refusal::NotSettable)
-    } else if !value.is_finite() {
-        Err(Refusal::NotFinite(value))
-    } else if family == Family::Integer
-        && a.flags & Access::ENUMERATION != 0
-        && !is_item(enumerations, a.enumeration as usize, value)
-    {
-        Err(Refusal::NotAnItem(a.enumeration as usize, value))
-    } else {
-        Ok(a)
+) -> Result<(), Refusal> {
+    match verdict {
+        None => Err(Refusal::Unknown),
+        Some(Verdict::OtherType) => Err(Refusal::OtherType),
+        Some(Verdict::NotSettable) => Err(Refusal::NotSettable),
+        _ if !value.is_finite() => Err(Refusal::NotFinite(value)),
+        Some(Verdict::Item) => match variables.get(vr).map(|v| v.ty) {
+            Some(VarType::Enumeration(e)) if is_item(variables.enumerations(), e, value) => Ok(()),
+            Some(VarType::Enumeration(e)) => Err(Refusal::NotAnItem(e, value)),
+            // An item verdict is only given to enumerations.
+            _ => Err(Refusal::OtherType),
+        },
+        Some(Verdict::Open) => Ok(()),
     }
 }
 
@@ -659,29 +710,19 @@ impl<M: Model> Instance<M> {
             }
         }
         // Each value reference is checked as it is copied (one pass); the output array's
-        // content is unspecified when the call fails. The loop only finds the first refused
-        // value reference; why it is refused is decided again on the cold path.
+        // content is unspecified when the call fails. The lookup that accepts a value
+        // reference also says why it refuses one: the cold path only words it.
         let access = &self.access[..];
         let values = &self.values[..access.len()];
-        let flag = family.flag();
+        let call = Call::of(family, Operation::Read);
         for (&vr, out) in vrs.iter().zip(out) {
-            match access.get(vr as usize) {
-                Some(a) if a.flags & flag != 0 => *out = from_f64(values[vr as usize]),
-                _ => return self.refuse_read(function, family, vr),
+            let verdict = access.get(vr as usize).map(|a| a.verdicts[call.0]);
+            if verdict != Some(Verdict::Open) {
+                return self.refuse_value(function, family, vr, read_refusal(verdict));
             }
+            *out = from_f64(values[vr as usize]);
         }
         Status::Ok
-    }
-
-    /// The value reference `vr` of a Get call is not readable: says why.
-    #[cold]
-    #[inline(never)]
-    fn refuse_read(&mut self, function: Function, family: Family, vr: u32) -> Status {
-        let refusal = match readable(&self.access, vr, family) {
-            Err(refusal) => refusal,
-            Ok(_) => unreachable!("refuse_read of a readable value reference"),
-        };
-        self.refuse_value(function, family, vr, refusal)
     }
 
     #[inline]
@@ -727,75 +768,58 @@ impl<M: Model> Instance<M> {
         if self.state as u16 & function.allowed_states() == 0 {
             return self.illegal_call(function);
         }
-        let settable = if self.state == State::StepComplete {
-            Access::SET_AFTER_INIT
+        let operation = if self.state == State::StepComplete {
+            Operation::SetAfterInit
         } else {
-            Access::SET_BEFORE_INIT
+            Operation::SetBeforeInit
         };
-        // One test per value reference (of its family and settable now, a finite value, an
-        // item); which rule refused which value reference is decided on the cold path.
-        let required = family.flag() | settable;
-        let enumerations = self.model.variables().enumerations();
+        let call = Call::of(family, operation);
         let access = &self.access[..];
-        let accepted = vrs.iter().zip(values).all(|(&vr, &value)| {
-            let value = to_f64(value);
-            access.get(vr as usize).is_some_and(|a| {
-                a.flags & required == required
-                    && value.is_finite()
-                    && (family == Family::Real
-                        || a.flags & Access::ENUMERATION == 0
-                        || is_item(enumerations, a.enumeration as usize, value))
-            })
-        });
-        if !accepted {
-            return self.refuse_write(function, family, settable, vrs, values, to_f64);
+        // The usual request (every value reference open, every value finite) passes one test
+        // per value reference; any other goes through all the rules, which accept it (an
+        // enumeration's items) or give the first value reference they refuse and why.
+        let usual = vrs
+            .iter()
+            .zip(values)
+            .all(|(&vr, &value)| open_and_finite(access, vr, call, to_f64(value)));
+        if !usual {
+            if let Some((vr, refusal)) = self.first_refused(call, vrs, values, &to_f64) {
+                return self.refuse_value(function, family, vr, refusal);
+            }
         }
-        // The flags of all value references set, or-ed: one test for "a parameter" after.
-        let (mut flags, mut changed) = (0, false);
+        // Whether any of the value references set is a parameter: one test after the loop.
+        let (mut parameter, mut changed) = (false, false);
         let store = &mut self.values[..access.len()];
         for (&vr, &value) in vrs.iter().zip(values) {
             let value = to_f64(value);
-            flags |= access[vr as usize].flags;
+            parameter |= access[vr as usize].parameter;
             changed |= store[vr as usize].to_bits() != value.to_bits();
             store[vr as usize] = value;
         }
-        self.config_stale |= flags & Access::PARAMETER != 0;
+        self.config_stale |= parameter;
         // A host that sets the inputs it set before (held inputs) keeps the outputs
         // calculated for them.
         self.outputs_stale |= changed;
         Status::Ok
     }
 
-    /// A Set call that [`Instance::set_values`] refused: the first value reference that
-    /// [`writable`] refuses, and why.
+    /// The first value reference of a Set request that [`writable`] refuses, and why.
     #[cold]
     #[inline(never)]
-    fn refuse_write<T: Copy>(
-        &mut self,
-        function: Function,
-        family: Family,
-        settable: u8,
+    fn first_refused<T: Copy>(
+        &self,
+        call: Call,
         vrs: &[u32],
         values: &[T],
         to_f64: impl Fn(T) -> f64,
-    ) -> Status {
-        let enumerations = self.model.variables().enumerations();
-        let refused = vrs.iter().zip(values).find_map(|(&vr, &value)| {
-            writable(
-                &self.access,
-                enumerations,
-                vr,
-                family,
-                settable,
-                to_f64(value),
-            )
-            .err()
-            .map(|refusal| (vr, refusal))
-        });
-        match refused {
-            Some((vr, refusal)) => self.refuse_value(function, family, vr, refusal),
-            None => unreachable!("refuse_write of an accepted request"),
-        }
+    ) -> Option<(u32, Refusal)> {
+        let variables = self.model.variables();
+        vrs.iter().zip(values).find_map(|(&vr, &value)| {
+            let verdict = self.access.get(vr as usize).map(|a| a.verdicts[call.0]);
+            writable(verdict, variables, vr, to_f64(value))
+                .err()
+                .map(|refusal| (vr, refusal))
+        })
     }
 
     /// A call in a state the standard does not allow it in.
@@ -820,7 +844,7 @@ impl<M: Model> Instance<M> {
         self.fail(function, &message)
     }
 
-    /// The words for a refusal of [`readable`] or [`writable`] at `vr`.
+    /// The words for a refusal at `vr`.
     fn refusal_message(&self, family: Family, vr: u32, refusal: Refusal) -> String {
         let variables = self.model.variables();
         let unknown = || {
