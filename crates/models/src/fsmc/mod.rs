@@ -24,7 +24,7 @@ pub const ABOUT: &str = "<p>A filtered sliding mode controller (FSMC). An integr
             estimator's limit Ts*(beta + |CB| rho/epsilon) &lt; 2 at the sample period; at 1 or more a \
             message is logged). fmi2DoStep, fmi2Get* and fmi2Set* return fmi2OK or fmi2Error.</p>";
 
-use fsmc_control::fsmc::Evaluation;
+use fsmc_control::fsmc::{Evaluation, Fsmc};
 use fsmc_control::numbers::{readable, readable_roots};
 use fsmc_control::{
     BaselineGains, Controller, Design, Gains, IntegralAction, Law, PredictorGains, Readable,
@@ -684,17 +684,28 @@ impl Model for FsmcModel {
             // A fresh evaluation is sampled in its own arm, not through a reference shared
             // with the reused one: so it stays in registers instead of being copied through
             // the stack on the law's critical path.
-            1 => {
-                r.controller.prepare(ts);
-                match reused {
-                    Some(evaluation) => sample(r, evaluation, ts),
+            // The FSMC, the usual law, is told from the others once for the whole sample.
+            1 => match &mut r.controller {
+                Controller::Fsmc(fsmc) => match reused {
+                    Some(evaluation) => sample_fsmc(fsmc, &mut r.held, evaluation, ts),
                     None => {
                         let (x, x_ref) = inputs(values, &self.vars);
-                        let evaluation = r.controller.evaluate(x, x_ref);
-                        sample(r, &evaluation, ts)
+                        let evaluation = fsmc.evaluate(x, x_ref);
+                        sample_fsmc(fsmc, &mut r.held, &evaluation, ts)
+                    }
+                },
+                _ => {
+                    r.controller.prepare(ts);
+                    match reused {
+                        Some(evaluation) => sample(r, evaluation, ts),
+                        None => {
+                            let (x, x_ref) = inputs(values, &self.vars);
+                            let evaluation = r.controller.evaluate(x, x_ref);
+                            sample(r, &evaluation, ts)
+                        }
                     }
                 }
-            }
+            },
             _ => several_samples(r, reused, inputs(values, &self.vars), (h, ts, samples), log),
         };
         // The state moved on (or stayed between samples): the stored evaluation is not
@@ -730,6 +741,34 @@ fn step_size_check(r: &mut Running, h: f64, log: &mut dyn Log) -> Result<(), Str
 /// (clamped to finite limits: parameters are finite).
 #[inline(always)]
 fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), String> {
+    match &mut r.controller {
+        Controller::Fsmc(fsmc) => sample_fsmc(fsmc, &mut r.held, evaluation, ts),
+        controller => {
+            check_sample(evaluation, ts)?;
+            advance_baseline(controller, evaluation, ts)?;
+            r.held = evaluation.signals;
+            Ok(())
+        }
+    }
+}
+
+/// [`sample`] for the FSMC.
+#[inline(always)]
+fn sample_fsmc(
+    fsmc: &mut Fsmc,
+    held: &mut Signals,
+    evaluation: &Evaluation,
+    ts: f64,
+) -> Result<(), String> {
+    check_sample(evaluation, ts)?;
+    fsmc.advance(evaluation, ts);
+    *held = evaluation.signals;
+    Ok(())
+}
+
+/// The checks of a sample before it changes anything: finite signals and a finite next ẑ.
+#[inline(always)]
+fn check_sample(evaluation: &Evaluation, ts: f64) -> Result<(), String> {
     let s = &evaluation.signals;
     let next_z_hat = evaluation.z_hat + ts * evaluation.z_hat_rate;
     // `v * 0.0` is 0 for a finite `v` and NaN otherwise: one test for all four. In this
@@ -739,13 +778,6 @@ fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), Strin
     if (s.omega * 0.0 + s.d_hat * 0.0) + (next_z_hat * 0.0 + s.sigma_hat * 0.0) != 0.0 {
         return Err(not_finite_step(evaluation, ts));
     }
-    match &mut r.controller {
-        Controller::Fsmc(fsmc) => {
-            fsmc.advance(evaluation, ts);
-        }
-        controller => advance_baseline(controller, evaluation, ts)?,
-    }
-    r.held = evaluation.signals;
     Ok(())
 }
 
