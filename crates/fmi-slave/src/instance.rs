@@ -1,12 +1,16 @@
 //! One FMU instance in safe Rust: the FMI 2.0 Co-Simulation state machine, the value store
-//! with its access rules, lazy output evaluation, and logging. The `extern "C"` shell in
+//! with its access rules (`access.rs`), lazy output evaluation, and logging. The `extern "C"` shell in
 //! `ffi.rs` turns C pointers into slices and calls these methods.
 
+use super::access::{
+    Access, Call, Family, Operation, Refusal, Verdict, is_item, open_and_finite, read_refusal,
+    writable,
+};
 use super::fmu_state::Snapshot;
 use super::model::{Log, Model, RestoredTimes, Step};
 pub use super::state_machine::{Function, State};
 use super::time;
-use super::variables::{Causality, EnumerationType, VarType, Variable, VariableTable};
+use super::variables::{Causality, VarType};
 use std::ops::Range;
 
 /// `fmi2Status` (and `fmi3Status`): one definition for the whole project.
@@ -47,126 +51,6 @@ impl StatusKind {
     }
 }
 
-/// Which `fmi2Get*`/`fmi2Set*` family a call belongs to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Family {
-    Real,
-    Integer,
-}
-
-impl Family {
-    /// The FMI type name, as [`VarType::access_name`] gives it.
-    fn name(self) -> &'static str {
-        match self {
-            Family::Real => "Real",
-            Family::Integer => "Integer",
-        }
-    }
-}
-
-/// What a Get/Set call does to a value reference: read it, or set it before or after
-/// initialization (the settability rules differ).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Operation {
-    Read,
-    SetBeforeInit,
-    SetAfterInit,
-}
-
-/// A kind of call: its family and operation, as an index into [`Access::verdicts`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Call(usize);
-
-impl Call {
-    const COUNT: usize = 6;
-    const ALL: [(Family, Operation); Call::COUNT] = [
-        (Family::Real, Operation::Read),
-        (Family::Real, Operation::SetBeforeInit),
-        (Family::Real, Operation::SetAfterInit),
-        (Family::Integer, Operation::Read),
-        (Family::Integer, Operation::SetBeforeInit),
-        (Family::Integer, Operation::SetAfterInit),
-    ];
-
-    #[inline(always)]
-    fn of(family: Family, operation: Operation) -> Call {
-        let family = match family {
-            Family::Real => 0,
-            Family::Integer => 3,
-        };
-        let operation = match operation {
-            Operation::Read => 0,
-            Operation::SetBeforeInit => 1,
-            Operation::SetAfterInit => 2,
-        };
-        Call(family + operation)
-    }
-}
-
-/// The verdict of the rules that do not depend on the value (the variable's type and
-/// settability) on one value reference for one kind of call. Decided once per variable at
-/// instantiation by [`verdict`]; a call only looks it up.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-enum Verdict {
-    /// Accepted (a Set still needs a finite value).
-    Open,
-    /// Accepted if the value (finite) is an item of the variable's enumeration.
-    Item,
-    /// A variable of the other family (`fmi2GetInteger` of a Real, ...).
-    OtherType,
-    /// Not settable in this state.
-    NotSettable,
-}
-
-/// The type and settability rules of the Get/Set calls, in this order: a variable of the
-/// call's family; for a set, settable in the call's state; an enumeration set through
-/// `fmi2SetInteger` must get one of its items.
-fn verdict(v: &Variable, family: Family, operation: Operation) -> Verdict {
-    let settable = match operation {
-        Operation::Read => true,
-        Operation::SetBeforeInit => v.settable_before_init(),
-        Operation::SetAfterInit => v.settable_after_init(),
-    };
-    if v.ty.access_name() != family.name() {
-        Verdict::OtherType
-    } else if !settable {
-        Verdict::NotSettable
-    } else if operation != Operation::Read && matches!(v.ty, VarType::Enumeration(_)) {
-        Verdict::Item
-    } else {
-        Verdict::Open
-    }
-}
-
-/// What the access rules need to know of one variable, precomputed from the variable table
-/// at instantiation, so that `fmi2Get*`/`fmi2Set*` do one bounds check and one lookup per
-/// value reference. The messages come from the [`Variable`] (on the cold path), worded from
-/// the [`Refusal`] the rules gave. Eight bytes, so that a value reference indexes it with a
-/// shift.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(C, align(8))]
-struct Access {
-    /// By [`Call`].
-    verdicts: [Verdict; Call::COUNT],
-    /// [`Variable::is_parameter`]
-    parameter: bool,
-}
-
-impl Access {
-    fn of(v: &Variable) -> Access {
-        Access {
-            verdicts: Call::ALL.map(|(family, operation)| verdict(v, family, operation)),
-            parameter: v.is_parameter(),
-        }
-    }
-
-    /// One entry per value reference of `table`.
-    fn table(table: &VariableTable) -> Box<[Access]> {
-        table.iter().map(|(_, v)| Access::of(v)).collect()
-    }
-}
-
 /// Copies `block` to `saved` (same length). The common block of four outputs is copied
 /// without a loop, where `copy_from_slice` calls `memcpy`.
 #[inline(always)]
@@ -201,76 +85,6 @@ fn span(mut vrs: impl Iterator<Item = usize>) -> Range<usize> {
         Some(first) => first..vrs.last().unwrap_or(first) + 1,
         None => 0..0,
     }
-}
-
-/// Why a value reference of a Get/Set call is refused: decided once, from the verdict
-/// ([`read_refusal`]) or by [`writable`], and only worded on the cold path.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Refusal {
-    /// No such value reference.
-    Unknown,
-    /// A variable of the other family (`fmi2GetInteger` of a Real, ...).
-    OtherType,
-    /// Not settable in the current state.
-    NotSettable,
-    NotFinite(f64),
-    /// Not an item of the variable's enumeration type (its index).
-    NotAnItem(usize, f64),
-}
-
-/// Why a Get call refuses a value reference whose verdict for the call is `verdict` (not
-/// open; `None`: an unknown value reference). A read has no rules on the value: its verdict
-/// is the whole decision.
-#[inline(always)]
-fn read_refusal(verdict: Option<Verdict>) -> Refusal {
-    match verdict {
-        None => Refusal::Unknown,
-        // A read's verdict is open or of the other type.
-        Some(_) => Refusal::OtherType,
-    }
-}
-
-/// The usual Set request at `vr`: a known value reference, open for `call`, a finite value.
-/// What it does not accept goes to [`settable`], which applies all the rules in their order.
-#[inline(always)]
-fn open_and_finite(access: &[Access], vr: u32, call: Call, value: f64) -> bool {
-    access
-        .get(vr as usize)
-        .is_some_and(|a| a.verdicts[call.0] == Verdict::Open)
-        && value.is_finite()
-}
-
-/// The rules of a Set call at `vr` with `value`, in this order: a known value reference (its
-/// `verdict` is `None` if it is unknown), its verdict (the type, settable now), a finite
-/// value, an item of its enumeration.
-#[inline(never)]
-fn writable(
-    verdict: Option<Verdict>,
-    variables: &VariableTable,
-    vr: u32,
-    value: f64,
-) -> Result<(), Refusal> {
-    match verdict {
-        None => Err(Refusal::Unknown),
-        Some(Verdict::OtherType) => Err(Refusal::OtherType),
-        Some(Verdict::NotSettable) => Err(Refusal::NotSettable),
-        _ if !value.is_finite() => Err(Refusal::NotFinite(value)),
-        Some(Verdict::Item) => match variables.get(vr).map(|v| v.ty) {
-            Some(VarType::Enumeration(e)) if is_item(variables.enumerations(), e, value) => Ok(()),
-            Some(VarType::Enumeration(e)) => Err(Refusal::NotAnItem(e, value)),
-            // An item verdict is only given to enumerations.
-            _ => Err(Refusal::OtherType),
-        },
-        Some(Verdict::Open) => Ok(()),
-    }
-}
-
-/// `value` is an item of enumeration `e`.
-fn is_item(enumerations: &[EnumerationType], e: usize, value: f64) -> bool {
-    enumerations[e]
-        .items
-        .iter()
-        .any(|(_, item, _)| *item as f64 == value)
 }
 
 const LENGTH_MISMATCH: &str = "value reference and value arrays differ in length";

@@ -1,6 +1,7 @@
 //! A generic FMI 2.0 and 3.0 Co-Simulation implementation. It knows models only through the
 //! [`Model`] trait and their [`VariableTable`]; nothing here is about sliding modes.
 
+mod access;
 pub mod ffi;
 pub mod ffi3;
 pub mod fmi3;
