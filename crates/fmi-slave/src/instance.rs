@@ -1,6 +1,6 @@
 //! One FMU instance in safe Rust: the FMI 2.0 Co-Simulation state machine, the value store
-//! with its access rules (`access.rs`), lazy output evaluation, and logging. The `extern "C"` shell in
-//! `ffi.rs` turns C pointers into slices and calls these methods.
+//! with its access rules (`access.rs`), lazy output evaluation, and logging. The `extern "C"`
+//! shell in `ffi.rs` turns C pointers into slices and calls these methods.
 
 use super::access::{
     Access, Call, Family, Operation, Refusal, Verdict, is_item, open_and_finite, read_refusal,
