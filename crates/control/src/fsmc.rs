@@ -133,6 +133,21 @@ fn products_of_order<const N: usize>(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]
     }
 }
 
+/// [`error_products`] of order `N` with `x` then `x_ref` at the start of `inputs`.
+#[inline(always)]
+fn products_side_by_side<const N: usize>(rows: &[[f64; 4]], inputs: &[f64]) -> [f64; 4] {
+    let (Ok(rows), Some((x, rest))) = (
+        <&[[f64; 4]; N]>::try_from(rows),
+        inputs.split_first_chunk::<N>(),
+    ) else {
+        panic!("order {N}: {} rows, {} inputs", rows.len(), inputs.len());
+    };
+    let Some(x_ref) = rest.first_chunk::<N>() else {
+        panic!("order {N}: {} inputs", inputs.len());
+    };
+    products(rows, x, x_ref)
+}
+
 #[inline(always)]
 fn products(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
     let mut sums = [-0.0; 4];
@@ -285,7 +300,31 @@ impl Fsmc {
     pub fn evaluate(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         debug_assert_eq!(x.len(), self.rows.len());
         debug_assert_eq!(x_ref.len(), self.rows.len());
-        let [z, surface_x, surface_rate_x, ca_x] = error_products(&self.rows, x, x_ref);
+        self.evaluate_with(error_products(&self.rows, x, x_ref))
+    }
+
+    /// [`Fsmc::evaluate`] with `x` and `x_ref` side by side: `inputs` starts with `x` and then
+    /// `x_ref` (as an FMU's value store holds them; it may go on after them). For orders up to
+    /// 4 the order is matched once and the inputs are read at offsets known to the compiler,
+    /// one length test for both. Panics if `inputs` holds fewer than twice the order.
+    #[inline(always)]
+    pub fn evaluate_side_by_side(&self, inputs: &[f64]) -> Evaluation {
+        let products = match self.rows.len() {
+            1 => products_side_by_side::<1>(&self.rows, inputs),
+            2 => products_side_by_side::<2>(&self.rows, inputs),
+            3 => products_side_by_side::<3>(&self.rows, inputs),
+            4 => products_side_by_side::<4>(&self.rows, inputs),
+            n => {
+                let (x, x_ref) = inputs[..2 * n].split_at(n);
+                products(&self.rows, x, x_ref)
+            }
+        };
+        self.evaluate_with(products)
+    }
+
+    /// The law from the four products of [`error_products`].
+    #[inline(always)]
+    fn evaluate_with(&self, [z, surface_x, surface_rate_x, ca_x]: [f64; 4]) -> Evaluation {
         let z_hat = if self.started { self.z_hat } else { z };
         let e = z - z_hat;
         let v = self.signed_rho * e / (e.abs() + self.epsilon);
@@ -308,5 +347,66 @@ impl Fsmc {
             z_hat_rate,
             ..Evaluation::default()
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Gains;
+    use nalgebra::{DMatrix, DVector, RowDVector};
+
+    /// A stable, controllable design of order `n` (`A = −diag(1..n)` with a 0.1 coupling to
+    /// the next state and 1e-3 elsewhere, `B = 1`, `C = 1/n`).
+    fn design(n: usize) -> Design {
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                -((i + 1) as f64)
+            } else if j == i + 1 {
+                0.1
+            } else {
+                1e-3
+            }
+        });
+        let c = RowDVector::from_element(n, 1.0 / n as f64);
+        Design::new(a, DVector::from_element(n, 1.0), c, Gains::PAPER, 0.0).expect("design")
+    }
+
+    fn bits(e: &Evaluation) -> [u64; 6] {
+        let s = e.signals;
+        [s.u, s.omega, s.sigma_hat, s.d_hat, e.z_hat, e.z_hat_rate].map(f64::to_bits)
+    }
+
+    #[test]
+    fn side_by_side_inputs_give_the_law_of_separate_ones_bit_for_bit() {
+        // Orders 1 to 4 take the unrolled path, 5 and 6 the loop; the store goes on after
+        // x_ref (parameters), which must not be read.
+        for n in 1..=6 {
+            let mut fsmc = Fsmc::new(&design(n));
+            for k in 0..5 {
+                let x: Vec<f64> = (0..n)
+                    .map(|i| 0.3 * (k + 1) as f64 - 0.17 * i as f64)
+                    .collect();
+                let x_ref: Vec<f64> = (0..n).map(|i| 0.05 * i as f64 - 0.01 * k as f64).collect();
+                let mut store = [x.as_slice(), &x_ref, &[f64::NAN, 7.0]].concat();
+                let separate = fsmc.evaluate(&x, &x_ref);
+                let side_by_side = fsmc.evaluate_side_by_side(&store);
+                assert_eq!(
+                    bits(&side_by_side),
+                    bits(&separate),
+                    "order {n}, sample {k}"
+                );
+                store.truncate(2 * n);
+                assert_eq!(bits(&fsmc.evaluate_side_by_side(&store)), bits(&separate));
+                fsmc.advance(&separate, 1e-3);
+            }
+        }
+    }
+
+    #[test]
+    #[should_panic]
+    fn side_by_side_inputs_shorter_than_twice_the_order_panic() {
+        let fsmc = Fsmc::new(&design(2));
+        fsmc.evaluate_side_by_side(&[1.0, 2.0, 3.0]);
     }
 }

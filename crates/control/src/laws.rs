@@ -501,6 +501,19 @@ impl Controller {
         }
     }
 
+    /// [`Controller::evaluate`] with `x` and `x_ref` side by side, `n` each, at the start of
+    /// `inputs` ([`Fsmc::evaluate_side_by_side`]).
+    #[inline(always)]
+    pub fn evaluate_side_by_side(&self, inputs: &[f64], n: usize) -> Evaluation {
+        match self {
+            Controller::Fsmc(c) => c.evaluate_side_by_side(inputs),
+            other => {
+                let (x, x_ref) = inputs[..2 * n].split_at(n);
+                other.evaluate_other(x, x_ref)
+            }
+        }
+    }
+
     #[inline(never)]
     fn evaluate_other(&self, x: &[f64], x_ref: &[f64]) -> Evaluation {
         match self {

@@ -51,13 +51,36 @@ impl StatusKind {
     }
 }
 
-/// Copies `block` to `saved` (same length). The common block of four outputs is copied
-/// without a loop, where `copy_from_slice` calls `memcpy`.
+/// Copies `block` to `saved` (same length). Blocks of up to eight values (the FSMC's four
+/// outputs, a plant's states and disturbance) are copied without a loop, where
+/// `copy_from_slice` calls `memcpy`.
 #[inline(always)]
 fn save_block(saved: &mut [f64], block: &[f64]) {
-    match (
+    if let (Ok(saved), Ok(block)) = (
         <&mut [f64; 4]>::try_from(&mut *saved),
         <&[f64; 4]>::try_from(block),
+    ) {
+        *saved = *block;
+        return;
+    }
+    match saved.len() {
+        1 => save_values::<1>(saved, block),
+        2 => save_values::<2>(saved, block),
+        3 => save_values::<3>(saved, block),
+        5 => save_values::<5>(saved, block),
+        6 => save_values::<6>(saved, block),
+        7 => save_values::<7>(saved, block),
+        8 => save_values::<8>(saved, block),
+        _ => saved.copy_from_slice(block),
+    }
+}
+
+/// [`save_block`] of `N` values.
+#[inline(always)]
+fn save_values<const N: usize>(saved: &mut [f64], block: &[f64]) {
+    match (
+        <&mut [f64; N]>::try_from(&mut *saved),
+        <&[f64; N]>::try_from(block),
     ) {
         (Ok(saved), Ok(block)) => *saved = *block,
         _ => saved.copy_from_slice(block),

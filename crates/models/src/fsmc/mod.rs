@@ -316,6 +316,11 @@ pub fn variable_table_with(
     );
     t.set_sample_period(sample_period.vr());
     let inputs = x.joined(x_ref);
+    assert_eq!(
+        inputs.vrs().start as usize,
+        INPUTS_START,
+        "FSMC variable layout: x does not follow the outputs"
+    );
     for output in [u, omega, sigma_hat, d_hat] {
         t.set_dependencies(output, inputs.vrs().collect());
     }
@@ -567,8 +572,9 @@ impl Model for FsmcModel {
         // At a sample instant, that sample's signals for the inputs as set now; between
         // samples, those of the last sample (held).
         let s = if running.clock.is_none_or(|clock| clock.due()) {
-            let (x, x_ref) = inputs(values, v);
-            let evaluation = running.controller.evaluate(x, x_ref);
+            let evaluation = running
+                .controller
+                .evaluate_side_by_side(side_by_side(values), v.n);
             self.last_evaluation.set(evaluation);
             evaluation.signals
         } else {
@@ -689,8 +695,7 @@ impl Model for FsmcModel {
                 Controller::Fsmc(fsmc) => match reused {
                     Some(evaluation) => sample_fsmc(fsmc, &mut r.held, evaluation, ts),
                     None => {
-                        let (x, x_ref) = inputs(values, &self.vars);
-                        let evaluation = fsmc.evaluate(x, x_ref);
+                        let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
                         sample_fsmc(fsmc, &mut r.held, &evaluation, ts)
                     }
                 },
@@ -912,6 +917,17 @@ impl LastEvaluation {
     fn clear(&mut self) {
         self.current = false;
     }
+}
+
+/// Where `x` and then `x_ref` start in the value store: right after the four outputs, for
+/// every order (asserted where the table is declared). A constant, so that the law reads its
+/// inputs at offsets the compiler knows.
+const INPUTS_START: usize = 4;
+
+/// The value store from `x[1]` on: `x`, then `x_ref`, then the parameters.
+#[inline(always)]
+fn side_by_side(values: &[f64]) -> &[f64] {
+    &values[INPUTS_START..]
 }
 
 /// `x` and `x_ref` from the value store.
