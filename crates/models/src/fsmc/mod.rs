@@ -699,17 +699,7 @@ impl Model for FsmcModel {
                         sample_fsmc(fsmc, &mut r.held, &evaluation, ts)
                     }
                 },
-                _ => {
-                    r.controller.prepare(ts);
-                    match reused {
-                        Some(evaluation) => sample(r, evaluation, ts),
-                        None => {
-                            let (x, x_ref) = inputs(values, &self.vars);
-                            let evaluation = r.controller.evaluate(x, x_ref);
-                            sample(r, &evaluation, ts)
-                        }
-                    }
-                }
+                _ => sample_other_law(r, reused, inputs(values, &self.vars), ts),
             },
             _ => several_samples(r, reused, inputs(values, &self.vars), (h, ts, samples), log),
         };
@@ -753,6 +743,25 @@ fn sample(r: &mut Running, evaluation: &Evaluation, ts: f64) -> Result<(), Strin
             advance_baseline(controller, evaluation, ts)?;
             r.held = evaluation.signals;
             Ok(())
+        }
+    }
+}
+
+/// The one-sample step of a law other than the FSMC (not inlined: the FSMC's step then
+/// tells its law from the others in one test, not through a jump table over the laws).
+#[inline(never)]
+fn sample_other_law(
+    r: &mut Running,
+    reused: Option<&Evaluation>,
+    (x, x_ref): (&[f64], &[f64]),
+    ts: f64,
+) -> Result<(), String> {
+    r.controller.prepare(ts);
+    match reused {
+        Some(evaluation) => sample(r, evaluation, ts),
+        None => {
+            let evaluation = r.controller.evaluate(x, x_ref);
+            sample(r, &evaluation, ts)
         }
     }
 }
