@@ -136,16 +136,15 @@ fn products_of_order<const N: usize>(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]
 /// [`error_products`] of order `N` with `x` then `x_ref` at the start of `inputs`.
 #[inline(always)]
 fn products_side_by_side<const N: usize>(rows: &[[f64; 4]], inputs: &[f64]) -> [f64; 4] {
-    let (Ok(rows), Some((x, rest))) = (
-        <&[[f64; 4]; N]>::try_from(rows),
-        inputs.split_first_chunk::<N>(),
-    ) else {
+    // One length test for both: after it, the lengths of `x` and `x_ref` are known.
+    let (Ok(rows), Some(inputs)) = (<&[[f64; 4]; N]>::try_from(rows), inputs.get(..2 * N)) else {
         panic!("order {N}: {} rows, {} inputs", rows.len(), inputs.len());
     };
-    let Some(x_ref) = rest.first_chunk::<N>() else {
-        panic!("order {N}: {} inputs", inputs.len());
-    };
-    products(rows, x, x_ref)
+    let (x, x_ref) = inputs.split_at(N);
+    match (<&[f64; N]>::try_from(x), <&[f64; N]>::try_from(x_ref)) {
+        (Ok(x), Ok(x_ref)) => products(rows, x, x_ref),
+        _ => unreachable!("2N inputs split at N"),
+    }
 }
 
 #[inline(always)]

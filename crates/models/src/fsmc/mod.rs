@@ -315,6 +315,11 @@ pub fn variable_table_with(
         .with_unit(Unit::SECOND),
     );
     t.set_sample_period(sample_period.vr());
+    let outputs = Block::of([u, omega, sigma_hat, d_hat]);
+    assert_eq!(
+        outputs.0 as usize, OUTPUTS_START,
+        "FSMC variable layout: the outputs are not first"
+    );
     let inputs = x.joined(x_ref);
     assert_eq!(
         inputs.vrs().start as usize,
@@ -331,7 +336,7 @@ pub fn variable_table_with(
         omega,
         sigma_hat,
         d_hat,
-        outputs: Block::of([u, omega, sigma_hat, d_hat]),
+        outputs,
         x,
         x_ref,
         inputs,
@@ -582,7 +587,7 @@ impl Model for FsmcModel {
             running.held
         };
         // `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero inputs).
-        *v.outputs.get_mut(values) = [s.u + 0.0, s.omega + 0.0, s.sigma_hat + 0.0, s.d_hat + 0.0];
+        *outputs(values) = [s.u + 0.0, s.omega + 0.0, s.sigma_hat + 0.0, s.d_hat + 0.0];
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -928,10 +933,19 @@ impl LastEvaluation {
     }
 }
 
-/// Where `x` and then `x_ref` start in the value store: right after the four outputs, for
-/// every order (asserted where the table is declared). A constant, so that the law reads its
-/// inputs at offsets the compiler knows.
+/// Where the four outputs and then `x` and `x_ref` start in the value store, for every order
+/// (asserted where the table is declared). Constants, so that the law reads its inputs and
+/// writes its outputs at offsets the compiler knows (and one length test covers both).
+const OUTPUTS_START: usize = 0;
 const INPUTS_START: usize = 4;
+
+/// `u, omega, sigma_hat, d_hat` in the value store.
+#[inline(always)]
+fn outputs(values: &mut [f64]) -> &mut [f64; 4] {
+    (&mut values[OUTPUTS_START..OUTPUTS_START + 4])
+        .try_into()
+        .expect("four outputs")
+}
 
 /// The value store from `x[1]` on: `x`, then `x_ref`, then the parameters.
 #[inline(always)]
