@@ -10,6 +10,8 @@ use nalgebra::RowDVector;
 use serde::de::IgnoredAny;
 use serde::{Deserialize, Serialize};
 
+pub use super::parameters::ControllerSection;
+
 /// An FSMC controller FMU's design file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -29,89 +31,6 @@ pub struct FsmcDesign {
     pub controller: Option<ControllerSection>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub experiment: Option<ExperimentSection>,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(non_snake_case)]
-pub struct ControllerSection {
-    /// The surface row vector, n entries.
-    pub C: Vec<f64>,
-    #[serde(default = "paper::lambda")]
-    pub lambda: f64,
-    #[serde(default = "paper::gamma")]
-    pub gamma: f64,
-    #[serde(default = "paper::delta")]
-    pub delta: f64,
-    #[serde(default = "paper::beta")]
-    pub beta: f64,
-    #[serde(default = "paper::rho")]
-    pub rho: f64,
-    #[serde(default = "paper::epsilon")]
-    pub epsilon: f64,
-    #[serde(default)]
-    pub u0: f64,
-    /// The default of the FMU's `law` parameter: "fsmc" (default), "smc", "boundary_layer"
-    /// or "super_twisting".
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub law: Option<String>,
-    /// Baseline gains (defaults: k = 2, delta_c = 1.5, phi = 0.05, sta_L = 5).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub delta_c: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub phi: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sta_L: Option<f64>,
-    /// Actuator limits: `u` is clamped to `[u_min, u_max]` and not integrated beyond them.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub u_min: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub u_max: Option<f64>,
-    /// The controller's own sample period in s (docs/sample-clock.md); 0: every
-    /// communication step is one sample. Default: the `[experiment] step`, else 1 ms.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sample_period: Option<f64>,
-    /// `implicit_fsmc`: the disturbance predictor's observer bandwidth, rad/s (default 80).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub predictor_bandwidth: Option<f64>,
-    /// `implicit_fsmc`: the bound on the predicted disturbance's rate, per s (default 10;
-    /// `inf`: none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub d_rate_max: Option<f64>,
-    /// Integral action of the `fsmc` law: the state whose error is integrated (1-based);
-    /// absent: none.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub integral_state: Option<usize>,
-    /// The coefficient of the integral in `z` (with `integral_state`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub integral_gain: Option<f64>,
-    /// The bound on the integrand (with `integral_state`; default: none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub integral_limit: Option<f64>,
-}
-
-mod paper {
-    use fsmc_control::Gains;
-    pub fn lambda() -> f64 {
-        Gains::PAPER.lambda
-    }
-    pub fn gamma() -> f64 {
-        Gains::PAPER.gamma
-    }
-    pub fn delta() -> f64 {
-        Gains::PAPER.delta
-    }
-    pub fn beta() -> f64 {
-        Gains::PAPER.beta
-    }
-    pub fn rho() -> f64 {
-        Gains::PAPER.rho
-    }
-    pub fn epsilon() -> f64 {
-        Gains::PAPER.epsilon
-    }
 }
 
 impl FsmcDesign {

@@ -1,6 +1,7 @@
 //! The FSMC controller behind the FMI layer: its variable table and the [`Model`] adapter.
 
 pub mod design;
+pub mod parameters;
 
 /// What documentation/index.html says about the model, before its table of variables.
 pub const ABOUT: &str = "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
@@ -27,15 +28,16 @@ pub const ABOUT: &str = "<p>A filtered sliding mode controller (FSMC). An integr
 use fsmc_control::fsmc::Evaluation;
 use fsmc_control::numbers::{readable, readable_roots};
 use fsmc_control::{
-    BaselineGains, Controller, Design, Gains, IntegralAction, Law, PredictorGains, Readable,
-    SampleClock, Signals,
+    BaselineGains, Controller, Design, IntegralAction, Law, PredictorGains, Readable, SampleClock,
+    Signals,
 };
 use fsmc_fmi_slave::variables::EnumerationType;
 use fsmc_fmi_slave::{
-    DependencyKind, Log, Matrix, Model, RestoredTimes, Scalar, Step, Unit, Variable, VariableTable,
+    DependencyKind, Log, Matrix, Model, RestoredTimes, Scalar, Step, Variable, VariableTable,
     Vector,
 };
 use nalgebra::{DMatrix, DVector, RowDVector};
+use parameters::{ControllerParameters, ControllerStarts};
 
 /// A block of variables a model reads or writes at once, as an array.
 #[derive(Clone, Copy, Debug)]
@@ -60,90 +62,6 @@ impl<const N: usize> Block<N> {
     }
 }
 
-/// The FSMC's gains: one line per gain declares its FMU parameter (the field's name, its
-/// description), its handle and its place in [`Gains`]; the design file's `[controller]`
-/// keys have the same names (`design.rs`).
-macro_rules! gain_variables {
-    ($($gain:ident: $description:literal),* $(,)?) => {
-        /// The handles of the gains' parameters.
-        #[derive(Clone, Copy, Debug)]
-        pub struct GainVariables {
-            $(pub $gain: Scalar,)*
-        }
-
-        impl GainVariables {
-            fn declare(t: &mut VariableTable, gains: &Gains) -> GainVariables {
-                GainVariables {
-                    $($gain: t.scalar(Variable::parameter(stringify!($gain), gains.$gain, $description)),)*
-                }
-            }
-
-            fn read(&self, values: &[f64]) -> Gains {
-                Gains {
-                    $($gain: self.$gain.get(values),)*
-                }
-            }
-        }
-    };
-}
-
-gain_variables! {
-    lambda: "surface slope: sigma = dz/dt + lambda*z",
-    gamma: "linear reaching gain on sigma_hat",
-    delta: "switching gain (must exceed the perturbation bound |(CAB+lambda*CB)d + CB*dd/dt|)",
-    beta: "disturbance estimator: linear gain",
-    rho: "disturbance estimator: nonlinear gain",
-    epsilon: "disturbance estimator: smoothing width",
-}
-
-/// The baseline laws' gains, as [`gain_variables!`] (`sta_L` is `BaselineGains::sta_l`).
-#[derive(Clone, Copy, Debug)]
-pub struct BaselineVariables {
-    pub k: Scalar,
-    pub delta_c: Scalar,
-    pub phi: Scalar,
-    pub sta_l: Scalar,
-}
-
-impl BaselineVariables {
-    fn declare(t: &mut VariableTable, gains: &BaselineGains) -> BaselineVariables {
-        let mut next = |name: &str, value: f64, description: &str| {
-            t.scalar(Variable::parameter(name, value, description))
-        };
-        BaselineVariables {
-            k: next(
-                "k",
-                gains.k,
-                "smc, boundary_layer, super_twisting: linear gain on s = C x",
-            ),
-            delta_c: next(
-                "delta_c",
-                gains.delta_c,
-                "smc, boundary_layer: switching gain",
-            ),
-            phi: next(
-                "phi",
-                gains.phi,
-                "boundary_layer: width of the boundary layer, sat(s/phi)",
-            ),
-            sta_l: next(
-                "sta_L",
-                gains.sta_l,
-                "super_twisting: perturbation derivative bound L; k1 = 1.5 sqrt(L), k2 = 1.1 L",
-            ),
-        }
-    }
-
-    fn read(&self, values: &[f64]) -> BaselineGains {
-        BaselineGains {
-            k: self.k.get(values),
-            delta_c: self.delta_c.get(values),
-            phi: self.phi.get(values),
-            sta_l: self.sta_l.get(values),
-        }
-    }
-}
-
 /// The FSMC's variables, each declared once in [`variable_table_with`].
 #[derive(Clone, Copy, Debug)]
 pub struct FsmcVariables {
@@ -160,16 +78,9 @@ pub struct FsmcVariables {
     pub inputs: Vector,
     pub a: Matrix,
     pub b: Vector,
-    pub c: Vector,
-    pub gains: GainVariables,
-    pub u0: Scalar,
-    /// The `law` enumeration parameter.
-    pub law: Scalar,
-    pub baseline: BaselineVariables,
-    pub u_min: Scalar,
-    pub u_max: Scalar,
-    /// The controller's own sample period `Ts` (0: one sample per communication step).
-    pub sample_period: Scalar,
+    /// C, the gains, u0, law, the baseline gains, u_min, u_max and the sample period `Ts`:
+    /// the parameters of the design file's `[controller]` keys.
+    pub parameters: ControllerParameters,
 }
 
 /// The `<TypeDefinitions>` entry of the `law` parameter.
@@ -273,53 +184,22 @@ pub fn variable_table_with(
             "plant input vector B used by the controller",
         )
     });
-    let c = t.vector(n, |i| {
-        Variable::parameter(
-            format!("C[{}]", i + 1),
-            design.c()[i],
-            "surface row vector C: z = C x",
-        )
-    });
-    let gains = GainVariables::declare(&mut t, design.gains());
-    let u0 = t.scalar(Variable::parameter(
-        "u0",
-        design.u0(),
-        "initial value of the integrator state u",
-    ));
-    let enumeration = t.declare_enumeration(law_enumeration());
-    let law_vr = t.scalar(Variable::enumeration_parameter(
-        "law",
-        enumeration,
-        law.value(),
-        law_parameter_description(),
-    ));
-    let baseline = BaselineVariables::declare(&mut t, baseline);
-    let finite = |v: f64| v.clamp(-NO_LIMIT, NO_LIMIT);
-    let u_min = t.scalar(Variable::parameter(
-        "u_min",
-        finite(limits.0),
-        "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
-    ));
-    let u_max = t.scalar(Variable::parameter(
-        "u_max",
-        finite(limits.1),
-        "actuator limit: u is clamped to [u_min, u_max] and not integrated beyond it (anti-windup)",
-    ));
-    let sample_period = t.scalar(
-        Variable::parameter(
-            "sample_period",
+    let parameters = ControllerParameters::declare(
+        &mut t,
+        &ControllerStarts {
+            design,
+            law,
+            baseline,
+            limits,
             sample_period,
-            "the controller's sample period Ts: it samples at t_start + k*Ts whatever the \
-             communication step; 0: every communication step is one sample",
-        )
-        .with_unit(Unit::SECOND),
+        },
     );
-    t.set_sample_period(sample_period.vr());
+    t.set_sample_period(parameters.sample_period.vr());
     let inputs = x.joined(x_ref);
     for output in [u, omega, sigma_hat, d_hat] {
         t.set_dependencies(output, inputs.vrs().collect());
     }
-    t.set_initial_dependencies(u, vec![(u0.vr(), DependencyKind::Constant)]);
+    t.set_initial_dependencies(u, vec![(parameters.u0.vr(), DependencyKind::Constant)]);
     let vars = FsmcVariables {
         n,
         u,
@@ -332,14 +212,7 @@ pub fn variable_table_with(
         inputs,
         a,
         b,
-        c,
-        gains,
-        u0,
-        law: law_vr,
-        baseline,
-        u_min,
-        u_max,
-        sample_period,
+        parameters,
     };
     (t, vars)
 }
@@ -435,14 +308,14 @@ impl FsmcModel {
         let n = v.n;
         let a = DMatrix::from_fn(n, n, |i, j| v.a.get(values, i, j));
         let b = DVector::from_column_slice(v.b.get(values));
-        let c = RowDVector::from_row_slice(v.c.get(values));
-        let gains = v.gains.read(values);
-        Design::new(a, b, c, gains, v.u0.get(values)).map_err(|e| e.to_string())
+        let p = &v.parameters;
+        let c = RowDVector::from_row_slice(p.C.get(values));
+        Design::new(a, b, c, p.gains(values), p.u0.get(values)).map_err(|e| e.to_string())
     }
 
     fn law_from(&self, values: &[f64]) -> Result<(Law, BaselineGains), String> {
         let v = &self.vars;
-        let raw = v.law.get(values);
+        let raw = v.parameters.law.get(values);
         let law = Law::from_value(raw as i32)
             .filter(|_| raw.fract() == 0.0)
             .ok_or_else(|| {
@@ -455,7 +328,7 @@ impl FsmcModel {
                         .join(", ")
                 )
             })?;
-        let gains = v.baseline.read(values);
+        let gains = v.parameters.baseline(values);
         gains.validate()?;
         Ok((law, gains))
     }
@@ -505,7 +378,7 @@ impl Model for FsmcModel {
         let design = self.design_from(values)?;
         let (law, baseline) = self.law_from(values)?;
         let v = &self.vars;
-        let ts = v.sample_period.get(values);
+        let ts = v.parameters.sample_period.get(values);
         check_sample_period(&design, law, ts, log)?;
         let zeros: Vec<(f64, f64)> = design.zeros().iter().map(|z| (z.re, z.im)).collect();
         let clock = if ts > 0.0 {
@@ -527,13 +400,16 @@ impl Model for FsmcModel {
             (Law::Fsmc, Some(action)) => Controller::fsmc_with_integral(&design, action)?,
             _ => Controller::new(&design, law, baseline),
         };
-        controller.set_u_limits(v.u_min.get(values), v.u_max.get(values))?;
+        controller.set_u_limits(
+            v.parameters.u_min.get(values),
+            v.parameters.u_max.get(values),
+        )?;
         controller.set_predictor(self.predictor);
         if ts > 0.0 {
             controller.prepare(ts);
         }
         let held = Signals {
-            u: v.u0.get(values),
+            u: v.parameters.u0.get(values),
             ..Signals::default()
         };
         self.running = Some(Running {
@@ -553,7 +429,7 @@ impl Model for FsmcModel {
     /// parameters alone; docs/sample-clock.md, "Initialization Mode").
     fn calculate_initial(&mut self, _time: f64, values: &mut [f64]) {
         let v = &self.vars;
-        let u0 = v.u0.get(values);
+        let u0 = v.parameters.u0.get(values);
         *v.outputs.get_mut(values) = [u0 + 0.0, 0.0, 0.0, 0.0];
         self.last_evaluation.clear();
     }
@@ -963,26 +839,26 @@ mod tests {
         let mut model = FsmcModel::new(&design);
         let l = *model.vars();
         let mut values = model.variables().start_values();
-        assert_eq!(l.law.get(&values), 1.0);
-        assert_eq!(l.baseline.read(&values), BaselineGains::DEFAULT);
-        l.law.set(&mut values, 7.0);
+        assert_eq!(l.parameters.law.get(&values), 1.0);
+        assert_eq!(l.parameters.baseline(&values), BaselineGains::DEFAULT);
+        l.parameters.law.set(&mut values, 7.0);
         assert!(
             model
                 .configure(&values, &mut Quiet)
                 .unwrap_err()
                 .contains("law = 7")
         );
-        l.law.set(&mut values, 4.0);
-        l.baseline.phi.set(&mut values, -1.0);
+        l.parameters.law.set(&mut values, 4.0);
+        l.parameters.phi.set(&mut values, -1.0);
         assert!(
             model
                 .configure(&values, &mut Quiet)
                 .unwrap_err()
                 .starts_with("phi")
         );
-        l.baseline.phi.set(&mut values, 0.05);
+        l.parameters.phi.set(&mut values, 0.05);
         // One sample per step (sample_period = 0), so that the step below is one sample.
-        l.sample_period.set(&mut values, 0.0);
+        l.parameters.sample_period.set(&mut values, 0.0);
         model.configure(&values, &mut Quiet).unwrap();
         l.x.at(0).set(&mut values, 0.3);
         l.x.at(1).set(&mut values, -0.1);
