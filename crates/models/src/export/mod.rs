@@ -4,6 +4,7 @@ pub mod model_description;
 pub mod model_description3;
 pub mod platforms;
 pub mod ssp;
+mod xml_parts;
 
 use crate::{DESIGN_RESOURCE, DesignFile, build_model, guid};
 pub use fsmc_fmi_slave::fmi3::Form;

@@ -5,12 +5,14 @@
 //! and an `<InitialUnknown>` per output, dependencies by value reference.
 
 use super::model_description::{FmuInfo, xml_double};
+use super::xml_parts::{
+    UnknownNaming, document, enumeration_items, is_initial_unknown, log_categories_and_experiment,
+    unit_definitions, unknown,
+};
 use fsmc_fmi_slave::fmi3::view::base_type;
 use fsmc_fmi_slave::fmi3::{Form, View3};
 use fsmc_fmi_slave::variables::VarType;
-use fsmc_fmi_slave::{Causality, DependencyKind, Initial, LOG_CATEGORIES, Unit, VariableTable};
-use quick_xml::Writer;
-use quick_xml::events::{BytesDecl, Event};
+use fsmc_fmi_slave::{Causality, DependencyKind, Unit, VariableTable};
 use std::collections::BTreeMap;
 use std::io;
 
@@ -57,6 +59,13 @@ fn merge(
     merged.into_iter().collect()
 }
 
+/// FMI 3.0 names an unknown and its dependencies by value reference (the [`View3`]'s, already
+/// mapped from the table by [`merge`]).
+const VALUE_REFERENCE: UnknownNaming = UnknownNaming {
+    attribute: "valueReference",
+    reference: |vr| vr,
+};
+
 fn join(items: impl Iterator<Item = String>) -> String {
     items.collect::<Vec<_>>().join(" ")
 }
@@ -76,111 +85,58 @@ fn write(info: &FmuInfo, table: &VariableTable, form: Form) -> io::Result<String
         clock.is_some() && matches!(causality, Causality::Input | Causality::Output)
     };
     let has_event_mode = if clock.is_some() { "true" } else { "false" };
-    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
-    let generation_tool = format!("fsmc {}", env!("CARGO_PKG_VERSION"));
-    w.create_element("fmiModelDescription")
-        .with_attributes([
-            ("fmiVersion", "3.0"),
-            ("modelName", info.model_name),
-            ("instantiationToken", info.guid),
-            ("description", info.description),
-            ("generationTool", generation_tool.as_str()),
-            ("variableNamingConvention", "structured"),
-        ])
-        .write_inner_content(|w| {
-            w.create_element("CoSimulation")
-                .with_attributes([
-                    ("modelIdentifier", info.model_identifier),
-                    ("needsExecutionTool", "false"),
-                    ("canBeInstantiatedOnlyOncePerProcess", "false"),
-                    ("canGetAndSetFMUState", "true"),
-                    ("canSerializeFMUState", "true"),
-                    ("providesDirectionalDerivatives", "false"),
-                    ("providesAdjointDerivatives", "false"),
-                    ("providesPerElementDependencies", "false"),
-                    ("canHandleVariableCommunicationStepSize", "true"),
-                    ("maxOutputDerivativeOrder", "0"),
-                    ("providesIntermediateUpdate", "false"),
-                    ("mightReturnEarlyFromDoStep", "false"),
-                    ("canReturnEarlyAfterIntermediateUpdate", "false"),
-                    ("hasEventMode", has_event_mode),
-                    ("providesEvaluateDiscreteStates", "false"),
-                ])
-                .write_empty()?;
-            // `time` has the unit s.
-            let mut units: Vec<Unit> = table.iter().filter_map(|(_, v)| v.unit).collect();
-            units.push(Unit::SECOND);
-            units.sort_unstable_by_key(|u| u.name);
-            units.dedup();
-            w.create_element("UnitDefinitions")
-                .write_inner_content(|w| {
-                    for unit in &units {
-                        w.create_element("Unit")
-                            .with_attribute(("name", unit.name))
-                            .write_inner_content(|w| {
-                                w.create_element("BaseUnit")
-                                    .with_attributes(unit.base.iter().copied())
-                                    .write_empty()?;
-                                Ok(())
-                            })?;
+    document("3.0", "instantiationToken", info, &[], |w| {
+        w.create_element("CoSimulation")
+            .with_attributes([
+                ("modelIdentifier", info.model_identifier),
+                ("needsExecutionTool", "false"),
+                ("canBeInstantiatedOnlyOncePerProcess", "false"),
+                ("canGetAndSetFMUState", "true"),
+                ("canSerializeFMUState", "true"),
+                ("providesDirectionalDerivatives", "false"),
+                ("providesAdjointDerivatives", "false"),
+                ("providesPerElementDependencies", "false"),
+                ("canHandleVariableCommunicationStepSize", "true"),
+                ("maxOutputDerivativeOrder", "0"),
+                ("providesIntermediateUpdate", "false"),
+                ("mightReturnEarlyFromDoStep", "false"),
+                ("canReturnEarlyAfterIntermediateUpdate", "false"),
+                ("hasEventMode", has_event_mode),
+                ("providesEvaluateDiscreteStates", "false"),
+            ])
+            .write_empty()?;
+        // `time` has the unit s.
+        let mut units: Vec<Unit> = table.iter().filter_map(|(_, v)| v.unit).collect();
+        units.push(Unit::SECOND);
+        units.sort_unstable_by_key(|u| u.name);
+        units.dedup();
+        unit_definitions(w, &units)?;
+        w.create_element("TypeDefinitions")
+            .write_inner_content(|w| {
+                for unit in &units {
+                    let name = unit_type_name(unit);
+                    let quantity = unit_quantity(unit);
+                    let mut attributes = vec![("name", name.as_str())];
+                    if let Some(q) = &quantity {
+                        attributes.push(("quantity", q.as_str()));
                     }
-                    Ok(())
-                })?;
-            w.create_element("TypeDefinitions")
-                .write_inner_content(|w| {
-                    for unit in &units {
-                        let name = unit_type_name(unit);
-                        let quantity = unit_quantity(unit);
-                        let mut attributes = vec![("name", name.as_str())];
-                        if let Some(q) = &quantity {
-                            attributes.push(("quantity", q.as_str()));
-                        }
-                        attributes.push(("unit", unit.name));
-                        w.create_element("Float64Type")
-                            .with_attributes(attributes)
-                            .write_empty()?;
-                    }
-                    for e in table.enumerations() {
-                        w.create_element("EnumerationType")
-                            .with_attributes([
-                                ("name", e.name.as_str()),
-                                ("description", e.description.as_str()),
-                            ])
-                            .write_inner_content(|w| {
-                                for (name, value, description) in &e.items {
-                                    let value = value.to_string();
-                                    w.create_element("Item")
-                                        .with_attributes([
-                                            ("name", name.as_str()),
-                                            ("value", value.as_str()),
-                                            ("description", description.as_str()),
-                                        ])
-                                        .write_empty()?;
-                                }
-                                Ok(())
-                            })?;
-                    }
-                    Ok(())
-                })?;
-            w.create_element("LogCategories").write_inner_content(|w| {
-                for (name, description) in LOG_CATEGORIES {
-                    w.create_element("Category")
-                        .with_attributes([("name", name), ("description", description)])
+                    attributes.push(("unit", unit.name));
+                    w.create_element("Float64Type")
+                        .with_attributes(attributes)
                         .write_empty()?;
+                }
+                for e in table.enumerations() {
+                    w.create_element("EnumerationType")
+                        .with_attributes([
+                            ("name", e.name.as_str()),
+                            ("description", e.description.as_str()),
+                        ])
+                        .write_inner_content(|w| enumeration_items(w, e))?;
                 }
                 Ok(())
             })?;
-            if let Some((start, stop, step)) = info.default_experiment {
-                w.create_element("DefaultExperiment")
-                    .with_attributes([
-                        ("startTime", xml_double(start).as_str()),
-                        ("stopTime", xml_double(stop).as_str()),
-                        ("stepSize", xml_double(step).as_str()),
-                    ])
-                    .write_empty()?;
-            }
-            w.create_element("ModelVariables")
+        log_categories_and_experiment(w, info)?;
+        w.create_element("ModelVariables")
                 .write_inner_content(|w| {
                     let time_vr = view.time_vr().to_string();
                     let time_type = unit_type_name(&Unit::SECOND);
@@ -276,70 +232,50 @@ fn write(info: &FmuInfo, table: &VariableTable, form: Form) -> io::Result<String
                     }
                     Ok(())
                 })?;
-            w.create_element("ModelStructure")
-                .write_inner_content(|w| {
-                    let elements = |var: &fsmc_fmi_slave::fmi3::Variable3| {
-                        (var.first..var.first + var.len())
-                            .map(|k| table.get(k).expect("in the table"))
-                    };
-                    let outputs: Vec<_> = view
-                        .variables()
-                        .iter()
-                        .filter(|var| {
-                            table.get(var.first).expect("in the table").causality
-                                == Causality::Output
-                        })
-                        .collect();
-                    for var in &outputs {
-                        let on = merge(
-                            &view,
-                            elements(var).flat_map(|e| {
-                                e.depends_on.iter().map(|&d| (d, DependencyKind::Dependent))
-                            }),
-                        );
-                        let vr = var.vr.to_string();
-                        let dependencies = join(on.iter().map(|(vr, _)| vr.to_string()));
-                        w.create_element("Output")
-                            .with_attributes([
-                                ("valueReference", vr.as_str()),
-                                ("dependencies", dependencies.as_str()),
-                            ])
-                            .write_empty()?;
+        w.create_element("ModelStructure")
+            .write_inner_content(|w| {
+                let elements = |var: &fsmc_fmi_slave::fmi3::Variable3| {
+                    (var.first..var.first + var.len()).map(|k| table.get(k).expect("in the table"))
+                };
+                let outputs: Vec<_> = view
+                    .variables()
+                    .iter()
+                    .filter(|var| {
+                        table.get(var.first).expect("in the table").causality == Causality::Output
+                    })
+                    .collect();
+                for var in &outputs {
+                    let on = merge(
+                        &view,
+                        elements(var).flat_map(|e| {
+                            e.depends_on.iter().map(|&d| (d, DependencyKind::Dependent))
+                        }),
+                    );
+                    let vrs: Vec<u32> = on.iter().map(|(vr, _)| *vr).collect();
+                    unknown(w, "Output", &VALUE_REFERENCE, var.vr, &vrs, None)?;
+                }
+                // Outputs with initial = calculated/approx and calculated parameters.
+                for var in view.variables() {
+                    let v = table.get(var.first).expect("in the table");
+                    if !is_initial_unknown(v, clocked(v.causality)) {
+                        continue;
                     }
-                    // Outputs with initial = calculated/approx and calculated parameters.
-                    for var in view.variables() {
-                        let v = table.get(var.first).expect("in the table");
-                        // Clocked outputs have no InitialUnknown: they are computed at the ticks.
-                        let unknown = (v.causality == Causality::Output
-                            && !clocked(v.causality)
-                            && matches!(v.initial, Some(Initial::Calculated | Initial::Approx)))
-                            || v.causality == Causality::CalculatedParameter;
-                        if !unknown {
-                            continue;
-                        }
-                        let on = merge(
-                            &view,
-                            elements(var).flat_map(|e| e.initial_depends_on.iter().copied()),
-                        );
-                        let vr = var.vr.to_string();
-                        let dependencies = join(on.iter().map(|(vr, _)| vr.to_string()));
-                        let kinds = join(on.iter().map(|(_, k)| k.as_str().to_string()));
-                        let mut attributes = vec![
-                            ("valueReference", vr.as_str()),
-                            ("dependencies", dependencies.as_str()),
-                        ];
-                        if !on.is_empty() {
-                            attributes.push(("dependenciesKind", kinds.as_str()));
-                        }
-                        w.create_element("InitialUnknown")
-                            .with_attributes(attributes)
-                            .write_empty()?;
-                    }
-                    Ok(())
-                })?;
-            Ok(())
-        })?;
-    let mut bytes = w.into_inner();
-    bytes.push(b'\n');
-    Ok(String::from_utf8(bytes).expect("quick-xml writes UTF-8"))
+                    let on = merge(
+                        &view,
+                        elements(var).flat_map(|e| e.initial_depends_on.iter().copied()),
+                    );
+                    let (vrs, kinds): (Vec<u32>, Vec<_>) = on.into_iter().unzip();
+                    unknown(
+                        w,
+                        "InitialUnknown",
+                        &VALUE_REFERENCE,
+                        var.vr,
+                        &vrs,
+                        Some(&kinds),
+                    )?;
+                }
+                Ok(())
+            })?;
+        Ok(())
+    })
 }
