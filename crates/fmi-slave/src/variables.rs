@@ -265,6 +265,14 @@ impl VariableTable {
         &self.arrays
     }
 
+    /// Gives the array whose first element is `first` a description of its own, where the
+    /// part its elements' descriptions share does not say what the whole array is.
+    pub fn describe_array(&mut self, first: u32, description: impl Into<String>) {
+        if let Some(array) = self.arrays.iter_mut().find(|a| a.first == first) {
+            array.description = description.into();
+        }
+    }
+
     /// Records the elements `first..` just pushed as one array, if their names are
     /// `base[index]` with one base, in row-major order (else they stay scalars only).
     pub(crate) fn record_array(&mut self, first: u32, dims: Vec<u32>) {

@@ -4,7 +4,7 @@
 //! the FMU binary reads it back at instantiation.
 
 use crate::{DesignFile, Kind};
-use fsmc_fmi_slave::Model;
+use fsmc_fmi_slave::{FmiVersion, Model};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -17,8 +17,9 @@ pub trait ModelDesign {
     const DEFAULT_IDENTIFIER: &'static str;
     /// The sections (TOML tables) this kind reads.
     const SECTIONS: &'static [&'static str];
-    /// What documentation/index.html says about the model (HTML), before its variables.
-    const ABOUT: &'static str;
+    /// What documentation/index.html says about the model (HTML), before its variables, for
+    /// an FMU of FMI `version` (it may name the version's functions).
+    fn about(version: FmiVersion) -> String;
 
     fn model_identifier(&self) -> Option<&str>;
     fn description(&self) -> Option<&str>;
@@ -145,8 +146,8 @@ impl DesignFile {
     }
 
     /// What documentation/index.html says about the model.
-    pub fn about(&self) -> &'static str {
-        each_design!(self, d => about_of(d))
+    pub fn about(&self, version: FmiVersion) -> String {
+        each_design!(self, d => about_of(d, version))
     }
 
     /// Every check of the design, the estimator's limit at its sample period included.
@@ -199,8 +200,8 @@ fn kind_default_identifier<D: ModelDesign>(_: &D) -> String {
     D::DEFAULT_IDENTIFIER.to_string()
 }
 
-fn about_of<D: ModelDesign>(_: &D) -> &'static str {
-    D::ABOUT
+fn about_of<D: ModelDesign>(_: &D, version: FmiVersion) -> String {
+    D::about(version)
 }
 
 /// The longest modelIdentifier accepted (see the message in [`DesignFile::check`]).

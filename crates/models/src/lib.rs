@@ -131,6 +131,14 @@ pub fn guid(design_toml: &str, table: &VariableTable) -> String {
             v.variability.as_str()
         ));
     }
+    // The values a host may give an enumeration (and the descriptions made from them).
+    for e in table.enumerations() {
+        name.push_str(&format!("enumeration {}:", e.name));
+        for (item, value, _) in &e.items {
+            name.push_str(&format!(" {item}={value}"));
+        }
+        name.push('\n');
+    }
     format!("{{{}}}", uuid::Uuid::new_v5(&namespace, name.as_bytes()))
 }
 

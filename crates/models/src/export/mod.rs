@@ -9,7 +9,7 @@ mod xml_parts;
 use crate::{DESIGN_RESOURCE, DesignFile, build_model, guid};
 pub use fsmc_fmi_slave::fmi3::Form;
 use fsmc_fmi_slave::variables::VarType;
-use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable};
+use fsmc_fmi_slave::{Causality, FmiVersion, Instance, LogSink, Model, Status, VariableTable};
 pub use model_description::FmuInfo;
 use model_description::{model_description, xml_double};
 use model_description3::model_description3;
@@ -18,6 +18,7 @@ use quick_xml::escape::escape;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+pub use xml_parts::enumeration_setter;
 use zip::write::SimpleFileOptions;
 
 /// The file name cargo gives the cdylib that goes into every FMU (on this machine: linux64).
@@ -502,7 +503,7 @@ pub fn export_fmu_with(
     let platforms = write_fmu(
         &info,
         table,
-        design.about(),
+        &design.about(FmiVersion::V2),
         &packed,
         &[(DESIGN_RESOURCE, design_toml_bytes)],
         out,
@@ -600,7 +601,13 @@ pub fn export_fmu3_with(
         },
         folders.join(", ")
     );
-    let html = documentation_page(&info, design.about(), table, &version_line);
+    let html = documentation_page(
+        &info,
+        &design.about(FmiVersion::V3),
+        table,
+        FmiVersion::V3,
+        &version_line,
+    );
     write_archive(
         &xml,
         &html,
@@ -756,7 +763,7 @@ fn documentation(
             .join(", "),
         info.guid
     );
-    documentation_page(info, about, table, &version_line)
+    documentation_page(info, about, table, FmiVersion::V2, &version_line)
 }
 
 /// The page of [`documentation`], with the line that says what the FMU is (version,
@@ -765,6 +772,7 @@ fn documentation_page(
     info: &FmuInfo,
     about: &str,
     table: &VariableTable,
+    version: FmiVersion,
     version_line: &str,
 ) -> String {
     let mut rows = String::new();
@@ -776,7 +784,7 @@ fn documentation_page(
             v.variability.as_str(),
             v.start.map(xml_double).unwrap_or_default(),
             escape(v.unit.map_or("", |u| u.name)),
-            escape(v.description.as_str()),
+            escape(xml_parts::description(v, version).as_ref()),
         ));
     }
     format!(
@@ -797,6 +805,7 @@ fn documentation_page(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fsmc_control::Law;
     use std::io::Read;
 
     fn shipped_design(name: &str) -> DesignFile {
@@ -926,5 +935,108 @@ mod tests {
         );
         assert!(!out.exists() && !out.with_extension("fmu.partial").exists());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The XML and the documentation of the FSMC in both versions, from one design.
+    fn fsmc_texts() -> [(FmiVersion, String, String); 2] {
+        let design = shipped_design("FSMC");
+        let model = build_model(&design).unwrap();
+        let table = model.variables();
+        let info = FmuInfo {
+            model_name: "FSMC",
+            model_identifier: "FSMC",
+            guid: "{g}",
+            description: "d",
+            default_experiment: None,
+        };
+        let about2 = design.about(FmiVersion::V2);
+        let about3 = design.about(FmiVersion::V3);
+        [
+            (
+                FmiVersion::V2,
+                model_description(&info, table),
+                documentation(&info, &about2, table, &[Platform::Linux64]),
+            ),
+            (
+                FmiVersion::V3,
+                model_description3(&info, table, Form::Arrays),
+                documentation_page(&info, &about3, table, FmiVersion::V3, "v"),
+            ),
+        ]
+    }
+
+    #[test]
+    fn each_version_names_its_own_functions() {
+        for (version, xml, html) in fsmc_texts() {
+            let (own, other, setter) = match version {
+                FmiVersion::V2 => ("fmi2", "fmi3", "fmi2SetInteger"),
+                FmiVersion::V3 => ("fmi3", "fmi2", "fmi3SetInt64"),
+            };
+            let law = xml
+                .lines()
+                .find(|l| l.contains("name=\"law\""))
+                .expect("a law parameter");
+            assert!(
+                law.contains(&format!("implicit_super_twisting = 6 ({setter})")),
+                "{law}"
+            );
+            for text in [&xml, &html] {
+                assert!(!text.contains(other), "{version:?}: {other} in {text}");
+            }
+            for function in ["ExitInitializationMode", "DoStep", "OK", "Error"] {
+                assert!(
+                    html.contains(&format!("{own}{function}")),
+                    "{version:?} {function}"
+                );
+            }
+            assert!(html.contains(&format!("chosen with {setter}")), "{html}");
+        }
+    }
+
+    #[test]
+    fn every_law_is_named_where_the_laws_are_listed() {
+        for (version, xml, html) in fsmc_texts() {
+            let u = xml
+                .lines()
+                .find(|l| l.contains("name=\"u\""))
+                .expect("the output u");
+            for law in Law::ALL {
+                assert!(u.contains(law.name()), "{version:?}: {law} not in {u}");
+                let item = format!("<code>{}</code> ({}", law.name(), law.value());
+                assert!(html.contains(&item), "{version:?}: {item} not in the page");
+            }
+        }
+    }
+
+    #[test]
+    fn the_set_point_array_keeps_its_whole_description() {
+        let [_, (_, xml, _)] = fsmc_texts();
+        assert!(
+            xml.contains(
+                "name=\"x_ref\" valueReference=\"6\" description=\"set point of the plant state; the law acts on x - x_ref\""
+            ),
+            "{xml}"
+        );
+    }
+
+    /// An enumeration that gains an item changes the GUID (a host may now set that value).
+    #[test]
+    fn the_guid_covers_the_enumeration_items() {
+        use fsmc_fmi_slave::Variable;
+        use fsmc_fmi_slave::variables::EnumerationType;
+        let table_with = |items: usize| {
+            let mut t = VariableTable::new();
+            let e = t.declare_enumeration(EnumerationType {
+                name: "Law".into(),
+                description: "laws".into(),
+                items: (1..=items as i32)
+                    .map(|v| (format!("law{v}"), v, String::new()))
+                    .collect(),
+            });
+            t.push(Variable::enumeration_parameter("law", e, 1, "the law"));
+            t
+        };
+        assert_eq!(guid("d", &table_with(2)), guid("d", &table_with(2)));
+        assert_ne!(guid("d", &table_with(2)), guid("d", &table_with(3)));
     }
 }

@@ -1,11 +1,11 @@
 //! modelDescription.xml from the variable table (quick-xml; no hand-written XML).
 
 use super::xml_parts::{
-    UnknownNaming, document, enumeration_items, is_initial_unknown, log_categories_and_experiment,
-    unit_definitions, unknown,
+    UnknownNaming, description, document, enumeration_items, is_initial_unknown,
+    log_categories_and_experiment, unit_definitions, unknown,
 };
 use fsmc_fmi_slave::variables::VarType;
-use fsmc_fmi_slave::{Causality, Unit, VariableTable};
+use fsmc_fmi_slave::{Causality, FmiVersion, Unit, VariableTable};
 use std::io;
 
 /// What the XML says about the FMU besides its variables.
@@ -85,12 +85,13 @@ fn write(info: &FmuInfo, table: &VariableTable) -> io::Result<String> {
             .write_inner_content(|w| {
                 for (vr, v) in table.iter() {
                     let vr_text = vr.to_string();
+                    let description = description(v, FmiVersion::V2);
                     let mut attributes = vec![
                         ("name", v.name.as_str()),
                         ("valueReference", vr_text.as_str()),
                     ];
-                    if !v.description.is_empty() {
-                        attributes.push(("description", v.description.as_str()));
+                    if !description.is_empty() {
+                        attributes.push(("description", &description));
                     }
                     attributes.push(("causality", v.causality.as_str()));
                     attributes.push(("variability", v.variability.as_str()));

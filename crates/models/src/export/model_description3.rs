@@ -6,13 +6,13 @@
 
 use super::model_description::{FmuInfo, xml_double};
 use super::xml_parts::{
-    UnknownNaming, document, enumeration_items, is_initial_unknown, log_categories_and_experiment,
-    unit_definitions, unknown,
+    UnknownNaming, description, document, enumeration_items, is_initial_unknown,
+    log_categories_and_experiment, unit_definitions, unknown,
 };
 use fsmc_fmi_slave::fmi3::view::base_type;
 use fsmc_fmi_slave::fmi3::{Form, View3};
 use fsmc_fmi_slave::variables::VarType;
-use fsmc_fmi_slave::{Causality, DependencyKind, Unit, VariableTable};
+use fsmc_fmi_slave::{Causality, DependencyKind, FmiVersion, Unit, VariableTable};
 use std::collections::BTreeMap;
 use std::io;
 
@@ -155,8 +155,14 @@ fn write(info: &FmuInfo, table: &VariableTable, form: Form) -> io::Result<String
                         let vr = var.vr.to_string();
                         let mut attributes =
                             vec![("name", var.name.clone()), ("valueReference", vr)];
-                        if !var.description.is_empty() {
-                            attributes.push(("description", var.description.clone()));
+                        // A scalar's is its variable's (an enumeration's names its setter).
+                        let text = if var.dims.is_empty() {
+                            description(v, FmiVersion::V3).into_owned()
+                        } else {
+                            var.description.clone()
+                        };
+                        if !text.is_empty() {
+                            attributes.push(("description", text));
                         }
                         attributes.push(("causality", v.causality.as_str().into()));
                         if clocked(v.causality) {

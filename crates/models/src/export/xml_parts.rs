@@ -4,11 +4,34 @@
 //! Each version's writer names its own elements and value-reference scheme around them.
 
 use super::model_description::{FmuInfo, xml_double};
-use fsmc_fmi_slave::variables::EnumerationType;
+use fsmc_fmi_slave::FmiVersion;
+use fsmc_fmi_slave::variables::{EnumerationType, VarType};
 use fsmc_fmi_slave::{Causality, DependencyKind, Initial, LOG_CATEGORIES, Unit, Variable};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
+use std::borrow::Cow;
 use std::io;
+
+/// The function a host sets an enumeration variable with: `fmi2SetInteger`, `fmi3SetInt64`.
+pub fn enumeration_setter(version: FmiVersion) -> &'static str {
+    match version {
+        FmiVersion::V2 => "fmi2SetInteger",
+        FmiVersion::V3 => "fmi3SetInt64",
+    }
+}
+
+/// A variable's description as `version`'s modelDescription.xml and documentation give it:
+/// an enumeration's names the function that sets it.
+pub(crate) fn description(v: &Variable, version: FmiVersion) -> Cow<'_, str> {
+    match v.ty {
+        VarType::Enumeration(_) if !v.description.is_empty() => Cow::Owned(format!(
+            "{} ({})",
+            v.description,
+            enumeration_setter(version)
+        )),
+        _ => Cow::Borrowed(&v.description),
+    }
+}
 
 pub(crate) type XmlWriter = Writer<Vec<u8>>;
 

@@ -238,7 +238,9 @@ impl ModelDesign for FsmcDesign {
     type Model = super::FsmcModel;
     const DEFAULT_IDENTIFIER: &'static str = "FSMC";
     const SECTIONS: &'static [&'static str] = &["plant", "controller"];
-    const ABOUT: &'static str = super::ABOUT;
+    fn about(version: fsmc_fmi_slave::FmiVersion) -> String {
+        super::about(version)
+    }
 
     fn model_identifier(&self) -> Option<&str> {
         self.model_identifier.as_deref()

@@ -3,34 +3,74 @@
 pub mod design;
 pub mod parameters;
 
-/// What documentation/index.html says about the model, before its table of variables.
-pub const ABOUT: &str = "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
-            (<code>du/dt = omega</code>) acts as a low-pass filter: the switching law drives <code>omega</code>, the \
-            plant receives the continuous <code>u</code>. A disturbance estimator gives <code>d_hat</code> and the \
-            estimated sliding variable <code>sigma_hat = (CA + lambda C)(x - x_ref) + CB (u + d_hat)</code>.</p>\
-            <p>The controller keeps its own sample clock: it samples at <code>t_start + k*sample_period</code> \
-            whatever communication step the host takes (finer, coarser, non-multiples, variable), each \
-            sample with the inputs as set at the communication point before it, and its outputs hold \
-            between samples. <code>sample_period = 0</code> makes every communication step one sample. \
-            Connect the plant's <code>x[i]</code> to <code>x[i]</code> and <code>u</code> to the plant's input. \
-            At a sample instant <code>omega</code>, <code>sigma_hat</code> and <code>d_hat</code> depend on the \
-            inputs set there; under <code>law = fsmc</code> (1, the default) <code>u</code> is the integrator \
-            state and does not. The baseline laws <code>smc</code> (2), <code>boundary_layer</code> (3) and \
-            <code>super_twisting</code> (4), chosen with fmi2SetInteger before initialization, compute \
-            <code>u</code> from <code>x</code> at the sample, so the ModelStructure declares <code>u</code> as \
-            depending on <code>x</code> and <code>x_ref</code> for every law. In Initialization Mode \
-            <code>u = u0</code> and the other outputs are 0. <code>u_min</code>/<code>u_max</code> limit \
-            <code>u</code> (the FSMC stops integrating at a limit). The parameters are checked at \
-            fmi2ExitInitializationMode (CB != 0, minimum phase, controllable, positive gains, and the \
-            estimator's limit Ts*(beta + |CB| rho/epsilon) &lt; 2 at the sample period; at 1 or more a \
-            message is logged). fmi2DoStep, fmi2Get* and fmi2Set* return fmi2OK or fmi2Error.</p>";
+/// What documentation/index.html says about the model, before its table of variables, with
+/// the functions of FMI `version`.
+pub fn about(version: FmiVersion) -> String {
+    let fmi = version.prefix();
+    let setter = enumeration_setter(version);
+    let named = |laws: &[Law]| {
+        let mut items: Vec<String> = laws
+            .iter()
+            .map(|l| format!("<code>{}</code> ({})", l.name(), l.value()))
+            .collect();
+        if let Some(first) = items.first_mut().filter(|_| laws[0] == Law::default()) {
+            *first = format!("{}, the default)", first.trim_end_matches(')'));
+        }
+        match items.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+            _ => items.concat(),
+        }
+    };
+    let (filtered, direct): (Vec<Law>, Vec<Law>) = Law::ALL.iter().partition(|l| integrates_u(**l));
+    format!(
+        "<p>A filtered sliding mode controller (FSMC). An integrator in front of the plant \
+         (<code>du/dt = omega</code>) acts as a low-pass filter: the switching law drives <code>omega</code>, the \
+         plant receives the continuous <code>u</code>. A disturbance estimator gives <code>d_hat</code> and the \
+         estimated sliding variable <code>sigma_hat = (CA + lambda C)(x - x_ref) + CB (u + d_hat)</code>.</p>\
+         <p>The controller keeps its own sample clock: it samples at <code>t_start + k*sample_period</code> \
+         whatever communication step the host takes (finer, coarser, non-multiples, variable), each \
+         sample with the inputs as set at the communication point before it, and its outputs hold \
+         between samples. <code>sample_period = 0</code> makes every communication step one sample. \
+         Connect the plant's <code>x[i]</code> to <code>x[i]</code> and <code>u</code> to the plant's input. \
+         At a sample instant <code>omega</code>, <code>sigma_hat</code> and <code>d_hat</code> depend on the \
+         inputs set there; under <code>law</code> = {filtered} <code>u</code> is the integrator \
+         state and does not. The laws {direct}, chosen with {setter} before initialization, compute \
+         <code>u</code> from <code>x</code> at the sample, so the ModelStructure declares <code>u</code> as \
+         depending on <code>x</code> and <code>x_ref</code> for every law. In Initialization Mode \
+         <code>u = u0</code> and the other outputs are 0. <code>u_min</code>/<code>u_max</code> limit \
+         <code>u</code> (the FSMC stops integrating at a limit). The parameters are checked at \
+         {fmi}ExitInitializationMode (CB != 0, minimum phase, controllable, positive gains, and the \
+         estimator's limit Ts*(beta + |CB| rho/epsilon) &lt; 2 at the sample period; at 1 or more a \
+         message is logged). {fmi}DoStep, {fmi}Get* and {fmi}Set* return {fmi}OK or {fmi}Error.</p>",
+        filtered = named(&filtered),
+        direct = named(&direct),
+    )
+}
 
+/// Whether `law` filters: it integrates `u` (so `u` is a state, without direct feedthrough)
+/// and runs the disturbance estimator; the others compute `u` from `x` at the sample.
+fn integrates_u(law: Law) -> bool {
+    law.has_estimator()
+}
+
+/// The names of the laws that do or do not [`integrates_u`]: `fsmc, implicit_fsmc`.
+fn law_names(filtered: bool) -> String {
+    Law::ALL
+        .iter()
+        .filter(|l| integrates_u(**l) == filtered)
+        .map(|l| l.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+use crate::export::enumeration_setter;
 use fsmc_control::fsmc::Evaluation;
 use fsmc_control::numbers::{readable, readable_roots};
 use fsmc_control::{
     BaselineGains, Controller, Design, IntegralAction, Law, PredictorGains, Readable, SampleClock,
     Signals,
 };
+use fsmc_fmi_slave::FmiVersion;
 use fsmc_fmi_slave::variables::EnumerationType;
 use fsmc_fmi_slave::{
     DependencyKind, Log, Matrix, Model, RestoredTimes, Scalar, Step, Variable, VariableTable,
@@ -95,13 +135,14 @@ pub fn law_enumeration() -> EnumerationType {
     }
 }
 
-/// `control law: fsmc = 1, smc = 2, ... (fmi2SetInteger)`.
+/// `control law: fsmc = 1, smc = 2, ...` (each version's writer names the function that
+/// sets an enumeration).
 fn law_parameter_description() -> String {
     let items: Vec<String> = Law::ALL
         .iter()
         .map(|l| format!("{} = {}", l.name(), l.value()))
         .collect();
-    format!("control law: {} (fmi2SetInteger)", items.join(", "))
+    format!("control law: {}", items.join(", "))
 }
 
 /// The start value of `u_min`/`u_max` that stands for "no limit" (XML has no infinity).
@@ -132,28 +173,38 @@ pub fn variable_table_with(
     let n = design.order();
     let mut t = VariableTable::new();
     // The outputs come first; their dependencies name the inputs and u0, declared after them.
+    let (filtered, direct) = (law_names(true), law_names(false));
     let u = t.scalar(Variable::output(
         "u",
-        "control to the plant, held between samples. fsmc: the integrator state (no \
-         direct feedthrough); smc, boundary_layer, super_twisting: computed from x at the \
-         sample; u0 before the first sample",
+        format!(
+            "control to the plant, held between samples. {filtered}: the integrator state (no \
+             direct feedthrough); {direct}: computed from x at the sample; u0 before the first \
+             sample"
+        ),
         vec![],
     ));
     let omega = t.scalar(Variable::output(
         "omega",
-        "fsmc: switching signal omega = du/dt at the last sample; other laws: \
-         (u_k - u_{k-1})/Ts, 0 at the first sample and before it",
+        format!(
+            "{filtered}: switching signal omega = du/dt at the last sample; other laws: \
+             (u_k - u_{{k-1}})/Ts, 0 at the first sample and before it"
+        ),
         vec![],
     ));
     let sigma_hat = t.scalar(Variable::output(
         "sigma_hat",
-        "the law's sliding variable at the last sample: fsmc: estimated sigma_hat; other \
-         laws: s = C (x - x_ref); 0 before the first sample",
+        format!(
+            "the law's sliding variable at the last sample: {filtered}: estimated sigma_hat; \
+             other laws: s = C (x - x_ref); 0 before the first sample"
+        ),
         vec![],
     ));
     let d_hat = t.scalar(Variable::output(
         "d_hat",
-        "fsmc: estimated matched disturbance at the last sample; other laws: 0 (no estimator)",
+        format!(
+            "{filtered}: estimated matched disturbance at the last sample; other laws: 0 (no \
+             estimator)"
+        ),
         vec![],
     ));
     let x = t.vector(n, |i| {
@@ -170,6 +221,11 @@ pub fn variable_table_with(
             format!("set point of state {}; the law acts on x - x_ref", i + 1),
         )
     });
+    // The elements' common part, "set point of state", would leave the reason out.
+    t.describe_array(
+        x_ref.vrs().start,
+        "set point of the plant state; the law acts on x - x_ref",
+    );
     let a = t.matrix(n, n, |i, j| {
         Variable::parameter(
             format!("A[{},{}]", i + 1, j + 1),

@@ -153,7 +153,9 @@ impl ModelDesign for PlantDesign {
     type Model = super::PlantModel;
     const DEFAULT_IDENTIFIER: &'static str = "Plant";
     const SECTIONS: &'static [&'static str] = &["plant", "disturbance"];
-    const ABOUT: &'static str = super::ABOUT;
+    fn about(_: fsmc_fmi_slave::FmiVersion) -> String {
+        super::ABOUT.to_string()
+    }
 
     fn model_identifier(&self) -> Option<&str> {
         self.model_identifier.as_deref()

@@ -123,7 +123,9 @@ impl ModelDesign for RemusDesign {
     type Model = super::RemusModel;
     const DEFAULT_IDENTIFIER: &'static str = "RemusSteering";
     const SECTIONS: &'static [&'static str] = &["remus"];
-    const ABOUT: &'static str = super::ABOUT;
+    fn about(_: fsmc_fmi_slave::FmiVersion) -> String {
+        super::ABOUT.to_string()
+    }
 
     fn model_identifier(&self) -> Option<&str> {
         self.model_identifier.as_deref()
