@@ -22,6 +22,23 @@ fn shipped(name: &str) -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("fmu").join(name)).unwrap()
 }
 
+/// The files below `dir` (none if it does not exist).
+fn fmus_below(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for entry in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                todo.push(path);
+            } else {
+                found.push(path);
+            }
+        }
+    }
+    found
+}
+
 /// Exports `design` (TOML text) to `dir/out.fmu`: the error, if refused.
 fn export_text(dir: &Path, design: &str) -> Result<PathBuf, String> {
     let design = DesignFile::parse(design, "design.toml").map_err(|e| e.to_string())?;
@@ -216,6 +233,13 @@ fn aarch64_linux_is_refused_by_fmi2_and_checked_by_fmi3() {
         "{stderr}"
     );
     assert!(!run.status.success());
+    // Refused before anything is written: not even the FMI 2.0 FMUs, which need no
+    // aarch64 binary.
+    let written = fmus_below(&dir.join("shipped"));
+    assert!(
+        written.is_empty(),
+        "written before the refusal: {written:?}"
+    );
     // linux64 alone is fine for both versions.
     for fmi in ["2", "3"] {
         let out = dir.join(format!("linux64-{fmi}.fmu"));

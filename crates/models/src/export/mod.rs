@@ -71,57 +71,73 @@ pub fn export_shipped_with(
     design_dir: &Path,
     out_dir: &Path,
 ) -> Result<Shipped, String> {
-    let mut written = Vec::new();
+    // Everything is checked and assembled before the first file is written: a design or a
+    // binary that fails leaves the output directory as it was.
+    let mut designs = Vec::new();
+    let mut prepared = Vec::new();
     for name in SHIPPED {
         let design = DesignFile::load(&design_dir.join(format!("{name}.toml")))
             .map_err(|e| e.to_string())?;
         let out = out_dir.join(format!("{}.fmu", design.model_identifier()));
-        let exported = export_fmu_with(&design, binaries, &out)?;
-        written.push((design, exported));
+        prepared.push(prepare_fmu(&design, binaries, &out)?);
+        designs.push(design);
     }
-    let pair: Vec<&(DesignFile, Exported)> = written
-        .iter()
-        .filter(|(_, e)| e.model_identifier == "FSMC" || e.model_identifier == "Plant")
-        .collect();
-    let models = pair
-        .iter()
-        .map(|(d, _)| build_model(d))
-        .collect::<Result<Vec<_>, _>>()?;
-    let components: Vec<_> = pair
-        .iter()
-        .zip(&models)
-        .map(|((_, e), m)| ssp::SspComponent {
-            name: &e.model_identifier,
-            fmu: &e.path,
-            table: m.variables(),
-        })
-        .collect();
-    let experiment = pair[0]
-        .0
-        .experiment()
-        .map_or((0.0, 10.0), |e| (e.start, e.stop));
-    let ssp_path = out_dir.join("ClosedLoop.ssp");
-    ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
-    let mut fmi3 = Vec::new();
-    for (design, _) in &written {
+    for design in &designs {
         for (form, dir) in [
             (Form::Arrays, fmi3_dir(out_dir)),
             (Form::Scalars, fmi3_scalar_dir(out_dir)),
         ] {
             let out = dir.join(format!("{}.fmu", design.model_identifier()));
-            fmi3.push(export_fmu3_with(design, binaries, form, &out)?);
+            prepared.push(prepare_fmu3(design, binaries, form, &out)?);
         }
     }
     // The clocked flavour of the controller whose design is the paper's example.
-    let fsmc = &written
+    let fsmc = designs
         .iter()
-        .find(|(_, e)| e.model_identifier == "FSMC")
-        .expect("FSMC is shipped")
-        .0;
+        .find(|d| d.model_identifier() == "FSMC")
+        .expect("FSMC is shipped");
     let out = fmi3_clocked_dir(out_dir).join("FSMC.fmu");
-    fmi3.push(export_fmu3_with(fsmc, binaries, Form::Clocked, &out)?);
+    prepared.push(prepare_fmu3(fsmc, binaries, Form::Clocked, &out)?);
+    let pair: Vec<&DesignFile> = designs
+        .iter()
+        .filter(|d| ["FSMC", "Plant"].contains(&d.model_identifier().as_str()))
+        .collect();
+    let models = pair
+        .iter()
+        .map(|d| build_model(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut fmus = Vec::new();
+    let mut fmi3 = Vec::new();
+    for fmu in prepared {
+        let exported = fmu.write()?;
+        match exported.fmi_version {
+            FmiVersion::V2 => fmus.push(exported),
+            FmiVersion::V3 => fmi3.push(exported),
+        }
+    }
+    // The SSP packs the FSMC and Plant FMUs just written.
+    let components: Vec<_> = pair
+        .iter()
+        .zip(&models)
+        .map(|(d, m)| {
+            let e = fmus
+                .iter()
+                .find(|e| e.model_identifier == d.model_identifier())
+                .expect("written above");
+            ssp::SspComponent {
+                name: &e.model_identifier,
+                fmu: &e.path,
+                table: m.variables(),
+            }
+        })
+        .collect();
+    let experiment = pair[0]
+        .experiment()
+        .map_or((0.0, 10.0), |e| (e.start, e.stop));
+    let ssp_path = out_dir.join("ClosedLoop.ssp");
+    ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
     Ok(Shipped {
-        fmus: written.into_iter().map(|(_, e)| e).collect(),
+        fmus,
         ssp: ssp_path,
         fmi3,
     })
@@ -478,6 +494,40 @@ pub fn export_fmu_with(
     binaries: &Binaries,
     out: &Path,
 ) -> Result<Exported, String> {
+    prepare_fmu(design, binaries, out)?.write()
+}
+
+/// An FMU checked and assembled in memory ([`prepare_fmu`], [`prepare_fmu3`]), not written
+/// yet: an export of several FMUs prepares them all first, so that a bad input fails the
+/// export before any file is written.
+pub struct PreparedFmu {
+    xml: String,
+    html: String,
+    binaries: Vec<PackedBinary>,
+    design_toml: String,
+    exported: Exported,
+}
+
+impl PreparedFmu {
+    /// Writes the archive (through a temporary file renamed into place).
+    pub fn write(self) -> Result<Exported, String> {
+        write_archive(
+            &self.xml,
+            &self.html,
+            &self.binaries,
+            &[(DESIGN_RESOURCE, self.design_toml.as_bytes())],
+            &self.exported.path,
+        )?;
+        Ok(self.exported)
+    }
+}
+
+/// Everything [`export_fmu_with`] checks and assembles, without writing.
+pub fn prepare_fmu(
+    design: &DesignFile,
+    binaries: &Binaries,
+    out: &Path,
+) -> Result<PreparedFmu, String> {
     check_binaries_are_not(binaries, out)?;
     let binaries = &binaries.fmi2()?;
     let model = build_model(design)?;
@@ -499,23 +549,23 @@ pub fn export_fmu_with(
     };
     let packed = read_binaries(binaries, &id)?;
     let warnings = trial_run(design, experiment.expect("a default experiment"))?;
-    let design_toml_bytes = design_toml.as_bytes();
-    let platforms = write_fmu(
-        &info,
-        table,
-        &design.about(FmiVersion::V2),
-        &packed,
-        &[(DESIGN_RESOURCE, design_toml_bytes)],
-        out,
-    )?;
-    Ok(Exported {
-        path: out.to_path_buf(),
-        model_identifier: id,
-        guid,
-        variables: table.len(),
-        warnings,
-        platforms,
-        fmi_version: fsmc_fmi_slave::FmiVersion::V2,
+    let xml = model_description(&info, table);
+    let platforms: Vec<Platform> = packed.iter().map(|(platform, _, _)| *platform).collect();
+    let html = documentation(&info, &design.about(FmiVersion::V2), table, &platforms);
+    Ok(PreparedFmu {
+        xml,
+        html,
+        binaries: packed,
+        exported: Exported {
+            path: out.to_path_buf(),
+            model_identifier: id,
+            guid,
+            variables: table.len(),
+            warnings,
+            platforms,
+            fmi_version: FmiVersion::V2,
+        },
+        design_toml,
     })
 }
 
@@ -528,6 +578,16 @@ pub fn export_fmu3_with(
     form: Form,
     out: &Path,
 ) -> Result<Exported, String> {
+    prepare_fmu3(design, binaries, form, out)?.write()
+}
+
+/// Everything [`export_fmu3_with`] checks and assembles, without writing.
+pub fn prepare_fmu3(
+    design: &DesignFile,
+    binaries: &Binaries,
+    form: Form,
+    out: &Path,
+) -> Result<PreparedFmu, String> {
     check_binaries_are_not(binaries, out)?;
     let model = build_model(design)?;
     let table = model.variables();
@@ -608,21 +668,20 @@ pub fn export_fmu3_with(
         FmiVersion::V3,
         &version_line,
     );
-    write_archive(
-        &xml,
-        &html,
-        &packed3,
-        &[(DESIGN_RESOURCE, design_toml.as_bytes())],
-        out,
-    )?;
-    Ok(Exported {
-        path: out.to_path_buf(),
-        model_identifier: id,
-        guid: token,
-        variables: table.len(),
-        warnings,
-        platforms,
-        fmi_version: fsmc_fmi_slave::FmiVersion::V3,
+    Ok(PreparedFmu {
+        xml,
+        html,
+        binaries: packed3,
+        exported: Exported {
+            path: out.to_path_buf(),
+            model_identifier: id,
+            guid: token,
+            variables: table.len(),
+            warnings,
+            platforms,
+            fmi_version: FmiVersion::V3,
+        },
+        design_toml,
     })
 }
 
