@@ -322,39 +322,6 @@ pub(crate) fn check_elf_library(
     Ok(())
 }
 
-/// Refuses a linux64 binary for an FMI 3.0 FMU that does not export all 75 `fmi3*` functions
-/// (fmpy binds every one of them when it loads the library).
-pub fn check_library3(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    use object::{Object, ObjectSymbol};
-    let file = object::File::parse(bytes).map_err(|e| {
-        format!(
-            "the FMU binary {} is not an object file ({e})",
-            path.display()
-        )
-    })?;
-    let exported: std::collections::HashSet<&str> = file
-        .dynamic_symbols()
-        .filter(|s| s.is_definition() && s.is_global())
-        .filter_map(|s| s.name().ok())
-        .collect();
-    let missing: Vec<&str> = fsmc_fmi_slave::ffi3::FMI3_FUNCTIONS
-        .iter()
-        .copied()
-        .filter(|f| !exported.contains(f))
-        .collect();
-    if missing.is_empty() {
-        Ok(())
-    } else {
-        Err(format!(
-            "the FMU binary {} does not export {} of the {} FMI 3.0 functions ({}): an FMI 3.0 FMU needs the libfsmc.so of `cargo build --release` (crates/fmu, export_fmu3!)",
-            path.display(),
-            missing.len(),
-            fsmc_fmi_slave::ffi3::FMI3_FUNCTIONS.len(),
-            missing.join(", ")
-        ))
-    }
-}
-
 /// Collects what an instance logs, for the trial run.
 struct Collected(Arc<Mutex<Vec<(Status, String)>>>);
 
@@ -630,13 +597,11 @@ pub fn prepare_fmu3(
     };
     let packed = read_binaries(binaries, &id)?;
     for (platform, _, bytes) in &packed {
-        if matches!(platform, Platform::Linux64 | Platform::Aarch64Linux) {
-            let (_, library) = binaries
-                .iter()
-                .find(|(p, _)| p == platform)
-                .expect("packed from binaries");
-            check_library3(library, bytes)?;
-        }
+        let (_, library) = binaries
+            .iter()
+            .find(|(p, _)| p == platform)
+            .expect("packed from binaries");
+        platforms::check_exports(library, bytes, FmiVersion::V3)?;
     }
     let mut packed3 = Vec::new();
     for (platform, _, bytes) in &packed {
@@ -872,18 +837,17 @@ mod tests {
         DesignFile::load(&dir.join(format!("{name}.toml"))).unwrap()
     }
 
-    /// The smallest headers the win64 and darwin64 checks accept, each followed by its
-    /// folder's name (linux64's check parses the whole ELF file: tests/export_checks.rs).
+    /// The smallest win64 and darwin64 binaries the checks accept (headers and export tables
+    /// of both versions' functions), each followed by its folder's name (linux64's check
+    /// parses a real ELF file: tests/export_checks.rs).
     fn fake_binaries(dir: &Path) -> Binaries {
-        let mut pe = vec![0u8; 0x98];
-        pe[..2].copy_from_slice(b"MZ");
-        pe[0x3c] = 0x80;
-        pe[0x80..0x86].copy_from_slice(b"PE\0\0\x64\x86");
-        pe[0x96..0x98].copy_from_slice(&0x2022u16.to_le_bytes());
-        let mut mach_o = vec![0u8; 32];
-        mach_o[..4].copy_from_slice(&0xfeed_facfu32.to_le_bytes());
-        mach_o[4..8].copy_from_slice(&0x0100_0007u32.to_le_bytes());
-        mach_o[12] = 6;
+        fake_binaries_exporting(dir, &platforms::fake::fmi_functions())
+    }
+
+    fn fake_binaries_exporting(dir: &Path, names: &[&str]) -> Binaries {
+        use platforms::fake;
+        let pe = fake::pe(0x8664, 0x2022, names);
+        let mach_o = fake::mach_o(0x0100_0007, 6, names);
         let platforms = [Platform::Win64, Platform::Darwin64];
         for (platform, mut bytes) in platforms.into_iter().zip([pe, mach_o]) {
             bytes.extend(platform.folder().as_bytes());
@@ -892,6 +856,25 @@ mod tests {
             std::fs::write(sub.join(platform.library_file()), bytes).unwrap();
         }
         Binaries::from_dir(dir, &platforms).unwrap()
+    }
+
+    /// Binaries with the FMI 2.0 functions only: an FMI 2.0 FMU takes them, the FMI 3.0
+    /// export refuses them and writes nothing.
+    #[test]
+    fn an_fmi3_fmu_needs_the_fmi3_functions_on_every_platform() {
+        let dir = temp_dir("fmi3-exports");
+        let fmi2_only = platforms::required_functions(FmiVersion::V2);
+        let binaries = fake_binaries_exporting(&dir.join("binaries"), fmi2_only);
+        export_fmu_with(&shipped_design("FSMC"), &binaries, &dir.join("FSMC.fmu")).unwrap();
+        let out = dir.join("FSMC3.fmu");
+        let e =
+            export_fmu3_with(&shipped_design("FSMC"), &binaries, Form::Arrays, &out).unwrap_err();
+        assert!(
+            e.contains("win64/fsmc.dll does not export 75 of the 75 FMI 3.0 functions"),
+            "{e}"
+        );
+        assert!(!out.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     fn temp_dir(name: &str) -> PathBuf {

@@ -5,6 +5,8 @@
 //! built and tested): three for both versions, aarch64 Linux for FMI 3.0 only. Every binary is
 //! the same library, packed as `binaries/<folder>/<modelIdentifier>.<extension>`.
 
+use fsmc_fmi_slave::FmiVersion;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// A platform this project builds the FMU binary for, by its name on `--platforms` and in the
@@ -113,8 +115,98 @@ impl Platform {
                 path.display(),
                 self.folder()
             )
-        })
+        })?;
+        check_exports(path, bytes, FmiVersion::V2)
     }
+}
+
+/// The functions a binary must export to be loaded by the hosts of FMI `version`.
+pub fn required_functions(version: FmiVersion) -> &'static [&'static str] {
+    match version {
+        FmiVersion::V2 => &super::FMI2_CS_FUNCTIONS,
+        FmiVersion::V3 => &fsmc_fmi_slave::ffi3::FMI3_FUNCTIONS,
+    }
+}
+
+/// Refuses a binary (ELF, PE or Mach-O, thin or universal) that does not export every function
+/// of [`required_functions`]: a host binds them all when it loads the library.
+pub fn check_exports(path: &Path, bytes: &[u8], version: FmiVersion) -> Result<(), String> {
+    let exported =
+        exported_functions(bytes).map_err(|e| format!("the FMU binary {}: {e}", path.display()))?;
+    let required = required_functions(version);
+    let missing: Vec<&str> = required
+        .iter()
+        .copied()
+        .filter(|f| !exported.contains(*f))
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let what = match version {
+        FmiVersion::V2 => "FMI 2.0 Co-Simulation functions",
+        FmiVersion::V3 => "FMI 3.0 functions",
+    };
+    Err(format!(
+        "the FMU binary {} does not export {} of the {} {what} ({}): an FMI {} FMU needs the \
+         library of `cargo build --release` (crates/fmu) for its platform",
+        path.display(),
+        missing.len(),
+        required.len(),
+        missing.join(", "),
+        version.as_str()
+    ))
+}
+
+/// The names of the functions a shared library exports: an ELF file's dynamic symbols, a PE
+/// file's export table, a Mach-O image's exports without the `_` the C compiler puts in front;
+/// of a universal Mach-O binary, those that every architecture exports.
+pub fn exported_functions(bytes: &[u8]) -> Result<BTreeSet<String>, String> {
+    use object::read::macho::{FatArch, MachOFatFile32};
+    use object::{BinaryFormat, Object, ObjectSymbol};
+    if u32_be(bytes, 0) == Some(0xcafe_babe) {
+        let fat = MachOFatFile32::parse(bytes)
+            .map_err(|e| format!("not a readable universal binary ({e})"))?;
+        let mut common: Option<BTreeSet<String>> = None;
+        for arch in fat.arches() {
+            let slice = arch
+                .data(bytes)
+                .map_err(|e| format!("a universal binary with a truncated slice ({e})"))?;
+            let names = exported_functions(slice)?;
+            common = Some(match common {
+                None => names,
+                Some(c) => c.intersection(&names).cloned().collect(),
+            });
+        }
+        return Ok(common.unwrap_or_default());
+    }
+    let file = object::File::parse(bytes).map_err(|e| format!("is not an object file ({e})"))?;
+    if file.format() == BinaryFormat::Elf {
+        return Ok(file
+            .dynamic_symbols()
+            .filter(|s| s.is_definition() && s.is_global())
+            .filter_map(|s| s.name().ok().map(str::to_string))
+            .collect());
+    }
+    let strip = file.format() == BinaryFormat::MachO;
+    let mut names = BTreeSet::new();
+    let exports = file
+        .exports()
+        .map_err(|e| format!("has an unreadable export table ({e})"))?;
+    for export in exports {
+        let export = export.map_err(|e| format!("has an unreadable export table ({e})"))?;
+        let object::NameOrOrdinal::Name(name) = export.name() else {
+            continue;
+        };
+        let Ok(name) = std::str::from_utf8(name) else {
+            continue;
+        };
+        let name = match name.strip_prefix('_') {
+            Some(c_name) if strip => c_name,
+            _ => name,
+        };
+        names.insert(name.to_string());
+    }
+    Ok(names)
 }
 
 /// What `--platforms` asked for: the platforms, and those of them named in the list (not
@@ -338,6 +430,146 @@ fn check_mach_o(b: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
+/// The smallest shared libraries the checks accept, for tests: headers and export tables
+/// written out by hand (no cross toolchain needed), exporting the given names.
+#[cfg(test)]
+pub(crate) mod fake {
+    /// The functions both versions' binaries export.
+    pub fn fmi_functions() -> Vec<&'static str> {
+        let mut all = super::required_functions(super::FmiVersion::V2).to_vec();
+        all.extend(super::required_functions(super::FmiVersion::V3));
+        all
+    }
+
+    fn put(b: &mut [u8], at: usize, bytes: &[u8]) {
+        b[at..at + bytes.len()].copy_from_slice(bytes);
+    }
+
+    /// A PE32+ image for `machine` with COFF `characteristics` (0x2022: an x86-64 DLL) and one
+    /// section holding an export directory of `names`.
+    pub fn pe(machine: u16, characteristics: u16, names: &[&str]) -> Vec<u8> {
+        const SECTION_RVA: u32 = 0x1000;
+        const SECTION_FILE: usize = 0x200;
+        let n = names.len() as u32;
+        // The export directory, then its tables and strings.
+        let functions = 40u32;
+        let name_pointers = functions + 4 * n;
+        let ordinals = name_pointers + 4 * n;
+        let mut strings = ordinals + 2 * n;
+        let mut edata = vec![0u8; strings as usize];
+        let mut text = Vec::new();
+        let dll_name = SECTION_RVA + strings;
+        text.extend(b"fsmc.dll\0");
+        strings += 9;
+        put(&mut edata, 12, &dll_name.to_le_bytes());
+        put(&mut edata, 16, &1u32.to_le_bytes());
+        put(&mut edata, 20, &n.to_le_bytes());
+        put(&mut edata, 24, &n.to_le_bytes());
+        put(&mut edata, 28, &(SECTION_RVA + functions).to_le_bytes());
+        put(&mut edata, 32, &(SECTION_RVA + name_pointers).to_le_bytes());
+        put(&mut edata, 36, &(SECTION_RVA + ordinals).to_le_bytes());
+        for (i, name) in names.iter().enumerate() {
+            let i4 = 4 * i as u32;
+            // Code addresses outside the export directory (inside it they would be forwarders).
+            let code = 0x3000 + i as u32;
+            put(&mut edata, (functions + i4) as usize, &code.to_le_bytes());
+            let at = SECTION_RVA + strings;
+            put(&mut edata, (name_pointers + i4) as usize, &at.to_le_bytes());
+            put(
+                &mut edata,
+                (ordinals + 2 * i as u32) as usize,
+                &(i as u16).to_le_bytes(),
+            );
+            text.extend(name.as_bytes());
+            text.push(0);
+            strings += name.len() as u32 + 1;
+        }
+        edata.extend(text);
+        let size = edata.len() as u32;
+        let raw = size.div_ceil(0x200) * 0x200;
+        let mut b = vec![0u8; SECTION_FILE];
+        put(&mut b, 0, b"MZ");
+        put(&mut b, 0x3c, &0x40u32.to_le_bytes());
+        put(&mut b, 0x40, b"PE\0\0");
+        put(&mut b, 0x44, &machine.to_le_bytes());
+        put(&mut b, 0x46, &1u16.to_le_bytes());
+        put(&mut b, 0x54, &0xf0u16.to_le_bytes());
+        put(&mut b, 0x56, &characteristics.to_le_bytes());
+        let optional = 0x58;
+        put(&mut b, optional, &0x20bu16.to_le_bytes());
+        put(&mut b, optional + 32, &0x1000u32.to_le_bytes());
+        put(&mut b, optional + 36, &0x200u32.to_le_bytes());
+        put(&mut b, optional + 56, &(SECTION_RVA + raw).to_le_bytes());
+        put(&mut b, optional + 60, &(SECTION_FILE as u32).to_le_bytes());
+        put(&mut b, optional + 108, &16u32.to_le_bytes());
+        put(&mut b, optional + 112, &SECTION_RVA.to_le_bytes());
+        put(&mut b, optional + 116, &size.to_le_bytes());
+        let section = optional + 0xf0;
+        put(&mut b, section, b".edata\0\0");
+        put(&mut b, section + 8, &size.to_le_bytes());
+        put(&mut b, section + 12, &SECTION_RVA.to_le_bytes());
+        put(&mut b, section + 16, &raw.to_le_bytes());
+        put(&mut b, section + 20, &(SECTION_FILE as u32).to_le_bytes());
+        put(&mut b, section + 36, &0x4000_0040u32.to_le_bytes());
+        edata.resize(raw as usize, 0);
+        b.extend(edata);
+        b
+    }
+
+    /// A 64-bit Mach-O image of `cpu` and `filetype` (6: a dylib) whose symbol table defines
+    /// `names` as external absolute symbols (with the C compiler's `_` in front).
+    pub fn mach_o(cpu: u32, filetype: u32, names: &[&str]) -> Vec<u8> {
+        const HEADER: usize = 32;
+        const SYMTAB: usize = 24;
+        let symbols = HEADER + SYMTAB;
+        let strings = symbols + 16 * names.len();
+        let mut table = vec![0u8];
+        let mut b = vec![0u8; strings];
+        put(&mut b, 0, &0xfeed_facfu32.to_le_bytes());
+        put(&mut b, 4, &cpu.to_le_bytes());
+        put(&mut b, 12, &filetype.to_le_bytes());
+        put(&mut b, 16, &1u32.to_le_bytes());
+        put(&mut b, 20, &(SYMTAB as u32).to_le_bytes());
+        put(&mut b, HEADER, &2u32.to_le_bytes());
+        put(&mut b, HEADER + 4, &(SYMTAB as u32).to_le_bytes());
+        put(&mut b, HEADER + 8, &(symbols as u32).to_le_bytes());
+        put(&mut b, HEADER + 12, &(names.len() as u32).to_le_bytes());
+        put(&mut b, HEADER + 16, &(strings as u32).to_le_bytes());
+        for (i, name) in names.iter().enumerate() {
+            let entry = symbols + 16 * i;
+            put(&mut b, entry, &(table.len() as u32).to_le_bytes());
+            // N_ABS | N_EXT
+            b[entry + 4] = 0x03;
+            table.push(b'_');
+            table.extend(name.as_bytes());
+            table.push(0);
+        }
+        put(&mut b, HEADER + 20, &(table.len() as u32).to_le_bytes());
+        b.extend(table);
+        b
+    }
+
+    /// A universal binary of `slices` (each a thin Mach-O image).
+    pub fn fat(slices: &[Vec<u8>]) -> Vec<u8> {
+        let mut b = Vec::new();
+        b.extend(0xcafe_babeu32.to_be_bytes());
+        b.extend((slices.len() as u32).to_be_bytes());
+        let mut offset = 8 + 20 * slices.len();
+        for s in slices {
+            b.extend(super::u32_le(s, 4).unwrap().to_be_bytes());
+            b.extend(0u32.to_be_bytes());
+            b.extend((offset as u32).to_be_bytes());
+            b.extend((s.len() as u32).to_be_bytes());
+            b.extend(0u32.to_be_bytes());
+            offset += s.len();
+        }
+        for s in slices {
+            b.extend(s);
+        }
+        b
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -483,7 +715,7 @@ mod tests {
             (
                 Platform::Aarch64Linux,
                 pe(0xaa64, 0x2022),
-                "not an object file",
+                "is a Pe file, not ELF",
             ),
         ] {
             let e = p.check_binary(path, &bytes).unwrap_err();
@@ -512,41 +744,14 @@ mod tests {
     }
 
     fn pe(machine: u16, characteristics: u16) -> Vec<u8> {
-        let mut b = vec![0u8; 0x80 + 24];
-        b[..2].copy_from_slice(b"MZ");
-        b[0x3c..0x40].copy_from_slice(&0x80u32.to_le_bytes());
-        b[0x80..0x84].copy_from_slice(b"PE\0\0");
-        b[0x84..0x86].copy_from_slice(&machine.to_le_bytes());
-        b[0x96..0x98].copy_from_slice(&characteristics.to_le_bytes());
-        b
+        fake::pe(machine, characteristics, &fake::fmi_functions())
     }
 
     fn mach_o(cpu: u32, filetype: u32) -> Vec<u8> {
-        let mut b = vec![0u8; 32];
-        b[..4].copy_from_slice(&0xfeed_facfu32.to_le_bytes());
-        b[4..8].copy_from_slice(&cpu.to_le_bytes());
-        b[12..16].copy_from_slice(&filetype.to_le_bytes());
-        b
+        fake::mach_o(cpu, filetype, &fake::fmi_functions())
     }
 
-    fn fat(slices: &[Vec<u8>]) -> Vec<u8> {
-        let mut b = Vec::new();
-        b.extend(0xcafe_babeu32.to_be_bytes());
-        b.extend((slices.len() as u32).to_be_bytes());
-        let mut offset = 8 + 20 * slices.len();
-        for s in slices {
-            b.extend(u32_le(s, 4).unwrap().to_be_bytes());
-            b.extend(0u32.to_be_bytes());
-            b.extend((offset as u32).to_be_bytes());
-            b.extend((s.len() as u32).to_be_bytes());
-            b.extend(0u32.to_be_bytes());
-            offset += s.len();
-        }
-        for s in slices {
-            b.extend(s);
-        }
-        b
-    }
+    use fake::fat;
 
     #[test]
     fn each_folder_takes_only_its_own_kind_of_binary() {
@@ -582,5 +787,64 @@ mod tests {
             let e = p.check_binary(path, &bytes).unwrap_err();
             assert!(e.contains(why), "{p:?}: {e}");
         }
+    }
+
+    /// win64 and darwin64 binaries are checked for the functions of each version, as the
+    /// linux64 ELF file is: from their export tables (every slice of a universal binary).
+    #[test]
+    fn windows_and_mac_binaries_must_export_the_functions() {
+        let path = Path::new("lib");
+        let fmi2_only = super::required_functions(FmiVersion::V2).to_vec();
+        let all = fake::fmi_functions();
+        let without =
+            |gone: &str| -> Vec<&str> { all.iter().copied().filter(|f| *f != gone).collect() };
+        // Both versions' functions: accepted by both checks.
+        let dll = fake::pe(0x8664, 0x2022, &all);
+        let dylib = fat(&[
+            fake::mach_o(CPU_TYPE_X86_64, 6, &all),
+            fake::mach_o(CPU_TYPE_ARM64, 6, &all),
+        ]);
+        for bytes in [&dll, &dylib] {
+            check_exports(path, bytes, FmiVersion::V2).unwrap();
+            check_exports(path, bytes, FmiVersion::V3).unwrap();
+        }
+        Platform::Win64.check_binary(path, &dll).unwrap();
+        Platform::Darwin64.check_binary(path, &dylib).unwrap();
+        // The C names, without Mach-O's `_`.
+        let names = exported_functions(&dylib).unwrap();
+        assert!(
+            names.contains("fmi3DoStep") && !names.contains("_fmi3DoStep"),
+            "{names:?}"
+        );
+        // Without fmi2DoStep: refused for FMI 2.0 (at the header check already), named.
+        let dll = fake::pe(0x8664, 0x2022, &without("fmi2DoStep"));
+        let e = Platform::Win64.check_binary(path, &dll).unwrap_err();
+        assert!(
+            e.contains("does not export 1 of the 34 FMI 2.0 Co-Simulation functions (fmi2DoStep)"),
+            "{e}"
+        );
+        // The FMI 2.0 functions only: a 2.0 FMU takes it, a 3.0 FMU does not.
+        let dll = fake::pe(0x8664, 0x2022, &fmi2_only);
+        Platform::Win64.check_binary(path, &dll).unwrap();
+        let e = check_exports(path, &dll, FmiVersion::V3).unwrap_err();
+        assert!(
+            e.contains("does not export 75 of the 75 FMI 3.0 functions"),
+            "{e}"
+        );
+        // A universal binary whose arm64 slice lacks fmi3Terminate.
+        let dylib = fat(&[
+            fake::mach_o(CPU_TYPE_X86_64, 6, &all),
+            fake::mach_o(CPU_TYPE_ARM64, 6, &without("fmi3Terminate")),
+        ]);
+        Platform::Darwin64.check_binary(path, &dylib).unwrap();
+        let e = check_exports(path, &dylib, FmiVersion::V3).unwrap_err();
+        assert!(
+            e.contains("1 of the 75 FMI 3.0 functions (fmi3Terminate)"),
+            "{e}"
+        );
+        // A dylib whose symbols are not exported (no symbols at all).
+        let bare = fake::mach_o(CPU_TYPE_X86_64, 6, &[]);
+        let e = Platform::Darwin64.check_binary(path, &bare).unwrap_err();
+        assert!(e.contains("does not export 34 of the 34"), "{e}");
     }
 }
