@@ -17,6 +17,7 @@ pub use fsmc_models::export;
 pub mod design;
 pub mod experiments;
 pub mod metrics;
+pub mod output;
 pub mod plot;
 pub mod regression;
 pub mod report;

@@ -418,7 +418,7 @@ fn print_exported(e: &fsmc::export::Exported) {
             .iter()
             .flat_map(|p| p.folders3().iter().copied())
             .collect();
-        println!(
+        fsmc::outln!(
             "wrote {} (FMI 3.0, modelIdentifier {}, {} values, instantiation token {}, binaries {})",
             e.path.display(),
             e.model_identifier,
@@ -428,7 +428,7 @@ fn print_exported(e: &fsmc::export::Exported) {
         );
     } else {
         let platforms: Vec<_> = e.platforms.iter().map(|p| p.folder()).collect();
-        println!(
+        fsmc::outln!(
             "wrote {} (modelIdentifier {}, {} variables, GUID {}, binaries {})",
             e.path.display(),
             e.model_identifier,
@@ -472,36 +472,36 @@ fn run(cli: Cli) -> Result<(), String> {
                 &out_dir,
             )?;
             for e in &summary.exported {
-                println!("exported {} ({} variables)", e.path.display(), e.variables);
+                fsmc::outln!("exported {} ({} variables)", e.path.display(), e.variables);
             }
-            println!("exported {}", summary.ssp.display());
+            fsmc::outln!("exported {}", summary.ssp.display());
             let time = |t: Option<f64>| {
                 t.map_or("not within the run".to_string(), |t| format!("{t:.3} s"))
             };
-            println!(
+            fsmc::outln!(
                 "paper example: x0 = (1, 1), d = cos 2t, h = 1 ms, 10 s (FSMC.fmu + Plant.fmu in the project's master)"
             );
-            println!(
+            fsmc::outln!(
                 "  sigma_hat first reaches 0 at   {}",
                 time(summary.reaching_time)
             );
-            println!(
+            fsmc::outln!(
                 "  |x| < 0.05 for good after      {}",
                 time(summary.settle_005)
             );
-            println!(
+            fsmc::outln!(
                 "  |x| < 0.01 for good after      {}",
                 time(summary.settle_001)
             );
-            println!("  max |u|                        {:.4}", summary.max_abs_u);
+            fsmc::outln!("  max |u|                        {:.4}", summary.max_abs_u);
             match summary.tv_per_second {
-                Some(tv) => println!(
+                Some(tv) => fsmc::outln!(
                     "  TV(u)/s on 5-10 s              {tv:.3} (delta = {})",
                     summary.delta
                 ),
-                None => println!("  TV(u)/s on 5-10 s              n/a"),
+                None => fsmc::outln!("  TV(u)/s on 5-10 s              n/a"),
             }
-            println!(
+            fsmc::outln!(
                 "wrote {} and {}",
                 summary.csv.display(),
                 summary.svg.display()
@@ -643,7 +643,7 @@ fn run(cli: Cli) -> Result<(), String> {
             {
                 let _ = std::fs::remove_file(stale);
             }
-            println!(
+            fsmc::outln!(
                 "{} rows, {} columns: wrote {}{}",
                 trajectory.len(),
                 trajectory.names().len() + 1,
@@ -663,7 +663,7 @@ fn run(cli: Cli) -> Result<(), String> {
                             c.columns
                         ));
                     }
-                    _ => println!(
+                    _ => fsmc::outln!(
                         "matches {} within rtol {rtol}, atol {atol} ({} points x {} columns)",
                         reference.display(),
                         c.points,
@@ -708,7 +708,7 @@ fn run(cli: Cli) -> Result<(), String> {
                     &out_dir.join("fmu"),
                 )?;
                 if exported {
-                    println!("exported {}", p.display());
+                    fsmc::outln!("exported {}", p.display());
                 }
                 Ok(p)
             };
@@ -743,11 +743,11 @@ fn run(cli: Cli) -> Result<(), String> {
             };
             let started = std::time::Instant::now();
             let report = fsmc::report::run_report(&request)?;
-            println!("{}", fsmc::report::metrics_table(&report.cases));
+            fsmc::outln!("{}", fsmc::report::metrics_table(&report.cases));
             if let Some(auv) = &request.auv {
-                println!("{}", fsmc::report::auv_table(&report.auv, auv));
+                fsmc::outln!("{}", fsmc::report::auv_table(&report.auv, auv));
             }
-            println!(
+            fsmc::outln!(
                 "{} runs in {:.1} s; wrote {} and {} figures in {}",
                 report.cases.len() + report.grid.len() + report.auv.len(),
                 started.elapsed().as_secs_f64(),
@@ -762,8 +762,8 @@ fn run(cli: Cli) -> Result<(), String> {
             let fmu_dir = Path::new("target/fmu");
             fsmc::export::export_shipped(&library, Path::new("fmu"), fmu_dir)?;
             let study = fsmc::sample_study::study(fmu_dir, &out_dir)?;
-            print!("{}", study.table);
-            println!(
+            fsmc::out!("{}", study.table);
+            fsmc::outln!(
                 "wrote {} and {}",
                 out_dir.join("table.md").display(),
                 study.figure.display()
@@ -788,7 +788,7 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             let study = fsmc::sweep::Study::load(&study)?;
             if count {
-                println!("{}", study.runs());
+                fsmc::outln!("{}", study.runs());
                 return Ok(());
             }
             let out = out.unwrap_or_else(|| {
@@ -805,7 +805,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 cancel: Some(cancel),
             };
             let outcome = fsmc::sweep::run_sweep(&study, &options)?;
-            println!(
+            fsmc::outln!(
                 "{} runs ({} computed now): {} passed ({:.4})",
                 outcome.total,
                 outcome.executed,
@@ -813,7 +813,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 outcome.passed as f64 / outcome.total as f64
             );
             for path in outcome.written {
-                println!("wrote {}", path.display());
+                fsmc::outln!("wrote {}", path.display());
             }
             Ok(())
         }
@@ -874,7 +874,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 for e in &shipped.fmus {
                     print_exported(e);
                 }
-                println!(
+                fsmc::outln!(
                     "wrote {} (FSMC + Plant, connected by name)",
                     shipped.ssp.display()
                 );

@@ -291,3 +291,33 @@ fn the_exporters_own_plant_at_n_200_loads_in_linear_time() {
     let run = run_jacobi(&participants, &[], Options::new(0.0, 0.01, 0.001)).unwrap();
     assert_eq!(run.len(), 11);
 }
+
+/// `fsmc export | head -0`: a reader that closes the pipe ends the CLI as it ends a C tool,
+/// by SIGPIPE (status 141 in a shell), with nothing on stderr; not with a panic about a
+/// broken pipe.
+#[test]
+fn a_closed_stdout_ends_the_cli_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let dir = scratch("pipe");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fsmc"))
+        .args(["export", "--out-dir"])
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away before the first line (the export takes a while to write it).
+    drop(child.stdout.take());
+    let run = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    const SIGPIPE: i32 = 13;
+    assert_eq!(
+        run.status.signal(),
+        Some(SIGPIPE),
+        "{:?}: {stderr}",
+        run.status
+    );
+    assert!(stderr.is_empty(), "{stderr}");
+}

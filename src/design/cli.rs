@@ -356,7 +356,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
             parse_parameters(p.fmu.description(), "--step-param", &args.step_params)?;
             let op = p.operating_point()?;
             let scale = input_scale(args.u_min, args.u_max, p.u_op);
-            println!(
+            crate::outln!(
                 "identifying {} through FMI at Ts = {} s from the operating point {} = {:?} ...",
                 p.shown(),
                 readable(args.sample_period),
@@ -395,7 +395,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
                             rows(&fit.model.a)
                         )));
                     }
-                    println!(
+                    crate::outln!(
                         "  cross-check by start-value perturbation: agrees with the least-squares fit to {}",
                         readable(difference)
                     );
@@ -426,7 +426,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
                 drift: fit.model.f0.iter().copied().collect(),
                 perturbation,
             };
-            println!(
+            crate::outln!(
                 "  accepted amplitude {} ({} fits, {} fmi2DoStep): relative one-step residual {}, consecutive fits agree to {}, condition number {}",
                 readable(fit.amplitude),
                 identification.fits.len(),
@@ -458,7 +458,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
             ));
         }
     };
-    println!(
+    crate::outln!(
         "  A: eigenvalues {}",
         super::eigenvalue_text(&designed.eigenvalues)
     );
@@ -498,7 +498,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
     }
     write_text(&args.output, &text).map_err(|e| format!("{shown}: {e}"))?;
     let t = &designed.synthesis.tuning;
-    println!(
+    crate::outln!(
         "wrote {shown}: C = {:?}, lambda = {}, gamma = {}, delta = {}, beta = {}, rho = {}, epsilon = {}",
         designed
             .synthesis
@@ -515,7 +515,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         readable(t.epsilon.value)
     );
     let exported = export_fmu_with(&design_file, &Binaries::linux64(&library), &fmu_out)?;
-    println!("exported {}", exported.path.display());
+    crate::outln!("exported {}", exported.path.display());
 
     let mut written = Written {
         design: args.output.clone(),
@@ -528,7 +528,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
     };
     let controller = Fmu::load(&fmu_out).map_err(|e| e.to_string())?;
     let mut failures = Vec::new();
-    println!(
+    crate::outln!(
         "verifying {} against {} in the project's master: Ts = {} s, {} s, settle by {} s",
         fmu_out.display(),
         plant.shown(),
@@ -536,7 +536,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         readable(check.duration),
         readable(check.settle_by)
     );
-    println!("  run        reaching [s]  settling [s]  max |u|      TV(u)/s (limit)");
+    crate::outln!("  run        reaching [s]  settling [s]  max |u|      TV(u)/s (limit)");
     let mut calm_peaks: Option<Vec<f64>> = None;
     for (k, name) in runs.iter().enumerate() {
         let disturbed = *name == "disturbed";
@@ -558,7 +558,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         }
         let m = verify::judge(&run, &check);
         let time = |t: Option<f64>| t.map_or("never".to_string(), readable);
-        println!(
+        crate::outln!(
             "  {:<10} {:<13} {:<13} {:<12} {} ({})",
             name,
             time(m.reaching),
@@ -587,7 +587,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         written.svg.push(svg[k].clone());
         failures.extend(m.failures);
     }
-    println!(
+    crate::outln!(
         "wrote {}",
         written
             .csv
@@ -597,7 +597,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
             .collect::<Vec<_>>()
             .join(", ")
     );
-    println!(
+    crate::outln!(
         "the calm run in the project's co-simulation loop (the same values, without the disturbance):\n  {}",
         verify::cosim_command(
             &controller,
@@ -607,7 +607,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         )
     );
     if failures.is_empty() {
-        println!("verification passed");
+        crate::outln!("verification passed");
         Ok(written)
     } else {
         Err(DesignFailure::NotMet(format!(

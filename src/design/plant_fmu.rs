@@ -349,7 +349,7 @@ impl PlantFmu {
                 .fits()
                 .last()
                 .map(|previous| identify::difference(previous, &fit));
-            println!(
+            crate::outln!(
                 "  amplitude {}: one-step residual {}{}",
                 readable(amplitude),
                 readable(fit.residual),
