@@ -120,7 +120,15 @@ enum Source {
 impl System {
     /// Loads the study's FMUs and, with a warm start, takes its snapshot.
     pub fn load(study: &Study) -> Result<System, String> {
-        System::load_cold(study)?.warm(study)
+        System::load_cold(study)?.warm(study, None)
+    }
+
+    /// [`System::load`] whose warm-start run stops when `cancel` is set (Ctrl-C of a sweep).
+    pub fn load_cancellable(
+        study: &Study,
+        cancel: Option<Arc<AtomicBool>>,
+    ) -> Result<System, String> {
+        System::load_cold(study)?.warm(study, cancel)
     }
 
     /// Loads the study's FMUs; runs continue from `snapshot` if given (the warm start's,
@@ -168,13 +176,14 @@ impl System {
     /// values (the fixed start values of the study, the model descriptions' for the rest)
     /// from the start to `warm_start.until`. Deterministic, so every thread, shard and
     /// worker that takes it gets the same bytes.
-    fn warm(mut self, study: &Study) -> Result<System, String> {
+    fn warm(mut self, study: &Study, cancel: Option<Arc<AtomicBool>>) -> Result<System, String> {
         let Some(until) = study.warm_start else {
             return Ok(self);
         };
         let participants = participants(study, self.fmus(), &[]);
         let mut options = Options::new(study.start, study.stop, study.step);
         options.log = Arc::new(LogOutput::stderr(LogLevel::Warning));
+        options.cancel = cancel;
         // The shared transient's trajectory is not kept: record a single column.
         options.record = study
             .metrics
@@ -548,7 +557,18 @@ pub fn run_sweep(study: &Study, options: &SweepOptions) -> Result<Outcome, Strin
     // The warm start's shared run, once for this process (every copy of the system below
     // continues from it), and only if there is a run to do.
     let snapshot = match (study.warm_start, todo.is_empty()) {
-        (Some(_), false) => System::load(study)?.snapshot().cloned(),
+        (Some(_), false) => match System::load_cancellable(study, cancel.clone()) {
+            Ok(system) => system.snapshot().cloned(),
+            Err(_) if cancelled() => {
+                return Err(format!(
+                    "interrupted while taking the warm start's snapshot: {} of {} runs done (kept in {}); the same command resumes the study",
+                    range.clone().filter(|r| rows.contains_key(r)).count(),
+                    range.end - range.start,
+                    out.join(JOURNAL).display()
+                ));
+            }
+            Err(e) => return Err(e),
+        },
         _ => None,
     };
     let execute = || -> Result<Vec<(Row, Vec<f32>)>, String> {
