@@ -9,19 +9,20 @@ use std::sync::Arc;
 use libloading::Library;
 
 use super::MasterError;
-use super::fmi2::{self, CallbackFunctions, LogEnvironment, LogLevel, LogOutput};
-use super::fmi3;
+use super::fmi2_api::{self, CallbackFunctions, StateCall};
+use super::fmi3_api;
+use super::log::{LogEnvironment, LogLevel, LogOutput};
 use super::model_description::ModelDescription;
 
-// The FMI 3.0 side of `Instance` (it reaches the private fields, so it is a child module).
+// The FMI 3.0 side of `InstanceHandle` (it reaches the private fields, so it is a child module).
 #[path = "fmu3.rs"]
 mod fmu3;
 
 /// The function table of the FMU's FMI version.
 #[derive(Clone, Copy)]
 enum Api {
-    Fmi2(fmi2::Functions),
-    Fmi3(fmi3::Functions),
+    Fmi2(fmi2_api::Functions),
+    Fmi3(fmi3_api::Functions),
 }
 use super::unzip::{self, EXTRACTION_PREFIX, ExtractionLimits, TempDir};
 
@@ -200,9 +201,9 @@ impl Fmu {
             message,
         };
         let api = if description.is_fmi3() {
-            Api::Fmi3(fmi3::Functions::resolve(&library).map_err(library_error)?)
+            Api::Fmi3(fmi3_api::Functions::resolve(&library).map_err(library_error)?)
         } else {
-            Api::Fmi2(fmi2::Functions::resolve(&library).map_err(library_error)?)
+            Api::Fmi2(fmi2_api::Functions::resolve(&library).map_err(library_error)?)
         };
         Ok(Fmu {
             api,
@@ -248,7 +249,7 @@ impl Fmu {
         &self,
         instance_name: &str,
         log: Arc<LogOutput>,
-    ) -> Result<Instance<'_>, MasterError> {
+    ) -> Result<InstanceHandle<'_>, MasterError> {
         let functions = match self.api {
             Api::Fmi3(functions) => return self.instantiate3(functions, instance_name, log),
             Api::Fmi2(functions) => functions,
@@ -260,20 +261,20 @@ impl Fmu {
         let environment = Box::new(LogEnvironment::new(log));
         let callbacks = Box::new(CallbackFunctions::new(&*environment));
         // SAFETY: fmi2Instantiate with valid NUL-terminated strings that live for the call, and
-        // a callbacks struct and environment that are boxed in the returned `Instance` (or
+        // a callbacks struct and environment that are boxed in the returned `InstanceHandle` (or
         // dropped after the call if it fails), so they outlive the FMU instance.
         let component = unsafe {
             (functions.instantiate)(
                 name.as_ptr(),
-                fmi2::FMI2_CO_SIMULATION,
+                fmi2_api::FMI2_CO_SIMULATION,
                 guid.as_ptr(),
                 resources.as_ptr(),
                 &*callbacks,
-                fmi2::FMI2_FALSE,
+                fmi2_api::FMI2_FALSE,
                 if logging_on {
-                    fmi2::FMI2_TRUE
+                    fmi2_api::FMI2_TRUE
                 } else {
-                    fmi2::FMI2_FALSE
+                    fmi2_api::FMI2_FALSE
                 },
             )
         };
@@ -285,7 +286,7 @@ impl Fmu {
                 log: environment.messages(),
             });
         };
-        Ok(Instance {
+        Ok(InstanceHandle {
             fmu: self,
             api: Api::Fmi2(functions),
             component,
@@ -299,9 +300,9 @@ impl Fmu {
     }
 }
 
-/// An FMU state the FMU holds for one instance (`fmi2FMUstate`): from
-/// [`Instance::get_fmu_state`] or [`Instance::deserialize_fmu_state`], given back with
-/// [`Instance::free_fmu_state`] (else the FMU frees it in `fmi2FreeInstance`). Only the
+/// An FMU state the FMU holds for one instance (`fmi2FMUstate`, `fmi3FMUState`): from
+/// [`InstanceHandle::get_fmu_state`] or [`InstanceHandle::deserialize_fmu_state`], given back with
+/// [`InstanceHandle::free_fmu_state`] (else the FMU frees it in `fmi2FreeInstance`). Only the
 /// instance that made it accepts it.
 #[derive(Debug)]
 pub struct FmuState {
@@ -310,23 +311,16 @@ pub struct FmuState {
     owner: *mut c_void,
 }
 
-/// Which FMU-state capability a function needs.
-#[derive(Clone, Copy)]
-enum StateCapability {
-    GetAndSet,
-    Serialize,
-}
-
 /// One FMU instance. Dropping it calls `fmi2FreeInstance` (`fmi3FreeInstance`).
 ///
 /// The calls are named after FMI 2.0 and take the master's numbers of
 /// [`ScalarVariable::value_reference`](crate::ScalarVariable::value_reference); for an FMI
-/// 3.0 FMU they map onto the 3.0 calls: [`Instance::get_real`] / [`Instance::set_real`] to
+/// 3.0 FMU they map onto the 3.0 calls: [`InstanceHandle::get_real`] / [`InstanceHandle::set_real`] to
 /// `fmi3GetFloat64` / `fmi3SetFloat64` of the arrays the elements belong to (with `nValues`
 /// the number of their elements; an array is always set whole, the elements not given keep
 /// the values last set, at first their start values), the integer calls to `fmi3Get/SetInt32`
 /// or, for Enumeration and Int64 variables, `fmi3Get/SetInt64`.
-pub struct Instance<'a> {
+pub struct InstanceHandle<'a> {
     fmu: &'a Fmu,
     api: Api,
     component: NonNull<c_void>,
@@ -342,16 +336,16 @@ pub struct Instance<'a> {
     fmi3: Option<Box<fmu3::State>>,
 }
 
-impl std::fmt::Debug for Instance<'_> {
+impl std::fmt::Debug for InstanceHandle<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Instance")
+        f.debug_struct("InstanceHandle")
             .field("fmu", &self.fmu.path)
             .field("name", &self.name)
             .finish_non_exhaustive()
     }
 }
 
-impl Instance<'_> {
+impl InstanceHandle<'_> {
     /// The instance name.
     pub fn name(&self) -> &str {
         &self.name
@@ -402,10 +396,10 @@ impl Instance<'_> {
     fn check(
         &mut self,
         function: &'static str,
-        status: fmi2::Status,
+        status: fmi2_api::Status,
         context: impl FnOnce() -> String,
     ) -> Result<(), MasterError> {
-        if status == fmi2::FMI2_OK {
+        if status == fmi2_api::FMI2_OK {
             Ok(())
         } else {
             self.not_ok(function, status, context())
@@ -417,11 +411,11 @@ impl Instance<'_> {
     fn not_ok(
         &mut self,
         function: &'static str,
-        status: fmi2::Status,
+        status: fmi2_api::Status,
         context: String,
     ) -> Result<(), MasterError> {
         // fmi2Warning and fmi3Warning are both 1.
-        if status == fmi2::FMI2_WARNING && !self.warnings_are_errors {
+        if status == fmi2_api::FMI2_WARNING && !self.warnings_are_errors {
             self.warnings += 1;
             let warning = if function.starts_with("fmi3") {
                 "fmi3Warning"
@@ -457,7 +451,7 @@ impl Instance<'_> {
         self.fmi3.is_none()
     }
 
-    fn component(&self) -> fmi2::Component {
+    fn component(&self) -> fmi2_api::Component {
         self.component.as_ptr()
     }
 
@@ -472,13 +466,13 @@ impl Instance<'_> {
         let status = unsafe {
             (functions.setup_experiment)(
                 self.component(),
-                fmi2::FMI2_FALSE,
+                fmi2_api::FMI2_FALSE,
                 0.0,
                 start,
                 if stop.is_some() {
-                    fmi2::FMI2_TRUE
+                    fmi2_api::FMI2_TRUE
                 } else {
-                    fmi2::FMI2_FALSE
+                    fmi2_api::FMI2_FALSE
                 },
                 stop.unwrap_or(0.0),
             )
@@ -489,7 +483,7 @@ impl Instance<'_> {
     }
 
     /// `fmi2EnterInitializationMode`; for FMI 3.0 `fmi3EnterInitializationMode` with the
-    /// times of [`Instance::setup_experiment`] (start 0, no stop time without it).
+    /// times of [`InstanceHandle::setup_experiment`] (start 0, no stop time without it).
     pub fn enter_initialization_mode(&mut self) -> Result<(), MasterError> {
         let functions = match self.api {
             Api::Fmi2(functions) => functions,
@@ -537,133 +531,128 @@ impl Instance<'_> {
         }
     }
 
-    /// `fmi2SetReal`
+    /// An `fmi2Get*` call: `values[k]` receives the value of `vrs[k]`.
+    #[inline]
+    fn get2<T>(
+        &mut self,
+        function: &'static str,
+        entry: Option<fmi2_api::Getter<T>>,
+        vrs: &[u32],
+        values: &mut [T],
+    ) -> Result<(), MasterError> {
+        self.check_lengths(function, vrs.len(), values.len())?;
+        let entry = entry.ok_or_else(|| self.missing(function))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
+        // only `vrs.len()` values; `T` is the C type of `entry`'s values (fmi2.rs).
+        let status = unsafe {
+            entry(
+                self.component(),
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check(function, status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// An `fmi2Set*` call: `vrs[k]` takes `values[k]`.
+    #[inline]
+    fn set2<T>(
+        &mut self,
+        function: &'static str,
+        entry: Option<fmi2_api::Setter<T>>,
+        vrs: &[u32],
+        values: &[T],
+    ) -> Result<(), MasterError> {
+        self.check_lengths(function, vrs.len(), values.len())?;
+        let entry = entry.ok_or_else(|| self.missing(function))?;
+        // SAFETY: both arrays have `vrs.len()` elements and live for the call; `T` is the C
+        // type of `entry`'s values (fmi2.rs).
+        let status = unsafe { entry(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check(function, status, || {
+            format!(" for value references {vrs:?}")
+        })
+    }
+
+    /// `fmi2SetReal`; for FMI 3.0 `fmi3SetFloat64`
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.set_real3(vrs, values),
-        };
-        self.check_lengths("fmi2SetReal", vrs.len(), values.len())?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call.
-        let status = unsafe {
-            (functions.set_real)(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr())
-        };
-        self.check("fmi2SetReal", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.set2("fmi2SetReal", Some(f.set_real), vrs, values),
+            Api::Fmi3(_) => self.set_real3(vrs, values),
+        }
     }
 
-    /// `fmi2GetReal`
+    /// `fmi2GetReal`; for FMI 3.0 `fmi3GetFloat64`
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.get_real3(vrs, values),
-        };
-        self.check_lengths("fmi2GetReal", vrs.len(), values.len())?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
-        // only `vrs.len()` values.
-        let status = unsafe {
-            (functions.get_real)(
-                self.component(),
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetReal", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.get2("fmi2GetReal", Some(f.get_real), vrs, values),
+            Api::Fmi3(_) => self.get_real3(vrs, values),
+        }
     }
 
-    /// `fmi2SetInteger` (also for Enumeration variables)
+    /// `fmi2SetInteger` (also for Enumeration variables); for FMI 3.0 `fmi3SetInt32`, and
+    /// `fmi3SetInt64` for Enumeration variables
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.set_integer3(vrs, values),
-        };
-        self.check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
-        let function = functions
-            .set_integer
-            .ok_or_else(|| self.missing("fmi2SetInteger"))?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call; fmi2Integer is
-        // a C int, which is i32 on the supported targets.
-        let status =
-            unsafe { function(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetInteger", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.set2("fmi2SetInteger", f.set_integer, vrs, values),
+            Api::Fmi3(_) => self.set_integer3(vrs, values),
+        }
     }
 
-    /// `fmi2GetInteger` (also for Enumeration variables)
+    /// `fmi2GetInteger` (also for Enumeration variables); for FMI 3.0 `fmi3GetInt32`, and
+    /// `fmi3GetInt64` for Enumeration variables
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.get_integer3(vrs, values),
-        };
-        self.check_lengths("fmi2GetInteger", vrs.len(), values.len())?;
-        let function = functions
-            .get_integer
-            .ok_or_else(|| self.missing("fmi2GetInteger"))?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
-        // only `vrs.len()` values.
-        let status = unsafe {
-            function(
-                self.component(),
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetInteger", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.get2("fmi2GetInteger", f.get_integer, vrs, values),
+            Api::Fmi3(_) => self.get_integer3(vrs, values),
+        }
     }
 
     /// `fmi2SetBoolean` (fmi2Boolean is a C int: 0 false, anything else true); for FMI 3.0
     /// `fmi3SetBoolean` (C99 `bool`), a scalar or a whole array at a time
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.set_boolean3(vrs, values),
-        };
-        self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
-        let function = functions
-            .set_boolean
-            .ok_or_else(|| self.missing("fmi2SetBoolean"))?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call.
-        let status =
-            unsafe { function(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetBoolean", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.set2("fmi2SetBoolean", f.set_boolean, vrs, values),
+            Api::Fmi3(_) => self.set_boolean3(vrs, values),
+        }
     }
 
     /// `fmi2GetBoolean` (fmi2Boolean is a C int: 0 false, anything else true); for FMI 3.0
     /// `fmi3GetBoolean` (C99 `bool`, given as 0 and 1)
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), MasterError> {
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => return self.get_boolean3(vrs, values),
-        };
-        self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
-        let function = functions
-            .get_boolean
-            .ok_or_else(|| self.missing("fmi2GetBoolean"))?;
-        // SAFETY: both arrays have `vrs.len()` elements and live for the call; the FMU writes
-        // only `vrs.len()` values.
-        let status = unsafe {
-            function(
-                self.component(),
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetBoolean", status, || {
-            format!(" for value references {vrs:?}")
-        })
+        match self.api {
+            Api::Fmi2(f) => self.get2("fmi2GetBoolean", f.get_boolean, vrs, values),
+            Api::Fmi3(_) => self.get_boolean3(vrs, values),
+        }
+    }
+
+    /// `fmi3SetInt64` of Int64 variables (FMI 3.0 only: FMI 2.0 has no 64-bit integers)
+    pub fn set_int64(&mut self, vrs: &[u32], values: &[i64]) -> Result<(), MasterError> {
+        match self.api {
+            Api::Fmi2(_) => Err(self.no_int64("fmi3SetInt64")),
+            Api::Fmi3(_) => self.set_int64_3(vrs, values),
+        }
+    }
+
+    /// `fmi3GetInt64` of Int64 variables (FMI 3.0 only)
+    pub fn get_int64(&mut self, vrs: &[u32], values: &mut [i64]) -> Result<(), MasterError> {
+        match self.api {
+            Api::Fmi2(_) => Err(self.no_int64("fmi3GetInt64")),
+            Api::Fmi3(_) => self.get_int64_3(vrs, values),
+        }
+    }
+
+    #[cold]
+    fn no_int64(&self, function: &str) -> MasterError {
+        MasterError::Variable {
+            origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
+            variable: function.to_string(),
+            message: "an FMI 2.0 FMU has no Int64 variables".into(),
+        }
     }
 
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = fmi2True)`; for FMI 3.0
@@ -677,7 +666,7 @@ impl Instance<'_> {
             Api::Fmi3(_) => return self.do_step3(t, h),
         };
         // SAFETY: a live component of this library; plain values only.
-        let status = unsafe { (functions.do_step)(self.component(), t, h, fmi2::FMI2_TRUE) };
+        let status = unsafe { (functions.do_step)(self.component(), t, h, fmi2_api::FMI2_TRUE) };
         self.check("fmi2DoStep", status, || format!(" at t={t} (step {h})"))
     }
 
@@ -692,45 +681,50 @@ impl Instance<'_> {
         self.check("fmi2Terminate", status, String::new)
     }
 
-    /// The FMU-state functions, if the model description declares the capability (and the
-    /// library exports them); else an error naming the FMU, the function and the attribute.
+    /// The FMU-state functions for `call`, if the model description declares the capability
+    /// (and the library exports them): the function table and the C name of `call`; else an
+    /// error naming the FMU, the function and the attribute.
     fn state_functions(
         &self,
-        function: &'static str,
-        capability: StateCapability,
-    ) -> Result<fmi2::StateFunctions, MasterError> {
+        call: StateCall,
+    ) -> Result<(fmi2_api::StateFunctions, &'static str), MasterError> {
+        let (exported, names, spelling) = match self.api {
+            Api::Fmi2(f) => (f.states, &fmi2_api::FMI2_STATE_NAMES, "FMUstate"),
+            Api::Fmi3(f) => (f.states, &fmi2_api::FMI3_STATE_NAMES, "FMUState"),
+        };
+        let function = names[call as usize];
         let refuse = |reason: String| MasterError::Library {
             fmu: self.fmu.path.clone(),
             message: format!("instance {:?}: {function}: {reason}", self.name),
         };
-        let functions = match self.api {
-            Api::Fmi2(functions) => functions,
-            Api::Fmi3(_) => {
-                return Err(refuse(
-                    "FMU states of FMI 3.0 FMUs are not supported by this master (only FMI 2.0 ones)"
-                        .into(),
-                ));
-            }
-        };
         let description = &self.fmu.description;
-        let (declared, attribute) = match capability {
-            StateCapability::GetAndSet => (
-                description.can_get_and_set_fmu_state,
-                "canGetAndSetFMUstate",
-            ),
-            StateCapability::Serialize => (
+        let serializing = matches!(
+            call,
+            StateCall::SerializedSize | StateCall::Serialize | StateCall::Deserialize
+        );
+        let (declared, attribute) = if serializing {
+            (
                 description.can_get_and_set_fmu_state && description.can_serialize_fmu_state,
-                "canGetAndSetFMUstate and canSerializeFMUstate",
-            ),
+                format!("canGetAndSet{spelling} and canSerialize{spelling}"),
+            )
+        } else {
+            (
+                description.can_get_and_set_fmu_state,
+                format!("canGetAndSet{spelling}"),
+            )
         };
         if !declared {
             return Err(refuse(format!(
                 "the FMU does not declare {attribute}=\"true\" in its modelDescription.xml, so the master cannot save and restore its state"
             )));
         }
-        functions.states.ok_or_else(|| {
-            refuse("the model description declares FMU states, but the FMU's library does not export all of fmi2GetFMUstate ... fmi2DeSerializeFMUstate".into())
-        })
+        let functions = exported.ok_or_else(|| {
+            refuse(format!(
+                "the model description declares FMU states, but the FMU's library does not export all of {} ... {}",
+                names[0], names[5]
+            ))
+        })?;
+        Ok((functions, function))
     }
 
     fn check_owner(&self, function: &'static str, state: &FmuState) -> Result<(), MasterError> {
@@ -745,27 +739,28 @@ impl Instance<'_> {
         }
     }
 
-    /// `fmi2GetFMUstate`: a new FMU state holding the instance's current state.
+    /// `fmi2GetFMUstate` (`fmi3GetFMUState`): a new FMU state holding the instance's current
+    /// state.
     pub fn get_fmu_state(&mut self) -> Result<FmuState, MasterError> {
-        let functions = self.state_functions("fmi2GetFMUstate", StateCapability::GetAndSet)?;
-        let mut pointer: fmi2::FmuStatePointer = std::ptr::null_mut();
+        let (functions, function) = self.state_functions(StateCall::Get)?;
+        let mut pointer: fmi2_api::FmuStatePointer = std::ptr::null_mut();
         // SAFETY: a live component of this library; a valid out-pointer, NULL on entry (the
         // FMU then allocates a new state).
         let status = unsafe { (functions.get)(self.component(), &mut pointer) };
-        self.check("fmi2GetFMUstate", status, String::new)?;
-        self.owned_state("fmi2GetFMUstate", pointer)
+        self.check(function, status, String::new)?;
+        self.owned_state(function, pointer)
     }
 
     fn owned_state(
         &self,
         function: &'static str,
-        pointer: fmi2::FmuStatePointer,
+        pointer: fmi2_api::FmuStatePointer,
     ) -> Result<FmuState, MasterError> {
         let Some(pointer) = NonNull::new(pointer) else {
             return Err(MasterError::Variable {
                 origin: format!("{}: instance {:?}", self.fmu.path.display(), self.name),
                 variable: "FMU state".into(),
-                message: format!("{function} returned fmi2OK but no FMU state (NULL)"),
+                message: format!("{function} returned OK but no FMU state (NULL)"),
             });
         };
         Ok(FmuState {
@@ -774,82 +769,71 @@ impl Instance<'_> {
         })
     }
 
-    /// `fmi2SetFMUstate`: the instance takes the state `state` holds.
+    /// `fmi2SetFMUstate` (`fmi3SetFMUState`): the instance takes the state `state` holds.
     pub fn set_fmu_state(&mut self, state: &FmuState) -> Result<(), MasterError> {
-        let functions = self.state_functions("fmi2SetFMUstate", StateCapability::GetAndSet)?;
-        self.check_owner("fmi2SetFMUstate", state)?;
+        let (functions, function) = self.state_functions(StateCall::Set)?;
+        self.check_owner(function, state)?;
         // SAFETY: a live component of this library and a state it made (checked above).
         let status = unsafe { (functions.set)(self.component(), state.pointer.as_ptr()) };
-        self.check("fmi2SetFMUstate", status, String::new)
+        self.check(function, status, String::new)
     }
 
-    /// `fmi2FreeFMUstate`
+    /// `fmi2FreeFMUstate` (`fmi3FreeFMUState`)
     pub fn free_fmu_state(&mut self, state: FmuState) -> Result<(), MasterError> {
-        let functions = self.state_functions("fmi2FreeFMUstate", StateCapability::GetAndSet)?;
-        self.check_owner("fmi2FreeFMUstate", &state)?;
+        let (functions, function) = self.state_functions(StateCall::Free)?;
+        self.check_owner(function, &state)?;
         let mut pointer = state.pointer.as_ptr();
         // SAFETY: a live component of this library and a state it made, given back once
         // (`state` is consumed).
         let status = unsafe { (functions.free)(self.component(), &mut pointer) };
-        self.check("fmi2FreeFMUstate", status, String::new)
+        self.check(function, status, String::new)
     }
 
-    /// `fmi2SerializedFMUstateSize`
+    /// `fmi2SerializedFMUstateSize` (`fmi3SerializedFMUStateSize`)
     pub fn serialized_fmu_state_size(&mut self, state: &FmuState) -> Result<usize, MasterError> {
-        let functions =
-            self.state_functions("fmi2SerializedFMUstateSize", StateCapability::Serialize)?;
-        self.check_owner("fmi2SerializedFMUstateSize", state)?;
+        let (functions, function) = self.state_functions(StateCall::SerializedSize)?;
+        self.check_owner(function, state)?;
         let mut size = 0usize;
         // SAFETY: a live component, its own state, a valid out-pointer.
         let status = unsafe {
             (functions.serialized_size)(self.component(), state.pointer.as_ptr(), &mut size)
         };
-        self.check("fmi2SerializedFMUstateSize", status, String::new)?;
+        self.check(function, status, String::new)?;
         Ok(size)
     }
 
-    /// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate`: the state as bytes, which
-    /// [`Instance::deserialize_fmu_state`] of any instance of the same FMU (in this process or
-    /// another) turns back into a state.
+    /// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate` (FMI 3.0: `...FMUState`): the
+    /// state as bytes, which [`InstanceHandle::deserialize_fmu_state`] of any instance of the
+    /// same FMU (in this process or another) turns back into a state.
     pub fn serialize_fmu_state(&mut self, state: &FmuState) -> Result<Vec<u8>, MasterError> {
         let size = self.serialized_fmu_state_size(state)?;
-        let functions =
-            self.state_functions("fmi2SerializeFMUstate", StateCapability::Serialize)?;
+        let (functions, function) = self.state_functions(StateCall::Serialize)?;
         let mut bytes = vec![0u8; size];
         // SAFETY: a live component, its own state, a buffer of `size` bytes.
         let status = unsafe {
             (functions.serialize)(
                 self.component(),
                 state.pointer.as_ptr(),
-                bytes.as_mut_ptr().cast(),
+                bytes.as_mut_ptr(),
                 size,
             )
         };
-        self.check("fmi2SerializeFMUstate", status, || {
-            format!(" ({size} bytes)")
-        })?;
+        self.check(function, status, || format!(" ({size} bytes)"))?;
         Ok(bytes)
     }
 
-    /// `fmi2DeSerializeFMUstate`: a new FMU state from bytes of [`Instance::serialize_fmu_state`].
+    /// `fmi2DeSerializeFMUstate` (`fmi3DeserializeFMUState`): a new FMU state from bytes of
+    /// [`InstanceHandle::serialize_fmu_state`].
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuState, MasterError> {
-        let functions =
-            self.state_functions("fmi2DeSerializeFMUstate", StateCapability::Serialize)?;
-        let mut pointer: fmi2::FmuStatePointer = std::ptr::null_mut();
+        let (functions, function) = self.state_functions(StateCall::Deserialize)?;
+        let mut pointer: fmi2_api::FmuStatePointer = std::ptr::null_mut();
         // SAFETY: a live component, a buffer of `bytes.len()` bytes, a valid out-pointer.
         let status = unsafe {
-            (functions.deserialize)(
-                self.component(),
-                bytes.as_ptr().cast(),
-                bytes.len(),
-                &mut pointer,
-            )
+            (functions.deserialize)(self.component(), bytes.as_ptr(), bytes.len(), &mut pointer)
         };
         let size = bytes.len();
-        self.check("fmi2DeSerializeFMUstate", status, || {
-            format!(" ({size} bytes)")
-        })?;
-        self.owned_state("fmi2DeSerializeFMUstate", pointer)
+        self.check(function, status, || format!(" ({size} bytes)"))?;
+        self.owned_state(function, pointer)
     }
 
     /// The instance's current state as bytes (get, serialize, free).
@@ -860,7 +844,7 @@ impl Instance<'_> {
         bytes
     }
 
-    /// Puts the instance into the state of bytes from [`Instance::save_state`] (deserialize,
+    /// Puts the instance into the state of bytes from [`InstanceHandle::save_state`] (deserialize,
     /// set, free).
     pub fn restore_state(&mut self, bytes: &[u8]) -> Result<(), MasterError> {
         let state = self.deserialize_fmu_state(bytes)?;
@@ -881,7 +865,7 @@ impl Instance<'_> {
     }
 }
 
-impl Drop for Instance<'_> {
+impl Drop for InstanceHandle<'_> {
     fn drop(&mut self) {
         // SAFETY: the component came from this library's fmi2Instantiate
         // (fmi3InstantiateCoSimulation) and is freed exactly once, here; the callbacks and
