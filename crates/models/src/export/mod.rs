@@ -4,11 +4,12 @@ pub mod model_description;
 pub mod model_description3;
 pub mod platforms;
 pub mod ssp;
+mod xml_parts;
 
 use crate::{DESIGN_RESOURCE, DesignFile, build_model, guid};
 pub use fsmc_fmi_slave::fmi3::Form;
 use fsmc_fmi_slave::variables::VarType;
-use fsmc_fmi_slave::{Causality, Instance, LogSink, Model, Status, VariableTable};
+use fsmc_fmi_slave::{Causality, FmiVersion, Instance, LogSink, Model, Status, VariableTable};
 pub use model_description::FmuInfo;
 use model_description::{model_description, xml_double};
 use model_description3::model_description3;
@@ -17,6 +18,7 @@ use quick_xml::escape::escape;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+pub use xml_parts::enumeration_setter;
 use zip::write::SimpleFileOptions;
 
 /// The file name cargo gives the cdylib that goes into every FMU (on this machine: linux64).
@@ -69,57 +71,73 @@ pub fn export_shipped_with(
     design_dir: &Path,
     out_dir: &Path,
 ) -> Result<Shipped, String> {
-    let mut written = Vec::new();
+    // Everything is checked and assembled before the first file is written: a design or a
+    // binary that fails leaves the output directory as it was.
+    let mut designs = Vec::new();
+    let mut prepared = Vec::new();
     for name in SHIPPED {
         let design = DesignFile::load(&design_dir.join(format!("{name}.toml")))
             .map_err(|e| e.to_string())?;
         let out = out_dir.join(format!("{}.fmu", design.model_identifier()));
-        let exported = export_fmu_with(&design, binaries, &out)?;
-        written.push((design, exported));
+        prepared.push(prepare_fmu(&design, binaries, &out)?);
+        designs.push(design);
     }
-    let pair: Vec<&(DesignFile, Exported)> = written
-        .iter()
-        .filter(|(_, e)| e.model_identifier == "FSMC" || e.model_identifier == "Plant")
-        .collect();
-    let models = pair
-        .iter()
-        .map(|(d, _)| build_model(d))
-        .collect::<Result<Vec<_>, _>>()?;
-    let components: Vec<_> = pair
-        .iter()
-        .zip(&models)
-        .map(|((_, e), m)| ssp::SspComponent {
-            name: &e.model_identifier,
-            fmu: &e.path,
-            table: m.variables(),
-        })
-        .collect();
-    let experiment = pair[0]
-        .0
-        .experiment()
-        .map_or((0.0, 10.0), |e| (e.start, e.stop));
-    let ssp_path = out_dir.join("ClosedLoop.ssp");
-    ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
-    let mut fmi3 = Vec::new();
-    for (design, _) in &written {
+    for design in &designs {
         for (form, dir) in [
             (Form::Arrays, fmi3_dir(out_dir)),
             (Form::Scalars, fmi3_scalar_dir(out_dir)),
         ] {
             let out = dir.join(format!("{}.fmu", design.model_identifier()));
-            fmi3.push(export_fmu3_with(design, binaries, form, &out)?);
+            prepared.push(prepare_fmu3(design, binaries, form, &out)?);
         }
     }
     // The clocked flavour of the controller whose design is the paper's example.
-    let fsmc = &written
+    let fsmc = designs
         .iter()
-        .find(|(_, e)| e.model_identifier == "FSMC")
-        .expect("FSMC is shipped")
-        .0;
+        .find(|d| d.model_identifier() == "FSMC")
+        .expect("FSMC is shipped");
     let out = fmi3_clocked_dir(out_dir).join("FSMC.fmu");
-    fmi3.push(export_fmu3_with(fsmc, binaries, Form::Clocked, &out)?);
+    prepared.push(prepare_fmu3(fsmc, binaries, Form::Clocked, &out)?);
+    let pair: Vec<&DesignFile> = designs
+        .iter()
+        .filter(|d| ["FSMC", "Plant"].contains(&d.model_identifier().as_str()))
+        .collect();
+    let models = pair
+        .iter()
+        .map(|d| build_model(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut fmus = Vec::new();
+    let mut fmi3 = Vec::new();
+    for fmu in prepared {
+        let exported = fmu.write()?;
+        match exported.fmi_version {
+            FmiVersion::V2 => fmus.push(exported),
+            FmiVersion::V3 => fmi3.push(exported),
+        }
+    }
+    // The SSP packs the FSMC and Plant FMUs just written.
+    let components: Vec<_> = pair
+        .iter()
+        .zip(&models)
+        .map(|(d, m)| {
+            let e = fmus
+                .iter()
+                .find(|e| e.model_identifier == d.model_identifier())
+                .expect("written above");
+            ssp::SspComponent {
+                name: &e.model_identifier,
+                fmu: &e.path,
+                table: m.variables(),
+            }
+        })
+        .collect();
+    let experiment = pair[0]
+        .experiment()
+        .map_or((0.0, 10.0), |e| (e.start, e.stop));
+    let ssp_path = out_dir.join("ClosedLoop.ssp");
+    ssp::export_ssp("ClosedLoop", &components, experiment, &ssp_path)?;
     Ok(Shipped {
-        fmus: written.into_iter().map(|(_, e)| e).collect(),
+        fmus,
         ssp: ssp_path,
         fmi3,
     })
@@ -304,39 +322,6 @@ pub(crate) fn check_elf_library(
     Ok(())
 }
 
-/// Refuses a linux64 binary for an FMI 3.0 FMU that does not export all 75 `fmi3*` functions
-/// (fmpy binds every one of them when it loads the library).
-pub fn check_library3(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    use object::{Object, ObjectSymbol};
-    let file = object::File::parse(bytes).map_err(|e| {
-        format!(
-            "the FMU binary {} is not an object file ({e})",
-            path.display()
-        )
-    })?;
-    let exported: std::collections::HashSet<&str> = file
-        .dynamic_symbols()
-        .filter(|s| s.is_definition() && s.is_global())
-        .filter_map(|s| s.name().ok())
-        .collect();
-    let missing: Vec<&str> = fsmc_fmi_slave::ffi3::FMI3_FUNCTIONS
-        .iter()
-        .copied()
-        .filter(|f| !exported.contains(f))
-        .collect();
-    if missing.is_empty() {
-        Ok(())
-    } else {
-        Err(format!(
-            "the FMU binary {} does not export {} of the {} FMI 3.0 functions ({}): an FMI 3.0 FMU needs the libfsmc.so of `cargo build --release` (crates/fmu, export_fmu3!)",
-            path.display(),
-            missing.len(),
-            fsmc_fmi_slave::ffi3::FMI3_FUNCTIONS.len(),
-            missing.join(", ")
-        ))
-    }
-}
-
 /// Collects what an instance logs, for the trial run.
 struct Collected(Arc<Mutex<Vec<(Status, String)>>>);
 
@@ -476,6 +461,40 @@ pub fn export_fmu_with(
     binaries: &Binaries,
     out: &Path,
 ) -> Result<Exported, String> {
+    prepare_fmu(design, binaries, out)?.write()
+}
+
+/// An FMU checked and assembled in memory ([`prepare_fmu`], [`prepare_fmu3`]), not written
+/// yet: an export of several FMUs prepares them all first, so that a bad input fails the
+/// export before any file is written.
+pub struct PreparedFmu {
+    xml: String,
+    html: String,
+    binaries: Vec<PackedBinary>,
+    design_toml: String,
+    exported: Exported,
+}
+
+impl PreparedFmu {
+    /// Writes the archive (through a temporary file renamed into place).
+    pub fn write(self) -> Result<Exported, String> {
+        write_archive(
+            &self.xml,
+            &self.html,
+            &self.binaries,
+            &[(DESIGN_RESOURCE, self.design_toml.as_bytes())],
+            &self.exported.path,
+        )?;
+        Ok(self.exported)
+    }
+}
+
+/// Everything [`export_fmu_with`] checks and assembles, without writing.
+pub fn prepare_fmu(
+    design: &DesignFile,
+    binaries: &Binaries,
+    out: &Path,
+) -> Result<PreparedFmu, String> {
     check_binaries_are_not(binaries, out)?;
     let binaries = &binaries.fmi2()?;
     let model = build_model(design)?;
@@ -497,23 +516,23 @@ pub fn export_fmu_with(
     };
     let packed = read_binaries(binaries, &id)?;
     let warnings = trial_run(design, experiment.expect("a default experiment"))?;
-    let design_toml_bytes = design_toml.as_bytes();
-    let platforms = write_fmu(
-        &info,
-        table,
-        design.about(),
-        &packed,
-        &[(DESIGN_RESOURCE, design_toml_bytes)],
-        out,
-    )?;
-    Ok(Exported {
-        path: out.to_path_buf(),
-        model_identifier: id,
-        guid,
-        variables: table.len(),
-        warnings,
-        platforms,
-        fmi_version: fsmc_fmi_slave::FmiVersion::V2,
+    let xml = model_description(&info, table);
+    let platforms: Vec<Platform> = packed.iter().map(|(platform, _, _)| *platform).collect();
+    let html = documentation(&info, &design.about(FmiVersion::V2), table, &platforms);
+    Ok(PreparedFmu {
+        xml,
+        html,
+        binaries: packed,
+        exported: Exported {
+            path: out.to_path_buf(),
+            model_identifier: id,
+            guid,
+            variables: table.len(),
+            warnings,
+            platforms,
+            fmi_version: FmiVersion::V2,
+        },
+        design_toml,
     })
 }
 
@@ -526,6 +545,16 @@ pub fn export_fmu3_with(
     form: Form,
     out: &Path,
 ) -> Result<Exported, String> {
+    prepare_fmu3(design, binaries, form, out)?.write()
+}
+
+/// Everything [`export_fmu3_with`] checks and assembles, without writing.
+pub fn prepare_fmu3(
+    design: &DesignFile,
+    binaries: &Binaries,
+    form: Form,
+    out: &Path,
+) -> Result<PreparedFmu, String> {
     check_binaries_are_not(binaries, out)?;
     let model = build_model(design)?;
     let table = model.variables();
@@ -568,13 +597,11 @@ pub fn export_fmu3_with(
     };
     let packed = read_binaries(binaries, &id)?;
     for (platform, _, bytes) in &packed {
-        if matches!(platform, Platform::Linux64 | Platform::Aarch64Linux) {
-            let (_, library) = binaries
-                .iter()
-                .find(|(p, _)| p == platform)
-                .expect("packed from binaries");
-            check_library3(library, bytes)?;
-        }
+        let (_, library) = binaries
+            .iter()
+            .find(|(p, _)| p == platform)
+            .expect("packed from binaries");
+        platforms::check_exports(library, bytes, FmiVersion::V3)?;
     }
     let mut packed3 = Vec::new();
     for (platform, _, bytes) in &packed {
@@ -599,22 +626,27 @@ pub fn export_fmu3_with(
         },
         folders.join(", ")
     );
-    let html = documentation_page(&info, design.about(), table, &version_line);
-    write_archive(
-        &xml,
-        &html,
-        &packed3,
-        &[(DESIGN_RESOURCE, design_toml.as_bytes())],
-        out,
-    )?;
-    Ok(Exported {
-        path: out.to_path_buf(),
-        model_identifier: id,
-        guid: token,
-        variables: table.len(),
-        warnings,
-        platforms,
-        fmi_version: fsmc_fmi_slave::FmiVersion::V3,
+    let html = documentation_page(
+        &info,
+        &design.about(FmiVersion::V3),
+        table,
+        FmiVersion::V3,
+        &version_line,
+    );
+    Ok(PreparedFmu {
+        xml,
+        html,
+        binaries: packed3,
+        exported: Exported {
+            path: out.to_path_buf(),
+            model_identifier: id,
+            guid: token,
+            variables: table.len(),
+            warnings,
+            platforms,
+            fmi_version: FmiVersion::V3,
+        },
+        design_toml,
     })
 }
 
@@ -755,7 +787,7 @@ fn documentation(
             .join(", "),
         info.guid
     );
-    documentation_page(info, about, table, &version_line)
+    documentation_page(info, about, table, FmiVersion::V2, &version_line)
 }
 
 /// The page of [`documentation`], with the line that says what the FMU is (version,
@@ -764,6 +796,7 @@ fn documentation_page(
     info: &FmuInfo,
     about: &str,
     table: &VariableTable,
+    version: FmiVersion,
     version_line: &str,
 ) -> String {
     let mut rows = String::new();
@@ -775,7 +808,7 @@ fn documentation_page(
             v.variability.as_str(),
             v.start.map(xml_double).unwrap_or_default(),
             escape(v.unit.map_or("", |u| u.name)),
-            escape(v.description.as_str()),
+            escape(xml_parts::description(v, version).as_ref()),
         ));
     }
     format!(
@@ -796,6 +829,7 @@ fn documentation_page(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fsmc_control::Law;
     use std::io::Read;
 
     fn shipped_design(name: &str) -> DesignFile {
@@ -803,18 +837,17 @@ mod tests {
         DesignFile::load(&dir.join(format!("{name}.toml"))).unwrap()
     }
 
-    /// The smallest headers the win64 and darwin64 checks accept, each followed by its
-    /// folder's name (linux64's check parses the whole ELF file: tests/export_checks.rs).
+    /// The smallest win64 and darwin64 binaries the checks accept (headers and export tables
+    /// of both versions' functions), each followed by its folder's name (linux64's check
+    /// parses a real ELF file: tests/export_checks.rs).
     fn fake_binaries(dir: &Path) -> Binaries {
-        let mut pe = vec![0u8; 0x98];
-        pe[..2].copy_from_slice(b"MZ");
-        pe[0x3c] = 0x80;
-        pe[0x80..0x86].copy_from_slice(b"PE\0\0\x64\x86");
-        pe[0x96..0x98].copy_from_slice(&0x2022u16.to_le_bytes());
-        let mut mach_o = vec![0u8; 32];
-        mach_o[..4].copy_from_slice(&0xfeed_facfu32.to_le_bytes());
-        mach_o[4..8].copy_from_slice(&0x0100_0007u32.to_le_bytes());
-        mach_o[12] = 6;
+        fake_binaries_exporting(dir, &platforms::fake::fmi_functions())
+    }
+
+    fn fake_binaries_exporting(dir: &Path, names: &[&str]) -> Binaries {
+        use platforms::fake;
+        let pe = fake::pe(0x8664, 0x2022, names);
+        let mach_o = fake::mach_o(0x0100_0007, 6, names);
         let platforms = [Platform::Win64, Platform::Darwin64];
         for (platform, mut bytes) in platforms.into_iter().zip([pe, mach_o]) {
             bytes.extend(platform.folder().as_bytes());
@@ -823,6 +856,25 @@ mod tests {
             std::fs::write(sub.join(platform.library_file()), bytes).unwrap();
         }
         Binaries::from_dir(dir, &platforms).unwrap()
+    }
+
+    /// Binaries with the FMI 2.0 functions only: an FMI 2.0 FMU takes them, the FMI 3.0
+    /// export refuses them and writes nothing.
+    #[test]
+    fn an_fmi3_fmu_needs_the_fmi3_functions_on_every_platform() {
+        let dir = temp_dir("fmi3-exports");
+        let fmi2_only = platforms::required_functions(FmiVersion::V2);
+        let binaries = fake_binaries_exporting(&dir.join("binaries"), fmi2_only);
+        export_fmu_with(&shipped_design("FSMC"), &binaries, &dir.join("FSMC.fmu")).unwrap();
+        let out = dir.join("FSMC3.fmu");
+        let e =
+            export_fmu3_with(&shipped_design("FSMC"), &binaries, Form::Arrays, &out).unwrap_err();
+        assert!(
+            e.contains("win64/fsmc.dll does not export 75 of the 75 FMI 3.0 functions"),
+            "{e}"
+        );
+        assert!(!out.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     fn temp_dir(name: &str) -> PathBuf {
@@ -925,5 +977,108 @@ mod tests {
         );
         assert!(!out.exists() && !out.with_extension("fmu.partial").exists());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The XML and the documentation of the FSMC in both versions, from one design.
+    fn fsmc_texts() -> [(FmiVersion, String, String); 2] {
+        let design = shipped_design("FSMC");
+        let model = build_model(&design).unwrap();
+        let table = model.variables();
+        let info = FmuInfo {
+            model_name: "FSMC",
+            model_identifier: "FSMC",
+            guid: "{g}",
+            description: "d",
+            default_experiment: None,
+        };
+        let about2 = design.about(FmiVersion::V2);
+        let about3 = design.about(FmiVersion::V3);
+        [
+            (
+                FmiVersion::V2,
+                model_description(&info, table),
+                documentation(&info, &about2, table, &[Platform::Linux64]),
+            ),
+            (
+                FmiVersion::V3,
+                model_description3(&info, table, Form::Arrays),
+                documentation_page(&info, &about3, table, FmiVersion::V3, "v"),
+            ),
+        ]
+    }
+
+    #[test]
+    fn each_version_names_its_own_functions() {
+        for (version, xml, html) in fsmc_texts() {
+            let (own, other, setter) = match version {
+                FmiVersion::V2 => ("fmi2", "fmi3", "fmi2SetInteger"),
+                FmiVersion::V3 => ("fmi3", "fmi2", "fmi3SetInt64"),
+            };
+            let law = xml
+                .lines()
+                .find(|l| l.contains("name=\"law\""))
+                .expect("a law parameter");
+            assert!(
+                law.contains(&format!("implicit_super_twisting = 6 ({setter})")),
+                "{law}"
+            );
+            for text in [&xml, &html] {
+                assert!(!text.contains(other), "{version:?}: {other} in {text}");
+            }
+            for function in ["ExitInitializationMode", "DoStep", "OK", "Error"] {
+                assert!(
+                    html.contains(&format!("{own}{function}")),
+                    "{version:?} {function}"
+                );
+            }
+            assert!(html.contains(&format!("chosen with {setter}")), "{html}");
+        }
+    }
+
+    #[test]
+    fn every_law_is_named_where_the_laws_are_listed() {
+        for (version, xml, html) in fsmc_texts() {
+            let u = xml
+                .lines()
+                .find(|l| l.contains("name=\"u\""))
+                .expect("the output u");
+            for law in Law::ALL {
+                assert!(u.contains(law.name()), "{version:?}: {law} not in {u}");
+                let item = format!("<code>{}</code> ({}", law.name(), law.value());
+                assert!(html.contains(&item), "{version:?}: {item} not in the page");
+            }
+        }
+    }
+
+    #[test]
+    fn the_set_point_array_keeps_its_whole_description() {
+        let [_, (_, xml, _)] = fsmc_texts();
+        assert!(
+            xml.contains(
+                "name=\"x_ref\" valueReference=\"6\" description=\"set point of the plant state; the law acts on x - x_ref\""
+            ),
+            "{xml}"
+        );
+    }
+
+    /// An enumeration that gains an item changes the GUID (a host may now set that value).
+    #[test]
+    fn the_guid_covers_the_enumeration_items() {
+        use fsmc_fmi_slave::Variable;
+        use fsmc_fmi_slave::variables::EnumerationType;
+        let table_with = |items: usize| {
+            let mut t = VariableTable::new();
+            let e = t.declare_enumeration(EnumerationType {
+                name: "Law".into(),
+                description: "laws".into(),
+                items: (1..=items as i32)
+                    .map(|v| (format!("law{v}"), v, String::new()))
+                    .collect(),
+            });
+            t.push(Variable::enumeration_parameter("law", e, 1, "the law"));
+            t
+        };
+        assert_eq!(guid("d", &table_with(2)), guid("d", &table_with(2)));
+        assert_ne!(guid("d", &table_with(2)), guid("d", &table_with(3)));
     }
 }
