@@ -6,13 +6,16 @@
 # One and two loops are run and subtracted, so loading and instantiating cancel. Usage:
 #   bash benches/master_overhead.sh
 set -euo pipefail
+# A failed measurement inside $(...) must stop the script, not print zeros.
+shopt -s inherit_errexit
 cd "$(dirname "$0")/.."
 for tool in valgrind bc; do
   command -v "$tool" >/dev/null || { echo "master_overhead.sh: $tool is not installed" >&2; exit 1; }
 done
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-if ! cargo bench --no-run --bench instructions >"$work/build.log" 2>&1; then
+# The FMUs' binary too: the bench exports FMUs whose GUIDs come from the CLI built with it.
+if ! { cargo build --release --quiet -p fsmc-fmu -p fsmc && cargo bench --no-run --bench instructions; } >"$work/build.log" 2>&1; then
   echo "master_overhead.sh: building benches/instructions.rs failed:" >&2
   cat "$work/build.log" >&2
   exit 1
@@ -36,12 +39,17 @@ ir() {
   echo "$count"
 }
 steps=10000
-per() { echo "($2 - $1) / $steps" | bc -l; }
-total=$(per "$(ir 1)" "$(ir 2)")
-only() { echo --toggle-collect="$1"; }
-get=$(per "$(ir 1 "$(only fmi2GetReal)")" "$(ir 2 "$(only fmi2GetReal)")")
-set=$(per "$(ir 1 "$(only fmi2SetReal)")" "$(ir 2 "$(only fmi2SetReal)")")
-step=$(per "$(ir 1 "$(only fmi2DoStep)")" "$(ir 2 "$(only fmi2DoStep)")")
+# Instructions per step: two loops minus one, over the steps of one loop.
+per() {
+  local one two
+  one=$(ir 1 "$@")
+  two=$(ir 2 "$@")
+  echo "($two - $one) / $steps" | bc -l
+}
+total=$(per)
+get=$(per --toggle-collect=fmi2GetReal)
+set=$(per --toggle-collect=fmi2SetReal)
+step=$(per --toggle-collect=fmi2DoStep)
 fmus=$(echo "$get + $set + $step" | bc -l)
 master=$(echo "$total - $fmus" | bc -l)
 printf 'per closed-loop step (instructions):\n'

@@ -554,7 +554,8 @@ impl Trajectory {
     }
 
     /// Appends the row of time `t` from the values read (reserved capacity: no allocation).
-    #[inline]
+    /// Inlined into the step loop: out of line it costs a tenth of the master's own work.
+    #[inline(always)]
     fn push_row_pieces(&mut self, t: f64, pieces: &[Piece], recorded: &[Recorded]) {
         let before = self.values.len();
         for piece in pieces {
