@@ -25,6 +25,7 @@
 #include "fmu_binary.h"
 #include "fsmc_fmi3.h"
 #include "text_file.h"
+#include "xml_attribute.h"
 
 #define H 0.001
 #define STEPS 10000
@@ -81,22 +82,6 @@ static void logger(Fmi3InstanceEnvironment env, Fmi3Status status, Fmi3String ca
     (void)env;
     printf("status %u %s: %s\n", status, category != NULL ? category : "?",
            message != NULL ? message : "");
-}
-
-/* Copies the value of attribute `attr` found at or after `from` (before the next '>'). */
-static int attribute(const char *from, const char *attr, char *out, size_t len) {
-    char key[64];
-    const char *p, *end, *close = strchr(from, '>');
-    size_t n;
-    snprintf(key, sizeof key, " %s=\"", attr);
-    p = strstr(from, key);
-    if (p == NULL || (close != NULL && p > close)) return 0;
-    p += strlen(key);
-    end = strchr(p, '"');
-    if (end == NULL || (n = (size_t)(end - p)) >= len) return 0;
-    memcpy(out, p, n);
-    out[n] = '\0';
-    return 1;
 }
 
 /* The value reference of the Float64 variable called `name`. */

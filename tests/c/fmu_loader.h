@@ -15,6 +15,7 @@
 #include "fmu_binary.h"
 #include "fsmc.h"
 #include "text_file.h"
+#include "xml_attribute.h"
 
 typedef const char *(*GetVersionFn)(void);
 typedef Fmi2Component (*InstantiateFn)(Fmi2String, Fmi2Type, Fmi2String, Fmi2String,
@@ -43,22 +44,6 @@ typedef struct {
     DoStepFn do_step;
     Fmi2Component instance;
 } Fmu;
-
-/* Copies the value of attribute `attr` found at or after `from` (before the next '>'). */
-static int attribute(const char *from, const char *attr, char *out, size_t len) {
-    char key[64];
-    const char *p, *end, *close = strchr(from, '>');
-    size_t n;
-    snprintf(key, sizeof key, " %s=\"", attr);
-    p = strstr(from, key);
-    if (p == NULL || (close != NULL && p > close)) return 0;
-    p += strlen(key);
-    end = strchr(p, '"');
-    if (end == NULL || (n = (size_t)(end - p)) >= len) return 0;
-    memcpy(out, p, n);
-    out[n] = '\0';
-    return 1;
-}
 
 /* The value reference of the ScalarVariable called `name`. */
 static int value_reference(const char *xml, const char *name, Fmi2ValueReference *vr) {
