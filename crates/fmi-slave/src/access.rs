@@ -153,7 +153,7 @@ pub(crate) fn read_refusal(verdict: Option<Verdict>) -> Refusal {
 }
 
 /// The usual Set request at `vr`: a known value reference, open for `call`, a finite value.
-/// What it does not accept goes to [`settable`], which applies all the rules in their order.
+/// What it does not accept goes to [`writable`], which applies all the rules in their order.
 #[inline(always)]
 pub(crate) fn open_and_finite(access: &[Access], vr: u32, call: Call, value: f64) -> bool {
     access
