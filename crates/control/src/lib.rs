@@ -66,5 +66,5 @@ pub use laws::{Baseline, BaselineGains, Controller, Law};
 #[cfg(feature = "std")]
 pub use plant::{LinearPlant, PlantError, Sinusoid, StepError};
 #[cfg(feature = "std")]
-pub use sample_clock::{SampleClock, TooManySamples};
+pub use sample_clock::{ClockStep, SampleClock, TooManySamples};
 pub use storage::{Row, Text};

@@ -30,6 +30,16 @@ pub struct SampleClock {
     due: bool,
 }
 
+/// The samples one communication step takes ([`SampleClock::plan`]), and the clock after it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClockStep {
+    start: f64,
+    next: u64,
+    due: bool,
+    /// How many samples the step takes.
+    pub taken: u64,
+}
+
 /// A step that would take more than [`MAX_SAMPLES_PER_STEP`] samples (or run the counter
 /// past the range where it is exact).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,6 +119,16 @@ impl SampleClock {
     /// [`MAX_SAMPLES_PER_STEP`] samples.
     #[inline]
     pub fn step(&mut self, t: f64, h: f64, time_tolerance: f64) -> Result<u64, TooManySamples> {
+        let plan = self.plan(t, h, time_tolerance)?;
+        self.commit(plan);
+        Ok(plan.taken)
+    }
+
+    /// [`SampleClock::step`] without moving the clock: what the step would take, to be
+    /// [`SampleClock::commit`]ted once the samples are accepted (a refused step then leaves
+    /// the clock as it was, with nothing to save and put back).
+    #[inline]
+    pub fn plan(&self, t: f64, h: f64, time_tolerance: f64) -> Result<ClockStep, TooManySamples> {
         // Every sample of the step lies before t + h, so at most h/Ts + 2 of them.
         if h.is_nan() || h > self.longest_step {
             return Err(TooManySamples {
@@ -125,7 +145,7 @@ impl SampleClock {
         } else {
             snap
         };
-        let start = *self.start.get_or_insert(t);
+        let start = self.start.unwrap_or(t);
         let end = t + h;
         let mut k = self.next + self.due as u64;
         let mut at = Self::instant(start, self.period, k);
@@ -144,10 +164,21 @@ impl SampleClock {
         }
         // No check of k against 2^53 here: at most 10⁷ samples per call, 2^53 samples are
         // 285 years at 1 µs (a restored counter is checked in `from_state`).
-        let taken = k - self.next;
-        self.next = k;
-        self.due = at <= end + tolerance;
-        Ok(taken)
+        Ok(ClockStep {
+            start,
+            next: k,
+            due: at <= end + tolerance,
+            taken: k - self.next,
+        })
+    }
+
+    /// Moves the clock past the samples of `step`, planned by [`SampleClock::plan`] on this
+    /// clock as it is now.
+    #[inline]
+    pub fn commit(&mut self, step: ClockStep) {
+        self.start = Some(step.start);
+        self.next = step.next;
+        self.due = step.due;
     }
 
     /// The clock as numbers, for FMU state snapshots: `[t_0 or NaN, next, due]`.

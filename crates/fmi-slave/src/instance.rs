@@ -546,9 +546,22 @@ impl<M: Model> Instance<M> {
                 return self.refuse(function, &message);
             }
         }
-        // Each value reference is checked as it is copied (one pass); the output array's
-        // content is unspecified when the call fails. The lookup that accepts a value
-        // reference also says why it refuses one: the cold path only words it.
+        self.copy_values(function, family, vrs, out, from_f64)
+    }
+
+    /// Copies the values of `vrs` into `out` (of the same length). Each value reference is
+    /// checked as it is copied (one pass); the output array's content is unspecified when the
+    /// call fails. The lookup that accepts a value reference also says why it refuses one:
+    /// the cold path only words it.
+    #[inline(always)]
+    fn copy_values<T>(
+        &mut self,
+        function: Function,
+        family: Family,
+        vrs: &[u32],
+        out: &mut [T],
+        from_f64: impl Fn(f64) -> T,
+    ) -> Status {
         let access = &self.access[..];
         let values = &self.values[..access.len()];
         let call = Call::of(family, Operation::Read);
@@ -620,12 +633,42 @@ impl<M: Model> Instance<M> {
             .zip(values)
             .all(|(&vr, &value)| open_and_finite(access, vr, call, to_f64(value)));
         if !usual {
-            if let Some((vr, refusal)) = self.first_refused(call, vrs, values, &to_f64) {
-                return self.refuse_value(function, family, vr, refusal);
-            }
+            return self.set_values_otherwise(function, family, call, vrs, values, to_f64);
         }
+        self.store_values(vrs, values, to_f64)
+    }
+
+    /// A Set request that is not the usual one: all the rules, which accept it (an
+    /// enumeration's items) or give the first value reference they refuse and why. Off the
+    /// usual path, so that no call returns into it.
+    #[cold]
+    #[inline(never)]
+    fn set_values_otherwise<T: Copy>(
+        &mut self,
+        function: Function,
+        family: Family,
+        call: Call,
+        vrs: &[u32],
+        values: &[T],
+        to_f64: impl Fn(T) -> f64,
+    ) -> Status {
+        if let Some((vr, refusal)) = self.first_refused(call, vrs, values, &to_f64) {
+            return self.refuse_value(function, family, vr, refusal);
+        }
+        self.store_values(vrs, values, to_f64)
+    }
+
+    /// Stores an accepted Set request (`vrs` known and of the same length as `values`).
+    #[inline(always)]
+    fn store_values<T: Copy>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        to_f64: impl Fn(T) -> f64,
+    ) -> Status {
         // Whether any of the value references set is a parameter: one test after the loop.
         let (mut parameter, mut changed) = (false, false);
+        let access = &self.access[..];
         let store = &mut self.values[..access.len()];
         for (&vr, &value) in vrs.iter().zip(values) {
             let value = to_f64(value);
@@ -633,10 +676,14 @@ impl<M: Model> Instance<M> {
             changed |= store[vr as usize].to_bits() != value.to_bits();
             store[vr as usize] = value;
         }
-        self.config_stale |= parameter;
+        if parameter {
+            self.config_stale = true;
+        }
         // A host that sets the inputs it set before (held inputs) keeps the outputs
         // calculated for them.
-        self.outputs_stale |= changed;
+        if changed {
+            self.outputs_stale = true;
+        }
         Status::Ok
     }
 
@@ -910,7 +957,7 @@ impl<M: Model> Instance<M> {
         self.call(function, |_| Err(format!("not supported: {why}")))
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         // One test for the usual step (NaN and infinite `t` or `h` fail a comparison); a
         // refused step takes the checked path, which says why.

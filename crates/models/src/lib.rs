@@ -168,7 +168,7 @@ impl Model for AnyModel {
     fn restore_state(&mut self, state: &[f64], times: RestoredTimes) -> Result<(), String> {
         each_model!(self, m => m.restore_state(state, times))
     }
-    #[inline]
+    #[inline(always)]
     fn do_step(
         &mut self,
         step: Step,

@@ -509,11 +509,18 @@ impl Model for FsmcModel {
         // At a sample instant, that sample's signals for the inputs as set now; between
         // samples, those of the last sample (held).
         let s = if running.clock.is_none_or(|clock| clock.due()) {
-            let evaluation = running
-                .controller
-                .evaluate_side_by_side(side_by_side(values), v.n);
-            self.last_evaluation.set(evaluation);
-            evaluation.signals
+            match &running.controller {
+                Controller::Fsmc(fsmc) => {
+                    let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
+                    self.last_evaluation.set_fsmc(&evaluation);
+                    evaluation.signals
+                }
+                controller => {
+                    let evaluation = controller.evaluate_side_by_side(side_by_side(values), v.n);
+                    self.last_evaluation.set(evaluation);
+                    evaluation.signals
+                }
+            }
         } else {
             self.last_evaluation.clear();
             running.held
@@ -584,7 +591,7 @@ impl Model for FsmcModel {
         Ok(())
     }
 
-    #[inline]
+    #[inline(always)]
     fn do_step(
         &mut self,
         Step { time, h, tolerance }: Step,
@@ -595,11 +602,12 @@ impl Model for FsmcModel {
         let Some(r) = &mut self.running else {
             return Err("the controller is not configured".into());
         };
-        let clock_before = r.clock;
-        let (samples, ts) = match &mut r.clock {
+        // The clock moves on only once the samples are accepted: a refused step leaves it as
+        // it was.
+        let (samples, ts, planned) = match &r.clock {
             Some(clock) => {
-                let samples = clock.step(time, h, tolerance).map_err(|e| e.to_string())?;
-                (samples, clock.period())
+                let planned = clock.plan(time, h, tolerance).map_err(|e| e.to_string())?;
+                (planned.taken, clock.period(), Some(planned))
             }
             None => {
                 // sample_period = 0: the step is the sample period; the estimator's limit
@@ -608,46 +616,79 @@ impl Model for FsmcModel {
                     step_size_check(r, h, log)?;
                 }
                 r.checked_step = h;
-                (1, h)
+                (1, h, None)
             }
         };
-        // The first sample may be the one `calculate` evaluated at this state for these
-        // inputs: either way `advance(evaluate(..))` is `step(..)`, bit for bit. A reference
-        // to the stored evaluation, not a copy (a copy read back in wider loads than it was
-        // written stalls the law's result; docs/performance.md).
-        let reused = match (calculated, self.last_evaluation.get()) {
-            (true, Some(evaluation)) if evaluation.period == 0.0 || evaluation.period == ts => {
-                Some(evaluation)
-            }
-            _ => None,
-        };
-        let stepped = match samples {
-            0 => Ok(()),
-            // The usual step: one sample, refused before it changes anything.
-            // A fresh evaluation is sampled in its own arm, not through a reference shared
-            // with the reused one: so it stays in registers instead of being copied through
-            // the stack on the law's critical path.
-            // The FSMC, the usual law, is told from the others once for the whole sample.
-            1 => match &mut r.controller {
-                Controller::Fsmc(fsmc) => match reused {
-                    Some(evaluation) => sample_fsmc(fsmc, &mut r.held, evaluation, ts),
-                    None => {
-                        let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
-                        sample_fsmc(fsmc, &mut r.held, &evaluation, ts)
-                    }
-                },
-                _ => sample_other_law(r, reused, inputs(values, &self.vars), ts),
-            },
-            _ => several_samples(r, reused, inputs(values, &self.vars), (h, ts, samples), log),
-        };
-        // The state moved on (or stayed between samples): the stored evaluation is not
-        // current any more.
+        // The stored evaluation is current if `calculate` made it at this state for these
+        // inputs; the state moves on (or stays between samples) with this step, so it is not
+        // current after it.
+        let current = calculated && self.last_evaluation.current;
         self.last_evaluation.clear();
-        if stepped.is_err() {
-            r.clock = clock_before;
+        let stored = &self.last_evaluation.evaluation;
+        take_samples(
+            r,
+            (samples, h, ts),
+            current,
+            stored,
+            values,
+            &self.vars,
+            log,
+        )?;
+        if let (Some(clock), Some(planned)) = (&mut r.clock, planned) {
+            clock.commit(planned);
         }
-        stepped
+        Ok(())
     }
+}
+
+/// The `samples` samples of `ts` seconds of a step of `h` seconds (`(samples, h, ts)`), the
+/// first with the `stored` evaluation if it is `current`: either way `advance(evaluate(..))`
+/// is `step(..)`, bit for bit. The stored evaluation is read through a reference, not copied
+/// (a copy read back in wider loads than it was written stalls the law's result;
+/// docs/performance.md). Refused before anything changes.
+#[inline(always)]
+fn take_samples(
+    r: &mut Running,
+    (samples, h, ts): (u64, f64, f64),
+    current: bool,
+    stored: &Evaluation,
+    values: &[f64],
+    vars: &FsmcVariables,
+    log: &mut dyn Log,
+) -> Result<(), String> {
+    // Each refusal returns from its own call (`?`), so that the accepted step carries no
+    // `Result` to merge (it would go through memory).
+    match samples {
+        0 => {}
+        // The usual step: one sample. The FSMC, the usual law, is told from the others once
+        // for the whole sample; its evaluation does not depend on the sample period. A fresh
+        // evaluation is sampled in its own arm, not through a reference shared with the
+        // stored one: so it stays in registers instead of being copied through the stack on
+        // the law's critical path.
+        1 => match &mut r.controller {
+            Controller::Fsmc(fsmc) => {
+                if current {
+                    sample_fsmc(fsmc, &mut r.held, stored, ts)?;
+                } else {
+                    let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
+                    sample_fsmc(fsmc, &mut r.held, &evaluation, ts)?;
+                }
+            }
+            _ => sample_other_law(r, reusable(current, stored, ts), inputs(values, vars), ts)?,
+        },
+        _ => {
+            let reused = reusable(current, stored, ts);
+            several_samples(r, reused, inputs(values, vars), (h, ts, samples), log)?;
+        }
+    }
+    Ok(())
+}
+
+/// The stored evaluation, if it is `current` and for the sample period `ts` (the laws whose
+/// evaluation depends on it).
+#[inline(always)]
+fn reusable(current: bool, stored: &Evaluation, ts: f64) -> Option<&Evaluation> {
+    (current && (stored.period == 0.0 || stored.period == ts)).then_some(stored)
 }
 
 /// With `sample_period = 0`: a new step size against the estimator's limit.
@@ -735,7 +776,7 @@ fn check_sample(evaluation: &Evaluation, ts: f64) -> Result<(), String> {
 /// A step that spans several samples, with the inputs held (the first sample may reuse
 /// `reused`, the evaluation of the last calculation); the first time this happens, tells the
 /// host. A refused sample refuses the whole step: the controller is put back as it was
-/// before the step (the caller puts the clock back).
+/// before the step (the clock moves on only after it).
 #[inline(never)]
 fn several_samples(
     r: &mut Running,
@@ -748,7 +789,10 @@ fn several_samples(
     let saved = (r.controller.state(), r.held);
     let mut stepped = match reused {
         Some(evaluation) => sample(r, evaluation, ts),
-        None => sample(r, &r.controller.evaluate(x, x_ref), ts),
+        None => {
+            let evaluation = r.controller.evaluate(x, x_ref);
+            sample(r, &evaluation, ts)
+        }
     };
     for _ in 1..samples {
         if stepped.is_err() {
@@ -764,7 +808,7 @@ fn several_samples(
         return Err(e);
     }
     if !r.told_several_samples {
-        tell_several_samples(r, h, ts, samples, log);
+        tell_several_samples(&mut r.told_several_samples, h, ts, samples, log);
     }
     Ok(())
 }
@@ -772,7 +816,7 @@ fn several_samples(
 /// Logged once per configuration: the inputs are held over a step of several samples.
 #[cold]
 #[inline(never)]
-fn tell_several_samples(r: &mut Running, h: f64, ts: f64, samples: u64, log: &mut dyn Log) {
+fn tell_several_samples(told: &mut bool, h: f64, ts: f64, samples: u64, log: &mut dyn Log) {
     log.warning(&format!(
         "a communication step of {} s spans {samples} samples of {} s: the controller samples \
          the inputs as set at the start of the step, and the plant receives u only at \
@@ -780,7 +824,7 @@ fn tell_several_samples(r: &mut Running, h: f64, ts: f64, samples: u64, log: &mu
         readable(h),
         readable(ts)
     ));
-    r.told_several_samples = true;
+    *told = true;
 }
 
 /// A log that drops everything (a message already told).
@@ -824,10 +868,6 @@ struct LastEvaluation {
 
 impl LastEvaluation {
     #[inline(always)]
-    fn get(&self) -> Option<&Evaluation> {
-        self.current.then_some(&self.evaluation)
-    }
-    #[inline(always)]
     fn set(&mut self, evaluation: Evaluation) {
         // Field by field: a whole-struct assignment is copied through the stack.
         let Evaluation {
@@ -857,6 +897,20 @@ impl LastEvaluation {
         stored.predictor[3] = p3;
         stored.period = period;
         stored.integrand = integrand;
+        self.current = true;
+    }
+    /// [`LastEvaluation::set`] of an FSMC evaluation: only what the FSMC's step reads (its
+    /// signals, `ẑ` and `ẑ̇`; the other fields are the other laws', and a controller's law
+    /// changes only with a new configuration, which clears this).
+    #[inline(always)]
+    fn set_fsmc(&mut self, evaluation: &Evaluation) {
+        let stored = &mut self.evaluation;
+        stored.signals.u = evaluation.signals.u;
+        stored.signals.omega = evaluation.signals.omega;
+        stored.signals.sigma_hat = evaluation.signals.sigma_hat;
+        stored.signals.d_hat = evaluation.signals.d_hat;
+        stored.z_hat = evaluation.z_hat;
+        stored.z_hat_rate = evaluation.z_hat_rate;
         self.current = true;
     }
     #[inline(always)]
