@@ -31,7 +31,9 @@ pub struct SampleClock {
 }
 
 /// The samples one communication step takes ([`SampleClock::plan`]), and the clock after it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The default commits a clock that has not started (for callers that carry one value
+/// whether or not they have a clock).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ClockStep {
     start: f64,
     next: u64,

@@ -141,8 +141,13 @@ pub struct Instance<M: Model> {
     /// values by [`VariableTable::push`]).
     calculated: Range<usize>,
     /// The values of `calculated` before the last calculation (allocated once): they are
-    /// put back if the calculation produced a non-finite value.
+    /// put back if the calculation produced a non-finite value. Empty when `first_four`.
     previous: Box<[f64]>,
+    /// The calculated span is the store's first four values (the FSMC's outputs): saved into
+    /// `previous_four` and checked at offsets the compiler knows, without the general
+    /// block's length tests.
+    first_four: bool,
+    previous_four: [f64; 4],
     /// The access rules of each value reference (index), from the model's variable table.
     access: Box<[Access]>,
     /// Set by a layer of another FMI version around this instance (the FMI 3.0 one): the
@@ -208,7 +213,9 @@ impl<M: Model> Instance<M> {
                 .filter(|(_, v)| !matches!(v.causality, Causality::Parameter | Causality::Input))
                 .map(|(vr, _)| vr as usize),
         );
-        let previous = vec![0.0; calculated.len()].into_boxed_slice();
+        let first_four = calculated == (0..4);
+        let saved = if first_four { 0 } else { calculated.len() };
+        let previous = vec![0.0; saved].into_boxed_slice();
         Instance {
             name: name.to_string(),
             model,
@@ -227,6 +234,8 @@ impl<M: Model> Instance<M> {
             last_successful_time: 0.0,
             calculated,
             previous,
+            first_four,
+            previous_four: [0.0; 4],
             access,
             naming: None,
         }
@@ -436,7 +445,27 @@ impl<M: Model> Instance<M> {
         // The span as its start and the saved copy's length (the same as the span's), and
         // the store's slice, in locals: the model's writes through `values` cannot change
         // them, so the check after the calculation tests no length again.
-        let (start, saved) = (self.calculated.start, &mut self.previous[..]);
+        if self.first_four {
+            if let Some(block) = self.values.first_chunk::<4>() {
+                self.previous_four = *block;
+                self.model.calculate(self.time, &mut self.values);
+                if let Some(k) = self
+                    .values
+                    .first_chunk::<4>()
+                    .and_then(|b| first_non_finite(b))
+                {
+                    return Err(self.reject_calculation(k));
+                }
+                self.outputs_stale = false;
+                return Ok(());
+            }
+        }
+        let start = self.calculated.start;
+        let saved: &mut [f64] = if self.first_four {
+            &mut self.previous_four
+        } else {
+            &mut self.previous
+        };
         let values = &mut self.values[..];
         save_block(saved, &values[start..][..saved.len()]);
         self.model.calculate(self.time, values);
@@ -456,7 +485,12 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn calculate_initial(&mut self) -> Result<(), String> {
-        save_block(&mut self.previous, &self.values[self.calculated.clone()]);
+        let saved: &mut [f64] = if self.first_four {
+            &mut self.previous_four
+        } else {
+            &mut self.previous
+        };
+        save_block(saved, &self.values[self.calculated.clone()]);
         self.model.calculate_initial(self.time, &mut self.values);
         if let Some(k) = first_non_finite(&self.values[self.calculated.clone()]) {
             return Err(self.reject_calculation(k));
@@ -471,7 +505,12 @@ impl<M: Model> Instance<M> {
     fn reject_calculation(&mut self, k: usize) -> String {
         let vr = (self.calculated.start + k) as u32;
         let value = self.values[vr as usize];
-        self.values[self.calculated.clone()].copy_from_slice(&self.previous);
+        let previous = if self.first_four {
+            &self.previous_four[..]
+        } else {
+            &self.previous[..]
+        };
+        self.values[self.calculated.clone()].copy_from_slice(previous);
         let name = self
             .model
             .variables()

@@ -77,6 +77,7 @@ macro_rules! models {
         /// generic over its model, so a `match` replaces the virtual calls and the models'
         /// `calculate` and `do_step` inline into `fmi2GetReal` and `fmi2DoStep` (the
         /// per-sample cost, benchmark (2) of docs/performance.md).
+        #[repr(u8)]
         pub enum AnyModel {
             $($variant(<$design as ModelDesign>::Model),)*
         }

@@ -67,8 +67,8 @@ use crate::export::enumeration_setter;
 use fsmc_control::fsmc::{Evaluation, Fsmc};
 use fsmc_control::numbers::{readable, readable_roots};
 use fsmc_control::{
-    BaselineGains, Controller, Design, IntegralAction, Law, PredictorGains, Readable, SampleClock,
-    Signals,
+    BaselineGains, ClockStep, Controller, Design, IntegralAction, Law, PredictorGains, Readable,
+    SampleClock, Signals,
 };
 use fsmc_fmi_slave::FmiVersion;
 use fsmc_fmi_slave::variables::EnumerationType;
@@ -607,7 +607,7 @@ impl Model for FsmcModel {
         let (samples, ts, planned) = match &r.clock {
             Some(clock) => {
                 let planned = clock.plan(time, h, tolerance).map_err(|e| e.to_string())?;
-                (planned.taken, clock.period(), Some(planned))
+                (planned.taken, clock.period(), planned)
             }
             None => {
                 // sample_period = 0: the step is the sample period; the estimator's limit
@@ -616,7 +616,7 @@ impl Model for FsmcModel {
                     step_size_check(r, h, log)?;
                 }
                 r.checked_step = h;
-                (1, h, None)
+                (1, h, ClockStep::default())
             }
         };
         // The stored evaluation is current if `calculate` made it at this state for these
@@ -634,7 +634,7 @@ impl Model for FsmcModel {
             &self.vars,
             log,
         )?;
-        if let (Some(clock), Some(planned)) = (&mut r.clock, planned) {
+        if let Some(clock) = &mut r.clock {
             clock.commit(planned);
         }
         Ok(())
