@@ -446,26 +446,24 @@ impl<M: Model> Instance<M> {
         // the store's slice, in locals: the model's writes through `values` cannot change
         // them, so the check after the calculation tests no length again.
         if self.first_four {
-            if let Some(block) = self.values.first_chunk::<4>() {
-                self.previous_four = *block;
-                self.model.calculate(self.time, &mut self.values);
-                if let Some(k) = self
-                    .values
-                    .first_chunk::<4>()
-                    .and_then(|b| first_non_finite(b))
-                {
-                    return Err(self.reject_calculation(k));
-                }
-                self.outputs_stale = false;
-                return Ok(());
+            // The store holds the whole table, so its first four values exist.
+            let block = self
+                .values
+                .first_chunk::<4>()
+                .expect("four calculated values");
+            self.previous_four = *block;
+            self.model.calculate(self.time, &mut self.values);
+            if let Some(k) = self
+                .values
+                .first_chunk::<4>()
+                .and_then(|b| first_non_finite(b))
+            {
+                return Err(self.reject_calculation(k));
             }
+            self.outputs_stale = false;
+            return Ok(());
         }
-        let start = self.calculated.start;
-        let saved: &mut [f64] = if self.first_four {
-            &mut self.previous_four
-        } else {
-            &mut self.previous
-        };
+        let (start, saved) = (self.calculated.start, &mut self.previous[..]);
         let values = &mut self.values[..];
         save_block(saved, &values[start..][..saved.len()]);
         self.model.calculate(self.time, values);
