@@ -177,8 +177,31 @@ impl Model for AnyModel {
         calculated: bool,
         log: &mut dyn Log,
     ) -> Result<(), String> {
-        each_model!(self, m => m.do_step(step, values, calculated, log))
+        // REMUS's step through a call that takes the step's times in registers: a `Step`
+        // passed whole to a call goes through memory, and that store was made on the way to
+        // the FSMC's and the plant's inlined steps too.
+        match self {
+            AnyModel::Fsmc(m) => m.do_step(step, values, calculated, log),
+            AnyModel::Plant(m) => m.do_step(step, values, calculated, log),
+            AnyModel::Remus(m) => {
+                let times = (step.time, step.h, step.tolerance);
+                remus_step(m, times, values, calculated, log)
+            }
+        }
     }
+}
+
+/// REMUS's [`Model::do_step`] out of line, with `(time, h, tolerance)` passed apart.
+#[inline(never)]
+fn remus_step(
+    model: &mut remus::RemusModel,
+    (time, h, tolerance): (f64, f64, f64),
+    values: &[f64],
+    calculated: bool,
+    log: &mut dyn Log,
+) -> Result<(), String> {
+    let step = Step { time, h, tolerance };
+    model.do_step(step, values, calculated, log)
 }
 
 /// The [`fsmc_fmi_slave::ModelFactory`] of the FMU binary.

@@ -270,6 +270,7 @@ impl Model for PlantModel {
         Ok(())
     }
 
+    #[inline]
     fn do_step(
         &mut self,
         Step { time, h, .. }: Step,
