@@ -313,6 +313,28 @@ mod tests {
         total
     }
 
+    /// `plan` leaves the clock as it is; committing its plan is `step`, for the first step,
+    /// a step that leaves a sample due at its end, one that takes none, and one of several.
+    #[test]
+    fn a_planned_step_committed_is_the_step() {
+        let ts = 1e-3;
+        let (mut stepped, mut planned) = (SampleClock::new(ts), SampleClock::new(ts));
+        let mut t = 0.0;
+        for h in [1e-3, 2.5e-4, 2.5e-4, 5e-4, 5e-3, 1e-3] {
+            let before = planned;
+            let plan = planned.plan(t, h, tolerance(t, h)).unwrap();
+            assert_eq!(planned, before, "plan moved the clock at t = {t}");
+            planned.commit(plan);
+            let n = stepped.step(t, h, tolerance(t, h)).unwrap();
+            assert_eq!(plan.taken, n, "t = {t}");
+            assert_eq!(planned, stepped, "t = {t}");
+            t += h;
+        }
+        let before = planned;
+        assert!(planned.plan(t, 1e9, tolerance(t, 1e9)).is_err());
+        assert_eq!(planned, before);
+    }
+
     /// 10⁷ samples at h = Ts from hosts that compute t = j·h and that accumulate t += h: one
     /// sample per step, none lost, none twice (the accumulating host is 1.6 µs off `j·h` at
     /// the end).

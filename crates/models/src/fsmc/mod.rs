@@ -1014,6 +1014,62 @@ mod tests {
         }
     }
 
+    /// A refused step leaves the whole state as it was, the sample clock included (it moves
+    /// on only once the samples are accepted): for one sample and for a step of several, with
+    /// the evaluation of the last read reused or not, under the FSMC and `implicit_fsmc` (the
+    /// other laws, through their own paths). The step at sane inputs then takes the sample
+    /// that was due.
+    #[test]
+    fn a_refused_step_leaves_the_state_and_the_clock_as_they_were() {
+        let design = Design::paper_example();
+        for law in [Law::Fsmc, Law::ImplicitFsmc] {
+            for (h, reuse) in [(1e-3, true), (1e-3, false), (5e-3, true), (5e-3, false)] {
+                let mut model = FsmcModel::with_options(
+                    &design,
+                    law,
+                    &BaselineGains::DEFAULT,
+                    (f64::NEG_INFINITY, f64::INFINITY),
+                    1e-3,
+                );
+                let l = *model.vars();
+                let mut values = model.variables().start_values();
+                model.configure(&values, &mut Quiet).unwrap();
+                // One accepted step first, so that the clock has started.
+                l.x.get_mut(&mut values).copy_from_slice(&[0.3, -0.2]);
+                model.calculate(0.0, &mut values);
+                model
+                    .do_step(Step::new(0.0, 1e-3), &values, true, &mut Quiet)
+                    .unwrap();
+                let mut before = Vec::new();
+                model.save_state(&mut before);
+                // x = 1e308: the law's signals are not finite.
+                l.x.at(0).set(&mut values, 1e308);
+                model.calculate(1e-3, &mut values);
+                let refused = model.do_step(Step::new(1e-3, h), &values, reuse, &mut Quiet);
+                assert!(
+                    refused.as_ref().is_err_and(|e| e.contains("not finite")),
+                    "{law}, h = {h}: {refused:?}"
+                );
+                let mut after = Vec::new();
+                model.save_state(&mut after);
+                let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&after), bits(&before), "{law}, h = {h}, reuse {reuse}");
+                // The clock's counter and flag (after the controller's numbers): next sample
+                // 1, due at t = 1 ms.
+                let clock = &after[Controller::STATE_LEN..Controller::STATE_LEN + 3];
+                assert_eq!(clock[1..], [1.0, 1.0], "{law}, h = {h}");
+                l.x.at(0).set(&mut values, 0.3);
+                model
+                    .do_step(Step::new(1e-3, 1e-3), &values, false, &mut Quiet)
+                    .unwrap();
+                let mut stepped = Vec::new();
+                model.save_state(&mut stepped);
+                let clock = &stepped[Controller::STATE_LEN..Controller::STATE_LEN + 3];
+                assert_eq!(clock[1..], [2.0, 1.0], "{law}, h = {h}");
+            }
+        }
+    }
+
     #[test]
     fn law_parameter_selects_the_law_and_its_state_round_trips() {
         let design = Design::paper_example();
