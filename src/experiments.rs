@@ -172,8 +172,8 @@ pub fn cosim(request: &CosimRequest) -> Result<Trajectory, CosimFailure> {
                 request.log_level,
                 Box::new(move |line| match &bar {
                     // Printed above the bar, which is drawn again below.
-                    Some(bar) => bar.suspend(|| eprintln!("{line}")),
-                    None => eprintln!("{line}"),
+                    Some(bar) => bar.suspend(|| crate::errln!("{line}")),
+                    None => crate::errln!("{line}"),
                 }),
             )
         }

@@ -269,7 +269,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            fsmc::errln!("error: {e}");
             match signals::received() {
                 // The shell's convention for a process ended by a signal.
                 Some(signal) => ExitCode::from(128 + signal as u8),
@@ -285,7 +285,7 @@ fn design(args: &fsmc::design::cli::DesignArgs) -> ExitCode {
     match fsmc::design::cli::run_design(args, &command.join(" ")) {
         Ok(_) => ExitCode::SUCCESS,
         Err(failure) => {
-            eprintln!("error: {failure}");
+            fsmc::errln!("error: {failure}");
             ExitCode::from(failure.exit_status())
         }
     }
@@ -345,7 +345,7 @@ mod signals {
                     first = Some(std::time::Instant::now());
                     continue;
                 }
-                eprintln!(
+                fsmc::errln!(
                     "error: interrupted, and the run did not stop within {} s (an FMU that did not return): removing the extraction directories and exiting",
                     GRACE.as_secs()
                 );
@@ -438,7 +438,7 @@ fn print_exported(e: &fsmc::export::Exported) {
         );
     }
     for warning in &e.warnings {
-        eprintln!(
+        fsmc::errln!(
             "warning: {}: its first step logs: {warning}",
             e.path.display()
         );
@@ -853,7 +853,7 @@ fn run(cli: Cli) -> Result<(), String> {
                     };
                     if design.is_none() {
                         for p in requested.named.iter().filter(|p| p.fmi2_folder().is_none()) {
-                            eprintln!(
+                            fsmc::errln!(
                                 "note: {} goes into the FMI 3.0 FMUs only (FMI 2.0 has no folder for it)",
                                 p.folder()
                             );
@@ -885,7 +885,7 @@ fn run(cli: Cli) -> Result<(), String> {
             };
             let design_file = DesignFile::load(&design).map_err(|e| e.to_string())?;
             for warning in design_file.warnings() {
-                eprintln!("warning: {}: {warning}", design.display());
+                fsmc::errln!("warning: {}: {warning}", design.display());
             }
             let out = output.unwrap_or_else(|| {
                 let dir = Path::new("target/fmu");

@@ -25,6 +25,15 @@ macro_rules! out {
     };
 }
 
+/// `eprintln!` that ignores a closed or failing stderr (see `fsmc_master::write_stderr`)
+/// instead of panicking: the exit status still tells the failure.
+#[macro_export]
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        $crate::master::write_stderr(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 /// Writes `text` to standard output; see the module's text for a closed pipe. Any other
 /// failure to write is an error message and exit status 1.
 pub fn write_out(text: std::fmt::Arguments) {
@@ -33,7 +42,7 @@ pub fn write_out(text: std::fmt::Arguments) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => closed_pipe(),
         Err(e) => {
-            eprintln!("error: cannot write to standard output: {e}");
+            errln!("error: cannot write to standard output: {e}");
             std::process::exit(1)
         }
     }

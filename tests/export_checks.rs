@@ -321,3 +321,26 @@ fn a_closed_stdout_ends_the_cli_quietly() {
     );
     assert!(stderr.is_empty(), "{stderr}");
 }
+
+/// A failing command whose stderr reader has gone still ends with its error status (1), not
+/// with the panic of `eprintln!` (status 101) when the message cannot be written.
+#[test]
+fn a_closed_stderr_keeps_the_error_status() {
+    use std::process::Stdio;
+    let dir = scratch("closed-stderr");
+    let design = dir.join("broken.toml");
+    std::fs::write(&design, "garbage = [\n").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fsmc"))
+        .args(["export", "--design"])
+        .arg(&design)
+        .arg("-o")
+        .arg(dir.join("broken.fmu"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(1), "{status:?}");
+    assert!(!dir.join("broken.fmu").exists());
+}

@@ -764,3 +764,37 @@ fn report_without_auv_writes_only_under_its_out_dir() {
     assert_eq!(exported, ["FSMC.fmu", "Plant.fmu"], "no AUV FMUs");
     assert!(scratch.path("out/report.md").is_file());
 }
+
+// ---- nowhere to write the log ----
+
+/// An FMU that logs while stderr's reader has gone: the run still ends normally and writes
+/// its CSV. (`eprintln!` in the master's logger callback would panic inside the FMU's call,
+/// which aborts the process.)
+#[test]
+fn fmu_log_messages_to_a_closed_stderr_do_not_end_the_run() {
+    let scratch = Scratch::new("closed-stderr");
+    let fmu = scratch.fmu("lin.fmu", &model_xml("u", "y"));
+    let out = scratch.path("result.csv");
+    let mut child = scratch
+        .command(&[
+            "cosim",
+            s(&fmu),
+            "--log-level",
+            "info",
+            "--stop",
+            "0.01",
+            "--step",
+            "0.001",
+            "-o",
+            s(&out),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0), "{status:?}");
+    let csv = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(csv.lines().count(), 12, "{csv}");
+}

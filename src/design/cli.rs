@@ -463,7 +463,7 @@ pub fn run_design(args: &DesignArgs, command: &str) -> Result<Written, DesignFai
         super::eigenvalue_text(&designed.eigenvalues)
     );
     for w in &designed.warnings {
-        eprintln!("warning: {w}");
+        crate::errln!("warning: {w}");
     }
 
     // The verification's specification is checked before anything is written.

@@ -549,7 +549,7 @@ pub fn run_sweep(study: &Study, options: &SweepOptions) -> Result<Outcome, Strin
         let bar = bar.clone();
         Arc::new(LogOutput::new(
             LogLevel::Warning,
-            Box::new(move |line| bar.suspend(|| eprintln!("{line}"))),
+            Box::new(move |line| bar.suspend(|| crate::errln!("{line}"))),
         ))
     };
     let cancel = options.cancel.clone();

@@ -110,7 +110,7 @@ extern "C" fn logger(
         message.replace("%%", "%")
     );
     if environment.is_null() {
-        eprintln!("{text}");
+        super::log::write_stderr(format_args!("{text}\n"));
         return;
     }
     // SAFETY: the only componentEnvironment the master hands out is a pointer to a

@@ -53,7 +53,10 @@ pub(crate) unsafe extern "C" fn log_message(
     // for the duration of the call.
     let (category, message) = unsafe { (c_text(category), c_text(message)) };
     if environment.is_null() {
-        eprintln!("{} [{category}] {message}", status_name(status));
+        super::log::write_stderr(format_args!(
+            "{} [{category}] {message}\n",
+            status_name(status)
+        ));
         return;
     }
     // SAFETY: the only instanceEnvironment the master hands out is a pointer to a

@@ -62,7 +62,7 @@ pub use error::MasterError;
 pub use fmu::{Fmu, FmuState, InstanceHandle, LoadOptions, remove_stale_extraction_dirs};
 /// The FMI words the descriptions use (from the shared vocabulary crate `fsmc-fmi`).
 pub use fsmc_fmi::{Causality, FmiVersion, Variability};
-pub use log::{LogLevel, LogOutput};
+pub use log::{LogLevel, LogOutput, write_stderr};
 pub use model_description::{
     DefaultExperiment, EnumerationItem, Fmi3Description, Fmi3Element, Fmi3Variable, MAX_NESTING,
     ModelDescription, ScalarVariable, SimpleType, VariableKind,

@@ -5,6 +5,14 @@ use std::sync::Mutex;
 
 use super::fmi2_api::Status;
 
+/// Writes `text` to stderr and ignores a failure: a closed or full stderr (`2>&-`, a reader
+/// that has gone) has nowhere left to report to, and `eprintln!` would panic, which inside an
+/// FMU's logger callback aborts the process.
+pub fn write_stderr(text: std::fmt::Arguments) {
+    use std::io::Write;
+    let _ = std::io::stderr().lock().write_fmt(text);
+}
+
 /// Which messages reach the log output: each level includes the ones above it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum LogLevel {
@@ -73,7 +81,10 @@ impl LogOutput {
 
     /// Lines go to stderr.
     pub fn stderr(level: LogLevel) -> LogOutput {
-        LogOutput::new(level, Box::new(|line| eprintln!("{line}")))
+        LogOutput::new(
+            level,
+            Box::new(|line| write_stderr(format_args!("{line}\n"))),
+        )
     }
 
     /// Lines go to the file `path` (created or truncated), written as they arrive.
