@@ -105,6 +105,19 @@ pub fn sgn(v: f64) -> f64 {
     }
 }
 
+/// `δ sgn(σ̂)` for a gain `δ > 0` (checked with the design), without the multiplication:
+/// `±δ` by the sign of `σ̂`, 0 at `σ̂ = ±0` and NaN, bit for bit `δ · sgn(σ̂)`. The product
+/// made the compiler pair `sgn(σ̂)` with `γ σ̂` in one packed multiplication, so `γ σ̂`
+/// waited for the sign on the sample's critical path.
+#[inline(always)]
+fn switching_term(delta: f64, sigma_hat: f64) -> f64 {
+    if sigma_hat.abs() > 0.0 {
+        delta.copysign(sigma_hat)
+    } else {
+        0.0
+    }
+}
+
 /// `(C ξ, (CA + λC) ξ, (CA² + λCA) ξ, CA ξ)` for `ξ = x − x_ref`: the law's four products
 /// in one pass over the states (one subtraction per state, not four loops). Each sum runs
 /// over the states in order from −0, as `Iterator::sum` does, so the result is bit for bit
@@ -332,7 +345,7 @@ impl Fsmc {
         let omega = (-surface_rate_x
             - self.surface_rate_u * self.u
             - self.gamma * sigma_hat
-            - self.delta * sgn(sigma_hat))
+            - switching_term(self.delta, sigma_hat))
             / self.cb;
         let z_hat_rate = ca_x + self.beta * e + self.cb * (self.u + v);
         Evaluation {
@@ -398,6 +411,36 @@ mod tests {
                 store.truncate(2 * n);
                 assert_eq!(bits(&fsmc.evaluate_side_by_side(&store)), bits(&separate));
                 fsmc.advance(&separate, 1e-3);
+            }
+        }
+    }
+
+    /// `switching_term(δ, σ̂)` is `δ · sgn(σ̂)` bit for bit, for positive gains and every
+    /// kind of `σ̂` (signed zeros, subnormals, huge values, infinities, NaN).
+    #[test]
+    fn the_switching_term_is_delta_times_the_sign() {
+        let sigmas = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE / 4.0,
+            -f64::MIN_POSITIVE / 4.0,
+            1e-300,
+            -3.5,
+            2.0,
+            f64::MAX,
+            -f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        for delta in [16.08, 1e-300, f64::MIN_POSITIVE, 1.0, 1e300, f64::MAX] {
+            for sigma in sigmas {
+                assert_eq!(
+                    switching_term(delta, sigma).to_bits(),
+                    (delta * sgn(sigma)).to_bits(),
+                    "delta {delta:e}, sigma {sigma:e}"
+                );
             }
         }
     }
