@@ -292,15 +292,13 @@ impl Fsmc {
             z_hat_rate,
             ..
         } = *evaluation;
-        // `clamp` without its panic check of the limits' order (set_u_limits ensures it).
+        // `clamp` without its panic check of the limits' order (set_u_limits ensures
+        // u_min < u_max), as two selects that each compile to one `maxsd`/`minsd` instead of
+        // branches on the sample's critical path. The same value as the chained `if`s: below
+        // u_min the second select keeps u_min (< u_max); a NaN `u` passes both unchanged.
         let u = self.u + ts * signals.omega;
-        self.u = if u < self.u_min {
-            self.u_min
-        } else if u > self.u_max {
-            self.u_max
-        } else {
-            u
-        };
+        let u = if u < self.u_min { self.u_min } else { u };
+        self.u = if u > self.u_max { self.u_max } else { u };
         self.z_hat = z_hat + ts * z_hat_rate;
         self.started = true;
         signals
