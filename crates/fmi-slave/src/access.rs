@@ -155,11 +155,17 @@ pub(crate) fn read_refusal(verdict: Option<Verdict>) -> Refusal {
 /// The usual Set request at `vr`: a known value reference, open for `call`, a finite value.
 /// What it does not accept goes to [`writable`], which applies all the rules in their order.
 #[inline(always)]
-pub(crate) fn open_and_finite(access: &[Access], vr: u32, call: Call, value: f64) -> bool {
+pub(crate) fn open_and_finite(
+    access: &[Access],
+    vr: u32,
+    call: Call,
+    value: f64,
+) -> Option<&Access> {
+    // `is_finite` as a float test (`v · 0` is ±0 for a finite `v`, NaN for an infinite or
+    // NaN one): no integer masks held in registers through the caller's loop.
     access
         .get(vr as usize)
-        .is_some_and(|a| a.verdicts[call.0] == Verdict::Open)
-        && value.is_finite()
+        .filter(|a| a.verdicts[call.0] == Verdict::Open && value * 0.0 == 0.0)
 }
 
 /// The rules of a Set call at `vr` with `value`, in this order: a known value reference (its

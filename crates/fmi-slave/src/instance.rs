@@ -665,14 +665,25 @@ impl<M: Model> Instance<M> {
         // The usual request (every value reference open, every value finite) passes one test
         // per value reference; any other goes through all the rules, which accept it (an
         // enumeration's items) or give the first value reference they refuse and why.
-        let usual = vrs
-            .iter()
-            .zip(values)
-            .all(|(&vr, &value)| open_and_finite(access, vr, call, to_f64(value)));
-        if !usual {
-            return self.set_values_otherwise(function, family, call, vrs, values, to_f64);
+        // The same pass notes whether a parameter is set, so that the store loop does not
+        // read the access table again.
+        let mut parameter = false;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let Some(a) = open_and_finite(access, vr, call, to_f64(value)) else {
+                return self.set_values_otherwise(function, family, call, vrs, values, to_f64);
+            };
+            parameter |= a.parameter;
         }
-        self.store_values(vrs, values, to_f64)
+        // The bits that differ from the stored values, gathered: a value changed if any.
+        let mut differing = 0;
+        let store = &mut self.values[..access.len()];
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let value = to_f64(value);
+            differing |= store[vr as usize].to_bits() ^ value.to_bits();
+            store[vr as usize] = value;
+        }
+        self.note_stored(parameter, differing != 0);
+        Status::Ok
     }
 
     /// A Set request that is not the usual one: all the rules, which accept it (an
@@ -713,6 +724,14 @@ impl<M: Model> Instance<M> {
             changed |= store[vr as usize].to_bits() != value.to_bits();
             store[vr as usize] = value;
         }
+        self.note_stored(parameter, changed);
+        Status::Ok
+    }
+
+    /// After a Set request is stored: whether it set a `parameter` and whether it `changed`
+    /// a value.
+    #[inline(always)]
+    fn note_stored(&mut self, parameter: bool, changed: bool) {
         if parameter {
             self.config_stale = true;
         }
@@ -721,7 +740,6 @@ impl<M: Model> Instance<M> {
         if changed {
             self.outputs_stale = true;
         }
-        Status::Ok
     }
 
     /// The first value reference of a Set request that [`writable`] refuses, and why.
