@@ -197,6 +197,65 @@ impl ExactStep {
         self.h == h && self.amplitude == amplitude && self.frequency == frequency
     }
 
+    /// `x ← Φ x + Γ c + S_p sin + S_q cos`, with `work` (at least `x.len()` long) for the
+    /// new state of a plant of more than four states. Orders 1 to 4 (the shipped plants)
+    /// take loops of a length the compiler knows, without a division for the rows or a
+    /// copy through `work`; the sums are the same, in the same order, as [`Self::apply`]'s.
+    /// A new state that is not finite is not written: the index of its first such entry
+    /// and the entry are returned, and `x` is as it was.
+    #[inline]
+    pub fn step_in_place(
+        &self,
+        x: &mut [f64],
+        c: f64,
+        sin: f64,
+        cos: f64,
+        work: &mut [f64],
+    ) -> Result<(), (usize, f64)> {
+        match x.len() {
+            1 => self.step_of_order::<1, 4>(x, c, sin, cos),
+            2 => self.step_of_order::<2, 5>(x, c, sin, cos),
+            3 => self.step_of_order::<3, 6>(x, c, sin, cos),
+            4 => self.step_of_order::<4, 7>(x, c, sin, cos),
+            n => {
+                let next = &mut work[..n];
+                self.apply(x, c, sin, cos, next);
+                first_non_finite(next)?;
+                x.copy_from_slice(next);
+                Ok(())
+            }
+        }
+    }
+
+    /// [`Self::step_in_place`] for `N` states, `M = N + 3` numbers per row.
+    #[inline(always)]
+    fn step_of_order<const N: usize, const M: usize>(
+        &self,
+        x: &mut [f64],
+        c: f64,
+        sin: f64,
+        cos: f64,
+    ) -> Result<(), (usize, f64)> {
+        let x: &mut [f64; N] = x.try_into().expect("a state of the plant's order");
+        let rows: &[[f64; M]; N] = self
+            .rows
+            .as_chunks::<M>()
+            .0
+            .try_into()
+            .expect("the terms of a plant of this order");
+        let mut next = [0.0; N];
+        for (o, row) in next.iter_mut().zip(rows) {
+            let ax = row[..N]
+                .iter()
+                .zip(x.iter())
+                .fold(0.0, |acc, (a, x)| acc + a * x);
+            *o = ax + row[N] * c + row[N + 1] * sin + row[N + 2] * cos;
+        }
+        first_non_finite(&next)?;
+        *x = next;
+        Ok(())
+    }
+
     /// `out = Φ x + Γ c + S_p sin + S_q cos`.
     #[inline]
     pub fn apply(&self, x: &[f64], c: f64, sin: f64, cos: f64, out: &mut [f64]) {
@@ -207,6 +266,17 @@ impl ExactStep {
             *o = ax + rest[0] * c + rest[1] * sin + rest[2] * cos;
         }
     }
+}
+
+/// The first entry of `values` that is not finite, with its index, as an error.
+#[inline(always)]
+pub fn first_non_finite(values: &[f64]) -> Result<(), (usize, f64)> {
+    // One test of all entries on the usual path; the index is looked for only on failure.
+    if values.iter().fold(0.0, |acc, v| acc + (v - v)) == 0.0 {
+        return Ok(());
+    }
+    let k = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    Err((k, values[k]))
 }
 
 /// After this many rotations the phase is taken from `sin_cos` again, so that rounding cannot

@@ -3,7 +3,8 @@
 //! classic RK4 on internal substeps it replaced stays as [`LinearPlant::advance_rk4`], the
 //! baseline of the benchmarks and a cross-check in the tests.
 
-use super::exact_plant::{ExactStep, ExactStepError, Phase};
+use super::Readable;
+use super::exact_plant::{ExactStep, ExactStepError, Phase, first_non_finite};
 use nalgebra::{DMatrix, DVector};
 
 /// `d(t) = amplitude · sin(frequency · t + phase)`.
@@ -76,6 +77,8 @@ pub enum StepError {
     Exact(ExactStepError),
     /// The RK4 step taken instead (the exact terms too costly) needs too many substeps.
     Substeps(TooManySubsteps),
+    /// The new state's entry `index` (from 0) would be `value`, not finite.
+    NotFinite { index: usize, value: f64 },
 }
 
 impl std::fmt::Display for StepError {
@@ -83,6 +86,12 @@ impl std::fmt::Display for StepError {
         match self {
             StepError::Exact(e) => e.fmt(f),
             StepError::Substeps(e) => e.fmt(f),
+            StepError::NotFinite { index, value } => write!(
+                f,
+                "x[{}] would become {}: the step is refused, the state is as before it",
+                index + 1,
+                Readable(*value)
+            ),
         }
     }
 }
@@ -191,6 +200,8 @@ pub struct LinearPlant {
     x: Vec<f64>,
     /// k1, k2, k3, k4 and the stage state, `n` each.
     work: Vec<f64>,
+    /// The state before an RK4 step, put back if the step leaves the finite range.
+    before_rk4: Vec<f64>,
     /// The terms of the exact step for the last step size.
     exact: Option<ExactStep>,
     /// The step size and disturbance (amplitude, frequency) whose exact terms would cost more
@@ -260,6 +271,7 @@ impl LinearPlant {
             a_norm,
             substep_flops: 8.0 * (n * n) as f64 + 22.0 * n as f64 + 60.0,
             work: vec![0.0; 5 * n],
+            before_rk4: vec![0.0; n],
             exact: None,
             rk4_for: None,
             phase: Phase::NONE,
@@ -374,7 +386,8 @@ impl LinearPlant {
     /// the disturbance). Where they would take more than [`WORK_BUDGET`] operations (a plant
     /// of more than about 140 states, or a huge `‖A‖·h`), the step is taken with RK4
     /// ([`Self::advance_rk4`]) instead; a step that neither can take (the exponential not
-    /// finite, or too many RK4 substeps) is refused and changes nothing.
+    /// finite, or too many RK4 substeps), or whose new state would not be finite, is refused and
+    /// changes nothing.
     pub fn advance(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), StepError> {
         let d = self.disturbance;
         if !self
@@ -402,22 +415,28 @@ impl LinearPlant {
         } else {
             self.phase.at(t, d.frequency, d.phase)
         };
-        let n = self.x.len();
-        let next = &mut self.work[..n];
-        exact.apply(&self.x, u + d_ext, sin, cos, next);
-        self.x.copy_from_slice(next);
+        exact
+            .step_in_place(&mut self.x, u + d_ext, sin, cos, &mut self.work)
+            .map_err(|(index, value)| StepError::NotFinite { index, value })?;
         if d.amplitude != 0.0 {
             self.phase.rotate(exact.rotation, t + h);
         }
         Ok(())
     }
 
-    /// The RK4 step where the exact terms cost too much; the carried phase is dropped.
+    /// The RK4 step where the exact terms cost too much; the carried phase is dropped. A
+    /// state that leaves the finite range is put back.
     #[cold]
     fn rk4_instead(&mut self, t: f64, h: f64, u: f64, d_ext: f64) -> Result<(), StepError> {
         self.phase = Phase::NONE;
+        self.before_rk4.copy_from_slice(&self.x);
         self.advance_rk4(t, h, u, d_ext)
-            .map_err(StepError::Substeps)
+            .map_err(StepError::Substeps)?;
+        if let Err((index, value)) = first_non_finite(&self.x) {
+            self.x.copy_from_slice(&self.before_rk4);
+            return Err(StepError::NotFinite { index, value });
+        }
+        Ok(())
     }
 
     /// Advances the state from `t` to `t + h` with classic RK4 on substeps of at most
@@ -576,5 +595,57 @@ mod tests {
         let x0 = DVector::from_column_slice(&[1.0, 1.0]);
         let e = LinearPlant::new(a, b, x0, Sinusoid::PAPER, 0.0).unwrap_err();
         assert_eq!(e, PlantError::BadInternalStep(0.0));
+    }
+    /// A step whose new state would overflow is refused with the entry and its value, and
+    /// changes neither the state nor the disturbance's carried phase; the next finite step
+    /// is the step from the old state. Orders 2 (the fixed-size path) and 6 (the general
+    /// one), exact terms, and 150 states (RK4: the exact terms cost too much).
+    #[test]
+    fn a_step_that_would_leave_the_finite_range_changes_nothing() {
+        for n in [2, 6, 150] {
+            let a = DMatrix::from_diagonal_element(n, n, 1.0);
+            let b = DVector::from_element(n, 1.0);
+            let mut x0 = DVector::from_element(n, 1.0);
+            x0[n - 1] = 1.7e308;
+            let mut plant = LinearPlant::new(a, b, x0.clone(), Sinusoid::PAPER, 1e-3).unwrap();
+            plant.advance(0.0, 1e-3, 0.0, 0.0).expect("a finite step");
+            let (state, phase) = (plant.state().to_vec(), plant.phase());
+            let refused = plant.advance(1e-3, 0.2, 0.0, 0.0).unwrap_err();
+            let StepError::NotFinite { index, value } = refused else {
+                panic!("n = {n}: {refused}")
+            };
+            // Exactly, only the last entry overflows; in RK4 its stages reach the others.
+            assert!(index < n && !value.is_finite(), "n = {n}: {refused}");
+            assert!(n == 150 || index == n - 1, "n = {n}: {refused}");
+            let text = refused.to_string();
+            assert!(
+                text.contains(&format!("x[{}] would become", index + 1)),
+                "{text}"
+            );
+            assert_eq!(plant.state(), &state[..], "n = {n}");
+            // (Debug: no phase carried yet is a NaN time.)
+            assert_eq!(
+                format!("{:?}", plant.phase()),
+                format!("{phase:?}"),
+                "n = {n}"
+            );
+            // The next step is the one a plant that was never refused takes, bit for bit.
+            let mut never_refused = LinearPlant::new(
+                DMatrix::from_diagonal_element(n, n, 1.0),
+                DVector::from_element(n, 1.0),
+                x0,
+                Sinusoid::PAPER,
+                1e-3,
+            )
+            .unwrap();
+            never_refused
+                .advance(0.0, 1e-3, 0.0, 0.0)
+                .expect("a finite step");
+            for p in [&mut plant, &mut never_refused] {
+                p.advance(1e-3, 1e-3, 0.0, 0.0).expect("a finite step");
+            }
+            let bits = |p: &LinearPlant| p.state().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&plant), bits(&never_refused), "n = {n}");
+        }
     }
 }

@@ -10,7 +10,7 @@ pub const ABOUT: &str = "<p>A linear plant <code>dx/dt = A x + B (u + d)</code> 
             step.</p>";
 
 use fsmc_control::exact_plant::{Phase, ROTATIONS_BEFORE_RESYNC};
-use fsmc_control::{LinearPlant, Readable, Sinusoid};
+use fsmc_control::{LinearPlant, Readable, Sinusoid, StepError};
 use fsmc_fmi_slave::{
     DependencyKind, Log, Matrix, Model, RestoredTimes, Scalar, Step, Unit, Variable, VariableTable,
     Vector,
@@ -145,9 +145,6 @@ pub struct PlantModel {
     table: VariableTable,
     vars: PlantVariables,
     plant: Option<LinearPlant>,
-    /// The state before the step in progress (allocated at `configure`), put back if the
-    /// step leaves the finite range.
-    before_step: Vec<f64>,
 }
 
 impl PlantModel {
@@ -157,7 +154,6 @@ impl PlantModel {
             table,
             vars,
             plant: None,
-            before_step: Vec::new(),
         }
     }
 
@@ -179,7 +175,6 @@ impl Model for PlantModel {
         let x0 = DVector::from_column_slice(v.x0.get(values));
         let plant = LinearPlant::new(a, b, x0, v.disturbance(values), v.internal_step.get(values))
             .map_err(|e| e.to_string())?;
-        self.before_step = vec![0.0; n];
         self.plant = Some(plant);
         Ok(())
     }
@@ -282,21 +277,19 @@ impl Model for PlantModel {
             return Err("the plant is not configured".into());
         };
         let v = &self.vars;
-        self.before_step.copy_from_slice(plant.state());
+        // A refused step leaves the plant as it was (`advance` writes no state that is not
+        // finite).
         plant
             .advance(time, h, v.u.get(values), v.d_ext.get(values))
-            .map_err(|e| e.to_string())?;
-        if let Some(i) = plant.state().iter().position(|v| !v.is_finite()) {
-            let value = plant.state()[i];
-            plant.set_state(&self.before_step);
-            return Err(format!(
-                "x[{}] became {} in the step from t = {} s to {} s: the step is refused, the state is as before it",
-                i + 1,
-                Readable(value),
-                Readable(time),
-                Readable(time + h)
-            ));
-        }
-        Ok(())
+            .map_err(|e| match e {
+                StepError::NotFinite { index, value } => format!(
+                    "x[{}] became {} in the step from t = {} s to {} s: the step is refused, the state is as before it",
+                    index + 1,
+                    Readable(value),
+                    Readable(time),
+                    Readable(time + h)
+                ),
+                e => e.to_string(),
+            })
     }
 }
