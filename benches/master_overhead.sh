@@ -2,8 +2,14 @@
 # The master's own share of the paper's closed loop (10 s at 1 ms, FSMC.fmu + Plant.fmu in
 # run_jacobi), in instructions under callgrind: the loop's instructions per step, the
 # instructions inside the FMUs' fmi2GetReal, fmi2SetReal and fmi2DoStep (callgrind's
-# --toggle-collect: only what runs inside those calls, both FMUs), and the rest, which is the master's work: input transfer, recording, bookkeeping.
-# One and two loops are run and subtracted, so loading and instantiating cancel. Usage:
+# --toggle-collect: only what runs inside those calls, both FMUs, callees included), inside
+# the calls made once per run (fmi2Instantiate ... fmi2FreeInstance: the FSMC FMU reads its
+# design file there), and the rest, which is the master's work: input transfer, recording,
+# bookkeeping. One and two runs are made in one process and subtracted, so loading the FMUs
+# (unzip, dlopen) cancels; instantiating does not (every run instantiates afresh), so the
+# once-per-run calls are shown on a line of their own, spread over the run's 10 000 steps.
+# The master's share is printed both ways: without the FMUs' once-per-run calls (the FMUs'
+# work) and, as in earlier versions of this script, with them. Usage:
 #   bash benches/master_overhead.sh
 set -euo pipefail
 # A failed measurement inside $(...) must stop the script, not print zeros.
@@ -24,7 +30,7 @@ bin=$(sed -n 's/^ *Executable .*(\(.*\))$/\1/p' "$work/build.log" | tail -n 1)
 [[ -n $bin && -x $bin ]] || { echo "master_overhead.sh: no bench executable in cargo's output" >&2; exit 1; }
 
 # Instructions of one run of R loops: all of them, or (with --toggle-collect) only those
-# inside the FMUs' fmi2GetReal, fmi2SetReal and fmi2DoStep, callees included.
+# inside the named FMI functions, callees included.
 ir() {
   local r=$1 log="$work/log" status=0 count
   shift
@@ -50,11 +56,21 @@ total=$(per)
 get=$(per --toggle-collect=fmi2GetReal)
 set=$(per --toggle-collect=fmi2SetReal)
 step=$(per --toggle-collect=fmi2DoStep)
+# The calls of one run outside the loop; none of them calls another, so one run can
+# toggle them all.
+per_run=(fmi2Instantiate fmi2SetupExperiment fmi2EnterInitializationMode
+  fmi2ExitInitializationMode fmi2Terminate fmi2FreeInstance)
+toggles=()
+for function in "${per_run[@]}"; do toggles+=("--toggle-collect=$function"); done
+setup=$(per "${toggles[@]}")
 fmus=$(echo "$get + $set + $step" | bc -l)
-master=$(echo "$total - $fmus" | bc -l)
+master=$(echo "$total - $fmus - $setup" | bc -l)
+with_setup=$(echo "$master + $setup" | bc -l)
 printf 'per closed-loop step (instructions):\n'
 printf '  total              %8.1f\n' "$total"
 printf '  in fmi2GetReal     %8.1f\n' "$get"
 printf '  in fmi2SetReal     %8.1f\n' "$set"
 printf '  in fmi2DoStep      %8.1f\n' "$step"
+printf '  in the once-per-run FMI calls %8.1f  (fmi2Instantiate ... fmi2FreeInstance, over 10 000 steps)\n' "$setup"
 printf '  the master itself  %8.1f  (%.1f %% of the total)\n' "$master" "$(echo "100 * $master / $total" | bc -l)"
+printf '  the master with the once-per-run calls %8.1f  (%.1f %%)\n' "$with_setup" "$(echo "100 * $with_setup / $total" | bc -l)"

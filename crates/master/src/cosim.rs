@@ -411,7 +411,9 @@ impl TimeGrid {
         if k >= self.steps() {
             self.stop
         } else {
-            self.start + k as f64 * self.step
+            // `k` < 2^32 here (`new` refuses more steps), so through i64 is the same value,
+            // converted with one instruction instead of the unsigned conversion's branches.
+            self.start + k as i64 as f64 * self.step
         }
     }
 
@@ -803,6 +805,10 @@ struct Recorded {
     /// The Real outputs that feed some input (indices into `vrs`), and the others.
     connected: Vec<usize>,
     connected_other: Vec<Slot>,
+    /// The connected outputs' values before a read again (one per `connected` and
+    /// `connected_other`, sized before the loop), to see whether the read changed them.
+    previous: Vec<f64>,
+    previous_other: Vec<i64>,
     /// Whether a non-finite value of each was reported already.
     reported: Vec<bool>,
     /// Recorded Integer and Enumeration variables (read with fmi2GetInteger).
@@ -827,6 +833,8 @@ impl Recorded {
             values: Vec::new(),
             connected: Vec::new(),
             connected_other: Vec::new(),
+            previous: Vec::new(),
+            previous_other: Vec::new(),
             reported: Vec::new(),
             integer_vrs: Vec::new(),
             integers: Vec::new(),
@@ -873,6 +881,11 @@ impl Recorded {
                 Slot::Real(at)
             }
         }
+    }
+
+    /// Whether Integer, Enumeration, Boolean or Int64 variables are read.
+    fn reads_other_types(&self) -> bool {
+        !(self.integer_vrs.is_empty() && self.boolean_vrs.is_empty() && self.int64_vrs.is_empty())
     }
 
     /// The value in an Integer, Boolean or Int64 `slot`, exact.
@@ -967,18 +980,30 @@ enum Slot {
 }
 
 /// The connected inputs of one participant of one type.
-struct Feed<S> {
+struct Feed<S, T> {
     /// Input value references, in connection order.
     vrs: Vec<u32>,
     /// For each: (source participant, where its value sits).
     sources: Vec<(usize, S)>,
+    /// The values passed in the set call, one per input: sized with the feed, then written in
+    /// place at every communication point (no allocation and no resizing in the loop).
+    values: Vec<T>,
 }
 
-impl<S> Default for Feed<S> {
+impl<S, T: Default> Feed<S, T> {
+    fn push(&mut self, vr: u32, source: (usize, S)) {
+        self.vrs.push(vr);
+        self.sources.push(source);
+        self.values.push(T::default());
+    }
+}
+
+impl<S, T> Default for Feed<S, T> {
     fn default() -> Self {
         Feed {
             vrs: Vec::new(),
             sources: Vec::new(),
+            values: Vec::new(),
         }
     }
 }
@@ -987,10 +1012,10 @@ impl<S> Default for Feed<S> {
 #[derive(Default)]
 struct Inputs {
     /// Real inputs: the sources are indices into the source's Real values.
-    real: Feed<usize>,
-    integer: Feed<Slot>,
-    boolean: Feed<Slot>,
-    int64: Feed<Slot>,
+    real: Feed<usize, f64>,
+    integer: Feed<Slot, i32>,
+    boolean: Feed<Slot, i32>,
+    int64: Feed<Slot, i64>,
     /// (type, input value reference) → its source, to refuse a second one.
     by_vr: HashMap<(Transport, u32), (usize, Slot)>,
     /// The participants that feed these inputs, each once.
@@ -1001,94 +1026,95 @@ impl Inputs {
     fn is_empty(&self) -> bool {
         self.by_vr.is_empty()
     }
+
+    /// Whether any input is an Integer, Enumeration, Boolean or Int64 one.
+    fn has_other_types(&self) -> bool {
+        !(self.integer.vrs.is_empty() && self.boolean.vrs.is_empty() && self.int64.vrs.is_empty())
+    }
 }
 
-/// Buffers of input values, reused between calls so that a step allocates nothing.
-#[derive(Default)]
-struct InputBuffers {
-    real: Vec<f64>,
-    integer: Vec<i32>,
-    int64: Vec<i64>,
-}
-
-/// Sets the inputs of `destination` to the recorded outputs they are connected to.
+/// Sets the inputs of `destination` to the recorded outputs they are connected to. Without
+/// `OTHER_TYPES` (no Integer, Boolean or Int64 feed in the whole run, decided once before the
+/// loop) only the Real feed is looked at.
 #[inline(always)]
-fn set_inputs(
+fn set_inputs<const OTHER_TYPES: bool>(
     instance: &mut InstanceHandle<'_>,
-    destination: &Inputs,
+    destination: &mut Inputs,
     recorded: &[Recorded],
-    buffers: &mut InputBuffers,
 ) -> Result<(), MasterError> {
-    // Sized once per feed (the same destination every step), then written in place.
-    if !destination.real.vrs.is_empty() {
-        let buffer = &mut buffers.real;
-        buffer.resize(destination.real.sources.len(), 0.0);
-        for (value, &(i, at)) in buffer.iter_mut().zip(&destination.real.sources) {
+    let real = &mut destination.real;
+    if !real.vrs.is_empty() {
+        for (value, &(i, at)) in real.values.iter_mut().zip(&real.sources) {
             *value = recorded[i].values[at];
         }
-        instance.set_real(&destination.real.vrs, buffer)?;
+        instance.set_real(&real.vrs, &real.values)?;
+    }
+    if !OTHER_TYPES {
+        return Ok(());
     }
     if !destination.integer.vrs.is_empty() {
-        let buffer = integer_values(&destination.integer, recorded, &mut buffers.integer);
-        instance.set_integer(&destination.integer.vrs, buffer)?;
+        integer_values(&mut destination.integer, recorded);
+        instance.set_integer(&destination.integer.vrs, &destination.integer.values)?;
     }
     if !destination.boolean.vrs.is_empty() {
-        let buffer = integer_values(&destination.boolean, recorded, &mut buffers.integer);
-        instance.set_boolean(&destination.boolean.vrs, buffer)?;
+        integer_values(&mut destination.boolean, recorded);
+        instance.set_boolean(&destination.boolean.vrs, &destination.boolean.values)?;
     }
     if !destination.int64.vrs.is_empty() {
-        let buffer = integer_values(&destination.int64, recorded, &mut buffers.int64);
-        instance.set_int64(&destination.int64.vrs, buffer)?;
+        integer_values(&mut destination.int64, recorded);
+        instance.set_int64(&destination.int64.vrs, &destination.int64.values)?;
     }
     Ok(())
 }
 
-/// The values of an Integer, Boolean or Int64 feed, in `buffer` (resized once, then reused).
-/// A feed's sources are of its own transport, so each value fits `T`.
+/// The values of an Integer, Boolean or Int64 feed, into its buffer. A feed's sources are of
+/// its own transport, so each value fits `T`.
 #[inline(always)]
-fn integer_values<'b, T: TryFrom<i64> + Default + Clone>(
-    feed: &Feed<Slot>,
-    recorded: &[Recorded],
-    buffer: &'b mut Vec<T>,
-) -> &'b [T] {
-    buffer.resize(feed.sources.len(), T::default());
-    for (value, &(i, slot)) in buffer.iter_mut().zip(&feed.sources) {
+fn integer_values<T: TryFrom<i64>>(feed: &mut Feed<Slot, T>, recorded: &[Recorded]) {
+    for (value, &(i, slot)) in feed.values.iter_mut().zip(&feed.sources) {
         *value = T::try_from(recorded[i].integer(slot))
             .unwrap_or_else(|_| unreachable!("an Integer or Boolean source holds an i32"));
     }
-    buffer
 }
 
 /// Reads the variables of `instance` in `outputs` at time `t` and applies the policy for
-/// non-finite values.
+/// non-finite values. Without `OTHER_TYPES` (no participant reads Integer, Boolean or Int64
+/// variables, decided once before the loop) only `fmi2GetReal` is called.
 #[inline(always)]
-fn read_outputs(
+fn read_outputs<const OTHER_TYPES: bool>(
     instance: &mut InstanceHandle<'_>,
     outputs: &mut Recorded,
     t: f64,
     policy: NonFinite,
 ) -> Result<(), MasterError> {
     instance.get_real(&outputs.vrs, &mut outputs.values)?;
-    if !outputs.integer_vrs.is_empty() {
-        instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
-    }
-    if !outputs.boolean_vrs.is_empty() {
-        instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
-    }
-    if !outputs.int64_vrs.is_empty() {
-        instance.get_int64(&outputs.int64_vrs, &mut outputs.int64s)?;
-        if outputs
-            .int64s
-            .iter()
-            .any(|v| v.unsigned_abs() > EXACT_IN_A_DOUBLE)
-        {
-            beyond_a_double(instance, outputs, t);
+    if OTHER_TYPES {
+        if !outputs.integer_vrs.is_empty() {
+            instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
+        }
+        if !outputs.boolean_vrs.is_empty() {
+            instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
+        }
+        if !outputs.int64_vrs.is_empty() {
+            instance.get_int64(&outputs.int64_vrs, &mut outputs.int64s)?;
+            if outputs
+                .int64s
+                .iter()
+                .any(|v| v.unsigned_abs() > EXACT_IN_A_DOUBLE)
+            {
+                beyond_a_double(instance, outputs, t);
+            }
         }
     }
-    if outputs.values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
+    // Without an early exit: a few values, tested branch-free, then one branch.
+    let non_finite = outputs
+        .values
+        .iter()
+        .fold(false, |any, v| any | !v.is_finite());
+    if non_finite {
         non_finite_outputs(instance, outputs, t, policy)
+    } else {
+        Ok(())
     }
 }
 
@@ -1377,22 +1403,10 @@ fn jacobi(
         }
         destination.by_vr.insert((transport, input_vr), (i, slot));
         match (transport, slot) {
-            (Transport::Real, Slot::Real(at)) => {
-                destination.real.vrs.push(input_vr);
-                destination.real.sources.push((i, at));
-            }
-            (Transport::Integer, _) => {
-                destination.integer.vrs.push(input_vr);
-                destination.integer.sources.push((i, slot));
-            }
-            (Transport::Int64, _) => {
-                destination.int64.vrs.push(input_vr);
-                destination.int64.sources.push((i, slot));
-            }
-            _ => {
-                destination.boolean.vrs.push(input_vr);
-                destination.boolean.sources.push((i, slot));
-            }
+            (Transport::Real, Slot::Real(at)) => destination.real.push(input_vr, (i, at)),
+            (Transport::Integer, _) => destination.integer.push(input_vr, (i, slot)),
+            (Transport::Int64, _) => destination.int64.push(input_vr, (i, slot)),
+            _ => destination.boolean.push(input_vr, (i, slot)),
         }
         if !destination.source_participants.contains(&i) {
             destination.source_participants.push(i);
@@ -1526,7 +1540,7 @@ fn jacobi(
         first..end,
         &mut instances,
         &mut recorded,
-        &inputs,
+        &mut inputs,
         Recording {
             pieces: &pieces(&columns),
             stride,
@@ -1891,14 +1905,56 @@ struct Recording<'r> {
 }
 
 /// The loop over the communication points of `grid`, recording rows into the trajectory as
-/// it goes (so that on an error the rows before it are there).
+/// it goes (so that on an error the rows before it are there). Whether any Integer, Boolean
+/// or Int64 variable is read or set cannot change in the loop: it is decided here, once, and
+/// a run of Real variables only takes a loop without those calls' tests.
 #[allow(clippy::too_many_arguments)]
 fn step_through(
     grid: &TimeGrid,
     points: std::ops::Range<u64>,
     instances: &mut [InstanceHandle<'_>],
     recorded: &mut [Recorded],
-    inputs: &[Inputs],
+    inputs: &mut [Inputs],
+    recording: Recording<'_>,
+    non_finite: NonFinite,
+    cancel: Option<&AtomicBool>,
+    progress: &mut Option<Box<dyn FnMut(f64)>>,
+    at_first_point: &mut dyn FnMut(&mut [InstanceHandle<'_>]) -> Result<(), MasterError>,
+) -> Result<(), MasterError> {
+    for outputs in recorded.iter_mut() {
+        outputs.previous = vec![0.0; outputs.connected.len()];
+        outputs.previous_other = vec![0; outputs.connected_other.len()];
+    }
+    let other_types = inputs.iter().any(Inputs::has_other_types)
+        || recorded.iter().any(Recorded::reads_other_types);
+    let run = if other_types {
+        step_through_with::<true>
+    } else {
+        step_through_with::<false>
+    };
+    run(
+        grid,
+        points,
+        instances,
+        recorded,
+        inputs,
+        recording,
+        non_finite,
+        cancel,
+        progress,
+        at_first_point,
+    )
+}
+
+/// [`step_through`]'s loop; `OTHER_TYPES`: whether Integer, Boolean or Int64 variables are
+/// read or set.
+#[allow(clippy::too_many_arguments)]
+fn step_through_with<const OTHER_TYPES: bool>(
+    grid: &TimeGrid,
+    points: std::ops::Range<u64>,
+    instances: &mut [InstanceHandle<'_>],
+    recorded: &mut [Recorded],
+    inputs: &mut [Inputs],
     recording: Recording<'_>,
     non_finite: NonFinite,
     cancel: Option<&AtomicBool>,
@@ -1912,9 +1968,6 @@ fn step_through(
     } = recording;
     let steps = grid.steps();
     let participants = instances.len();
-    let mut input_values = InputBuffers::default();
-    let mut previous: Vec<f64> = Vec::new();
-    let mut previous_other: Vec<i64> = Vec::new();
     let mut changed = vec![false; participants];
     // Whether a participant's inputs were set since its outputs were last read: outputs
     // change only with the inputs between two steps, so only these are read again.
@@ -1925,17 +1978,20 @@ fn step_through(
     for k in points {
         let t = grid.time(k);
         for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
-            read_outputs(instance, outputs, t, non_finite)?;
+            read_outputs::<OTHER_TYPES>(instance, outputs, t, non_finite)?;
         }
         if k == first {
             at_first_point(instances)?;
         }
-        for ((instance, destination), set) in instances.iter_mut().zip(inputs).zip(&mut inputs_set)
+        for ((instance, destination), set) in instances
+            .iter_mut()
+            .zip(inputs.iter_mut())
+            .zip(&mut inputs_set)
         {
             if destination.is_empty() {
                 continue;
             }
-            set_inputs(instance, destination, recorded, &mut input_values)?;
+            set_inputs::<OTHER_TYPES>(instance, destination, recorded)?;
             // FMI 3.0 in Step Mode: read again only after the step.
             *set = instance.outputs_follow_inputs();
         }
@@ -1945,53 +2001,30 @@ fn step_through(
         // per participant (enough for any chain of feedthrough without an algebraic loop), so
         // that what a participant holds over the step is what is recorded.
         for pass in 0..participants {
-            changed.iter_mut().for_each(|c| *c = false);
+            let mut any_changed = false;
             for (((instance, outputs), changed), set) in instances
                 .iter_mut()
                 .zip(recorded.iter_mut())
                 .zip(&mut changed)
                 .zip(&mut inputs_set)
             {
-                if !*set {
-                    continue;
-                }
+                *changed = *set && read_again::<OTHER_TYPES>(instance, outputs, t, non_finite)?;
                 *set = false;
-                // Only the connected outputs are compared, so only they are kept.
-                previous.clear();
-                previous.extend(outputs.connected.iter().map(|&at| outputs.values[at]));
-                let others = !outputs.connected_other.is_empty();
-                if others {
-                    previous_other.clear();
-                    previous_other
-                        .extend(outputs.connected_other.iter().map(|&s| outputs.integer(s)));
-                }
-                read_outputs(instance, outputs, t, non_finite)?;
-                *changed = outputs
-                    .connected
-                    .iter()
-                    .zip(&previous)
-                    .any(|(&at, before)| before.to_bits() != outputs.values[at].to_bits())
-                    || (others
-                        && outputs
-                            .connected_other
-                            .iter()
-                            .zip(&previous_other)
-                            .any(|(&slot, &before)| before != outputs.integer(slot)));
+                any_changed |= *changed;
             }
-            if pass + 1 == participants {
+            if !any_changed || pass + 1 == participants {
                 break;
             }
-            let mut again = false;
-            for (j, (instance, destination)) in instances.iter_mut().zip(inputs).enumerate() {
+            for ((instance, destination), set) in instances
+                .iter_mut()
+                .zip(inputs.iter_mut())
+                .zip(&mut inputs_set)
+            {
                 if !destination.source_participants.iter().any(|&i| changed[i]) {
                     continue;
                 }
-                set_inputs(instance, destination, recorded, &mut input_values)?;
-                inputs_set[j] = instance.outputs_follow_inputs();
-                again = true;
-            }
-            if !again {
-                break;
+                set_inputs::<OTHER_TYPES>(instance, destination, recorded)?;
+                *set = instance.outputs_follow_inputs();
             }
         }
         if k == next_row || k == steps {
@@ -2017,4 +2050,38 @@ fn step_through(
         }
     }
     Ok(())
+}
+
+/// Reads the outputs of `instance` again and tells whether a connected one changed by that
+/// (compared bit for bit: a NaN that stays a NaN is no change).
+#[inline(always)]
+fn read_again<const OTHER_TYPES: bool>(
+    instance: &mut InstanceHandle<'_>,
+    outputs: &mut Recorded,
+    t: f64,
+    non_finite: NonFinite,
+) -> Result<bool, MasterError> {
+    // Only the connected outputs are compared, so only they are kept.
+    for (before, &at) in outputs.previous.iter_mut().zip(&outputs.connected) {
+        *before = outputs.values[at];
+    }
+    if OTHER_TYPES {
+        // Taken out for the loop (a move, no allocation): `integer` borrows all of `outputs`.
+        let mut previous_other = std::mem::take(&mut outputs.previous_other);
+        for (before, &slot) in previous_other.iter_mut().zip(&outputs.connected_other) {
+            *before = outputs.integer(slot);
+        }
+        outputs.previous_other = previous_other;
+    }
+    read_outputs::<OTHER_TYPES>(instance, outputs, t, non_finite)?;
+    let mut changed = false;
+    for (before, &at) in outputs.previous.iter().zip(&outputs.connected) {
+        changed |= before.to_bits() != outputs.values[at].to_bits();
+    }
+    if OTHER_TYPES {
+        for (&before, &slot) in outputs.previous_other.iter().zip(&outputs.connected_other) {
+            changed |= before != outputs.integer(slot);
+        }
+    }
+    Ok(changed)
 }
