@@ -555,20 +555,17 @@ impl Trajectory {
         self.time.push(t);
     }
 
-    /// Appends the row of time `t` from the values read (reserved capacity: no allocation).
+    /// Appends the row of time `t` from the values read: `reals`, the run's row of Real
+    /// values, and the other types' values in `recorded` (reserved capacity: no allocation).
     /// Inlined into the step loop: out of line it costs a tenth of the master's own work.
     #[inline(always)]
-    fn push_row_pieces(&mut self, t: f64, pieces: &[Piece], recorded: &[Recorded]) {
+    fn push_row_pieces(&mut self, t: f64, pieces: &[Piece], reals: &[f64], recorded: &[Recorded]) {
         let before = self.values.len();
         for piece in pieces {
             match *piece {
-                Piece::Reals {
-                    participant,
-                    start,
-                    len,
-                } => self
-                    .values
-                    .extend_from_slice(&recorded[participant].values[start..start + len]),
+                Piece::Reals { start, len } => {
+                    self.values.extend_from_slice(&reals[start..start + len])
+                }
                 Piece::Single(participant, slot) => {
                     self.values.push(recorded[participant].value(slot))
                 }
@@ -801,10 +798,16 @@ struct Recorded {
     vrs: Vec<u32>,
     /// Their names, for messages.
     names: Vec<String>,
-    values: Vec<f64>,
+    /// Where their values sit in the run's row of Real values, which holds every
+    /// participant's in turn (set by [`lay_out`] before the loop): the value of `vrs[k]` is
+    /// `row[offset + k]`. One row for all makes the recorded columns of FMUs with Real
+    /// outputs only one run of values, copied at once.
+    offset: usize,
     /// The Real outputs that feed some input (indices into `vrs`), and the others.
     connected: Vec<usize>,
     connected_other: Vec<Slot>,
+    /// `connected` as indices into the run's row (set by [`lay_out`]).
+    connected_in_row: Vec<usize>,
     /// The connected outputs' values before a read again (one per `connected` and
     /// `connected_other`, sized before the loop), to see whether the read changed them.
     previous: Vec<f64>,
@@ -830,9 +833,10 @@ impl Recorded {
         Recorded {
             vrs: Vec::new(),
             names: Vec::new(),
-            values: Vec::new(),
+            offset: 0,
             connected: Vec::new(),
             connected_other: Vec::new(),
+            connected_in_row: Vec::new(),
             previous: Vec::new(),
             previous_other: Vec::new(),
             reported: Vec::new(),
@@ -851,20 +855,24 @@ impl Recorded {
     fn add(&mut self, variable: &ScalarVariable) -> Slot {
         let vr = variable.value_reference;
         match variable.kind {
-            VariableKind::Integer | VariableKind::Enumeration => Slot::Integer(position_or_push(
-                &mut self.integer_vrs,
-                &mut self.integers,
-                vr,
-            )),
-            VariableKind::Boolean => Slot::Boolean(position_or_push(
-                &mut self.boolean_vrs,
-                &mut self.booleans,
-                vr,
-            )),
+            VariableKind::Integer | VariableKind::Enumeration => {
+                let (at, new) = position_or_push(&mut self.integer_vrs, vr);
+                if new {
+                    self.integers.push(0);
+                }
+                Slot::Integer(at)
+            }
+            VariableKind::Boolean => {
+                let (at, new) = position_or_push(&mut self.boolean_vrs, vr);
+                if new {
+                    self.booleans.push(0);
+                }
+                Slot::Boolean(at)
+            }
             VariableKind::Int64 => {
-                let before = self.int64_vrs.len();
-                let at = position_or_push(&mut self.int64_vrs, &mut self.int64s, vr);
-                if at == before {
+                let (at, new) = position_or_push(&mut self.int64_vrs, vr);
+                if new {
+                    self.int64s.push(0);
                     self.int64_names.push(variable.name.clone());
                     self.int64_reported.push(false);
                 }
@@ -872,9 +880,8 @@ impl Recorded {
             }
             // Strings are refused before (`recorded_columns`).
             _ => {
-                let before = self.vrs.len();
-                let at = position_or_push(&mut self.vrs, &mut self.values, vr);
-                if at == before {
+                let (at, new) = position_or_push(&mut self.vrs, vr);
+                if new {
                     self.names.push(variable.name.clone());
                     self.reported.push(false);
                 }
@@ -899,11 +906,12 @@ impl Recorded {
         }
     }
 
-    /// The value in `slot`, as a number of the trajectory (integers and booleans are exact).
+    /// The value in an Integer, Boolean or Int64 `slot`, as a number of the trajectory
+    /// (integers and booleans are exact); Real values are in the run's row.
     #[inline(always)]
     fn value(&self, slot: Slot) -> f64 {
         match slot {
-            Slot::Real(at) => self.values[at],
+            Slot::Real(_) => unreachable!("Real values are recorded from the row"),
             Slot::Integer(at) => f64::from(self.integers[at]),
             Slot::Boolean(at) => f64::from(u8::from(self.booleans[at] != 0)),
             // The nearest double: exact up to 2^53 (larger values are reported).
@@ -912,59 +920,73 @@ impl Recorded {
     }
 }
 
-/// The index of `vr` in `vrs`, appended (with a zero value) if it is not there.
-fn position_or_push<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
+/// The index of `vr` in `vrs`, appended if it is not there, and whether it was.
+fn position_or_push(vrs: &mut Vec<u32>, vr: u32) -> (usize, bool) {
     match vrs.iter().position(|&v| v == vr) {
-        Some(at) => at,
+        Some(at) => (at, false),
         None => {
             vrs.push(vr);
-            values.push(T::default());
-            vrs.len() - 1
+            (vrs.len() - 1, true)
         }
     }
+}
+
+/// Places every participant's Real values in the run's row of Real values (participant
+/// order, each in the order of its `vrs`), and points the connections into it; returns the
+/// row's length. After every variable is added, before the loop.
+fn lay_out(recorded: &mut [Recorded], inputs: &mut [Inputs]) -> usize {
+    let mut offset = 0;
+    for outputs in recorded.iter_mut() {
+        outputs.offset = offset;
+        offset += outputs.vrs.len();
+        outputs.connected_in_row = outputs
+            .connected
+            .iter()
+            .map(|&at| outputs.offset + at)
+            .collect();
+        outputs.previous = vec![0.0; outputs.connected.len()];
+        outputs.previous_other = vec![0; outputs.connected_other.len()];
+    }
+    for destination in inputs.iter_mut() {
+        destination.real_from = (destination.real.sources.iter())
+            .map(|&(i, at)| recorded[i].offset + at)
+            .collect();
+    }
+    offset
 }
 
 /// A recorded column: its participant and where its value sits.
 type Column = (usize, Slot);
 
-/// Consecutive columns of a row: a run of one participant's Real values (copied as one
-/// slice; the default columns of an FMU with Real outputs only are one such run), or one
+/// Consecutive columns of a row: a run of the run's row of Real values (copied as one
+/// slice; the default columns of FMUs with Real outputs only are one such run), or one
 /// Integer or Boolean value.
 #[derive(Debug, Clone, Copy)]
 enum Piece {
-    Reals {
-        participant: usize,
-        start: usize,
-        len: usize,
-    },
+    Reals { start: usize, len: usize },
     Single(usize, Slot),
 }
 
-/// The columns as pieces, runs of Real values merged.
-fn pieces(columns: &[Column]) -> Vec<Piece> {
+/// The columns as pieces, runs of Real values merged (after [`lay_out`]).
+fn pieces(columns: &[Column], recorded: &[Recorded]) -> Vec<Piece> {
     let mut pieces: Vec<Piece> = Vec::new();
     for &(i, slot) in columns {
-        if let (
-            Some(Piece::Reals {
-                participant,
-                start,
-                len,
-            }),
-            Slot::Real(at),
-        ) = (pieces.last_mut(), slot)
-            && *participant == i
-            && *start + *len == at
+        let slot = match slot {
+            Slot::Real(at) => recorded[i].offset + at,
+            slot => {
+                pieces.push(Piece::Single(i, slot));
+                continue;
+            }
+        };
+        if let Some(Piece::Reals { start, len }) = pieces.last_mut()
+            && *start + *len == slot
         {
             *len += 1;
             continue;
         }
-        pieces.push(match slot {
-            Slot::Real(at) => Piece::Reals {
-                participant: i,
-                start: at,
-                len: 1,
-            },
-            slot => Piece::Single(i, slot),
+        pieces.push(Piece::Reals {
+            start: slot,
+            len: 1,
         });
     }
     pieces
@@ -1013,6 +1035,9 @@ impl<S, T> Default for Feed<S, T> {
 struct Inputs {
     /// Real inputs: the sources are indices into the source's Real values.
     real: Feed<usize, f64>,
+    /// The Real inputs' sources as indices into the run's row of Real values (set by
+    /// [`lay_out`]).
+    real_from: Vec<usize>,
     integer: Feed<Slot, i32>,
     boolean: Feed<Slot, i32>,
     int64: Feed<Slot, i64>,
@@ -1040,12 +1065,13 @@ impl Inputs {
 fn set_inputs<const OTHER_TYPES: bool>(
     instance: &mut InstanceHandle<'_>,
     destination: &mut Inputs,
+    reals: &[f64],
     recorded: &[Recorded],
 ) -> Result<(), MasterError> {
     let real = &mut destination.real;
     if !real.vrs.is_empty() {
-        for (value, &(i, at)) in real.values.iter_mut().zip(&real.sources) {
-            *value = recorded[i].values[at];
+        for (value, &at) in real.values.iter_mut().zip(&destination.real_from) {
+            *value = reals[at];
         }
         instance.set_real(&real.vrs, &real.values)?;
     }
@@ -1084,10 +1110,12 @@ fn integer_values<T: TryFrom<i64>>(feed: &mut Feed<Slot, T>, recorded: &[Recorde
 fn read_outputs<const OTHER_TYPES: bool>(
     instance: &mut InstanceHandle<'_>,
     outputs: &mut Recorded,
+    reals: &mut [f64],
     t: f64,
     policy: NonFinite,
 ) -> Result<(), MasterError> {
-    instance.get_real(&outputs.vrs, &mut outputs.values)?;
+    let values = &mut reals[outputs.offset..][..outputs.vrs.len()];
+    instance.get_real(&outputs.vrs, values)?;
     if OTHER_TYPES {
         if !outputs.integer_vrs.is_empty() {
             instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
@@ -1107,12 +1135,9 @@ fn read_outputs<const OTHER_TYPES: bool>(
         }
     }
     // Without an early exit: a few values, tested branch-free, then one branch.
-    let non_finite = outputs
-        .values
-        .iter()
-        .fold(false, |any, v| any | !v.is_finite());
+    let non_finite = values.iter().fold(false, |any, v| any | !v.is_finite());
     if non_finite {
-        non_finite_outputs(instance, outputs, t, policy)
+        non_finite_outputs(instance, outputs, values, t, policy)
     } else {
         Ok(())
     }
@@ -1147,10 +1172,11 @@ fn beyond_a_double(instance: &InstanceHandle<'_>, outputs: &mut Recorded, t: f64
 fn non_finite_outputs(
     instance: &mut InstanceHandle<'_>,
     outputs: &mut Recorded,
+    values: &[f64],
     t: f64,
     policy: NonFinite,
 ) -> Result<(), MasterError> {
-    for (at, &value) in outputs.values.iter().enumerate() {
+    for (at, &value) in values.iter().enumerate() {
         if value.is_finite() {
             continue;
         }
@@ -1535,6 +1561,8 @@ fn jacobi(
     let rows = multiples(end) - multiples(first)
         + u64::from(steps % stride != 0 && (first..end).contains(&steps));
     let mut trajectory = reserve_trajectory(names, rows)?;
+    let reals = lay_out(&mut recorded, &mut inputs);
+    let pieces = pieces(&columns, &recorded);
     let stepped = step_through(
         &grid,
         first..end,
@@ -1542,7 +1570,8 @@ fn jacobi(
         &mut recorded,
         &mut inputs,
         Recording {
-            pieces: &pieces(&columns),
+            pieces: &pieces,
+            reals,
             stride,
             trajectory: &mut trajectory,
         },
@@ -1899,6 +1928,8 @@ fn recorded_columns(
 struct Recording<'r> {
     /// The columns, as runs of values.
     pieces: &'r [Piece],
+    /// The length of the run's row of Real values ([`lay_out`]).
+    reals: usize,
     /// Every `stride`-th communication point is recorded (and the last one).
     stride: u64,
     trajectory: &'r mut Trajectory,
@@ -1921,10 +1952,6 @@ fn step_through(
     progress: &mut Option<Box<dyn FnMut(f64)>>,
     at_first_point: &mut dyn FnMut(&mut [InstanceHandle<'_>]) -> Result<(), MasterError>,
 ) -> Result<(), MasterError> {
-    for outputs in recorded.iter_mut() {
-        outputs.previous = vec![0.0; outputs.connected.len()];
-        outputs.previous_other = vec![0; outputs.connected_other.len()];
-    }
     let other_types = inputs.iter().any(Inputs::has_other_types)
         || recorded.iter().any(Recorded::reads_other_types);
     let run = if other_types {
@@ -1963,9 +1990,12 @@ fn step_through_with<const OTHER_TYPES: bool>(
 ) -> Result<(), MasterError> {
     let Recording {
         pieces,
+        reals,
         stride,
         trajectory,
     } = recording;
+    // What was read last of every participant's Real variables, in one row.
+    let mut reals = vec![0.0; reals];
     let steps = grid.steps();
     let participants = instances.len();
     let mut changed = vec![false; participants];
@@ -1978,7 +2008,7 @@ fn step_through_with<const OTHER_TYPES: bool>(
     for k in points {
         let t = grid.time(k);
         for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
-            read_outputs::<OTHER_TYPES>(instance, outputs, t, non_finite)?;
+            read_outputs::<OTHER_TYPES>(instance, outputs, &mut reals, t, non_finite)?;
         }
         if k == first {
             at_first_point(instances)?;
@@ -1991,7 +2021,7 @@ fn step_through_with<const OTHER_TYPES: bool>(
             if destination.is_empty() {
                 continue;
             }
-            set_inputs::<OTHER_TYPES>(instance, destination, recorded)?;
+            set_inputs::<OTHER_TYPES>(instance, destination, &reals, recorded)?;
             // FMI 3.0 in Step Mode: read again only after the step.
             *set = instance.outputs_follow_inputs();
         }
@@ -2008,7 +2038,8 @@ fn step_through_with<const OTHER_TYPES: bool>(
                 .zip(&mut changed)
                 .zip(&mut inputs_set)
             {
-                *changed = *set && read_again::<OTHER_TYPES>(instance, outputs, t, non_finite)?;
+                *changed = *set
+                    && read_again::<OTHER_TYPES>(instance, outputs, &mut reals, t, non_finite)?;
                 *set = false;
                 any_changed |= *changed;
             }
@@ -2023,12 +2054,12 @@ fn step_through_with<const OTHER_TYPES: bool>(
                 if !destination.source_participants.iter().any(|&i| changed[i]) {
                     continue;
                 }
-                set_inputs::<OTHER_TYPES>(instance, destination, recorded)?;
+                set_inputs::<OTHER_TYPES>(instance, destination, &reals, recorded)?;
                 *set = instance.outputs_follow_inputs();
             }
         }
         if k == next_row || k == steps {
-            trajectory.push_row_pieces(t, pieces, recorded);
+            trajectory.push_row_pieces(t, pieces, &reals, recorded);
             next_row += stride;
         }
         if let Some(progress) = progress.as_mut() {
@@ -2058,12 +2089,13 @@ fn step_through_with<const OTHER_TYPES: bool>(
 fn read_again<const OTHER_TYPES: bool>(
     instance: &mut InstanceHandle<'_>,
     outputs: &mut Recorded,
+    reals: &mut [f64],
     t: f64,
     non_finite: NonFinite,
 ) -> Result<bool, MasterError> {
     // Only the connected outputs are compared, so only they are kept.
-    for (before, &at) in outputs.previous.iter_mut().zip(&outputs.connected) {
-        *before = outputs.values[at];
+    for (before, &at) in outputs.previous.iter_mut().zip(&outputs.connected_in_row) {
+        *before = reals[at];
     }
     if OTHER_TYPES {
         // Taken out for the loop (a move, no allocation): `integer` borrows all of `outputs`.
@@ -2073,10 +2105,10 @@ fn read_again<const OTHER_TYPES: bool>(
         }
         outputs.previous_other = previous_other;
     }
-    read_outputs::<OTHER_TYPES>(instance, outputs, t, non_finite)?;
+    read_outputs::<OTHER_TYPES>(instance, outputs, reals, t, non_finite)?;
     let mut changed = false;
-    for (before, &at) in outputs.previous.iter().zip(&outputs.connected) {
-        changed |= before.to_bits() != outputs.values[at].to_bits();
+    for (before, &at) in outputs.previous.iter().zip(&outputs.connected_in_row) {
+        changed |= before.to_bits() != reals[at].to_bits();
     }
     if OTHER_TYPES {
         for (&before, &slot) in outputs.previous_other.iter().zip(&outputs.connected_other) {
