@@ -552,7 +552,7 @@ impl InstanceHandle<'_> {
                 values.as_mut_ptr(),
             )
         };
-        self.check(function, status, || {
+        self.check(function, status, move || {
             format!(" for value references {vrs:?}")
         })
     }
@@ -571,7 +571,7 @@ impl InstanceHandle<'_> {
         // SAFETY: both arrays have `vrs.len()` elements and live for the call; `T` is the C
         // type of `entry`'s values (fmi2.rs).
         let status = unsafe { entry(self.component(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check(function, status, || {
+        self.check(function, status, move || {
             format!(" for value references {vrs:?}")
         })
     }
@@ -667,7 +667,9 @@ impl InstanceHandle<'_> {
         };
         // SAFETY: a live component of this library; plain values only.
         let status = unsafe { (functions.do_step)(self.component(), t, h, fmi2_api::FMI2_TRUE) };
-        self.check("fmi2DoStep", status, || format!(" at t={t} (step {h})"))
+        self.check("fmi2DoStep", status, move || {
+            format!(" at t={t} (step {h})")
+        })
     }
 
     /// `fmi2Terminate`
