@@ -8,8 +8,8 @@
 # bookkeeping. One and two runs are made in one process and subtracted, so loading the FMUs
 # (unzip, dlopen) cancels; instantiating does not (every run instantiates afresh), so the
 # once-per-run calls are shown on a line of their own, spread over the run's 10 000 steps.
-# The master's share is printed both ways: without the FMUs' once-per-run calls (the FMUs'
-# work) and, as in earlier versions of this script, with them. Usage:
+# The master's share is printed both ways: without the FMUs' once-per-run calls (they are the
+# FMUs' work) and, the wider measure, with them. Usage:
 #   bash benches/master_overhead.sh
 set -euo pipefail
 # A failed measurement inside $(...) must stop the script, not print zeros.
