@@ -971,7 +971,7 @@ enum Piece {
 fn pieces(columns: &[Column], recorded: &[Recorded]) -> Vec<Piece> {
     let mut pieces: Vec<Piece> = Vec::new();
     for &(i, slot) in columns {
-        let slot = match slot {
+        let in_row = match slot {
             Slot::Real(at) => recorded[i].offset + at,
             slot => {
                 pieces.push(Piece::Single(i, slot));
@@ -979,13 +979,13 @@ fn pieces(columns: &[Column], recorded: &[Recorded]) -> Vec<Piece> {
             }
         };
         if let Some(Piece::Reals { start, len }) = pieces.last_mut()
-            && *start + *len == slot
+            && *start + *len == in_row
         {
             *len += 1;
             continue;
         }
         pieces.push(Piece::Reals {
-            start: slot,
+            start: in_row,
             len: 1,
         });
     }
