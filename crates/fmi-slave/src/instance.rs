@@ -141,8 +141,13 @@ pub struct Instance<M: Model> {
     /// values by [`VariableTable::push`]).
     calculated: Range<usize>,
     /// The values of `calculated` before the last calculation (allocated once): they are
-    /// put back if the calculation produced a non-finite value.
+    /// put back if the calculation produced a non-finite value. Empty when `first_four`.
     previous: Box<[f64]>,
+    /// The calculated span is the store's first four values (the FSMC's outputs): saved into
+    /// `previous_four` and checked at offsets the compiler knows, without the general
+    /// block's length tests.
+    first_four: bool,
+    previous_four: [f64; 4],
     /// The access rules of each value reference (index), from the model's variable table.
     access: Box<[Access]>,
     /// Set by a layer of another FMI version around this instance (the FMI 3.0 one): the
@@ -208,7 +213,9 @@ impl<M: Model> Instance<M> {
                 .filter(|(_, v)| !matches!(v.causality, Causality::Parameter | Causality::Input))
                 .map(|(vr, _)| vr as usize),
         );
-        let previous = vec![0.0; calculated.len()].into_boxed_slice();
+        let first_four = calculated == (0..4);
+        let saved = if first_four { 0 } else { calculated.len() };
+        let previous = vec![0.0; saved].into_boxed_slice();
         Instance {
             name: name.to_string(),
             model,
@@ -227,6 +234,8 @@ impl<M: Model> Instance<M> {
             last_successful_time: 0.0,
             calculated,
             previous,
+            first_four,
+            previous_four: [0.0; 4],
             access,
             naming: None,
         }
@@ -436,6 +445,24 @@ impl<M: Model> Instance<M> {
         // The span as its start and the saved copy's length (the same as the span's), and
         // the store's slice, in locals: the model's writes through `values` cannot change
         // them, so the check after the calculation tests no length again.
+        if self.first_four {
+            // The store holds the whole table, so its first four values exist.
+            let block = self
+                .values
+                .first_chunk::<4>()
+                .expect("four calculated values");
+            self.previous_four = *block;
+            self.model.calculate(self.time, &mut self.values);
+            if let Some(k) = self
+                .values
+                .first_chunk::<4>()
+                .and_then(|b| first_non_finite(b))
+            {
+                return Err(self.reject_calculation(k));
+            }
+            self.outputs_stale = false;
+            return Ok(());
+        }
         let (start, saved) = (self.calculated.start, &mut self.previous[..]);
         let values = &mut self.values[..];
         save_block(saved, &values[start..][..saved.len()]);
@@ -456,7 +483,12 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn calculate_initial(&mut self) -> Result<(), String> {
-        save_block(&mut self.previous, &self.values[self.calculated.clone()]);
+        let saved: &mut [f64] = if self.first_four {
+            &mut self.previous_four
+        } else {
+            &mut self.previous
+        };
+        save_block(saved, &self.values[self.calculated.clone()]);
         self.model.calculate_initial(self.time, &mut self.values);
         if let Some(k) = first_non_finite(&self.values[self.calculated.clone()]) {
             return Err(self.reject_calculation(k));
@@ -471,7 +503,12 @@ impl<M: Model> Instance<M> {
     fn reject_calculation(&mut self, k: usize) -> String {
         let vr = (self.calculated.start + k) as u32;
         let value = self.values[vr as usize];
-        self.values[self.calculated.clone()].copy_from_slice(&self.previous);
+        let previous = if self.first_four {
+            &self.previous_four[..]
+        } else {
+            &self.previous[..]
+        };
+        self.values[self.calculated.clone()].copy_from_slice(previous);
         let name = self
             .model
             .variables()
@@ -546,9 +583,22 @@ impl<M: Model> Instance<M> {
                 return self.refuse(function, &message);
             }
         }
-        // Each value reference is checked as it is copied (one pass); the output array's
-        // content is unspecified when the call fails. The lookup that accepts a value
-        // reference also says why it refuses one: the cold path only words it.
+        self.copy_values(function, family, vrs, out, from_f64)
+    }
+
+    /// Copies the values of `vrs` into `out` (of the same length). Each value reference is
+    /// checked as it is copied (one pass); the output array's content is unspecified when the
+    /// call fails. The lookup that accepts a value reference also says why it refuses one:
+    /// the cold path only words it.
+    #[inline(always)]
+    fn copy_values<T>(
+        &mut self,
+        function: Function,
+        family: Family,
+        vrs: &[u32],
+        out: &mut [T],
+        from_f64: impl Fn(f64) -> T,
+    ) -> Status {
         let access = &self.access[..];
         let values = &self.values[..access.len()];
         let call = Call::of(family, Operation::Read);
@@ -620,12 +670,42 @@ impl<M: Model> Instance<M> {
             .zip(values)
             .all(|(&vr, &value)| open_and_finite(access, vr, call, to_f64(value)));
         if !usual {
-            if let Some((vr, refusal)) = self.first_refused(call, vrs, values, &to_f64) {
-                return self.refuse_value(function, family, vr, refusal);
-            }
+            return self.set_values_otherwise(function, family, call, vrs, values, to_f64);
         }
+        self.store_values(vrs, values, to_f64)
+    }
+
+    /// A Set request that is not the usual one: all the rules, which accept it (an
+    /// enumeration's items) or give the first value reference they refuse and why. Off the
+    /// usual path, so that no call returns into it.
+    #[cold]
+    #[inline(never)]
+    fn set_values_otherwise<T: Copy>(
+        &mut self,
+        function: Function,
+        family: Family,
+        call: Call,
+        vrs: &[u32],
+        values: &[T],
+        to_f64: impl Fn(T) -> f64,
+    ) -> Status {
+        if let Some((vr, refusal)) = self.first_refused(call, vrs, values, &to_f64) {
+            return self.refuse_value(function, family, vr, refusal);
+        }
+        self.store_values(vrs, values, to_f64)
+    }
+
+    /// Stores an accepted Set request (`vrs` known and of the same length as `values`).
+    #[inline(always)]
+    fn store_values<T: Copy>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        to_f64: impl Fn(T) -> f64,
+    ) -> Status {
         // Whether any of the value references set is a parameter: one test after the loop.
         let (mut parameter, mut changed) = (false, false);
+        let access = &self.access[..];
         let store = &mut self.values[..access.len()];
         for (&vr, &value) in vrs.iter().zip(values) {
             let value = to_f64(value);
@@ -633,10 +713,14 @@ impl<M: Model> Instance<M> {
             changed |= store[vr as usize].to_bits() != value.to_bits();
             store[vr as usize] = value;
         }
-        self.config_stale |= parameter;
+        if parameter {
+            self.config_stale = true;
+        }
         // A host that sets the inputs it set before (held inputs) keeps the outputs
         // calculated for them.
-        self.outputs_stale |= changed;
+        if changed {
+            self.outputs_stale = true;
+        }
         Status::Ok
     }
 
@@ -910,7 +994,7 @@ impl<M: Model> Instance<M> {
         self.call(function, |_| Err(format!("not supported: {why}")))
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         // One test for the usual step (NaN and infinite `t` or `h` fail a comparison); a
         // refused step takes the checked path, which says why.
