@@ -237,14 +237,10 @@ impl ExactStep {
         cos: f64,
     ) -> Result<(), (usize, f64)> {
         let x: &mut [f64; N] = x.try_into().expect("a state of the plant's order");
-        let rows: &[[f64; M]; N] = self
-            .rows
-            .as_chunks::<M>()
-            .0
-            .try_into()
-            .expect("the terms of a plant of this order");
+        let rows = self.rows[..N * M].chunks_exact(M);
         let mut next = [0.0; N];
         for (o, row) in next.iter_mut().zip(rows) {
+            let row: &[f64; M] = row.try_into().expect("a row of M numbers");
             let ax = row[..N]
                 .iter()
                 .zip(x.iter())
@@ -272,7 +268,8 @@ impl ExactStep {
 #[inline(always)]
 pub fn first_non_finite(values: &[f64]) -> Result<(), (usize, f64)> {
     // One test of all entries on the usual path; the index is looked for only on failure.
-    if values.iter().fold(0.0, |acc, v| acc + (v - v)) == 0.0 {
+    // (`v * 0` is ±0 for a finite `v`, NaN for an infinite or NaN one.)
+    if values.iter().fold(0.0, |acc, v| acc + v * 0.0) == 0.0 {
         return Ok(());
     }
     let k = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
