@@ -1456,16 +1456,18 @@ mod tests {
         (parsed.unwrap(), best)
     }
 
-    /// Parsing is linear: eight times the input takes far less than 64 times as long (the
+    /// Parsing is linear: sixteen times the input takes far less than 256 times as long (the
     /// quadratic parser this replaced took 63 s for 160k elements). A ratio, not a time, so
-    /// that a loaded machine does not fail it; 24 leaves 3x room over linear.
+    /// that a loaded machine does not fail it; the bound 4x over linear (64, a quarter of
+    /// quadratic) leaves room for this VM's cores switching between a fast and a slow mode
+    /// (2x) and for other jobs beside the test.
     fn assert_linear(what: &str, small: &str, large: &str) {
         let (_, t_small) = seconds_to_parse(small);
         let (_, t_large) = seconds_to_parse(large);
         let growth = large.len() as f64 / small.len() as f64;
         let ratio = t_large / t_small.max(1e-4);
         assert!(
-            ratio < 3.0 * growth,
+            ratio < 4.0 * growth,
             "{what}: {} bytes took {t_large:.3} s, {} bytes {t_small:.3} s: {ratio:.1}x for {growth:.1}x the input",
             large.len(),
             small.len()
@@ -1480,11 +1482,11 @@ mod tests {
         let (md, _) = seconds_to_parse(&xml);
         assert_eq!(md.variables.len(), 80_000);
         assert_eq!(md.variables[79_999].name, "A[79999]");
-        assert_linear("variables", &large_description(10_000, 0), &xml);
+        assert_linear("variables", &large_description(5_000, 0), &xml);
         // 2.5 million empty unknown elements (10 MB).
         let xml = large_description(0, 2_500_000);
         assert!(xml.len() > 9_000_000);
-        assert_linear("unknowns", &large_description(0, 312_500), &xml);
+        assert_linear("unknowns", &large_description(0, 156_250), &xml);
         // One element with many attributes: duplicates are found by a set.
         let attributes = |count: usize| {
             let mut xml = String::from(
@@ -1498,7 +1500,7 @@ mod tests {
             xml
         };
         let xml = attributes(250_000);
-        assert_linear("attributes", &attributes(31_250), &xml);
+        assert_linear("attributes", &attributes(15_625), &xml);
         // ... and a duplicate among them is still refused, with the line.
         let duplicated = xml.replace(" a249999=", " a0=");
         let (line, message) = error_of(&duplicated);
