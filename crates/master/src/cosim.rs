@@ -411,7 +411,9 @@ impl TimeGrid {
         if k >= self.steps() {
             self.stop
         } else {
-            self.start + k as f64 * self.step
+            // `k` < 2^32 here (`new` refuses more steps), so through i64 is the same value,
+            // converted with one instruction instead of the unsigned conversion's branches.
+            self.start + k as i64 as f64 * self.step
         }
     }
 
@@ -553,20 +555,17 @@ impl Trajectory {
         self.time.push(t);
     }
 
-    /// Appends the row of time `t` from the values read (reserved capacity: no allocation).
+    /// Appends the row of time `t` from the values read: `reals`, the run's row of Real
+    /// values, and the other types' values in `recorded` (reserved capacity: no allocation).
     /// Inlined into the step loop: out of line it costs a tenth of the master's own work.
     #[inline(always)]
-    fn push_row_pieces(&mut self, t: f64, pieces: &[Piece], recorded: &[Recorded]) {
+    fn push_row_pieces(&mut self, t: f64, pieces: &[Piece], reals: &[f64], recorded: &[Recorded]) {
         let before = self.values.len();
         for piece in pieces {
             match *piece {
-                Piece::Reals {
-                    participant,
-                    start,
-                    len,
-                } => self
-                    .values
-                    .extend_from_slice(&recorded[participant].values[start..start + len]),
+                Piece::Reals { start, len } => {
+                    self.values.extend_from_slice(&reals[start..start + len])
+                }
                 Piece::Single(participant, slot) => {
                     self.values.push(recorded[participant].value(slot))
                 }
@@ -799,10 +798,20 @@ struct Recorded {
     vrs: Vec<u32>,
     /// Their names, for messages.
     names: Vec<String>,
-    values: Vec<f64>,
+    /// Where their values sit in the run's row of Real values, which holds every
+    /// participant's in turn (set by [`lay_out`] before the loop): the value of `vrs[k]` is
+    /// `row[offset + k]`. One row for all makes the recorded columns of FMUs with Real
+    /// outputs only one run of values, copied at once.
+    offset: usize,
     /// The Real outputs that feed some input (indices into `vrs`), and the others.
     connected: Vec<usize>,
     connected_other: Vec<Slot>,
+    /// `connected` as indices into the run's row (set by [`lay_out`]).
+    connected_in_row: Vec<usize>,
+    /// The connected outputs' values before a read again (one per `connected` and
+    /// `connected_other`, sized before the loop), to see whether the read changed them.
+    previous: Vec<f64>,
+    previous_other: Vec<i64>,
     /// Whether a non-finite value of each was reported already.
     reported: Vec<bool>,
     /// Recorded Integer and Enumeration variables (read with fmi2GetInteger).
@@ -824,9 +833,12 @@ impl Recorded {
         Recorded {
             vrs: Vec::new(),
             names: Vec::new(),
-            values: Vec::new(),
+            offset: 0,
             connected: Vec::new(),
             connected_other: Vec::new(),
+            connected_in_row: Vec::new(),
+            previous: Vec::new(),
+            previous_other: Vec::new(),
             reported: Vec::new(),
             integer_vrs: Vec::new(),
             integers: Vec::new(),
@@ -843,20 +855,24 @@ impl Recorded {
     fn add(&mut self, variable: &ScalarVariable) -> Slot {
         let vr = variable.value_reference;
         match variable.kind {
-            VariableKind::Integer | VariableKind::Enumeration => Slot::Integer(position_or_push(
-                &mut self.integer_vrs,
-                &mut self.integers,
-                vr,
-            )),
-            VariableKind::Boolean => Slot::Boolean(position_or_push(
-                &mut self.boolean_vrs,
-                &mut self.booleans,
-                vr,
-            )),
+            VariableKind::Integer | VariableKind::Enumeration => {
+                let (at, new) = position_or_push(&mut self.integer_vrs, vr);
+                if new {
+                    self.integers.push(0);
+                }
+                Slot::Integer(at)
+            }
+            VariableKind::Boolean => {
+                let (at, new) = position_or_push(&mut self.boolean_vrs, vr);
+                if new {
+                    self.booleans.push(0);
+                }
+                Slot::Boolean(at)
+            }
             VariableKind::Int64 => {
-                let before = self.int64_vrs.len();
-                let at = position_or_push(&mut self.int64_vrs, &mut self.int64s, vr);
-                if at == before {
+                let (at, new) = position_or_push(&mut self.int64_vrs, vr);
+                if new {
+                    self.int64s.push(0);
                     self.int64_names.push(variable.name.clone());
                     self.int64_reported.push(false);
                 }
@@ -864,15 +880,19 @@ impl Recorded {
             }
             // Strings are refused before (`recorded_columns`).
             _ => {
-                let before = self.vrs.len();
-                let at = position_or_push(&mut self.vrs, &mut self.values, vr);
-                if at == before {
+                let (at, new) = position_or_push(&mut self.vrs, vr);
+                if new {
                     self.names.push(variable.name.clone());
                     self.reported.push(false);
                 }
                 Slot::Real(at)
             }
         }
+    }
+
+    /// Whether Integer, Enumeration, Boolean or Int64 variables are read.
+    fn reads_other_types(&self) -> bool {
+        !(self.integer_vrs.is_empty() && self.boolean_vrs.is_empty() && self.int64_vrs.is_empty())
     }
 
     /// The value in an Integer, Boolean or Int64 `slot`, exact.
@@ -886,11 +906,12 @@ impl Recorded {
         }
     }
 
-    /// The value in `slot`, as a number of the trajectory (integers and booleans are exact).
+    /// The value in an Integer, Boolean or Int64 `slot`, as a number of the trajectory
+    /// (integers and booleans are exact); Real values are in the run's row.
     #[inline(always)]
     fn value(&self, slot: Slot) -> f64 {
         match slot {
-            Slot::Real(at) => self.values[at],
+            Slot::Real(_) => unreachable!("Real values are recorded from the row"),
             Slot::Integer(at) => f64::from(self.integers[at]),
             Slot::Boolean(at) => f64::from(u8::from(self.booleans[at] != 0)),
             // The nearest double: exact up to 2^53 (larger values are reported).
@@ -899,59 +920,73 @@ impl Recorded {
     }
 }
 
-/// The index of `vr` in `vrs`, appended (with a zero value) if it is not there.
-fn position_or_push<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
+/// The index of `vr` in `vrs`, appended if it is not there, and whether it was.
+fn position_or_push(vrs: &mut Vec<u32>, vr: u32) -> (usize, bool) {
     match vrs.iter().position(|&v| v == vr) {
-        Some(at) => at,
+        Some(at) => (at, false),
         None => {
             vrs.push(vr);
-            values.push(T::default());
-            vrs.len() - 1
+            (vrs.len() - 1, true)
         }
     }
+}
+
+/// Places every participant's Real values in the run's row of Real values (participant
+/// order, each in the order of its `vrs`), and points the connections into it; returns the
+/// row's length. After every variable is added, before the loop.
+fn lay_out(recorded: &mut [Recorded], inputs: &mut [Inputs]) -> usize {
+    let mut offset = 0;
+    for outputs in recorded.iter_mut() {
+        outputs.offset = offset;
+        offset += outputs.vrs.len();
+        outputs.connected_in_row = outputs
+            .connected
+            .iter()
+            .map(|&at| outputs.offset + at)
+            .collect();
+        outputs.previous = vec![0.0; outputs.connected.len()];
+        outputs.previous_other = vec![0; outputs.connected_other.len()];
+    }
+    for destination in inputs.iter_mut() {
+        destination.real_from = (destination.real.sources.iter())
+            .map(|&(i, at)| recorded[i].offset + at)
+            .collect();
+    }
+    offset
 }
 
 /// A recorded column: its participant and where its value sits.
 type Column = (usize, Slot);
 
-/// Consecutive columns of a row: a run of one participant's Real values (copied as one
-/// slice; the default columns of an FMU with Real outputs only are one such run), or one
+/// Consecutive columns of a row: a run of the run's row of Real values (copied as one
+/// slice; the default columns of FMUs with Real outputs only are one such run), or one
 /// Integer or Boolean value.
 #[derive(Debug, Clone, Copy)]
 enum Piece {
-    Reals {
-        participant: usize,
-        start: usize,
-        len: usize,
-    },
+    Reals { start: usize, len: usize },
     Single(usize, Slot),
 }
 
-/// The columns as pieces, runs of Real values merged.
-fn pieces(columns: &[Column]) -> Vec<Piece> {
+/// The columns as pieces, runs of Real values merged (after [`lay_out`]).
+fn pieces(columns: &[Column], recorded: &[Recorded]) -> Vec<Piece> {
     let mut pieces: Vec<Piece> = Vec::new();
     for &(i, slot) in columns {
-        if let (
-            Some(Piece::Reals {
-                participant,
-                start,
-                len,
-            }),
-            Slot::Real(at),
-        ) = (pieces.last_mut(), slot)
-            && *participant == i
-            && *start + *len == at
+        let in_row = match slot {
+            Slot::Real(at) => recorded[i].offset + at,
+            slot => {
+                pieces.push(Piece::Single(i, slot));
+                continue;
+            }
+        };
+        if let Some(Piece::Reals { start, len }) = pieces.last_mut()
+            && *start + *len == in_row
         {
             *len += 1;
             continue;
         }
-        pieces.push(match slot {
-            Slot::Real(at) => Piece::Reals {
-                participant: i,
-                start: at,
-                len: 1,
-            },
-            slot => Piece::Single(i, slot),
+        pieces.push(Piece::Reals {
+            start: in_row,
+            len: 1,
         });
     }
     pieces
@@ -967,18 +1002,30 @@ enum Slot {
 }
 
 /// The connected inputs of one participant of one type.
-struct Feed<S> {
+struct Feed<S, T> {
     /// Input value references, in connection order.
     vrs: Vec<u32>,
     /// For each: (source participant, where its value sits).
     sources: Vec<(usize, S)>,
+    /// The values passed in the set call, one per input: sized with the feed, then written in
+    /// place at every communication point (no allocation and no resizing in the loop).
+    values: Vec<T>,
 }
 
-impl<S> Default for Feed<S> {
+impl<S, T: Default> Feed<S, T> {
+    fn push(&mut self, vr: u32, source: (usize, S)) {
+        self.vrs.push(vr);
+        self.sources.push(source);
+        self.values.push(T::default());
+    }
+}
+
+impl<S, T> Default for Feed<S, T> {
     fn default() -> Self {
         Feed {
             vrs: Vec::new(),
             sources: Vec::new(),
+            values: Vec::new(),
         }
     }
 }
@@ -987,10 +1034,13 @@ impl<S> Default for Feed<S> {
 #[derive(Default)]
 struct Inputs {
     /// Real inputs: the sources are indices into the source's Real values.
-    real: Feed<usize>,
-    integer: Feed<Slot>,
-    boolean: Feed<Slot>,
-    int64: Feed<Slot>,
+    real: Feed<usize, f64>,
+    /// The Real inputs' sources as indices into the run's row of Real values (set by
+    /// [`lay_out`]).
+    real_from: Vec<usize>,
+    integer: Feed<Slot, i32>,
+    boolean: Feed<Slot, i32>,
+    int64: Feed<Slot, i64>,
     /// (type, input value reference) → its source, to refuse a second one.
     by_vr: HashMap<(Transport, u32), (usize, Slot)>,
     /// The participants that feed these inputs, each once.
@@ -1001,94 +1051,95 @@ impl Inputs {
     fn is_empty(&self) -> bool {
         self.by_vr.is_empty()
     }
+
+    /// Whether any input is an Integer, Enumeration, Boolean or Int64 one.
+    fn has_other_types(&self) -> bool {
+        !(self.integer.vrs.is_empty() && self.boolean.vrs.is_empty() && self.int64.vrs.is_empty())
+    }
 }
 
-/// Buffers of input values, reused between calls so that a step allocates nothing.
-#[derive(Default)]
-struct InputBuffers {
-    real: Vec<f64>,
-    integer: Vec<i32>,
-    int64: Vec<i64>,
-}
-
-/// Sets the inputs of `destination` to the recorded outputs they are connected to.
+/// Sets the inputs of `destination` to the recorded outputs they are connected to. Without
+/// `OTHER_TYPES` (no Integer, Boolean or Int64 feed in the whole run, decided once before the
+/// loop) only the Real feed is looked at.
 #[inline(always)]
-fn set_inputs(
+fn set_inputs<const OTHER_TYPES: bool>(
     instance: &mut InstanceHandle<'_>,
-    destination: &Inputs,
+    destination: &mut Inputs,
+    reals: &[f64],
     recorded: &[Recorded],
-    buffers: &mut InputBuffers,
 ) -> Result<(), MasterError> {
-    // Sized once per feed (the same destination every step), then written in place.
-    if !destination.real.vrs.is_empty() {
-        let buffer = &mut buffers.real;
-        buffer.resize(destination.real.sources.len(), 0.0);
-        for (value, &(i, at)) in buffer.iter_mut().zip(&destination.real.sources) {
-            *value = recorded[i].values[at];
+    let real = &mut destination.real;
+    if !real.vrs.is_empty() {
+        for (value, &at) in real.values.iter_mut().zip(&destination.real_from) {
+            *value = reals[at];
         }
-        instance.set_real(&destination.real.vrs, buffer)?;
+        instance.set_real(&real.vrs, &real.values)?;
+    }
+    if !OTHER_TYPES {
+        return Ok(());
     }
     if !destination.integer.vrs.is_empty() {
-        let buffer = integer_values(&destination.integer, recorded, &mut buffers.integer);
-        instance.set_integer(&destination.integer.vrs, buffer)?;
+        integer_values(&mut destination.integer, recorded);
+        instance.set_integer(&destination.integer.vrs, &destination.integer.values)?;
     }
     if !destination.boolean.vrs.is_empty() {
-        let buffer = integer_values(&destination.boolean, recorded, &mut buffers.integer);
-        instance.set_boolean(&destination.boolean.vrs, buffer)?;
+        integer_values(&mut destination.boolean, recorded);
+        instance.set_boolean(&destination.boolean.vrs, &destination.boolean.values)?;
     }
     if !destination.int64.vrs.is_empty() {
-        let buffer = integer_values(&destination.int64, recorded, &mut buffers.int64);
-        instance.set_int64(&destination.int64.vrs, buffer)?;
+        integer_values(&mut destination.int64, recorded);
+        instance.set_int64(&destination.int64.vrs, &destination.int64.values)?;
     }
     Ok(())
 }
 
-/// The values of an Integer, Boolean or Int64 feed, in `buffer` (resized once, then reused).
-/// A feed's sources are of its own transport, so each value fits `T`.
+/// The values of an Integer, Boolean or Int64 feed, into its buffer. A feed's sources are of
+/// its own transport, so each value fits `T`.
 #[inline(always)]
-fn integer_values<'b, T: TryFrom<i64> + Default + Clone>(
-    feed: &Feed<Slot>,
-    recorded: &[Recorded],
-    buffer: &'b mut Vec<T>,
-) -> &'b [T] {
-    buffer.resize(feed.sources.len(), T::default());
-    for (value, &(i, slot)) in buffer.iter_mut().zip(&feed.sources) {
+fn integer_values<T: TryFrom<i64>>(feed: &mut Feed<Slot, T>, recorded: &[Recorded]) {
+    for (value, &(i, slot)) in feed.values.iter_mut().zip(&feed.sources) {
         *value = T::try_from(recorded[i].integer(slot))
             .unwrap_or_else(|_| unreachable!("an Integer or Boolean source holds an i32"));
     }
-    buffer
 }
 
 /// Reads the variables of `instance` in `outputs` at time `t` and applies the policy for
-/// non-finite values.
+/// non-finite values. Without `OTHER_TYPES` (no participant reads Integer, Boolean or Int64
+/// variables, decided once before the loop) only `fmi2GetReal` is called.
 #[inline(always)]
-fn read_outputs(
+fn read_outputs<const OTHER_TYPES: bool>(
     instance: &mut InstanceHandle<'_>,
     outputs: &mut Recorded,
+    reals: &mut [f64],
     t: f64,
     policy: NonFinite,
 ) -> Result<(), MasterError> {
-    instance.get_real(&outputs.vrs, &mut outputs.values)?;
-    if !outputs.integer_vrs.is_empty() {
-        instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
-    }
-    if !outputs.boolean_vrs.is_empty() {
-        instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
-    }
-    if !outputs.int64_vrs.is_empty() {
-        instance.get_int64(&outputs.int64_vrs, &mut outputs.int64s)?;
-        if outputs
-            .int64s
-            .iter()
-            .any(|v| v.unsigned_abs() > EXACT_IN_A_DOUBLE)
-        {
-            beyond_a_double(instance, outputs, t);
+    let values = &mut reals[outputs.offset..][..outputs.vrs.len()];
+    instance.get_real(&outputs.vrs, values)?;
+    if OTHER_TYPES {
+        if !outputs.integer_vrs.is_empty() {
+            instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
+        }
+        if !outputs.boolean_vrs.is_empty() {
+            instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
+        }
+        if !outputs.int64_vrs.is_empty() {
+            instance.get_int64(&outputs.int64_vrs, &mut outputs.int64s)?;
+            if outputs
+                .int64s
+                .iter()
+                .any(|v| v.unsigned_abs() > EXACT_IN_A_DOUBLE)
+            {
+                beyond_a_double(instance, outputs, t);
+            }
         }
     }
-    if outputs.values.iter().all(|v| v.is_finite()) {
-        Ok(())
+    // Without an early exit: a few values, tested branch-free, then one branch.
+    let non_finite = values.iter().fold(false, |any, v| any | !v.is_finite());
+    if non_finite {
+        non_finite_outputs(instance, outputs, values, t, policy)
     } else {
-        non_finite_outputs(instance, outputs, t, policy)
+        Ok(())
     }
 }
 
@@ -1121,10 +1172,11 @@ fn beyond_a_double(instance: &InstanceHandle<'_>, outputs: &mut Recorded, t: f64
 fn non_finite_outputs(
     instance: &mut InstanceHandle<'_>,
     outputs: &mut Recorded,
+    values: &[f64],
     t: f64,
     policy: NonFinite,
 ) -> Result<(), MasterError> {
-    for (at, &value) in outputs.values.iter().enumerate() {
+    for (at, &value) in values.iter().enumerate() {
         if value.is_finite() {
             continue;
         }
@@ -1377,22 +1429,10 @@ fn jacobi(
         }
         destination.by_vr.insert((transport, input_vr), (i, slot));
         match (transport, slot) {
-            (Transport::Real, Slot::Real(at)) => {
-                destination.real.vrs.push(input_vr);
-                destination.real.sources.push((i, at));
-            }
-            (Transport::Integer, _) => {
-                destination.integer.vrs.push(input_vr);
-                destination.integer.sources.push((i, slot));
-            }
-            (Transport::Int64, _) => {
-                destination.int64.vrs.push(input_vr);
-                destination.int64.sources.push((i, slot));
-            }
-            _ => {
-                destination.boolean.vrs.push(input_vr);
-                destination.boolean.sources.push((i, slot));
-            }
+            (Transport::Real, Slot::Real(at)) => destination.real.push(input_vr, (i, at)),
+            (Transport::Integer, _) => destination.integer.push(input_vr, (i, slot)),
+            (Transport::Int64, _) => destination.int64.push(input_vr, (i, slot)),
+            _ => destination.boolean.push(input_vr, (i, slot)),
         }
         if !destination.source_participants.contains(&i) {
             destination.source_participants.push(i);
@@ -1521,14 +1561,17 @@ fn jacobi(
     let rows = multiples(end) - multiples(first)
         + u64::from(steps % stride != 0 && (first..end).contains(&steps));
     let mut trajectory = reserve_trajectory(names, rows)?;
+    let reals = lay_out(&mut recorded, &mut inputs);
+    let pieces = pieces(&columns, &recorded);
     let stepped = step_through(
         &grid,
         first..end,
         &mut instances,
         &mut recorded,
-        &inputs,
+        &mut inputs,
         Recording {
-            pieces: &pieces(&columns),
+            pieces: &pieces,
+            reals,
             stride,
             trajectory: &mut trajectory,
         },
@@ -1885,20 +1928,60 @@ fn recorded_columns(
 struct Recording<'r> {
     /// The columns, as runs of values.
     pieces: &'r [Piece],
+    /// The length of the run's row of Real values ([`lay_out`]).
+    reals: usize,
     /// Every `stride`-th communication point is recorded (and the last one).
     stride: u64,
     trajectory: &'r mut Trajectory,
 }
 
 /// The loop over the communication points of `grid`, recording rows into the trajectory as
-/// it goes (so that on an error the rows before it are there).
+/// it goes (so that on an error the rows before it are there). Whether any Integer, Boolean
+/// or Int64 variable is read or set cannot change in the loop: it is decided here, once, and
+/// a run of Real variables only takes a loop without those calls' tests.
 #[allow(clippy::too_many_arguments)]
 fn step_through(
     grid: &TimeGrid,
     points: std::ops::Range<u64>,
     instances: &mut [InstanceHandle<'_>],
     recorded: &mut [Recorded],
-    inputs: &[Inputs],
+    inputs: &mut [Inputs],
+    recording: Recording<'_>,
+    non_finite: NonFinite,
+    cancel: Option<&AtomicBool>,
+    progress: &mut Option<Box<dyn FnMut(f64)>>,
+    at_first_point: &mut dyn FnMut(&mut [InstanceHandle<'_>]) -> Result<(), MasterError>,
+) -> Result<(), MasterError> {
+    let other_types = inputs.iter().any(Inputs::has_other_types)
+        || recorded.iter().any(Recorded::reads_other_types);
+    let run = if other_types {
+        step_through_with::<true>
+    } else {
+        step_through_with::<false>
+    };
+    run(
+        grid,
+        points,
+        instances,
+        recorded,
+        inputs,
+        recording,
+        non_finite,
+        cancel,
+        progress,
+        at_first_point,
+    )
+}
+
+/// [`step_through`]'s loop; `OTHER_TYPES`: whether Integer, Boolean or Int64 variables are
+/// read or set.
+#[allow(clippy::too_many_arguments)]
+fn step_through_with<const OTHER_TYPES: bool>(
+    grid: &TimeGrid,
+    points: std::ops::Range<u64>,
+    instances: &mut [InstanceHandle<'_>],
+    recorded: &mut [Recorded],
+    inputs: &mut [Inputs],
     recording: Recording<'_>,
     non_finite: NonFinite,
     cancel: Option<&AtomicBool>,
@@ -1907,14 +1990,14 @@ fn step_through(
 ) -> Result<(), MasterError> {
     let Recording {
         pieces,
+        reals,
         stride,
         trajectory,
     } = recording;
+    // What was read last of every participant's Real variables, in one row.
+    let mut reals = vec![0.0; reals];
     let steps = grid.steps();
     let participants = instances.len();
-    let mut input_values = InputBuffers::default();
-    let mut previous: Vec<f64> = Vec::new();
-    let mut previous_other: Vec<i64> = Vec::new();
     let mut changed = vec![false; participants];
     // Whether a participant's inputs were set since its outputs were last read: outputs
     // change only with the inputs between two steps, so only these are read again.
@@ -1925,17 +2008,20 @@ fn step_through(
     for k in points {
         let t = grid.time(k);
         for (instance, outputs) in instances.iter_mut().zip(recorded.iter_mut()) {
-            read_outputs(instance, outputs, t, non_finite)?;
+            read_outputs::<OTHER_TYPES>(instance, outputs, &mut reals, t, non_finite)?;
         }
         if k == first {
             at_first_point(instances)?;
         }
-        for ((instance, destination), set) in instances.iter_mut().zip(inputs).zip(&mut inputs_set)
+        for ((instance, destination), set) in instances
+            .iter_mut()
+            .zip(inputs.iter_mut())
+            .zip(&mut inputs_set)
         {
             if destination.is_empty() {
                 continue;
             }
-            set_inputs(instance, destination, recorded, &mut input_values)?;
+            set_inputs::<OTHER_TYPES>(instance, destination, &reals, recorded)?;
             // FMI 3.0 in Step Mode: read again only after the step.
             *set = instance.outputs_follow_inputs();
         }
@@ -1945,57 +2031,35 @@ fn step_through(
         // per participant (enough for any chain of feedthrough without an algebraic loop), so
         // that what a participant holds over the step is what is recorded.
         for pass in 0..participants {
-            changed.iter_mut().for_each(|c| *c = false);
+            let mut any_changed = false;
             for (((instance, outputs), changed), set) in instances
                 .iter_mut()
                 .zip(recorded.iter_mut())
                 .zip(&mut changed)
                 .zip(&mut inputs_set)
             {
-                if !*set {
-                    continue;
-                }
+                *changed = *set
+                    && read_again::<OTHER_TYPES>(instance, outputs, &mut reals, t, non_finite)?;
                 *set = false;
-                // Only the connected outputs are compared, so only they are kept.
-                previous.clear();
-                previous.extend(outputs.connected.iter().map(|&at| outputs.values[at]));
-                let others = !outputs.connected_other.is_empty();
-                if others {
-                    previous_other.clear();
-                    previous_other
-                        .extend(outputs.connected_other.iter().map(|&s| outputs.integer(s)));
-                }
-                read_outputs(instance, outputs, t, non_finite)?;
-                *changed = outputs
-                    .connected
-                    .iter()
-                    .zip(&previous)
-                    .any(|(&at, before)| before.to_bits() != outputs.values[at].to_bits())
-                    || (others
-                        && outputs
-                            .connected_other
-                            .iter()
-                            .zip(&previous_other)
-                            .any(|(&slot, &before)| before != outputs.integer(slot)));
+                any_changed |= *changed;
             }
-            if pass + 1 == participants {
+            if !any_changed || pass + 1 == participants {
                 break;
             }
-            let mut again = false;
-            for (j, (instance, destination)) in instances.iter_mut().zip(inputs).enumerate() {
+            for ((instance, destination), set) in instances
+                .iter_mut()
+                .zip(inputs.iter_mut())
+                .zip(&mut inputs_set)
+            {
                 if !destination.source_participants.iter().any(|&i| changed[i]) {
                     continue;
                 }
-                set_inputs(instance, destination, recorded, &mut input_values)?;
-                inputs_set[j] = instance.outputs_follow_inputs();
-                again = true;
-            }
-            if !again {
-                break;
+                set_inputs::<OTHER_TYPES>(instance, destination, &reals, recorded)?;
+                *set = instance.outputs_follow_inputs();
             }
         }
         if k == next_row || k == steps {
-            trajectory.push_row_pieces(t, pieces, recorded);
+            trajectory.push_row_pieces(t, pieces, &reals, recorded);
             next_row += stride;
         }
         if let Some(progress) = progress.as_mut() {
@@ -2017,4 +2081,39 @@ fn step_through(
         }
     }
     Ok(())
+}
+
+/// Reads the outputs of `instance` again and tells whether a connected one changed by that
+/// (compared bit for bit: a NaN that stays a NaN is no change).
+#[inline(always)]
+fn read_again<const OTHER_TYPES: bool>(
+    instance: &mut InstanceHandle<'_>,
+    outputs: &mut Recorded,
+    reals: &mut [f64],
+    t: f64,
+    non_finite: NonFinite,
+) -> Result<bool, MasterError> {
+    // Only the connected outputs are compared, so only they are kept.
+    for (before, &at) in outputs.previous.iter_mut().zip(&outputs.connected_in_row) {
+        *before = reals[at];
+    }
+    if OTHER_TYPES {
+        // Taken out for the loop (a move, no allocation): `integer` borrows all of `outputs`.
+        let mut previous_other = std::mem::take(&mut outputs.previous_other);
+        for (before, &slot) in previous_other.iter_mut().zip(&outputs.connected_other) {
+            *before = outputs.integer(slot);
+        }
+        outputs.previous_other = previous_other;
+    }
+    read_outputs::<OTHER_TYPES>(instance, outputs, reals, t, non_finite)?;
+    let mut changed = false;
+    for (before, &at) in outputs.previous.iter().zip(&outputs.connected_in_row) {
+        changed |= before.to_bits() != reals[at].to_bits();
+    }
+    if OTHER_TYPES {
+        for (&before, &slot) in outputs.previous_other.iter().zip(&outputs.connected_other) {
+            changed |= before != outputs.integer(slot);
+        }
+    }
+    Ok(changed)
 }
