@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "fmi2_types.h"
+#include "../../tests/c/xml_attribute.h"
 
 typedef fmi2Component (*InstantiateFn)(fmi2String, fmi2Type, fmi2String, fmi2String,
                                        const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
@@ -61,29 +62,13 @@ static char *read_text(const char *path) {
     return text;
 }
 
-/* The value of attribute `attr` of the element that starts at `from`. */
-static int xml_attribute(const char *from, const char *attr, char *out, size_t len) {
-    char key[64];
-    const char *p, *end, *close = strchr(from, '>');
-    size_t n;
-    snprintf(key, sizeof key, " %s=\"", attr);
-    p = strstr(from, key);
-    if (p == NULL || (close != NULL && p > close)) return 0;
-    p += strlen(key);
-    end = strchr(p, '"');
-    if (end == NULL || (n = (size_t)(end - p)) >= len) return 0;
-    memcpy(out, p, n);
-    out[n] = '\0';
-    return 1;
-}
-
 /* The value reference of the ScalarVariable `name`; exits with a message if there is none. */
 static fmi2ValueReference fmu_vr(const Fmu *fmu, const char *name) {
     char key[160], value[32];
     const char *p;
     snprintf(key, sizeof key, "<ScalarVariable name=\"%s\"", name);
     p = strstr(fmu->xml, key);
-    if (p == NULL || !xml_attribute(p, "valueReference", value, sizeof value)) {
+    if (p == NULL || !attribute(p, "valueReference", value, sizeof value)) {
         fprintf(stderr, "%s: no variable %s in modelDescription.xml\n", fmu->dir, name);
         exit(2);
     }
@@ -114,8 +99,8 @@ static void fmu_load(Fmu *fmu, const char *dir) {
     }
     root = strstr(fmu->xml, "<fmiModelDescription");
     cs = strstr(fmu->xml, "<CoSimulation");
-    if (root == NULL || !xml_attribute(root, "guid", fmu->guid, sizeof fmu->guid) ||
-        cs == NULL || !xml_attribute(cs, "modelIdentifier", fmu->id, sizeof fmu->id)) {
+    if (root == NULL || !attribute(root, "guid", fmu->guid, sizeof fmu->guid) ||
+        cs == NULL || !attribute(cs, "modelIdentifier", fmu->id, sizeof fmu->id)) {
         fprintf(stderr, "%s: no guid or no CoSimulation modelIdentifier\n", path);
         exit(2);
     }

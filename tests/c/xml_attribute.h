@@ -1,5 +1,6 @@
 /*
  * xml_attribute.h: one attribute of an element in a modelDescription.xml, for the C hosts of tests/c
+ * and benches/c_anchor
  * (a test's parser, not a general one: the files are the exporter's own).
  */
 #ifndef FSMC_TESTS_XML_ATTRIBUTE_H
