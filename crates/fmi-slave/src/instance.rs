@@ -112,6 +112,24 @@ fn span(mut vrs: impl Iterator<Item = usize>) -> Range<usize> {
 
 const LENGTH_MISMATCH: &str = "value reference and value arrays differ in length";
 
+/// Where [`Instance`] keeps the calculated block's values before a calculation.
+enum Previous {
+    /// The block is the store's first four values (the FSMC's outputs): saved and checked
+    /// at offsets the compiler knows, without the general block's length tests.
+    FirstFour([f64; 4]),
+    /// Any other block, as long as it.
+    Block(Box<[f64]>),
+}
+
+impl Previous {
+    fn values_mut(&mut self) -> &mut [f64] {
+        match self {
+            Previous::FirstFour(values) => values,
+            Previous::Block(values) => values,
+        }
+    }
+}
+
 /// One FMU instance: the state machine and value store around a model. Generic over the
 /// model rather than holding a `Box<dyn Model>`: the FFI shell names the binary's model
 /// type, so `calculate` and `do_step` are static calls that inline into `fmi2GetReal` and
@@ -141,13 +159,8 @@ pub struct Instance<M: Model> {
     /// values by [`VariableTable::push`]).
     calculated: Range<usize>,
     /// The values of `calculated` before the last calculation (allocated once): they are
-    /// put back if the calculation produced a non-finite value. Empty when `first_four`.
-    previous: Box<[f64]>,
-    /// The calculated span is the store's first four values (the FSMC's outputs): saved into
-    /// `previous_four` and checked at offsets the compiler knows, without the general
-    /// block's length tests.
-    first_four: bool,
-    previous_four: [f64; 4],
+    /// put back if the calculation produced a non-finite value.
+    previous: Previous,
     /// The access rules of each value reference (index), from the model's variable table.
     access: Box<[Access]>,
     /// Set by a layer of another FMI version around this instance (the FMI 3.0 one): the
@@ -213,9 +226,11 @@ impl<M: Model> Instance<M> {
                 .filter(|(_, v)| !matches!(v.causality, Causality::Parameter | Causality::Input))
                 .map(|(vr, _)| vr as usize),
         );
-        let first_four = calculated == (0..4);
-        let saved = if first_four { 0 } else { calculated.len() };
-        let previous = vec![0.0; saved].into_boxed_slice();
+        let previous = if calculated == (0..4) {
+            Previous::FirstFour([0.0; 4])
+        } else {
+            Previous::Block(vec![0.0; calculated.len()].into_boxed_slice())
+        };
         Instance {
             name: name.to_string(),
             model,
@@ -234,8 +249,6 @@ impl<M: Model> Instance<M> {
             last_successful_time: 0.0,
             calculated,
             previous,
-            first_four,
-            previous_four: [0.0; 4],
             access,
             naming: None,
         }
@@ -445,13 +458,13 @@ impl<M: Model> Instance<M> {
         // The span as its start and the saved copy's length (the same as the span's), and
         // the store's slice, in locals: the model's writes through `values` cannot change
         // them, so the check after the calculation tests no length again.
-        if self.first_four {
+        if let Previous::FirstFour(previous) = &mut self.previous {
             // The store holds the whole table, so its first four values exist.
             let block = self
                 .values
                 .first_chunk::<4>()
                 .expect("four calculated values");
-            self.previous_four = *block;
+            *previous = *block;
             self.model.calculate(self.time, &mut self.values);
             if let Some(k) = self
                 .values
@@ -463,7 +476,7 @@ impl<M: Model> Instance<M> {
             self.outputs_stale = false;
             return Ok(());
         }
-        let (start, saved) = (self.calculated.start, &mut self.previous[..]);
+        let (start, saved) = (self.calculated.start, self.previous.values_mut());
         let values = &mut self.values[..];
         save_block(saved, &values[start..][..saved.len()]);
         self.model.calculate(self.time, values);
@@ -483,12 +496,10 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn calculate_initial(&mut self) -> Result<(), String> {
-        let saved: &mut [f64] = if self.first_four {
-            &mut self.previous_four
-        } else {
-            &mut self.previous
-        };
-        save_block(saved, &self.values[self.calculated.clone()]);
+        save_block(
+            self.previous.values_mut(),
+            &self.values[self.calculated.clone()],
+        );
         self.model.calculate_initial(self.time, &mut self.values);
         if let Some(k) = first_non_finite(&self.values[self.calculated.clone()]) {
             return Err(self.reject_calculation(k));
@@ -503,12 +514,7 @@ impl<M: Model> Instance<M> {
     fn reject_calculation(&mut self, k: usize) -> String {
         let vr = (self.calculated.start + k) as u32;
         let value = self.values[vr as usize];
-        let previous = if self.first_four {
-            &self.previous_four[..]
-        } else {
-            &self.previous[..]
-        };
-        self.values[self.calculated.clone()].copy_from_slice(previous);
+        self.values[self.calculated.clone()].copy_from_slice(self.previous.values_mut());
         let name = self
             .model
             .variables()
@@ -583,22 +589,9 @@ impl<M: Model> Instance<M> {
                 return self.refuse(function, &message);
             }
         }
-        self.copy_values(function, family, vrs, out, from_f64)
-    }
-
-    /// Copies the values of `vrs` into `out` (of the same length). Each value reference is
-    /// checked as it is copied (one pass); the output array's content is unspecified when the
-    /// call fails. The lookup that accepts a value reference also says why it refuses one:
-    /// the cold path only words it.
-    #[inline(always)]
-    fn copy_values<T>(
-        &mut self,
-        function: Function,
-        family: Family,
-        vrs: &[u32],
-        out: &mut [T],
-        from_f64: impl Fn(f64) -> T,
-    ) -> Status {
+        // Each value reference is checked as it is copied (one pass); the output array's
+        // content is unspecified when the call fails. The lookup that accepts a value
+        // reference also says why it refuses one: the cold path only words it.
         let access = &self.access[..];
         let values = &self.values[..access.len()];
         let call = Call::of(family, Operation::Read);
