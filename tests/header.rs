@@ -13,13 +13,13 @@ fn root() -> PathBuf {
 /// does not expand macros): the macro's body with its `$` paths replaced by plain names.
 fn exported_fmi_functions() -> PathBuf {
     let source = std::fs::read_to_string(root().join("crates/fmi-slave/src/ffi.rs")).unwrap();
-    let start = "(instances: $instances:ty, $factory:expr) => {";
+    let start = "($model:ty, $factory:expr) => {";
     let body = &source[source.find(start).expect("export_fmu! in ffi.rs") + start.len()..];
     let body = &body[..body.find("\n    };\n}").expect("the end of export_fmu!")];
     let text = body
         .replace("$crate::ffi::", "")
         .replace("::std::ffi::c_char", "c_char")
-        .replace("<$instances>", "<Instances>")
+        .replace("<$model>", "<Model>")
         .replace("$factory", "factory");
     let path = std::env::temp_dir().join(format!("fsmc-header-{}-fmi2.rs", std::process::id()));
     std::fs::write(&path, text).unwrap();

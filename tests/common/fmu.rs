@@ -9,4 +9,4 @@ pub use fsmc_fmi_slave::ffi::{
     Fmi2StepFinished, Fmi2String, Fmi2Type, Fmi2ValueReference,
 };
 
-fsmc_fmi_slave::export_fmu!(instances: fsmc::models::AnyInstance, fsmc::models::create_model);
+fsmc_fmi_slave::export_fmu!(fsmc::models::AnyModel, fsmc::models::create_model);

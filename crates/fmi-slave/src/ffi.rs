@@ -1,21 +1,17 @@
 //! The `extern "C"` shell: the 34 functions of the FMI 2.0 common and Co-Simulation API.
 //! The only file of the FMI layer with `unsafe`: every pointer and length is checked here,
 //! every entry point catches panics, and the safe [`Instance`] does the rest. The entry
-//! points are generic over the binary's [`Instances`]: each one finds the component's model
-//! type once, at its top, and its body is compiled for that type alone. [`export_fmu!`]
-//! instantiates them as the `#[no_mangle]` functions, in the crate that builds the FMU binary
-//! (`crates/fmu`).
+//! points are generic over the [`Model`]; [`export_fmu!`] instantiates them for one model type
+//! as the `#[no_mangle]` functions, in the crate that builds the FMU binary (`crates/fmu`).
 //! That binary has one more FFI shell, the direct C API (`crates/capi`).
 // The safety contract of every function here is the FMI 2.0 standard's, not repeated per item.
 #![allow(clippy::missing_safety_doc)]
 
-use super::dispatch::{Instances, Visit};
 use super::fmu_state::{Snapshot, fnv1a};
 use super::instance::{Function, Instance, LOG_CATEGORIES, LogSink, Status, StatusKind};
 use super::model::{Model, ModelFactory};
 use super::uri::resource_dir;
 use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
-use std::marker::PhantomData;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 pub type Fmi2Component = *mut c_void;
@@ -68,16 +64,18 @@ pub struct Fmi2CallbackFunctions {
     pub component_environment: Fmi2ComponentEnvironment,
 }
 
+/// The instances of this binary, over the model type the FMU crate names.
+type FmuInstance<M> = Instance<M>;
+
 /// Tells a live component from a stray pointer (and from a freed one, most of the time).
 const MAGIC: u64 = 0x464d_4932_4653_4d43; // "FMI2FSMC"
 
 // `repr(C)`: the magic number is the first word, the only one read before it is checked
 // (Rust's own layout may place it after the instance, past the end of a smaller stray block).
 #[repr(C)]
-struct Component<I> {
+struct Component<M: Model> {
     magic: u64,
-    /// The instance of the component's model type.
-    instance: I,
+    instance: FmuInstance<M>,
     /// FNV-1a of the GUID: ties serialized FMU states to this FMU.
     fingerprint: u64,
     fmu_states: FmuStates<Snapshot>,
@@ -233,86 +231,38 @@ pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 
 /// The component behind `c`, if `c` is one of ours.
 #[inline(always)]
-unsafe fn component<'a, I>(c: Fmi2Component) -> Option<&'a mut Component<I>> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<Component<I>>() != 0 {
+unsafe fn component<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Component<M>> {
+    if c.is_null() || (c as usize) % std::mem::align_of::<Component<M>>() != 0 {
         return None;
     }
     // SAFETY: non-NULL and aligned; the host promises it came from fmi2Instantiate and
     // was not freed. The magic number catches some violations of that promise.
-    let comp = unsafe { &mut *(c as *mut Component<I>) };
+    let comp = unsafe { &mut *(c as *mut Component<M>) };
     (comp.magic == MAGIC).then_some(comp)
 }
 
-/// An entry point's body as a [`Visit`], compiled once per model type:
-/// `on_instance!(|inst, a: A| -> Output { body })` runs `body` with `inst: &mut Instance<M>`
-/// and the captured `a`. A captured borrow names its lifetime first:
-/// `on_instance!(<'s> |inst, states: &'s mut T| ...)`.
-macro_rules! on_instance {
-    (|$inst:ident $(, $name:ident: $ty:ty)* $(,)?| -> $out:ty $body:block) => {
-        on_instance!(<'__unused> |$inst $(, $name: $ty)*| -> $out $body)
-    };
-    (<$life:lifetime> |$inst:ident $(, $name:ident: $ty:ty)* $(,)?| -> $out:ty $body:block) => {{
-        struct OnInstance<$life> {
-            $($name: $ty,)*
-            _borrows: PhantomData<&$life mut ()>,
-        }
-        impl Visit for OnInstance<'_> {
-            type Output = $out;
-            #[inline(always)]
-            // SAFETY (of the body's unsafe calls): the pointers it captured are the entry
-            // point's arguments, under the entry point's contract, and checked where used.
-            #[allow(unused_unsafe)]
-            fn visit<M: Model>(self, $inst: &mut Instance<M>) -> $out {
-                let OnInstance { $($name,)* .. } = self;
-                unsafe { $body }
-            }
-        }
-        OnInstance {
-            $($name,)*
-            _borrows: PhantomData,
-        }
-    }};
-}
-
-/// `body` with panics caught: a panic is logged, and the instance is unusable until reset.
-/// Inside the dispatch on the model type, so that the handler has the instance as its type.
-struct Guarded<V> {
-    function: Function,
-    body: V,
-}
-
-impl<V: Visit<Output = Status>> Visit for Guarded<V> {
-    type Output = Fmi2Status;
-    #[inline(always)]
-    fn visit<M: Model>(self, instance: &mut Instance<M>) -> Fmi2Status {
-        let Guarded { function, body } = self;
-        match catch_unwind(AssertUnwindSafe(|| body.visit(instance))) {
-            Ok(status) => status as Fmi2Status,
-            Err(payload) => after_panic(instance, function, payload),
-        }
-    }
-}
-
-/// The common prologue: a valid component, panics caught and turned into fmi2Error; `body`
-/// runs on the instance as its model type.
+/// The common prologue: a valid component, panics caught and turned into fmi2Error.
 #[inline(always)]
-unsafe fn with_instance<I: Instances>(
+unsafe fn with_instance<M: Model>(
     c: Fmi2Component,
     function: Function,
-    body: impl Visit<Output = Status>,
+    body: impl FnOnce(&mut FmuInstance<M>) -> Status,
 ) -> Fmi2Status {
     // SAFETY: forwarded contract of `component`.
-    let Some(comp) = (unsafe { component::<I>(c) }) else {
+    let Some(comp) = (unsafe { component::<M>(c) }) else {
         return Status::Error as Fmi2Status;
     };
-    comp.instance.visit(Guarded { function, body })
+    match catch_unwind(AssertUnwindSafe(|| body(&mut comp.instance))) {
+        Ok(status) => status as Fmi2Status,
+        Err(payload) => after_panic(&mut comp.instance, function, payload),
+    }
 }
 
 /// A panic inside `function`: logged, and the instance is unusable until reset.
 #[cold]
 #[inline(never)]
 fn after_panic<M: Model>(
-    instance: &mut Instance<M>,
+    instance: &mut FmuInstance<M>,
     function: Function,
     payload: Box<dyn std::any::Any + Send>,
 ) -> Fmi2Status {
@@ -321,25 +271,24 @@ fn after_panic<M: Model>(
     Status::Error as Fmi2Status
 }
 
-/// Like [`with_instance`], for the FMU-state functions: `body` is made from the component's
-/// FMU states and fingerprint.
-unsafe fn with_component<'c, I: Instances + 'c, V: Visit<Output = Status>>(
+/// Like [`with_instance`], with the whole component (for the FMU-state functions).
+unsafe fn with_component<M: Model>(
     c: Fmi2Component,
     function: Function,
-    body: impl FnOnce(&'c mut FmuStates<Snapshot>, u64) -> V,
+    body: impl FnOnce(&mut Component<M>) -> Status,
 ) -> Fmi2Status {
     // SAFETY: forwarded contract of `component`.
-    let Some(comp) = (unsafe { component::<I>(c) }) else {
+    let Some(comp) = (unsafe { component::<M>(c) }) else {
         return Status::Error as Fmi2Status;
     };
-    let Component {
-        instance,
-        fmu_states,
-        fingerprint,
-        ..
-    } = comp;
-    let body = body(fmu_states, *fingerprint);
-    instance.visit(Guarded { function, body })
+    let comp_ptr: *mut Component<M> = comp;
+    // SAFETY: `comp_ptr` is the live component; the closure's borrow ends before the handler
+    // below uses it again.
+    match catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *comp_ptr }))) {
+        Ok(status) => status as Fmi2Status,
+        // SAFETY: as above; the closure has ended.
+        Err(payload) => after_panic(unsafe { &mut (*comp_ptr).instance }, function, payload),
+    }
 }
 
 /// What is wrong with a C array the host passed.
@@ -412,7 +361,7 @@ pub(crate) unsafe fn slice_mut<'a, T>(
 #[cold]
 #[inline(never)]
 fn refuse_array<M: Model>(
-    inst: &mut Instance<M>,
+    inst: &mut FmuInstance<M>,
     function: Function,
     what: &str,
     fault: ArrayFault,
@@ -457,11 +406,11 @@ pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-/// The arguments of `fmi2Instantiate`, and the factory of the binary's models.
+/// The arguments of `fmi2Instantiate`, and the factory of the model type.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub unsafe fn instantiate<I: Instances>(
-    factory: ModelFactory<I::Model>,
+pub unsafe fn instantiate<M: Model>(
+    factory: ModelFactory<M>,
     instance_name: Fmi2String,
     fmu_type: Fmi2Type,
     fmu_guid: Fmi2String,
@@ -519,7 +468,7 @@ pub unsafe fn instantiate<I: Instances>(
             Err(e) => return fail(e),
         };
         let sink = Box::new(HostLogger::new(functions, name));
-        let instance = I::create(name, model, sink, logging_on != FMI2_FALSE);
+        let instance = Instance::new(name, model, sink, logging_on != FMI2_FALSE);
         Box::into_raw(Box::new(Component {
             magic: MAGIC,
             instance,
@@ -531,33 +480,27 @@ pub unsafe fn instantiate<I: Instances>(
 }
 
 #[inline(always)]
-pub unsafe fn free_instance<I: Instances>(c: Fmi2Component) {
+pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
     // SAFETY: validated by `component`; after the check we own the box fmi2Instantiate leaked.
-    let Some(comp) = (unsafe { component::<I>(c) }) else {
+    let Some(comp) = (unsafe { component::<M>(c) }) else {
         return;
     };
-    let allowed = on_instance!(|inst| -> bool {
-        let state = inst.state();
-        let allowed = Function::FreeInstance.allowed_states() & state as u16 != 0;
-        if !allowed {
-            inst.log_error(
-                Function::FreeInstance,
-                &format!("illegal call in state {}", state.name()),
-            );
-        }
-        allowed
-    });
-    if !comp.instance.visit(allowed) {
+    let state = comp.instance.state();
+    if Function::FreeInstance.allowed_states() & state as u16 == 0 {
+        comp.instance.log_error(
+            Function::FreeInstance,
+            &format!("illegal call in state {}", state.name()),
+        );
         return;
     }
     comp.magic = 0;
     // SAFETY: `c` was produced by Box::into_raw in fmi2Instantiate and is freed once (magic reset).
-    let boxed = unsafe { Box::from_raw(c as *mut Component<I>) };
+    let boxed = unsafe { Box::from_raw(c as *mut Component<M>) };
     let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
 }
 
 #[inline(always)]
-pub unsafe fn set_debug_logging<I: Instances>(
+pub unsafe fn set_debug_logging<M: Model>(
     c: Fmi2Component,
     logging_on: Fmi2Boolean,
     n_categories: usize,
@@ -565,32 +508,27 @@ pub unsafe fn set_debug_logging<I: Instances>(
 ) -> Fmi2Status {
     let f = Function::SetDebugLogging;
     // SAFETY: pointers are checked in `slice` and `c_str`.
-    let body = on_instance!(|inst,
-                             f: Function,
-                             logging_on: Fmi2Boolean,
-                             n_categories: usize,
-                             categories: *const Fmi2String|
-     -> Status {
-        let parsed = slice(categories, n_categories, "categories").and_then(|list| {
-            list.iter()
-                .map(|p| c_str(*p, "category").map(str::to_owned))
-                .collect::<Result<Vec<_>, _>>()
-        });
-        match parsed {
-            Ok(list) => {
-                let refs: Vec<&str> = list.iter().map(String::as_str).collect();
-                inst.set_debug_logging(logging_on != FMI2_FALSE, &refs)
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let parsed = slice(categories, n_categories, "categories").and_then(|list| {
+                list.iter()
+                    .map(|p| c_str(*p, "category").map(str::to_owned))
+                    .collect::<Result<Vec<_>, _>>()
+            });
+            match parsed {
+                Ok(list) => {
+                    let refs: Vec<&str> = list.iter().map(String::as_str).collect();
+                    inst.set_debug_logging(logging_on != FMI2_FALSE, &refs)
+                }
+                // Only the logging settings are concerned: refused, the instance unchanged.
+                Err(e) => inst.call(f, |inst| Ok(inst.refuse(f, &e))),
             }
-            // Only the logging settings are concerned: refused, the instance unchanged.
-            Err(e) => inst.call(f, |inst| Ok(inst.refuse(f, &e))),
-        }
-    });
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn setup_experiment<I: Instances>(
+pub unsafe fn setup_experiment<M: Model>(
     c: Fmi2Component,
     tolerance_defined: Fmi2Boolean,
     tolerance: Fmi2Real,
@@ -598,148 +536,125 @@ pub unsafe fn setup_experiment<I: Instances>(
     stop_time_defined: Fmi2Boolean,
     stop_time: Fmi2Real,
 ) -> Fmi2Status {
-    let tolerance = (tolerance_defined != FMI2_FALSE).then_some(tolerance);
-    let stop_time = (stop_time_defined != FMI2_FALSE).then_some(stop_time);
-    let body = on_instance!(|inst,
-                             tolerance: Option<Fmi2Real>,
-                             start_time: Fmi2Real,
-                             stop_time: Option<Fmi2Real>|
-     -> Status {
-        inst.setup_experiment(tolerance, start_time, stop_time)
-    });
     // SAFETY: no pointers besides the component.
-    unsafe { with_instance::<I>(c, Function::SetupExperiment, body) }
+    unsafe {
+        with_instance::<M>(c, Function::SetupExperiment, |inst| {
+            inst.setup_experiment(
+                (tolerance_defined != FMI2_FALSE).then_some(tolerance),
+                start_time,
+                (stop_time_defined != FMI2_FALSE).then_some(stop_time),
+            )
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn enter_initialization_mode<I: Instances>(c: Fmi2Component) -> Fmi2Status {
-    let body = on_instance!(|inst| -> Status { inst.enter_initialization_mode() });
+pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: no pointers besides the component.
-    unsafe { with_instance::<I>(c, Function::EnterInitializationMode, body) }
+    unsafe {
+        with_instance::<M>(
+            c,
+            Function::EnterInitializationMode,
+            Instance::enter_initialization_mode,
+        )
+    }
 }
 
 #[inline(always)]
-pub unsafe fn exit_initialization_mode<I: Instances>(c: Fmi2Component) -> Fmi2Status {
-    let body = on_instance!(|inst| -> Status { inst.exit_initialization_mode() });
+pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: no pointers besides the component.
-    unsafe { with_instance::<I>(c, Function::ExitInitializationMode, body) }
+    unsafe {
+        with_instance::<M>(
+            c,
+            Function::ExitInitializationMode,
+            Instance::exit_initialization_mode,
+        )
+    }
 }
 
 #[inline(always)]
-pub unsafe fn terminate<I: Instances>(c: Fmi2Component) -> Fmi2Status {
-    let body = on_instance!(|inst| -> Status { inst.terminate() });
+pub unsafe fn terminate<M: Model>(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: no pointers besides the component.
-    unsafe { with_instance::<I>(c, Function::Terminate, body) }
+    unsafe { with_instance::<M>(c, Function::Terminate, Instance::terminate) }
 }
 
 #[inline(always)]
-pub unsafe fn reset<I: Instances>(c: Fmi2Component) -> Fmi2Status {
-    let body = on_instance!(|inst| -> Status { inst.reset() });
+pub unsafe fn reset<M: Model>(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: no pointers besides the component.
-    unsafe { with_instance::<I>(c, Function::Reset, body) }
+    unsafe { with_instance::<M>(c, Function::Reset, Instance::reset) }
 }
 
 #[inline(always)]
-pub unsafe fn get_real<I: Instances>(
+pub unsafe fn get_real<M: Model>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     nvr: usize,
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
     let f = Function::GetReal;
-    // Arrays are checked in `array`/`array_mut`.
-    let body = on_instance!(|inst,
-                             vr: *const Fmi2ValueReference,
-                             nvr: usize,
-                             value: *mut Fmi2Real|
-     -> Status {
-        let f = Function::GetReal;
-        let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array_mut);
-        inst.get_real(vr, value)
-    });
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+    // SAFETY: arrays are checked in `array`/`array_mut`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array_mut);
+            inst.get_real(vr, value)
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn set_real<I: Instances>(
+pub unsafe fn set_real<M: Model>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     nvr: usize,
     value: *const Fmi2Real,
 ) -> Fmi2Status {
     let f = Function::SetReal;
-    // Arrays are checked in `array`.
-    let body = on_instance!(|inst,
-                             vr: *const Fmi2ValueReference,
-                             nvr: usize,
-                             value: *const Fmi2Real|
-     -> Status {
-        let f = Function::SetReal;
-        let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array);
-        inst.set_real(vr, value)
-    });
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+    // SAFETY: arrays are checked in `array`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array);
+            inst.set_real(vr, value)
+        })
+    }
 }
 
 /// Get/Set of a type the models have no variables of.
-unsafe fn no_variables<T, I: Instances>(
+unsafe fn no_variables<T, M: Model>(
     c: Fmi2Component,
     f: Function,
-    type_name: &'static str,
+    type_name: &str,
     vr: *const Fmi2ValueReference,
     nvr: usize,
     value: *const T,
 ) -> Fmi2Status {
-    // The value array is only checked (NULL, alignment, length), never read: its fault is
-    // found here, where its type is known, and reported after the `vr` array's.
-    // SAFETY: `array` does not read the elements.
-    let value_fault = unsafe { array(value, nvr) }.err();
-    let body = on_instance!(|inst,
-                             f: Function,
-                             type_name: &'static str,
-                             vr: *const Fmi2ValueReference,
-                             nvr: usize,
-                             value_fault: Option<ArrayFault>|
-     -> Status {
-        let vr = match array(vr, nvr) {
-            Ok(vr) => vr,
-            Err(fault) => return refuse_array(inst, f, "vr", fault, nvr),
-        };
-        if let Some(fault) = value_fault {
-            return refuse_array(inst, f, "value", fault, nvr);
-        }
-        inst.no_variables_of_type(f, type_name, vr)
-    });
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+    // SAFETY: arrays are checked in `array`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, _) = get_set_arrays!(inst, f, vr, nvr, value, array);
+            inst.no_variables_of_type(f, type_name, vr)
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_integer<I: Instances>(
+pub unsafe fn get_integer<M: Model>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     nvr: usize,
     value: *mut Fmi2Integer,
 ) -> Fmi2Status {
     let f = Function::GetInteger;
-    // Arrays are checked in `array`/`array_mut`.
-    let body = on_instance!(|inst,
-                             f: Function,
-                             vr: *const Fmi2ValueReference,
-                             nvr: usize,
-                             value: *mut Fmi2Integer|
-     -> Status {
-        let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array_mut);
-        inst.get_integer(vr, value)
-    });
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+    // SAFETY: arrays are checked in `array`/`array_mut`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array_mut);
+            inst.get_integer(vr, value)
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_boolean<I: Instances>(
+pub unsafe fn get_boolean<M: Model>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     nvr: usize,
@@ -747,7 +662,7 @@ pub unsafe fn get_boolean<I: Instances>(
 ) -> Fmi2Status {
     // SAFETY: forwarded to the checked helper.
     unsafe {
-        no_variables::<_, I>(
+        no_variables::<_, M>(
             c,
             Function::GetBoolean,
             "Boolean",
@@ -759,7 +674,7 @@ pub unsafe fn get_boolean<I: Instances>(
 }
 
 #[inline(always)]
-pub unsafe fn get_string<I: Instances>(
+pub unsafe fn get_string<M: Model>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     nvr: usize,
@@ -767,7 +682,7 @@ pub unsafe fn get_string<I: Instances>(
 ) -> Fmi2Status {
     // SAFETY: forwarded to the checked helper.
     unsafe {
-        no_variables::<_, I>(
+        no_variables::<_, M>(
             c,
             Function::GetString,
             "String",
@@ -779,63 +694,52 @@ pub unsafe fn get_string<I: Instances>(
 }
 
 #[inline(always)]
-pub unsafe fn set_integer<I: Instances>(
+pub unsafe fn set_integer<M: Model>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     nvr: usize,
     value: *const Fmi2Integer,
 ) -> Fmi2Status {
     let f = Function::SetInteger;
-    // Arrays are checked in `array`.
-    let body = on_instance!(|inst,
-                             f: Function,
-                             vr: *const Fmi2ValueReference,
-                             nvr: usize,
-                             value: *const Fmi2Integer|
-     -> Status {
-        let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array);
-        inst.set_integer(vr, value)
-    });
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+    // SAFETY: arrays are checked in `array`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (vr, value) = get_set_arrays!(inst, f, vr, nvr, value, array);
+            inst.set_integer(vr, value)
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn set_boolean<I: Instances>(
+pub unsafe fn set_boolean<M: Model>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     nvr: usize,
     value: *const Fmi2Boolean,
 ) -> Fmi2Status {
     // SAFETY: forwarded to the checked helper.
-    unsafe { no_variables::<_, I>(c, Function::SetBoolean, "Boolean", vr, nvr, value) }
+    unsafe { no_variables::<_, M>(c, Function::SetBoolean, "Boolean", vr, nvr, value) }
 }
 
 #[inline(always)]
-pub unsafe fn set_string<I: Instances>(
+pub unsafe fn set_string<M: Model>(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
     nvr: usize,
     value: *const Fmi2String,
 ) -> Fmi2Status {
     // SAFETY: forwarded to the checked helper.
-    unsafe { no_variables::<_, I>(c, Function::SetString, "String", vr, nvr, value) }
+    unsafe { no_variables::<_, M>(c, Function::SetString, "String", vr, nvr, value) }
 }
 
 #[inline(always)]
-pub unsafe fn get_fm_ustate<I: Instances>(
-    c: Fmi2Component,
-    state: *mut Fmi2FmuState,
-) -> Fmi2Status {
+pub unsafe fn get_fm_ustate<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     let f = Function::GetFmuState;
-    // The out-pointer is checked in `slice_mut`, an existing FMU state in `FmuStates`.
-    let body = |states, _| {
-        on_instance!(<'s> |inst,
-                           f: Function,
-                           states: &'s mut FmuStates<Snapshot>,
-                           state: *mut Fmi2FmuState|
-         -> Status {
-            inst.call(f, |inst| {
+    // SAFETY: the out-pointer is checked in `slice_mut`, an existing FMU state in `FmuStates`.
+    unsafe {
+        with_component::<M>(c, f, |comp| {
+            let states = &mut comp.fmu_states;
+            comp.instance.call(f, |inst| {
                 let out = &mut slice_mut(state, 1, "FMUstate")?[0];
                 if !out.is_null() {
                     states.get(*out)?;
@@ -844,22 +748,17 @@ pub unsafe fn get_fm_ustate<I: Instances>(
                 Ok(Status::Ok)
             })
         })
-    };
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_component::<I, _>(c, f, body) }
+    }
 }
 
 #[inline(always)]
-pub unsafe fn set_fm_ustate<I: Instances>(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+pub unsafe fn set_fm_ustate<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
     let f = Function::SetFmuState;
-    // The FMU state is validated against the component's list before use.
-    let body = |states, _| {
-        on_instance!(<'s> |inst,
-                           f: Function,
-                           states: &'s mut FmuStates<Snapshot>,
-                           state: Fmi2FmuState|
-         -> Status {
-            inst.call(f, |inst| {
+    // SAFETY: the FMU state is validated against the component's list before use.
+    unsafe {
+        with_component::<M>(c, f, |comp| {
+            let states = &comp.fmu_states;
+            comp.instance.call(f, |inst| {
                 let snapshot = states.get(state)?;
                 // A snapshot that fails the checks is refused and the instance is unchanged.
                 Ok(inst
@@ -867,26 +766,18 @@ pub unsafe fn set_fm_ustate<I: Instances>(c: Fmi2Component, state: Fmi2FmuState)
                     .unwrap_or_else(|e| inst.refuse(f, &e)))
             })
         })
-    };
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_component::<I, _>(c, f, body) }
+    }
 }
 
 #[inline(always)]
-pub unsafe fn free_fm_ustate<I: Instances>(
-    c: Fmi2Component,
-    state: *mut Fmi2FmuState,
-) -> Fmi2Status {
+pub unsafe fn free_fm_ustate<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     let f = Function::FreeFmuState;
-    // The pointer to the FMU state is checked in `slice_mut`, the state itself against the
-    // component's list.
-    let body = |states, _| {
-        on_instance!(<'s> |inst,
-                           f: Function,
-                           states: &'s mut FmuStates<Snapshot>,
-                           state: *mut Fmi2FmuState|
-         -> Status {
-            inst.call(f, |_| {
+    // SAFETY: the pointer to the FMU state is checked in `slice_mut`, the state itself
+    // against the component's list.
+    unsafe {
+        with_component::<M>(c, f, |comp| {
+            let states = &mut comp.fmu_states;
+            comp.instance.call(f, |_| {
                 let out = &mut slice_mut(state, 1, "FMUstate")?[0];
                 // The standard: freeing a NULL FMU state does nothing.
                 if !out.is_null() {
@@ -896,86 +787,67 @@ pub unsafe fn free_fm_ustate<I: Instances>(
                 Ok(Status::Ok)
             })
         })
-    };
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_component::<I, _>(c, f, body) }
+    }
 }
 
 #[inline(always)]
-pub unsafe fn serialized_fm_ustate_size<I: Instances>(
+pub unsafe fn serialized_fm_ustate_size<M: Model>(
     c: Fmi2Component,
     state: Fmi2FmuState,
     size: *mut usize,
 ) -> Fmi2Status {
     let f = Function::SerializedFmuStateSize;
-    // The out-pointer is checked in `slice_mut`, the FMU state against the list.
-    let body = |states, _| {
-        on_instance!(<'s> |inst,
-                           f: Function,
-                           states: &'s mut FmuStates<Snapshot>,
-                           state: Fmi2FmuState,
-                           size: *mut usize|
-         -> Status {
-            inst.call(f, |_| {
+    // SAFETY: the out-pointer is checked in `slice_mut`, the FMU state against the list.
+    unsafe {
+        with_component::<M>(c, f, |comp| {
+            let states = &comp.fmu_states;
+            comp.instance.call(f, |_| {
                 let out = slice_mut(size, 1, "size")?;
                 out[0] = states.get(state)?.serialized_size();
                 Ok(Status::Ok)
             })
         })
-    };
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_component::<I, _>(c, f, body) }
+    }
 }
 
 #[inline(always)]
-pub unsafe fn serialize_fm_ustate<I: Instances>(
+pub unsafe fn serialize_fm_ustate<M: Model>(
     c: Fmi2Component,
     state: Fmi2FmuState,
     bytes: *mut Fmi2Byte,
     size: usize,
 ) -> Fmi2Status {
     let f = Function::SerializeFmuState;
-    // The buffer is checked in `slice_mut`, the FMU state against the list.
-    let body = |states, fingerprint| {
-        on_instance!(<'s> |inst,
-                           f: Function,
-                           states: &'s mut FmuStates<Snapshot>,
-                           fingerprint: u64,
-                           state: Fmi2FmuState,
-                           bytes: *mut Fmi2Byte,
-                           size: usize|
-         -> Status {
-            inst.call(f, |_| {
+    // SAFETY: the buffer is checked in `slice_mut`, the FMU state against the list.
+    unsafe {
+        with_component::<M>(c, f, |comp| {
+            let states = &comp.fmu_states;
+            let fingerprint = comp.fingerprint;
+            comp.instance.call(f, |_| {
                 let snapshot = states.get(state)?;
                 let out = slice_mut(bytes as *mut u8, size, "serializedState")?;
                 snapshot.serialize_into(fingerprint, out)?;
                 Ok(Status::Ok)
             })
         })
-    };
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_component::<I, _>(c, f, body) }
+    }
 }
 
 #[inline(always)]
-pub unsafe fn de_serialize_fm_ustate<I: Instances>(
+pub unsafe fn de_serialize_fm_ustate<M: Model>(
     c: Fmi2Component,
     bytes: *const Fmi2Byte,
     size: usize,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
     let f = Function::DeSerializeFmuState;
-    // Both pointers are checked in `slice`/`slice_mut`, an existing FMU state in `FmuStates`.
-    let body = |states, fingerprint| {
-        on_instance!(<'s> |inst,
-                           f: Function,
-                           states: &'s mut FmuStates<Snapshot>,
-                           fingerprint: u64,
-                           bytes: *const Fmi2Byte,
-                           size: usize,
-                           state: *mut Fmi2FmuState|
-         -> Status {
-            inst.call(f, |inst| {
+    // SAFETY: both pointers are checked in `slice`/`slice_mut`, an existing FMU state in
+    // `FmuStates`.
+    unsafe {
+        with_component::<M>(c, f, |comp| {
+            let states = &mut comp.fmu_states;
+            let fingerprint = comp.fingerprint;
+            comp.instance.call(f, |inst| {
                 let out = &mut slice_mut(state, 1, "FMUstate")?[0];
                 if !out.is_null() {
                     states.get(*out)?;
@@ -991,25 +863,11 @@ pub unsafe fn de_serialize_fm_ustate<I: Instances>(
                 }
             })
         })
-    };
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_component::<I, _>(c, f, body) }
-}
-
-/// A function of the API this FMU does not provide (its capability flag says why).
-unsafe fn unsupported<I: Instances>(
-    c: Fmi2Component,
-    f: Function,
-    why: &'static str,
-) -> Fmi2Status {
-    let body =
-        on_instance!(|inst, f: Function, why: &'static str| -> Status { inst.unsupported(f, why) });
-    // SAFETY: only the component is touched.
-    unsafe { with_instance::<I>(c, f, body) }
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_directional_derivative<I: Instances>(
+pub unsafe fn get_directional_derivative<M: Model>(
     c: Fmi2Component,
     _v_unknown_ref: *const Fmi2ValueReference,
     _n_unknown: usize,
@@ -1020,11 +878,15 @@ pub unsafe fn get_directional_derivative<I: Instances>(
 ) -> Fmi2Status {
     let f = Function::GetDirectionalDerivative;
     // SAFETY: only the component is touched.
-    unsafe { unsupported::<I>(c, f, "providesDirectionalDerivative is false") }
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            inst.unsupported(f, "providesDirectionalDerivative is false")
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn set_real_input_derivatives<I: Instances>(
+pub unsafe fn set_real_input_derivatives<M: Model>(
     c: Fmi2Component,
     _vr: *const Fmi2ValueReference,
     _nvr: usize,
@@ -1033,11 +895,15 @@ pub unsafe fn set_real_input_derivatives<I: Instances>(
 ) -> Fmi2Status {
     let f = Function::SetRealInputDerivatives;
     // SAFETY: only the component is touched.
-    unsafe { unsupported::<I>(c, f, "canInterpolateInputs is false") }
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            inst.unsupported(f, "canInterpolateInputs is false")
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_real_output_derivatives<I: Instances>(
+pub unsafe fn get_real_output_derivatives<M: Model>(
     c: Fmi2Component,
     _vr: *const Fmi2ValueReference,
     _nvr: usize,
@@ -1046,24 +912,28 @@ pub unsafe fn get_real_output_derivatives<I: Instances>(
 ) -> Fmi2Status {
     let f = Function::GetRealOutputDerivatives;
     // SAFETY: only the component is touched.
-    unsafe { unsupported::<I>(c, f, "maxOutputDerivativeOrder is 0") }
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            inst.unsupported(f, "maxOutputDerivativeOrder is 0")
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn do_step<I: Instances>(
+pub unsafe fn do_step<M: Model>(
     c: Fmi2Component,
     current_communication_point: Fmi2Real,
     communication_step_size: Fmi2Real,
     _no_set_fmu_state_prior_to_current_point: Fmi2Boolean,
 ) -> Fmi2Status {
-    let (time, h) = (current_communication_point, communication_step_size);
-    let body = on_instance!(|inst, time: Fmi2Real, h: Fmi2Real| -> Status {
-        #[cfg(feature = "panic-probe")]
-        panic_probe(inst);
-        inst.do_step(time, h)
-    });
     // SAFETY: no pointers besides the component.
-    unsafe { with_instance::<I>(c, Function::DoStep, body) }
+    unsafe {
+        with_instance::<M>(c, Function::DoStep, |inst| {
+            #[cfg(feature = "panic-probe")]
+            panic_probe(inst);
+            inst.do_step(current_communication_point, communication_step_size)
+        })
+    }
 }
 
 /// The instance name that makes fmi2DoStep panic in a test build (`--features panic-probe`):
@@ -1076,7 +946,7 @@ pub const PANIC_PROBE_INSTANCE: &str = "fsmc-panic-probe";
 /// in the state where a step computes; in any other state fmi2DoStep refuses as usual.
 #[cfg(feature = "panic-probe")]
 #[inline(never)]
-fn panic_probe<M: Model>(inst: &Instance<M>) {
+fn panic_probe<M: Model>(inst: &FmuInstance<M>) {
     if inst.name() == PANIC_PROBE_INSTANCE && inst.state() == super::instance::State::StepComplete {
         let empty: [f64; 0] = [];
         let index = std::hint::black_box(1usize);
@@ -1085,128 +955,130 @@ fn panic_probe<M: Model>(inst: &Instance<M>) {
 }
 
 #[inline(always)]
-pub unsafe fn cancel_step<I: Instances>(c: Fmi2Component) -> Fmi2Status {
+pub unsafe fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    let f = Function::CancelStep;
     // SAFETY: only the component is touched. CancelStep is only legal in StepInProgress,
     // which this FMU never enters (every step completes synchronously).
-    unsafe { unsupported::<I>(c, Function::CancelStep, "canRunAsynchronuously is false") }
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            inst.unsupported(f, "canRunAsynchronuously is false")
+        })
+    }
 }
 
-/// The status getters whose `kind` has no value here: the out-pointer is checked, then the
-/// instance says so.
-unsafe fn status_unavailable<T, I: Instances>(
+/// The status getters: check the out-pointer, then ask the instance.
+unsafe fn status_query<T, M: Model>(
     c: Fmi2Component,
     f: Function,
     kind: Fmi2StatusKind,
     value: *mut T,
+    body: impl FnOnce(&mut FmuInstance<M>, StatusKind, &mut T) -> Status,
 ) -> Fmi2Status {
-    // The out-pointer is only checked, never written: its fault is found here, where its
-    // type is known.
-    // SAFETY: `slice_mut` checks the pointer and does not touch the element.
-    let fault = unsafe { slice_mut(value, 1, "value") }.err();
-    let body =
-        on_instance!(
-            |inst, f: Function, kind: Fmi2StatusKind, fault: Option<String>| -> Status {
-                match fault {
-                    None => inst.call(f, |inst| inst.status_unavailable(StatusKind::from_c(kind))),
-                    Some(e) => inst.call(f, |_| Err(e)),
-                }
-            }
-        );
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+    // SAFETY: the out-pointer is checked in `slice_mut`.
+    unsafe {
+        with_instance::<M>(c, f, |inst| match slice_mut(value, 1, "value") {
+            Ok(out) => body(inst, StatusKind::from_c(kind), &mut out[0]),
+            Err(e) => inst.call(f, |_| Err(e)),
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_status<I: Instances>(
+pub unsafe fn get_status<M: Model>(
     c: Fmi2Component,
     kind: Fmi2StatusKind,
     value: *mut Fmi2Status,
 ) -> Fmi2Status {
-    // SAFETY: checked in `status_unavailable`.
-    unsafe { status_unavailable::<_, I>(c, Function::GetStatus, kind, value) }
+    let f = Function::GetStatus;
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query::<_, M>(c, f, kind, value, |inst, kind, _| {
+            inst.call(f, |inst| inst.status_unavailable(kind))
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_real_status<I: Instances>(
+pub unsafe fn get_real_status<M: Model>(
     c: Fmi2Component,
     kind: Fmi2StatusKind,
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
-    let f = Function::GetRealStatus;
-    // The out-pointer is checked in `slice_mut`.
-    let body =
-        on_instance!(
-            |inst, f: Function, kind: Fmi2StatusKind, value: *mut Fmi2Real| -> Status {
-                match slice_mut(value, 1, "value") {
-                    Ok(out) => inst.get_real_status(StatusKind::from_c(kind), &mut out[0]),
-                    Err(e) => inst.call(f, |_| Err(e)),
-                }
-            }
-        );
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query::<_, M>(
+            c,
+            Function::GetRealStatus,
+            kind,
+            value,
+            Instance::get_real_status,
+        )
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_integer_status<I: Instances>(
+pub unsafe fn get_integer_status<M: Model>(
     c: Fmi2Component,
     kind: Fmi2StatusKind,
     value: *mut Fmi2Integer,
 ) -> Fmi2Status {
-    // SAFETY: checked in `status_unavailable`.
-    unsafe { status_unavailable::<_, I>(c, Function::GetIntegerStatus, kind, value) }
+    let f = Function::GetIntegerStatus;
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query::<_, M>(c, f, kind, value, |inst, kind, _| {
+            inst.call(f, |inst| inst.status_unavailable(kind))
+        })
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_boolean_status<I: Instances>(
+pub unsafe fn get_boolean_status<M: Model>(
     c: Fmi2Component,
     kind: Fmi2StatusKind,
     value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
-    let f = Function::GetBooleanStatus;
-    // The out-pointer is checked in `slice_mut`.
-    let body = on_instance!(|inst,
-                             f: Function,
-                             kind: Fmi2StatusKind,
-                             value: *mut Fmi2Boolean|
-     -> Status {
-        match slice_mut(value, 1, "value") {
-            Ok(out) => {
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query::<_, M>(
+            c,
+            Function::GetBooleanStatus,
+            kind,
+            value,
+            |inst, kind, out| {
                 let mut flag = false;
-                let status = inst.get_boolean_status(StatusKind::from_c(kind), &mut flag);
-                out[0] = if flag { FMI2_TRUE } else { FMI2_FALSE };
+                let status = inst.get_boolean_status(kind, &mut flag);
+                *out = if flag { FMI2_TRUE } else { FMI2_FALSE };
                 status
-            }
-            Err(e) => inst.call(f, |_| Err(e)),
-        }
-    });
-    // SAFETY: forwarded contract of `component`.
-    unsafe { with_instance::<I>(c, f, body) }
+            },
+        )
+    }
 }
 
 #[inline(always)]
-pub unsafe fn get_string_status<I: Instances>(
+pub unsafe fn get_string_status<M: Model>(
     c: Fmi2Component,
     kind: Fmi2StatusKind,
     value: *mut Fmi2String,
 ) -> Fmi2Status {
-    // SAFETY: checked in `status_unavailable`.
-    unsafe { status_unavailable::<_, I>(c, Function::GetStringStatus, kind, value) }
+    let f = Function::GetStringStatus;
+    // SAFETY: checked in `status_query`.
+    unsafe {
+        status_query::<_, M>(c, f, kind, value, |inst, kind, _| {
+            inst.call(f, |inst| inst.status_unavailable(kind))
+        })
+    }
 }
 
 /// Emits the 34 `#[no_mangle]` functions of the FMI 2.0 Co-Simulation API for the model type
-/// `$model`, whose models `$factory` ([`ModelFactory`]) creates in `fmi2Instantiate`. This
+/// `$model`, whose instances `$factory` ([`ModelFactory`]) creates in `fmi2Instantiate`. This
 /// is the one place a model meets the generic layer: the FMU's cdylib crate invokes it once.
-/// A binary of several model types names its [`Instances`] instead, an enum with one
-/// `Instance<M>` per type, and `$factory` creates a model of any of them.
 ///
 /// ```ignore
 /// fsmc_fmi_slave::export_fmu!(MyModel, my_factory);
-/// fsmc_fmi_slave::export_fmu!(instances: MyInstances, my_factory);
 /// ```
 #[macro_export]
 macro_rules! export_fmu {
-    (instances: $instances:ty, $factory:expr) => {
+    ($model:ty, $factory:expr) => {
         #[unsafe(no_mangle)]
         pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char {
             $crate::ffi::get_types_platform()
@@ -1229,7 +1101,7 @@ macro_rules! export_fmu {
         ) -> $crate::ffi::Fmi2Component {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe {
-                $crate::ffi::instantiate::<$instances>(
+                $crate::ffi::instantiate::<$model>(
                     $factory,
                     instance_name,
                     fmu_type,
@@ -1245,7 +1117,7 @@ macro_rules! export_fmu {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn fmi2FreeInstance(c: $crate::ffi::Fmi2Component) {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::free_instance::<$instances>(c) }
+            unsafe { $crate::ffi::free_instance::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
@@ -1257,7 +1129,7 @@ macro_rules! export_fmu {
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe {
-                $crate::ffi::set_debug_logging::<$instances>(c, logging_on, n_categories, categories)
+                $crate::ffi::set_debug_logging::<$model>(c, logging_on, n_categories, categories)
             }
         }
 
@@ -1272,7 +1144,7 @@ macro_rules! export_fmu {
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe {
-                $crate::ffi::setup_experiment::<$instances>(
+                $crate::ffi::setup_experiment::<$model>(
                     c,
                     tolerance_defined,
                     tolerance,
@@ -1288,7 +1160,7 @@ macro_rules! export_fmu {
             c: $crate::ffi::Fmi2Component,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::enter_initialization_mode::<$instances>(c) }
+            unsafe { $crate::ffi::enter_initialization_mode::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
@@ -1296,7 +1168,7 @@ macro_rules! export_fmu {
             c: $crate::ffi::Fmi2Component,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::exit_initialization_mode::<$instances>(c) }
+            unsafe { $crate::ffi::exit_initialization_mode::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
@@ -1304,7 +1176,7 @@ macro_rules! export_fmu {
             c: $crate::ffi::Fmi2Component,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::terminate::<$instances>(c) }
+            unsafe { $crate::ffi::terminate::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
@@ -1312,7 +1184,7 @@ macro_rules! export_fmu {
             c: $crate::ffi::Fmi2Component,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::reset::<$instances>(c) }
+            unsafe { $crate::ffi::reset::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
@@ -1323,7 +1195,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2Real,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_real::<$instances>(c, vr, nvr, value) }
+            unsafe { $crate::ffi::get_real::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1334,7 +1206,7 @@ macro_rules! export_fmu {
             value: *const $crate::ffi::Fmi2Real,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::set_real::<$instances>(c, vr, nvr, value) }
+            unsafe { $crate::ffi::set_real::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1345,7 +1217,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2Integer,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_integer::<$instances>(c, vr, nvr, value) }
+            unsafe { $crate::ffi::get_integer::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1356,7 +1228,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2Boolean,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_boolean::<$instances>(c, vr, nvr, value) }
+            unsafe { $crate::ffi::get_boolean::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1367,7 +1239,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2String,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_string::<$instances>(c, vr, nvr, value) }
+            unsafe { $crate::ffi::get_string::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1378,7 +1250,7 @@ macro_rules! export_fmu {
             value: *const $crate::ffi::Fmi2Integer,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::set_integer::<$instances>(c, vr, nvr, value) }
+            unsafe { $crate::ffi::set_integer::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1389,7 +1261,7 @@ macro_rules! export_fmu {
             value: *const $crate::ffi::Fmi2Boolean,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::set_boolean::<$instances>(c, vr, nvr, value) }
+            unsafe { $crate::ffi::set_boolean::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1400,7 +1272,7 @@ macro_rules! export_fmu {
             value: *const $crate::ffi::Fmi2String,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::set_string::<$instances>(c, vr, nvr, value) }
+            unsafe { $crate::ffi::set_string::<$model>(c, vr, nvr, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1409,7 +1281,7 @@ macro_rules! export_fmu {
             state: *mut $crate::ffi::Fmi2FmuState,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_fm_ustate::<$instances>(c, state) }
+            unsafe { $crate::ffi::get_fm_ustate::<$model>(c, state) }
         }
 
         #[unsafe(no_mangle)]
@@ -1418,7 +1290,7 @@ macro_rules! export_fmu {
             state: $crate::ffi::Fmi2FmuState,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::set_fm_ustate::<$instances>(c, state) }
+            unsafe { $crate::ffi::set_fm_ustate::<$model>(c, state) }
         }
 
         #[unsafe(no_mangle)]
@@ -1427,7 +1299,7 @@ macro_rules! export_fmu {
             state: *mut $crate::ffi::Fmi2FmuState,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::free_fm_ustate::<$instances>(c, state) }
+            unsafe { $crate::ffi::free_fm_ustate::<$model>(c, state) }
         }
 
         #[unsafe(no_mangle)]
@@ -1437,7 +1309,7 @@ macro_rules! export_fmu {
             size: *mut usize,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::serialized_fm_ustate_size::<$instances>(c, state, size) }
+            unsafe { $crate::ffi::serialized_fm_ustate_size::<$model>(c, state, size) }
         }
 
         #[unsafe(no_mangle)]
@@ -1448,7 +1320,7 @@ macro_rules! export_fmu {
             size: usize,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::serialize_fm_ustate::<$instances>(c, state, bytes, size) }
+            unsafe { $crate::ffi::serialize_fm_ustate::<$model>(c, state, bytes, size) }
         }
 
         #[unsafe(no_mangle)]
@@ -1459,7 +1331,7 @@ macro_rules! export_fmu {
             state: *mut $crate::ffi::Fmi2FmuState,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::de_serialize_fm_ustate::<$instances>(c, bytes, size, state) }
+            unsafe { $crate::ffi::de_serialize_fm_ustate::<$model>(c, bytes, size, state) }
         }
 
         #[unsafe(no_mangle)]
@@ -1474,7 +1346,7 @@ macro_rules! export_fmu {
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe {
-                $crate::ffi::get_directional_derivative::<$instances>(
+                $crate::ffi::get_directional_derivative::<$model>(
                     c,
                     _v_unknown_ref,
                     _n_unknown,
@@ -1496,7 +1368,7 @@ macro_rules! export_fmu {
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe {
-                $crate::ffi::set_real_input_derivatives::<$instances>(c, _vr, _nvr, _order, _value)
+                $crate::ffi::set_real_input_derivatives::<$model>(c, _vr, _nvr, _order, _value)
             }
         }
 
@@ -1510,7 +1382,7 @@ macro_rules! export_fmu {
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe {
-                $crate::ffi::get_real_output_derivatives::<$instances>(c, _vr, _nvr, _order, _value)
+                $crate::ffi::get_real_output_derivatives::<$model>(c, _vr, _nvr, _order, _value)
             }
         }
 
@@ -1523,7 +1395,7 @@ macro_rules! export_fmu {
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
             unsafe {
-                $crate::ffi::do_step::<$instances>(
+                $crate::ffi::do_step::<$model>(
                     c,
                     current_communication_point,
                     communication_step_size,
@@ -1537,7 +1409,7 @@ macro_rules! export_fmu {
             c: $crate::ffi::Fmi2Component,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::cancel_step::<$instances>(c) }
+            unsafe { $crate::ffi::cancel_step::<$model>(c) }
         }
 
         #[unsafe(no_mangle)]
@@ -1547,7 +1419,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2Status,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_status::<$instances>(c, kind, value) }
+            unsafe { $crate::ffi::get_status::<$model>(c, kind, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1557,7 +1429,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2Real,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_real_status::<$instances>(c, kind, value) }
+            unsafe { $crate::ffi::get_real_status::<$model>(c, kind, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1567,7 +1439,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2Integer,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_integer_status::<$instances>(c, kind, value) }
+            unsafe { $crate::ffi::get_integer_status::<$model>(c, kind, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1577,7 +1449,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2Boolean,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_boolean_status::<$instances>(c, kind, value) }
+            unsafe { $crate::ffi::get_boolean_status::<$model>(c, kind, value) }
         }
 
         #[unsafe(no_mangle)]
@@ -1587,10 +1459,7 @@ macro_rules! export_fmu {
             value: *mut $crate::ffi::Fmi2String,
         ) -> $crate::ffi::Fmi2Status {
             // SAFETY: the caller's contract is the FMI standard's, forwarded unchanged.
-            unsafe { $crate::ffi::get_string_status::<$instances>(c, kind, value) }
+            unsafe { $crate::ffi::get_string_status::<$model>(c, kind, value) }
         }
-    };
-    ($model:ty, $factory:expr) => {
-        $crate::export_fmu!(instances: $crate::Instance<$model>, $factory);
     };
 }

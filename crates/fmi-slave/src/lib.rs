@@ -2,7 +2,6 @@
 //! [`Model`] trait and their [`VariableTable`]; nothing here is about sliding modes.
 
 mod access;
-pub mod dispatch;
 pub mod ffi;
 pub mod ffi3;
 pub mod fmi3;
@@ -15,7 +14,6 @@ pub mod time;
 pub mod uri;
 pub mod variables;
 
-pub use dispatch::{Instances, Visit};
 pub use fsmc_fmi::{BaseType3, FmiVersion};
 pub use handles::{Matrix, Scalar, Vector};
 pub use instance::{Function, Instance, LOG_CATEGORIES, LogSink, Naming, State, Status};

@@ -5,16 +5,14 @@
 
 #![forbid(unsafe_code)]
 
-use fsmc_fmi_slave::{
-    Instance, Instances, Log, LogSink, Model, RestoredTimes, Step, VariableTable, Visit,
-};
+use fsmc_fmi_slave::{Log, Model, RestoredTimes, Step, VariableTable};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The list of models: `Variant: "kind", accessor => its design type` (which names its
 /// [`Model`]).
-/// Generates [`Kind`], [`DesignFile`] (a serde enum tagged on `kind`), [`AnyModel`],
-/// [`AnyInstance`] and the dispatch over them. The leading `$` lets the generated dispatch macros have parameters.
+/// Generates [`Kind`], [`DesignFile`] (a serde enum tagged on `kind`), [`AnyModel`] and the
+/// dispatch over them. The leading `$` lets the generated dispatch macros have parameters.
 macro_rules! models {
     ($d:tt; $($variant:ident: $name:literal, $as:ident => $design:ty),* $(,)?) => {
         /// Which model a design file describes: its `kind` key.
@@ -89,35 +87,6 @@ macro_rules! models {
             ($d self_:expr, $d m:ident => $d call:expr) => {
                 match $d self_ { $(AnyModel::$variant($d m) => $d call,)* }
             };
-        }
-
-        /// An FMI 2.0 instance of one of the shipped models, as its own type: the FMI
-        /// functions find the variant once, at their top, and everything under it is
-        /// compiled for that one model (no test of the model inside `fmi2GetReal` or
-        /// `fmi2DoStep`). The tag is a byte in front of the instance: one load and compare.
-        #[repr(u8)]
-        pub enum AnyInstance {
-            $($variant(Instance<<$design as ModelDesign>::Model>),)*
-        }
-
-        impl Instances for AnyInstance {
-            type Model = AnyModel;
-            fn create(
-                name: &str,
-                model: AnyModel,
-                sink: Box<dyn LogSink>,
-                logging_on: bool,
-            ) -> AnyInstance {
-                match model {
-                    $(AnyModel::$variant(m) => {
-                        AnyInstance::$variant(Instance::new(name, m, sink, logging_on))
-                    })*
-                }
-            }
-            #[inline(always)]
-            fn visit<V: Visit>(&mut self, visitor: V) -> V::Output {
-                match self { $(AnyInstance::$variant(i) => visitor.visit(i),)* }
-            }
         }
 
         /// The model a checked design file describes.
