@@ -261,10 +261,17 @@ const STATE_AT: usize = 20;
 const FLAGS_AT: usize = 22;
 const TIME_AT: usize = 31;
 const LAST_TIME_AT: usize = 39;
-const VALUES_AT: usize = 51;
+const VALUES_AT: usize = 59;
+
+/// Offsets in the FSMC's model state: the controller's eight numbers, then the sample clock
+/// (start, counter, due flag), then the four held outputs (u first).
+const CLOCK_START: usize = 64;
+const CLOCK_COUNTER: usize = 72;
+const CLOCK_DUE: usize = 80;
+const HELD_U: usize = 88;
 
 fn model_state_at(bytes: &[u8]) -> usize {
-    let n = u32::from_le_bytes(bytes[47..51].try_into().unwrap()) as usize;
+    let n = u32::from_le_bytes(bytes[VALUES_AT - 4..VALUES_AT].try_into().unwrap()) as usize;
     VALUES_AT + 8 * n + 4
 }
 
@@ -376,31 +383,33 @@ fn crafted_fmu_states_are_refused_and_change_nothing() {
         ("u beyond u_max", Box::new(move |b| put_f64(b, m, 5.0))),
         ("u NaN", Box::new(move |b| put_f64(b, m, f64::NAN))),
         ("started = 0.5", Box::new(move |b| put_f64(b, m + 16, 0.5))),
-        // The sample clock after the controller's four numbers: start, counter, due flag,
-        // then the four held outputs.
         (
             "a sample counter that is no whole number",
-            Box::new(move |b| put_f64(b, m + 40, 20.5)),
+            Box::new(move |b| put_f64(b, m + CLOCK_COUNTER, 20.5)),
         ),
         (
             "a sample clock flag 2",
-            Box::new(move |b| put_f64(b, m + 48, 2.0)),
+            Box::new(move |b| put_f64(b, m + CLOCK_DUE, 2.0)),
         ),
         (
             "a sample clock started long after the start time",
-            Box::new(move |b| put_f64(b, m + 32, 1000.0)),
+            Box::new(move |b| put_f64(b, m + CLOCK_START, 1000.0)),
         ),
         (
             "a sample clock started a sample period early",
-            Box::new(move |b| put_f64(b, m + 32, -0.01)),
+            Box::new(move |b| put_f64(b, m + CLOCK_START, -0.01)),
         ),
         (
             "a sample counter that does not belong to the time",
-            Box::new(move |b| put_f64(b, m + 40, 3.0)),
+            Box::new(move |b| put_f64(b, m + CLOCK_COUNTER, 3.0)),
+        ),
+        (
+            "the sample due at the time marked not due",
+            Box::new(move |b| put_f64(b, m + CLOCK_DUE, 0.0)),
         ),
         (
             "a held output NaN",
-            Box::new(move |b| put_f64(b, m + 56, f64::NAN)),
+            Box::new(move |b| put_f64(b, m + HELD_U, f64::NAN)),
         ),
         (
             "C with C*B = 0",
@@ -426,6 +435,15 @@ fn crafted_fmu_states_are_refused_and_change_nothing() {
         let mut twin = run(&fx, "twin", steps / 2);
         let status = restore_bytes(&target, &forged);
         assert_eq!(status, ERROR, "{what}: accepted: {}", target.log_text());
+        let reason = FORGERY_REASONS
+            .iter()
+            .find(|(name, _)| name == what)
+            .map_or_else(|| panic!("no reason listed for {what}"), |(_, r)| *r);
+        assert!(
+            target.last_log().contains(reason),
+            "{what}: refused for another reason than \"{reason}\": {}",
+            target.last_log()
+        );
         assert_eq!(target.get_vec(&outputs), twin.get_vec(&outputs), "{what}");
         for k in steps / 2..steps / 2 + 5 {
             let t = k as f64 * 0.01;
@@ -451,6 +469,100 @@ fn crafted_fmu_states_are_refused_and_change_nothing() {
     let t = steps as f64 * 0.01;
     assert_eq!(target.step(t, 0.5), OK, "{}", target.log_text());
 }
+
+/// A sample clock whose flag does not fit the time is refused by the clock's own check, also
+/// when no output read pins the flag (the outputs stale, so the layer recomputes them).
+#[test]
+fn a_sample_clock_flag_that_does_not_fit_the_time_is_refused() {
+    let fx = Fixture::new("FSMC_Heading");
+    // Steps of the sample period: after each, the next sample is due at its end.
+    let source = run(&fx, "source", 20);
+    let genuine = serialized_state(&source);
+    assert_ne!(genuine[FLAGS_AT], 0, "the outputs are stale");
+    let m = model_state_at(&genuine);
+    let target = run(&fx, "target", 0);
+    assert_eq!(
+        restore_bytes(&target, &genuine),
+        OK,
+        "{}",
+        target.log_text()
+    );
+    let forged = forge(&genuine, |b| put_f64(b, m + CLOCK_DUE, 0.0));
+    let target = run(&fx, "target", 0);
+    assert_eq!(restore_bytes(&target, &forged), ERROR);
+    assert!(
+        target.last_log().contains("does not belong to time"),
+        "{}",
+        target.log_text()
+    );
+}
+
+/// What the refusal of each forgery above says (a forgery refused for another reason did not
+/// test its check).
+const FORGERY_REASONS: [(&str, &str); 23] = [
+    ("state Fatal", "not one an instance of this FMU can save"),
+    (
+        "state StepInProgress",
+        "not one an instance of this FMU can save",
+    ),
+    (
+        "state StepFailed",
+        "not one an instance of this FMU can save",
+    ),
+    (
+        "state StepCanceled",
+        "not one an instance of this FMU can save",
+    ),
+    (
+        "Instantiated with a configured model",
+        "in state Instantiated",
+    ),
+    (
+        "last successful time apart from the time",
+        "last successful time 5e-1 differs",
+    ),
+    ("time before the start", "time -1e0 in state StepComplete"),
+    ("time NaN", "not finite"),
+    (
+        "model state without a model",
+        "a model state without a configured model",
+    ),
+    ("a forged output", "is not what its model state gives"),
+    ("u beyond u_max", "u = 5 lies outside [u_min, u_max]"),
+    ("u NaN", "u = NaN"),
+    ("started = 0.5", "started = 0.5"),
+    (
+        "a sample counter that is no whole number",
+        "sample counter 2.05e1 is not a whole number",
+    ),
+    (
+        "a sample clock flag 2",
+        "sample clock flag 2 is neither 0 nor 1",
+    ),
+    (
+        "a sample clock started long after the start time",
+        "sample clock started at 1e3",
+    ),
+    (
+        "a sample clock started a sample period early",
+        "sample clock started at -1e-2",
+    ),
+    (
+        "a sample counter that does not belong to the time",
+        "sample counter 3 (next sample",
+    ),
+    (
+        "the sample due at the time marked not due",
+        "due: false) does not belong to time",
+    ),
+    ("a held output NaN", "a held output is NaN"),
+    ("C with C*B = 0", "C*B = 0"),
+    ("law = 7", ") = 7 is not a value of type Integer"),
+    (
+        "u0 outside the limits",
+        "u0 = 3 lies outside the actuator limits",
+    ),
+];
 
 /// Value references of FSMC_Heading by name (for the closures above).
 fn fx_vr_static(name: &str) -> usize {

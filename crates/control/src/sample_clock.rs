@@ -234,8 +234,11 @@ impl SampleClock {
     /// that has not started belongs to an instance that has not stepped (`time ==
     /// start_time`); a started one began at the start time (within `tolerance`, the time
     /// tolerance of the steps), and its counter is the one the steps up to `time` leave: the
-    /// next sample not before `time` (minus half a period) and no more than a period after
-    /// it, the last one taken before it, a due sample at `time`.
+    /// next sample no more than a period after `time`, the last one taken before it, and the
+    /// flag as a step ending at `time` sets it. A due sample lies at `time`, within the
+    /// larger of `tolerance` and [`SNAP`] periods (the most a step's own tolerance can be:
+    /// `tolerance` is at least the time tolerance of any step ending at `time`); a sample not
+    /// due lies after `time`.
     pub fn check_times(&self, start_time: f64, time: f64, tolerance: f64) -> Result<(), String> {
         let Some(start) = self.start else {
             return if time == start_time {
@@ -251,14 +254,18 @@ impl SampleClock {
                 "sample clock started at {start:e}, but the instance started at {start_time:e} (time {time:e})"
             ));
         }
-        let half = 0.5 * self.period;
         let next = Self::instant(start, self.period, self.next);
         let last = Self::instant(start, self.period, self.next.saturating_sub(1));
+        let snapped = tolerance.max(SNAP * self.period);
+        let flag_fits = if self.due {
+            (next - time).abs() <= snapped
+        } else {
+            next > time
+        };
         let counted = self.next >= 1
-            && next >= time - half - tolerance
             && next <= time + self.period + tolerance
             && last < time + tolerance
-            && (!self.due || (next - time).abs() <= half);
+            && flag_fits;
         if !counted {
             return Err(format!(
                 "sample counter {} (next sample at {next:e}, due: {}) does not belong to time {time:e}",
@@ -288,15 +295,42 @@ mod tests {
 
     /// Runs `steps` communication steps of a host that passes `t_j` and `h_j` (from `grid`)
     /// and checks that every sample is taken exactly once, inside the step it belongs to.
+    /// After each step the clock passes `check_times` at the step's end, and the same clock
+    /// with its flag flipped does not wherever the times tell the flag: a due sample at or
+    /// before the end, a sample not due more than [`SNAP`] periods after it (a forgery
+    /// closer than that moves a sample by less than the snap).
     fn run(ts: f64, steps: u64, grid: impl Fn(u64) -> (f64, f64)) -> u64 {
         let mut clock = SampleClock::new(ts);
         let mut total = 0;
+        let start = grid(0).0;
         for j in 0..steps {
             let (t, h) = grid(j);
             let before = clock.next();
             let was_due = clock.due();
             let n = clock.step(t, h, tolerance(t, h)).unwrap();
             assert_eq!(clock.next(), before + n);
+            let end = t + h;
+            let restore_tolerance = tolerance(start, end - start);
+            if let Err(e) = clock.check_times(start, end, restore_tolerance) {
+                panic!("step {j}: the clock after it fails its own check: {e}");
+            }
+            let flipped = SampleClock {
+                due: !clock.due,
+                ..clock
+            };
+            let next_at = SampleClock::instant(start, ts, clock.next);
+            let told = if clock.due {
+                next_at <= end
+            } else {
+                next_at - end > restore_tolerance.max(SNAP * ts)
+            };
+            if told {
+                assert!(
+                    flipped.check_times(start, end, restore_tolerance).is_err(),
+                    "step {j}: the flag flipped to {} at {end:e} (next sample at {next_at:e}) passes",
+                    flipped.due
+                );
+            }
             let tol = snapped(t, h, ts);
             // Each sample taken lies in [t - tol, t + h - tol), or is the one due at t.
             for k in before..before + n {
