@@ -169,10 +169,47 @@ fn draw_time_panels<'a>(
             .margin_right(24)
             .x_label_area_size(30)
             .y_label_area_size(60);
+        // The y axis, and where a value lies on it (0 at the bottom, 1 at the top).
+        let (ylo, yhi) = if panel.log_abs {
+            (lo, if hi <= lo { lo * 10.0 } else { hi * 1.5 })
+        } else {
+            let pad = ((hi - lo) * 0.05).max(1e-12);
+            (lo - pad, hi + pad)
+        };
+        let axis = |v: f64| if panel.log_abs { v.log10() } else { v };
+        let (alo, ahi) = (axis(ylo), axis(yhi));
+        let span = (to - from).max(f64::MIN_POSITIVE);
+        let polylines: Vec<Vec<(f64, f64)>> = series
+            .iter()
+            .map(|(_, v)| {
+                t.iter()
+                    .zip(v)
+                    .map(|(t, v)| ((t - from) / span, (axis(*v) - alo) / (ahi - alo)))
+                    .collect()
+            })
+            .collect();
+        let labels: Vec<String> = series
+            .iter()
+            .map(|(name, _)| {
+                if panel.log_abs {
+                    format!("|{name}|")
+                } else {
+                    name.to_string()
+                }
+            })
+            .collect();
+        let names: Vec<&str> = labels.iter().map(String::as_str).collect();
+        // The plotting area: the panel less the margins, the label areas and the caption.
+        let (aw, ah) = area.dim_in_pixel();
+        let plot = (
+            f64::from(aw) - 8.0 - 24.0 - 60.0,
+            f64::from(ah) - 16.0 - 30.0 - f64::from(size) - 8.0,
+        );
+        let place = legend_place(legend_box(&names), plot, &polylines);
+        let top = stretched(alo, ahi, place.headroom);
         if panel.log_abs {
-            let hi = if hi <= lo { lo * 10.0 } else { hi * 1.5 };
             let mut chart = builder
-                .build_cartesian_2d(from..to, (lo..hi).log_scale())
+                .build_cartesian_2d(from..to, (ylo..10f64.powf(top)).log_scale())
                 .map_err(|e| err(&e))?;
             chart
                 .configure_mesh()
@@ -181,11 +218,10 @@ fn draw_time_panels<'a>(
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
                 .map_err(|e| err(&e))?;
-            draw_lines(&mut chart, t, &series, |name| format!("|{name}|")).map_err(|e| err(&e))?;
+            draw_lines(&mut chart, t, &series, &labels, place).map_err(|e| err(&e))?;
         } else {
-            let pad = ((hi - lo) * 0.05).max(1e-12);
             let mut chart = builder
-                .build_cartesian_2d(from..to, (lo - pad)..(hi + pad))
+                .build_cartesian_2d(from..to, ylo..top)
                 .map_err(|e| err(&e))?;
             chart
                 .configure_mesh()
@@ -193,7 +229,7 @@ fn draw_time_panels<'a>(
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
                 .map_err(|e| err(&e))?;
-            draw_lines(&mut chart, t, &series, str::to_string).map_err(|e| err(&e))?;
+            draw_lines(&mut chart, t, &series, &labels, place).map_err(|e| err(&e))?;
         }
     }
     root.present().map_err(|e| err(&e))?;
@@ -209,23 +245,25 @@ fn draw_lines<'a, Y>(
     >,
     t: &[f64],
     series: &[(&str, Vec<f64>)],
-    label: impl Fn(&str) -> String,
+    labels: &[String],
+    place: LegendPlace,
 ) -> Result<(), DrawingAreaErrorKind<std::io::Error>>
 where
     Y: Ranged<ValueType = f64>,
 {
-    for (i, (name, values)) in series.iter().enumerate() {
+    for (i, ((_, values), label)) in series.iter().zip(labels).enumerate() {
         let color = COLORS[i % COLORS.len()];
         chart
             .draw_series(LineSeries::new(
                 t.iter().copied().zip(values.iter().copied()),
                 color.stroke_width(1),
             ))?
-            .label(label(name))
+            .label(label.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
     }
     chart
         .configure_series_labels()
+        .position(place.position())
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()
@@ -282,6 +320,42 @@ fn draw_xy_panels(
             (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
         }
         let (px, py) = (((x1 - x0) * 0.05).max(1e-12), ((y1 - y0) * 0.05).max(1e-12));
+        let (ax0, ax1, ay0, mut ay1) = (x0 - px, x1 + px, y0 - py, y1 + py);
+        let stride = panel.stride.max(1);
+        let names: Vec<&str> = panel
+            .curves
+            .iter()
+            .map(|(name, _, _)| name.as_str())
+            .chain(panel.lines.iter().map(|(name, _, _)| name.as_str()))
+            .filter(|name| !name.is_empty())
+            .collect();
+        let fraction = |(x, y): (f64, f64)| ((x - ax0) / (ax1 - ax0), (y - ay0) / (ay1 - ay0));
+        let polylines: Vec<Vec<(f64, f64)>> = panel
+            .curves
+            .iter()
+            .map(|(_, x, y)| {
+                x.iter()
+                    .zip(y.iter())
+                    .step_by(stride)
+                    .map(|(x, y)| fraction((*x, *y)))
+                    .collect()
+            })
+            .chain(
+                panel
+                    .lines
+                    .iter()
+                    .map(|(_, a, b)| vec![fraction(*a), fraction(*b)]),
+            )
+            .collect();
+        // The plotting area: the panel less the margins, the label areas and the caption.
+        let (aw, ah) = area.dim_in_pixel();
+        let caption = f64::from(fitted(panel.title, 520, 16)) + 8.0;
+        let plot = (
+            f64::from(aw) - 8.0 - 24.0 - 50.0,
+            f64::from(ah) - 16.0 - 35.0 - caption,
+        );
+        let place = legend_place(legend_box(&names), plot, &polylines);
+        ay1 = stretched(ay0, ay1, place.headroom);
         let mut chart = ChartBuilder::on(area)
             .caption(panel.title, ("sans-serif", fitted(panel.title, 520, 16)))
             .margin(8)
@@ -289,7 +363,7 @@ fn draw_xy_panels(
             .margin_right(24)
             .x_label_area_size(35)
             .y_label_area_size(50)
-            .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
+            .build_cartesian_2d(ax0..ax1, ay0..ay1)
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
@@ -298,7 +372,6 @@ fn draw_xy_panels(
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(|e| err(&e))?;
-        let stride = panel.stride.max(1);
         let mut legend = false;
         for (i, (name, x, y)) in panel.curves.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
@@ -336,6 +409,7 @@ fn draw_xy_panels(
         if legend {
             chart
                 .configure_series_labels()
+                .position(place.position())
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .draw()
@@ -478,9 +552,171 @@ fn draw_histograms(
     Ok(())
 }
 
+/// Where a panel's legend goes (an index into [`LEGEND_PLACES`]), and how much of the
+/// panel's height (a fraction) is kept free above the data for it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LegendPlace {
+    place: usize,
+    headroom: f64,
+}
+
+/// The places tried, as `(column, row)` (0 left or top, 1 middle, 2 right or bottom);
+/// plotters' default, the middle right, first (so a legend that covers nothing stays where
+/// it always was).
+const LEGEND_PLACES: [(u8, u8); 8] = [
+    (2, 1),
+    (2, 0),
+    (0, 0),
+    (2, 2),
+    (0, 2),
+    (0, 1),
+    (1, 0),
+    (1, 2),
+];
+/// The upper right: where the legend goes above the data.
+const UPPER_RIGHT: usize = 1;
+
+impl LegendPlace {
+    fn position(self) -> SeriesLabelPosition {
+        use SeriesLabelPosition::*;
+        match LEGEND_PLACES[self.place] {
+            (0, 0) => UpperLeft,
+            (1, 0) => UpperMiddle,
+            (2, 0) => UpperRight,
+            (0, 1) => MiddleLeft,
+            (1, 1) => MiddleMiddle,
+            (0, 2) => LowerLeft,
+            (1, 2) => LowerMiddle,
+            (2, 2) => LowerRight,
+            _ => MiddleRight,
+        }
+    }
+}
+
+/// The legend's box for `names` in plotters' default label font, in pixels, as plotters
+/// sizes it (text, the 30 px legend mark, a 10 px margin on each side).
+fn legend_box(names: &[&str]) -> (f64, f64) {
+    let font: TextStyle = ("sans-serif", 12).into_font().into();
+    let mut text = MultiLineText::<_, &str>::new((0, 0), &font);
+    for name in names {
+        text.push_line(*name);
+    }
+    let (w, h) = text.estimate_dimension().unwrap_or((
+        7 * names.iter().map(|n| n.chars().count()).max().unwrap_or(0) as i32,
+        14 * names.len() as i32,
+    ));
+    (f64::from(w) + 30.0 + 20.0, f64::from(h) + 20.0)
+}
+
+/// The first of [`LEGEND_PLACES`] where a box of `size` pixels covers none of the drawn
+/// points in a plotting area of `area` pixels (`curves`: polylines with coordinates as
+/// fractions of the axes, 0 to 1 from the lower left). If every place covers some, the box
+/// goes to the upper right above the data (the y axis stretched by its height), unless that
+/// would take more than half the area: then the place that covers the fewest.
+fn legend_place(size: (f64, f64), area: (f64, f64), curves: &[Vec<(f64, f64)>]) -> LegendPlace {
+    let (w, h) = size;
+    let (width, height) = area;
+    // The box's upper left corner, as plotters lays it out.
+    let corner = |place: usize| -> (f64, f64) {
+        let (column, row) = LEGEND_PLACES[place];
+        let at = |index: u8, extent: f64, size: f64| match index {
+            0 => 5.0,
+            1 => (extent - size) / 2.0,
+            _ => extent - size - 5.0,
+        };
+        (at(column, width, w), at(row, height, h))
+    };
+    // Points 3 px apart along every segment, so that a line crossing a box is seen.
+    let mut points = Vec::new();
+    for curve in curves {
+        let pixels: Vec<(f64, f64)> = curve
+            .iter()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|&(x, y)| (x * width, (1.0 - y) * height))
+            .collect();
+        points.extend(pixels.first());
+        for pair in pixels.windows(2) {
+            let ((x0, y0), (x1, y1)) = (pair[0], pair[1]);
+            let steps = ((x1 - x0).hypot(y1 - y0) / 3.0).ceil().clamp(1.0, 1e4) as usize;
+            points.extend((1..=steps).map(|k| {
+                let f = k as f64 / steps as f64;
+                (x0 + f * (x1 - x0), y0 + f * (y1 - y0))
+            }));
+        }
+    }
+    let covered = |place: usize| {
+        let (x, y) = corner(place);
+        points
+            .iter()
+            .filter(|(px, py)| {
+                *px >= x - 2.0 && *px <= x + w + 2.0 && *py >= y - 2.0 && *py <= y + h + 2.0
+            })
+            .count()
+    };
+    let counts: Vec<usize> = (0..LEGEND_PLACES.len()).map(covered).collect();
+    if let Some(place) = counts.iter().position(|&c| c == 0) {
+        return LegendPlace {
+            place,
+            headroom: 0.0,
+        };
+    }
+    let headroom = (h + 10.0) / height;
+    if headroom <= 0.5 {
+        return LegendPlace {
+            place: UPPER_RIGHT,
+            headroom,
+        };
+    }
+    let fewest = (0..LEGEND_PLACES.len())
+        .min_by_key(|&k| counts[k])
+        .unwrap_or(0);
+    LegendPlace {
+        place: fewest,
+        headroom: 0.0,
+    }
+}
+
+/// `hi` moved up so that `[lo, hi]` fills the lower `1 − headroom` of the axis.
+fn stretched(lo: f64, hi: f64, headroom: f64) -> f64 {
+    lo + (hi - lo) / (1.0 - headroom)
+}
+
 #[cfg(test)]
 mod tests {
-    use super::fitted;
+    use super::{LegendPlace, UPPER_RIGHT, fitted, legend_place};
+
+    #[test]
+    fn the_legend_goes_where_it_covers_no_line() {
+        let (size, area) = ((120.0, 60.0), (400.0, 300.0));
+        let free = |place| LegendPlace {
+            place,
+            headroom: 0.0,
+        };
+        // Nothing drawn: plotters' default, the middle right.
+        assert_eq!(legend_place(size, area, &[]), free(0));
+        // A line across the middle: a corner, the upper right first.
+        let middle = vec![(0.0, 0.5), (1.0, 0.5)];
+        assert_eq!(legend_place(size, area, &[middle.clone()]), free(1));
+        // A diagonal from the lower left to the upper right as well: the upper left.
+        let diagonal = vec![(0.0, 0.0), (1.0, 1.0)];
+        assert_eq!(
+            legend_place(size, area, &[middle.clone(), diagonal]),
+            free(2)
+        );
+        // Lines everywhere: above the data, with the box's height (and 10 px) kept free.
+        let grid: Vec<Vec<(f64, f64)>> = (0..=10)
+            .map(|k| vec![(0.0, k as f64 / 10.0), (1.0, k as f64 / 10.0)])
+            .collect();
+        let place = legend_place(size, area, &grid);
+        assert_eq!(place.place, UPPER_RIGHT);
+        assert!((place.headroom - 70.0 / 300.0).abs() < 1e-12, "{place:?}");
+        // A box taller than half the area is not given headroom: the place covering least.
+        let place = legend_place((120.0, 200.0), area, &[middle]);
+        assert_eq!(place.headroom, 0.0);
+        // Non-finite points are left out, not counted.
+        let place = legend_place(size, area, &[vec![(f64::NAN, 0.5), (f64::INFINITY, 0.5)]]);
+        assert_eq!(place, free(0));
+    }
 
     #[test]
     fn long_titles_get_a_smaller_font_that_fits() {
