@@ -696,7 +696,10 @@ mod tests {
         assert_eq!(legend_place(size, area, &[]), free(0));
         // A line across the middle: a corner, the upper right first.
         let middle = vec![(0.0, 0.5), (1.0, 0.5)];
-        assert_eq!(legend_place(size, area, &[middle.clone()]), free(1));
+        assert_eq!(
+            legend_place(size, area, std::slice::from_ref(&middle)),
+            free(1)
+        );
         // A diagonal from the lower left to the upper right as well: the upper left.
         let diagonal = vec![(0.0, 0.0), (1.0, 1.0)];
         assert_eq!(
