@@ -160,6 +160,21 @@ fn products_side_by_side<const N: usize>(rows: &[[f64; 4]], inputs: &[f64]) -> [
     }
 }
 
+/// [`products_side_by_side`] for an order other than 2 (out of line: the usual order is
+/// told from the others by one test).
+#[inline(never)]
+fn products_of_any_order(rows: &[[f64; 4]], inputs: &[f64]) -> [f64; 4] {
+    match rows.len() {
+        1 => products_side_by_side::<1>(rows, inputs),
+        3 => products_side_by_side::<3>(rows, inputs),
+        4 => products_side_by_side::<4>(rows, inputs),
+        n => {
+            let (x, x_ref) = inputs[..2 * n].split_at(n);
+            products(rows, x, x_ref)
+        }
+    }
+}
+
 #[inline(always)]
 fn products(rows: &[[f64; 4]], x: &[f64], x_ref: &[f64]) -> [f64; 4] {
     let mut sums = [-0.0; 4];
@@ -319,15 +334,10 @@ impl Fsmc {
     /// one length test for both. Panics if `inputs` holds fewer than twice the order.
     #[inline(always)]
     pub fn evaluate_side_by_side(&self, inputs: &[f64]) -> Evaluation {
-        let products = match self.rows.len() {
-            1 => products_side_by_side::<1>(&self.rows, inputs),
-            2 => products_side_by_side::<2>(&self.rows, inputs),
-            3 => products_side_by_side::<3>(&self.rows, inputs),
-            4 => products_side_by_side::<4>(&self.rows, inputs),
-            n => {
-                let (x, x_ref) = inputs[..2 * n].split_at(n);
-                products(&self.rows, x, x_ref)
-            }
+        let products = if self.rows.len() == 2 {
+            products_side_by_side::<2>(&self.rows, inputs)
+        } else {
+            products_of_any_order(&self.rows, inputs)
         };
         self.evaluate_with(products)
     }
