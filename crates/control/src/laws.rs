@@ -392,6 +392,7 @@ impl Baseline {
 
 /// Any of the laws behind one interface.
 #[derive(Clone, Debug)]
+#[repr(u8)]
 pub enum Controller {
     Fsmc(Fsmc),
     #[cfg(feature = "std")]
