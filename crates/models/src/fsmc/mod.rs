@@ -594,6 +594,49 @@ impl Model for FsmcModel {
     #[inline(always)]
     fn do_step(
         &mut self,
+        step: Step,
+        values: &[f64],
+        calculated: bool,
+        log: &mut dyn Log,
+    ) -> Result<(), String> {
+        // The usual step (the FSMC with a sample clock, one sample) in full here; any other
+        // goes whole to `do_step_in_general`, which plans it again (`plan` changes nothing,
+        // so the same plan, or the same refusal). The usual path's values then do not live
+        // across the rarer paths' calls, which spilled them to the stack.
+        if let Some(Running {
+            controller: Controller::Fsmc(fsmc),
+            clock: Some(clock),
+            held,
+            ..
+        }) = &mut self.running
+        {
+            let planned = clock
+                .plan(step.time, step.h, step.tolerance)
+                .map_err(|e| e.to_string())?;
+            if planned.taken == 1 {
+                let current = calculated && self.last_evaluation.current;
+                self.last_evaluation.clear();
+                let stored = &self.last_evaluation.evaluation;
+                let ts = clock.period();
+                if current {
+                    sample_fsmc(fsmc, held, stored, ts)?;
+                } else {
+                    let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
+                    sample_fsmc(fsmc, held, &evaluation, ts)?;
+                }
+                clock.commit(planned);
+                return Ok(());
+            }
+        }
+        self.do_step_in_general(step, values, calculated, log)
+    }
+}
+
+impl FsmcModel {
+    /// [`Model::do_step`] for any law, clock and number of samples.
+    #[inline(never)]
+    fn do_step_in_general(
+        &mut self,
         Step { time, h, tolerance }: Step,
         values: &[f64],
         calculated: bool,
