@@ -502,31 +502,21 @@ impl Model for FsmcModel {
 
     #[inline(always)]
     fn calculate(&mut self, _time: f64, values: &mut [f64]) {
-        let Some(running) = &self.running else {
+        // The usual calculation (the FSMC at a sample instant of its clock) told by three
+        // tests; any other (no clock, between samples, another law) in `calculate_in_general`.
+        if let Some(Running {
+            controller: Controller::Fsmc(fsmc),
+            clock: Some(clock),
+            ..
+        }) = &self.running
+            && clock.due()
+        {
+            let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
+            self.last_evaluation.set_fsmc(&evaluation);
+            write_outputs(values, evaluation.signals);
             return;
-        };
-        let v = &self.vars;
-        // At a sample instant, that sample's signals for the inputs as set now; between
-        // samples, those of the last sample (held).
-        let s = if running.clock.is_none_or(|clock| clock.due()) {
-            match &running.controller {
-                Controller::Fsmc(fsmc) => {
-                    let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
-                    self.last_evaluation.set_fsmc(&evaluation);
-                    evaluation.signals
-                }
-                controller => {
-                    let evaluation = controller.evaluate_side_by_side(side_by_side(values), v.n);
-                    self.last_evaluation.set(evaluation);
-                    evaluation.signals
-                }
-            }
-        } else {
-            self.last_evaluation.clear();
-            running.held
-        };
-        // `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero inputs).
-        *outputs(values) = [s.u + 0.0, s.omega + 0.0, s.sigma_hat + 0.0, s.d_hat + 0.0];
+        }
+        self.calculate_in_general(values);
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -633,6 +623,35 @@ impl Model for FsmcModel {
 }
 
 impl FsmcModel {
+    /// [`Model::calculate`] for any law and clock.
+    #[inline(never)]
+    fn calculate_in_general(&mut self, values: &mut [f64]) {
+        let Some(running) = &self.running else {
+            return;
+        };
+        let v = &self.vars;
+        // At a sample instant, that sample's signals for the inputs as set now; between
+        // samples, those of the last sample (held).
+        let s = if running.clock.is_none_or(|clock| clock.due()) {
+            match &running.controller {
+                Controller::Fsmc(fsmc) => {
+                    let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
+                    self.last_evaluation.set_fsmc(&evaluation);
+                    evaluation.signals
+                }
+                controller => {
+                    let evaluation = controller.evaluate_side_by_side(side_by_side(values), v.n);
+                    self.last_evaluation.set(evaluation);
+                    evaluation.signals
+                }
+            }
+        } else {
+            self.last_evaluation.clear();
+            running.held
+        };
+        write_outputs(values, s);
+    }
+
     /// [`Model::do_step`] for any law, clock and number of samples.
     #[inline(never)]
     fn do_step_in_general(
@@ -974,6 +993,13 @@ fn outputs(values: &mut [f64]) -> &mut [f64; 4] {
     (&mut values[OUTPUTS_START..OUTPUTS_START + 4])
         .try_into()
         .expect("four outputs")
+}
+
+/// The signals into the outputs; `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero
+/// inputs).
+#[inline(always)]
+fn write_outputs(values: &mut [f64], s: Signals) {
+    *outputs(values) = [s.u + 0.0, s.omega + 0.0, s.sigma_hat + 0.0, s.d_hat + 0.0];
 }
 
 /// The value store from `x[1]` on: `x`, then `x_ref`, then the parameters.
