@@ -830,7 +830,10 @@ fn check_sample(evaluation: &Evaluation, ts: f64) -> Result<(), String> {
     // `calculate` stored them; a load across two stores still in flight waits for them
     // (docs/performance.md).
     if (s.omega * 0.0 + s.d_hat * 0.0) + (next_z_hat * 0.0 + s.sigma_hat * 0.0) != 0.0 {
-        return Err(not_finite_step(evaluation, ts));
+        return Err(not_finite_step(
+            [s.omega, s.sigma_hat, s.d_hat, next_z_hat],
+            ts,
+        ));
     }
     Ok(())
 }
@@ -1017,14 +1020,15 @@ fn inputs<'a>(values: &'a [f64], v: &FsmcVariables) -> (&'a [f64], &'a [f64]) {
 /// Why a step with a non-finite signal or next estimator state is refused.
 #[cold]
 #[inline(never)]
-fn not_finite_step(evaluation: &Evaluation, h: f64) -> String {
-    let s = evaluation.signals;
+/// Takes the numbers it names, not the evaluation: a reference would make the sampling path
+/// store a fresh evaluation to the stack for this cold call.
+fn not_finite_step([omega, sigma_hat, d_hat, next_z_hat]: [f64; 4], h: f64) -> String {
     format!(
         "the law is not finite at this sample (omega = {}, sigma_hat = {}, d_hat = {}, next z_hat = {}): x or x_ref is too large for this design, or the step of {} s too long; the step is refused, nothing changed",
-        Readable(s.omega),
-        Readable(s.sigma_hat),
-        Readable(s.d_hat),
-        Readable(evaluation.z_hat + h * evaluation.z_hat_rate),
+        Readable(omega),
+        Readable(sigma_hat),
+        Readable(d_hat),
+        Readable(next_z_hat),
         Readable(h)
     )
 }
