@@ -111,8 +111,10 @@ pub fn sgn(v: f64) -> f64 {
 /// waited for the sign on the sample's critical path.
 #[inline(always)]
 fn switching_term(delta: f64, sigma_hat: f64) -> f64 {
-    if sigma_hat.abs() > 0.0 {
-        delta.copysign(sigma_hat)
+    if sigma_hat > 0.0 {
+        delta
+    } else if sigma_hat < 0.0 {
+        -delta
     } else {
         0.0
     }
