@@ -49,12 +49,12 @@ pub struct Fsmc {
     cb: f64,
     /// `C A B + λ C B`
     surface_rate_u: f64,
-    gamma: f64,
     delta: f64,
     beta: f64,
     /// `sgn(CB) ρ`, the first factor of the estimator's switching term (computed once).
     signed_rho: f64,
     epsilon: f64,
+    gamma: f64,
     u0: f64,
     u: f64,
     z_hat: f64,
