@@ -54,6 +54,9 @@ pub struct Fsmc {
     /// `sgn(CB) ρ`, the first factor of the estimator's switching term (computed once).
     signed_rho: f64,
     epsilon: f64,
+    /// Not next to `surface_rate_u`: the compiler paired the adjacent two in one packed
+    /// multiplication (`CAB + λCB` times `u`, `γ` times `σ̂`), which put shuffles of `σ̂` on
+    /// the sample's critical path.
     gamma: f64,
     u0: f64,
     u: f64,
@@ -108,7 +111,9 @@ pub fn sgn(v: f64) -> f64 {
 /// `δ sgn(σ̂)` for a gain `δ > 0` (checked with the design), without the multiplication:
 /// `±δ` by the sign of `σ̂`, 0 at `σ̂ = ±0` and NaN, bit for bit `δ · sgn(σ̂)`. The product
 /// made the compiler pair `sgn(σ̂)` with `γ σ̂` in one packed multiplication, so `γ σ̂`
-/// waited for the sign on the sample's critical path.
+/// waited for the sign on the sample's critical path. Two tests of the sign (as gcc compiles
+/// the C build's product) rather than `copysign` behind a test of `σ̂ = 0`: the branch is
+/// off the chain, where the sign copy's logic operations were on it.
 #[inline(always)]
 fn switching_term(delta: f64, sigma_hat: f64) -> f64 {
     if sigma_hat > 0.0 {
