@@ -49,12 +49,15 @@ pub struct Fsmc {
     cb: f64,
     /// `C A B + λ C B`
     surface_rate_u: f64,
-    gamma: f64,
     delta: f64,
     beta: f64,
     /// `sgn(CB) ρ`, the first factor of the estimator's switching term (computed once).
     signed_rho: f64,
     epsilon: f64,
+    /// Not next to `surface_rate_u`: the compiler paired the adjacent two in one packed
+    /// multiplication (`CAB + λCB` times `u`, `γ` times `σ̂`), which put shuffles of `σ̂` on
+    /// the sample's critical path.
+    gamma: f64,
     u0: f64,
     u: f64,
     z_hat: f64,
@@ -108,11 +111,15 @@ pub fn sgn(v: f64) -> f64 {
 /// `δ sgn(σ̂)` for a gain `δ > 0` (checked with the design), without the multiplication:
 /// `±δ` by the sign of `σ̂`, 0 at `σ̂ = ±0` and NaN, bit for bit `δ · sgn(σ̂)`. The product
 /// made the compiler pair `sgn(σ̂)` with `γ σ̂` in one packed multiplication, so `γ σ̂`
-/// waited for the sign on the sample's critical path.
+/// waited for the sign on the sample's critical path. Two tests of the sign (as gcc compiles
+/// the C build's product) rather than `copysign` behind a test of `σ̂ = 0`: the branch is
+/// off the chain, where the sign copy's logic operations were on it.
 #[inline(always)]
 fn switching_term(delta: f64, sigma_hat: f64) -> f64 {
-    if sigma_hat.abs() > 0.0 {
-        delta.copysign(sigma_hat)
+    if sigma_hat > 0.0 {
+        delta
+    } else if sigma_hat < 0.0 {
+        -delta
     } else {
         0.0
     }
@@ -157,6 +164,21 @@ fn products_side_by_side<const N: usize>(rows: &[[f64; 4]], inputs: &[f64]) -> [
     match (<&[f64; N]>::try_from(x), <&[f64; N]>::try_from(x_ref)) {
         (Ok(x), Ok(x_ref)) => products(rows, x, x_ref),
         _ => unreachable!("2N inputs split at N"),
+    }
+}
+
+/// [`products_side_by_side`] for an order other than 2 (out of line: the usual order is
+/// told from the others by one test).
+#[inline(never)]
+fn products_of_any_order(rows: &[[f64; 4]], inputs: &[f64]) -> [f64; 4] {
+    match rows.len() {
+        1 => products_side_by_side::<1>(rows, inputs),
+        3 => products_side_by_side::<3>(rows, inputs),
+        4 => products_side_by_side::<4>(rows, inputs),
+        n => {
+            let (x, x_ref) = inputs[..2 * n].split_at(n);
+            products(rows, x, x_ref)
+        }
     }
 }
 
@@ -319,15 +341,10 @@ impl Fsmc {
     /// one length test for both. Panics if `inputs` holds fewer than twice the order.
     #[inline(always)]
     pub fn evaluate_side_by_side(&self, inputs: &[f64]) -> Evaluation {
-        let products = match self.rows.len() {
-            1 => products_side_by_side::<1>(&self.rows, inputs),
-            2 => products_side_by_side::<2>(&self.rows, inputs),
-            3 => products_side_by_side::<3>(&self.rows, inputs),
-            4 => products_side_by_side::<4>(&self.rows, inputs),
-            n => {
-                let (x, x_ref) = inputs[..2 * n].split_at(n);
-                products(&self.rows, x, x_ref)
-            }
+        let products = if self.rows.len() == 2 {
+            products_side_by_side::<2>(&self.rows, inputs)
+        } else {
+            products_of_any_order(&self.rows, inputs)
         };
         self.evaluate_with(products)
     }

@@ -502,31 +502,21 @@ impl Model for FsmcModel {
 
     #[inline(always)]
     fn calculate(&mut self, _time: f64, values: &mut [f64]) {
-        let Some(running) = &self.running else {
+        // The usual calculation (the FSMC at a sample instant of its clock) told by three
+        // tests; any other (no clock, between samples, another law) in `calculate_in_general`.
+        if let Some(Running {
+            controller: Controller::Fsmc(fsmc),
+            clock: Some(clock),
+            ..
+        }) = &self.running
+            && clock.due()
+        {
+            let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
+            self.last_evaluation.set_fsmc(&evaluation);
+            write_outputs(values, evaluation.signals);
             return;
-        };
-        let v = &self.vars;
-        // At a sample instant, that sample's signals for the inputs as set now; between
-        // samples, those of the last sample (held).
-        let s = if running.clock.is_none_or(|clock| clock.due()) {
-            match &running.controller {
-                Controller::Fsmc(fsmc) => {
-                    let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
-                    self.last_evaluation.set_fsmc(&evaluation);
-                    evaluation.signals
-                }
-                controller => {
-                    let evaluation = controller.evaluate_side_by_side(side_by_side(values), v.n);
-                    self.last_evaluation.set(evaluation);
-                    evaluation.signals
-                }
-            }
-        } else {
-            self.last_evaluation.clear();
-            running.held
-        };
-        // `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero inputs).
-        *outputs(values) = [s.u + 0.0, s.omega + 0.0, s.sigma_hat + 0.0, s.d_hat + 0.0];
+        }
+        self.calculate_in_general(values);
     }
 
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -593,6 +583,78 @@ impl Model for FsmcModel {
 
     #[inline(always)]
     fn do_step(
+        &mut self,
+        step: Step,
+        values: &[f64],
+        calculated: bool,
+        log: &mut dyn Log,
+    ) -> Result<(), String> {
+        // The usual step (the FSMC with a sample clock, one sample) in full here; any other
+        // goes whole to `do_step_in_general`, which plans it again (`plan` changes nothing,
+        // so the same plan, or the same refusal). The usual path's values then do not live
+        // across the rarer paths' calls, which spilled them to the stack.
+        if let Some(Running {
+            controller: Controller::Fsmc(fsmc),
+            clock: Some(clock),
+            held,
+            ..
+        }) = &mut self.running
+        {
+            let planned = clock
+                .plan(step.time, step.h, step.tolerance)
+                .map_err(|e| e.to_string())?;
+            if planned.taken == 1 {
+                let current = calculated && self.last_evaluation.current;
+                self.last_evaluation.clear();
+                let stored = &self.last_evaluation.evaluation;
+                let ts = clock.period();
+                if current {
+                    sample_fsmc(fsmc, held, stored, ts)?;
+                } else {
+                    let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
+                    sample_fsmc(fsmc, held, &evaluation, ts)?;
+                }
+                clock.commit(planned);
+                return Ok(());
+            }
+        }
+        self.do_step_in_general(step, values, calculated, log)
+    }
+}
+
+impl FsmcModel {
+    /// [`Model::calculate`] for any law and clock.
+    #[inline(never)]
+    fn calculate_in_general(&mut self, values: &mut [f64]) {
+        let Some(running) = &self.running else {
+            return;
+        };
+        let v = &self.vars;
+        // At a sample instant, that sample's signals for the inputs as set now; between
+        // samples, those of the last sample (held).
+        let s = if running.clock.is_none_or(|clock| clock.due()) {
+            match &running.controller {
+                Controller::Fsmc(fsmc) => {
+                    let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
+                    self.last_evaluation.set_fsmc(&evaluation);
+                    evaluation.signals
+                }
+                controller => {
+                    let evaluation = controller.evaluate_side_by_side(side_by_side(values), v.n);
+                    self.last_evaluation.set(evaluation);
+                    evaluation.signals
+                }
+            }
+        } else {
+            self.last_evaluation.clear();
+            running.held
+        };
+        write_outputs(values, s);
+    }
+
+    /// [`Model::do_step`] for any law, clock and number of samples.
+    #[inline(never)]
+    fn do_step_in_general(
         &mut self,
         Step { time, h, tolerance }: Step,
         values: &[f64],
@@ -768,7 +830,10 @@ fn check_sample(evaluation: &Evaluation, ts: f64) -> Result<(), String> {
     // `calculate` stored them; a load across two stores still in flight waits for them
     // (docs/performance.md).
     if (s.omega * 0.0 + s.d_hat * 0.0) + (next_z_hat * 0.0 + s.sigma_hat * 0.0) != 0.0 {
-        return Err(not_finite_step(evaluation, ts));
+        return Err(not_finite_step(
+            [s.omega, s.sigma_hat, s.d_hat, next_z_hat],
+            ts,
+        ));
     }
     Ok(())
 }
@@ -933,6 +998,13 @@ fn outputs(values: &mut [f64]) -> &mut [f64; 4] {
         .expect("four outputs")
 }
 
+/// The signals into the outputs; `+ 0.0` writes a zero as +0 (the law gives -0 for all-zero
+/// inputs).
+#[inline(always)]
+fn write_outputs(values: &mut [f64], s: Signals) {
+    *outputs(values) = [s.u + 0.0, s.omega + 0.0, s.sigma_hat + 0.0, s.d_hat + 0.0];
+}
+
 /// The value store from `x[1]` on: `x`, then `x_ref`, then the parameters.
 #[inline(always)]
 fn side_by_side(values: &[f64]) -> &[f64] {
@@ -948,14 +1020,15 @@ fn inputs<'a>(values: &'a [f64], v: &FsmcVariables) -> (&'a [f64], &'a [f64]) {
 /// Why a step with a non-finite signal or next estimator state is refused.
 #[cold]
 #[inline(never)]
-fn not_finite_step(evaluation: &Evaluation, h: f64) -> String {
-    let s = evaluation.signals;
+/// Takes the numbers it names, not the evaluation: a reference would make the sampling path
+/// store a fresh evaluation to the stack for this cold call.
+fn not_finite_step([omega, sigma_hat, d_hat, next_z_hat]: [f64; 4], h: f64) -> String {
     format!(
         "the law is not finite at this sample (omega = {}, sigma_hat = {}, d_hat = {}, next z_hat = {}): x or x_ref is too large for this design, or the step of {} s too long; the step is refused, nothing changed",
-        Readable(s.omega),
-        Readable(s.sigma_hat),
-        Readable(s.d_hat),
-        Readable(evaluation.z_hat + h * evaluation.z_hat_rate),
+        Readable(omega),
+        Readable(sigma_hat),
+        Readable(d_hat),
+        Readable(next_z_hat),
         Readable(h)
     )
 }
