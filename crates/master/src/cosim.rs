@@ -806,11 +806,15 @@ struct Recorded {
     /// The Real outputs that feed some input (indices into `vrs`), and the others.
     connected: Vec<usize>,
     connected_other: Vec<Slot>,
-    /// `connected` as indices into the run's row (set by [`lay_out`]).
-    connected_in_row: Vec<usize>,
-    /// The connected outputs' values before a read again (one per `connected` and
+    /// One per value of `vrs`: all ones for a connected output, zero for the others (set by
+    /// [`lay_out`]), so that a read again compares the connected values in the same pass
+    /// that checks and stores them all.
+    connected_mask: Vec<u64>,
+    /// What a read again reads into (one per value of `vrs`, sized before the loop), before
+    /// it is compared with the row and stored there.
+    fresh: Vec<f64>,
+    /// The connected outputs of the other types before a read again (one per
     /// `connected_other`, sized before the loop), to see whether the read changed them.
-    previous: Vec<f64>,
     previous_other: Vec<i64>,
     /// Whether a non-finite value of each was reported already.
     reported: Vec<bool>,
@@ -836,8 +840,8 @@ impl Recorded {
             offset: 0,
             connected: Vec::new(),
             connected_other: Vec::new(),
-            connected_in_row: Vec::new(),
-            previous: Vec::new(),
+            connected_mask: Vec::new(),
+            fresh: Vec::new(),
             previous_other: Vec::new(),
             reported: Vec::new(),
             integer_vrs: Vec::new(),
@@ -939,20 +943,51 @@ fn lay_out(recorded: &mut [Recorded], inputs: &mut [Inputs]) -> usize {
     for outputs in recorded.iter_mut() {
         outputs.offset = offset;
         offset += outputs.vrs.len();
-        outputs.connected_in_row = outputs
-            .connected
-            .iter()
-            .map(|&at| outputs.offset + at)
-            .collect();
-        outputs.previous = vec![0.0; outputs.connected.len()];
+        outputs.connected_mask = vec![0; outputs.vrs.len()];
+        for &at in &outputs.connected {
+            outputs.connected_mask[at] = u64::MAX;
+        }
+        outputs.fresh = vec![0.0; outputs.vrs.len()];
         outputs.previous_other = vec![0; outputs.connected_other.len()];
     }
     for destination in inputs.iter_mut() {
-        destination.real_from = (destination.real.sources.iter())
-            .map(|&(i, at)| recorded[i].offset + at)
-            .collect();
+        destination.real_from = RowPositions::new(
+            (destination.real.sources.iter()).map(|&(i, at)| recorded[i].offset + at),
+        );
     }
     offset
+}
+
+/// Where a participant's Real inputs come from in the run's row of Real values. Usually
+/// that is one run of consecutive positions in the inputs' order (a participant's outputs as
+/// they are laid out), which the set call takes as it is, a slice of the row; otherwise the
+/// values are gathered from their positions first.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum RowPositions {
+    Run { start: usize, len: usize },
+    Scattered(Vec<usize>),
+}
+
+impl Default for RowPositions {
+    fn default() -> Self {
+        RowPositions::Run { start: 0, len: 0 }
+    }
+}
+
+impl RowPositions {
+    fn new(positions: impl Iterator<Item = usize>) -> RowPositions {
+        let positions: Vec<usize> = positions.collect();
+        match positions.first() {
+            None => RowPositions::default(),
+            Some(&start) if positions.iter().zip(start..).all(|(&at, next)| at == next) => {
+                RowPositions::Run {
+                    start,
+                    len: positions.len(),
+                }
+            }
+            Some(_) => RowPositions::Scattered(positions),
+        }
+    }
 }
 
 /// A recorded column: its participant and where its value sits.
@@ -1035,9 +1070,9 @@ impl<S, T> Default for Feed<S, T> {
 struct Inputs {
     /// Real inputs: the sources are indices into the source's Real values.
     real: Feed<usize, f64>,
-    /// The Real inputs' sources as indices into the run's row of Real values (set by
+    /// The Real inputs' sources as positions in the run's row of Real values (set by
     /// [`lay_out`]).
-    real_from: Vec<usize>,
+    real_from: RowPositions,
     integer: Feed<Slot, i32>,
     boolean: Feed<Slot, i32>,
     int64: Feed<Slot, i64>,
@@ -1070,10 +1105,18 @@ fn set_inputs<const OTHER_TYPES: bool>(
 ) -> Result<(), MasterError> {
     let real = &mut destination.real;
     if !real.vrs.is_empty() {
-        for (value, &at) in real.values.iter_mut().zip(&destination.real_from) {
-            *value = reals[at];
+        match &destination.real_from {
+            // The values are in the row already, in the inputs' order: no copy.
+            &RowPositions::Run { start, len } => {
+                instance.set_real(&real.vrs, &reals[start..][..len])?
+            }
+            RowPositions::Scattered(from) => {
+                for (value, &at) in real.values.iter_mut().zip(from) {
+                    *value = reals[at];
+                }
+                instance.set_real(&real.vrs, &real.values)?;
+            }
         }
-        instance.set_real(&real.vrs, &real.values)?;
     }
     if !OTHER_TYPES {
         return Ok(());
@@ -1117,30 +1160,40 @@ fn read_outputs<const OTHER_TYPES: bool>(
     let values = &mut reals[outputs.offset..][..outputs.vrs.len()];
     instance.get_real(&outputs.vrs, values)?;
     if OTHER_TYPES {
-        if !outputs.integer_vrs.is_empty() {
-            instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
-        }
-        if !outputs.boolean_vrs.is_empty() {
-            instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
-        }
-        if !outputs.int64_vrs.is_empty() {
-            instance.get_int64(&outputs.int64_vrs, &mut outputs.int64s)?;
-            if outputs
-                .int64s
-                .iter()
-                .any(|v| v.unsigned_abs() > EXACT_IN_A_DOUBLE)
-            {
-                beyond_a_double(instance, outputs, t);
-            }
-        }
+        read_other_types(instance, outputs, t)?;
     }
     // Without an early exit: a few values, tested branch-free, then one branch.
-    let non_finite = values.iter().fold(false, |any, v| any | !v.is_finite());
-    if non_finite {
+    if values.iter().fold(false, |any, v| any | !v.is_finite()) {
         non_finite_outputs(instance, outputs, values, t, policy)
     } else {
         Ok(())
     }
+}
+
+/// Reads the Integer, Boolean and Int64 variables of `instance` in `outputs` at time `t`.
+#[inline(always)]
+fn read_other_types(
+    instance: &mut InstanceHandle<'_>,
+    outputs: &mut Recorded,
+    t: f64,
+) -> Result<(), MasterError> {
+    if !outputs.integer_vrs.is_empty() {
+        instance.get_integer(&outputs.integer_vrs, &mut outputs.integers)?;
+    }
+    if !outputs.boolean_vrs.is_empty() {
+        instance.get_boolean(&outputs.boolean_vrs, &mut outputs.booleans)?;
+    }
+    if !outputs.int64_vrs.is_empty() {
+        instance.get_int64(&outputs.int64_vrs, &mut outputs.int64s)?;
+        if outputs
+            .int64s
+            .iter()
+            .any(|v| v.unsigned_abs() > EXACT_IN_A_DOUBLE)
+        {
+            beyond_a_double(instance, outputs, t);
+        }
+    }
+    Ok(())
 }
 
 /// The largest magnitude up to which every integer is a double: 2^53.
@@ -2091,12 +2144,8 @@ fn read_again<const OTHER_TYPES: bool>(
     outputs: &mut Recorded,
     reals: &mut [f64],
     t: f64,
-    non_finite: NonFinite,
+    non_finite_policy: NonFinite,
 ) -> Result<bool, MasterError> {
-    // Only the connected outputs are compared, so only they are kept.
-    for (before, &at) in outputs.previous.iter_mut().zip(&outputs.connected_in_row) {
-        *before = reals[at];
-    }
     if OTHER_TYPES {
         // Taken out for the loop (a move, no allocation): `integer` borrows all of `outputs`.
         let mut previous_other = std::mem::take(&mut outputs.previous_other);
@@ -2105,11 +2154,28 @@ fn read_again<const OTHER_TYPES: bool>(
         }
         outputs.previous_other = previous_other;
     }
-    read_outputs::<OTHER_TYPES>(instance, outputs, reals, t, non_finite)?;
-    let mut changed = false;
-    for (before, &at) in outputs.previous.iter().zip(&outputs.connected_in_row) {
-        changed |= before.to_bits() != reals[at].to_bits();
+    instance.get_real(&outputs.vrs, &mut outputs.fresh)?;
+    if OTHER_TYPES {
+        read_other_types(instance, outputs, t)?;
     }
+    // One pass: the finiteness test of every value, the bit-for-bit comparison of the
+    // connected ones with what the row held, and the store into the row.
+    let values = &mut reals[outputs.offset..][..outputs.vrs.len()];
+    let mut non_finite = false;
+    let mut differ = 0;
+    for ((value, &fresh), &connected) in values
+        .iter_mut()
+        .zip(&outputs.fresh)
+        .zip(&outputs.connected_mask)
+    {
+        non_finite |= !fresh.is_finite();
+        differ |= (value.to_bits() ^ fresh.to_bits()) & connected;
+        *value = fresh;
+    }
+    if non_finite {
+        non_finite_outputs(instance, outputs, values, t, non_finite_policy)?;
+    }
+    let mut changed = differ != 0;
     if OTHER_TYPES {
         for (&before, &slot) in outputs.previous_other.iter().zip(&outputs.connected_other) {
             changed |= before != outputs.integer(slot);
