@@ -17,6 +17,26 @@ use fsmc_fmi_slave::{
 };
 use nalgebra::{DMatrix, DVector};
 
+/// `to.copy_from_slice(from)`: for the orders up to 4 as a copy of a fixed size, without the
+/// call of `memcpy` that a copy of a length known only at run time takes (for a few values
+/// the call costs more than the copy).
+#[inline(always)]
+fn copy_state(to: &mut [f64], from: &[f64]) {
+    match to.len() {
+        1 => copy_fixed::<1>(to, from),
+        2 => copy_fixed::<2>(to, from),
+        3 => copy_fixed::<3>(to, from),
+        4 => copy_fixed::<4>(to, from),
+        _ => to.copy_from_slice(from),
+    }
+}
+
+#[inline(always)]
+fn copy_fixed<const N: usize>(to: &mut [f64], from: &[f64]) {
+    let to: &mut [f64; N] = to.try_into().expect("N values");
+    *to = *<&[f64; N]>::try_from(from).expect("a state of the plant's order");
+}
+
 /// The plant's variables, each declared once in [`variable_table`].
 #[derive(Clone, Copy, Debug)]
 pub struct PlantVariables {
@@ -192,7 +212,7 @@ impl Model for PlantModel {
     fn calculate(&mut self, time: f64, values: &mut [f64]) {
         let Some(plant) = &self.plant else { return };
         let v = &self.vars;
-        v.x.get_mut(values).copy_from_slice(plant.state());
+        copy_state(v.x.get_mut(values), plant.state());
         let d = plant.disturbance_at(time, v.d_ext.get(values));
         v.d.set(values, d);
     }
