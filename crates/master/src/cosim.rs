@@ -2161,25 +2161,30 @@ fn read_again<const OTHER_TYPES: bool>(
     // One pass: the finiteness test of every value, the bit-for-bit comparison of the
     // connected ones with what the row held, and the store into the row.
     let values = &mut reals[outputs.offset..][..outputs.vrs.len()];
-    let mut non_finite = false;
-    let mut differ = 0;
-    for ((value, &fresh), &connected) in values
-        .iter_mut()
-        .zip(&outputs.fresh)
-        .zip(&outputs.connected_mask)
-    {
-        non_finite |= !fresh.is_finite();
-        differ |= (value.to_bits() ^ fresh.to_bits()) & connected;
-        *value = fresh;
-    }
+    let (non_finite, differ) = store_fresh(values, &outputs.fresh, &outputs.connected_mask);
     if non_finite {
         non_finite_outputs(instance, outputs, values, t, non_finite_policy)?;
     }
-    let mut changed = differ != 0;
+    let mut changed = differ;
     if OTHER_TYPES {
         for (&before, &slot) in outputs.previous_other.iter().zip(&outputs.connected_other) {
             changed |= before != outputs.integer(slot);
         }
     }
     Ok(changed)
+}
+
+/// [`read_again`]'s pass: stores `fresh` into `values` and tells whether a value is not
+/// finite and whether a connected one (`mask` all ones) changed, bit for bit. Out of line,
+/// the three slices are known not to overlap, so the loop has no test for that.
+#[inline(never)]
+fn store_fresh(values: &mut [f64], fresh: &[f64], mask: &[u64]) -> (bool, bool) {
+    let mut non_finite = false;
+    let mut differ = 0;
+    for ((value, &fresh), &connected) in values.iter_mut().zip(fresh).zip(mask) {
+        non_finite |= !fresh.is_finite();
+        differ |= (value.to_bits() ^ fresh.to_bits()) & connected;
+        *value = fresh;
+    }
+    (non_finite, differ != 0)
 }
