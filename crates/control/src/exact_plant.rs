@@ -283,6 +283,10 @@ pub fn first_non_finite(values: &[f64]) -> Result<(), (usize, f64)> {
 /// 10 s), and one `sin_cos` per 100 steps costs under 1 ns a step.
 pub const ROTATIONS_BEFORE_RESYNC: u32 = 100;
 
+/// How many units in the last place of `t` a carried phase may be off the time it is asked
+/// for (a host's `k·h` against the sum of its steps: about one).
+pub const PHASE_TIME_ULPS: f64 = 4.0;
+
 /// `sin` and `cos` of the disturbance's argument `ω t + φ` at `time`, carried from step to
 /// step by the rotation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -304,9 +308,15 @@ impl Phase {
     };
 
     /// `sin`, `cos` of `ω t + φ`: the carried values when they are for `t`, else computed.
+    /// "For `t`" is within [`PHASE_TIME_ULPS`] units in the last place of `t`: a host that
+    /// passes `t_k = k·h` meets the carried `t_(k-1) + h` only to the last bit, and such a
+    /// step takes the carried values as `t`'s (the time moves by those few ulps, the angle by
+    /// `ω` times them, and the next `sin_cos` at most [`ROTATIONS_BEFORE_RESYNC`] steps later
+    /// puts it back).
     #[inline]
     pub fn at(&mut self, t: f64, frequency: f64, phase: f64) -> (f64, f64) {
-        if self.time != t || self.rotations >= ROTATIONS_BEFORE_RESYNC {
+        let near = PHASE_TIME_ULPS * f64::EPSILON * t.abs();
+        if !((self.time - t).abs() <= near) || self.rotations >= ROTATIONS_BEFORE_RESYNC {
             let (sin, cos) = (frequency * t + phase).sin_cos();
             *self = Phase {
                 time: t,
@@ -407,5 +417,45 @@ mod tests {
         // ω · ROTATIONS_BEFORE_RESYNC · ulp(10 s) / 2 = 1.8e-13 (see the constant), plus the
         // rotations' own rounding.
         assert!(worst < 3e-13, "{worst:e}");
+    }
+
+    /// A host that passes `t_k = k·h` (not the sum of its steps) still gets the rotation: one
+    /// `sin_cos` per [`ROTATIONS_BEFORE_RESYNC`] steps, and the values within the same bound
+    /// of `sin` and `cos` at the host's times.
+    #[test]
+    fn a_host_at_k_times_h_gets_the_rotation() {
+        let (w, phi, h): (f64, f64, f64) = (2.0, 0.3, 1e-3);
+        let mut phase = Phase::NONE;
+        let rotation = {
+            let (s, c) = (w * h).sin_cos();
+            (c, s)
+        };
+        let (mut worst, mut computed, mut off_the_sum) = (0.0f64, 0, 0);
+        for k in 0..10_000u32 {
+            let t = f64::from(k) * h;
+            off_the_sum += u32::from(!phase.time.is_nan() && phase.time != t);
+            computed +=
+                u32::from(phase.rotations >= ROTATIONS_BEFORE_RESYNC || phase.time.is_nan());
+            let (s, c) = phase.at(t, w, phi);
+            worst = worst
+                .max((s - (w * t + phi).sin()).abs())
+                .max((c - (w * t + phi).cos()).abs());
+            phase.rotate(rotation, t + h);
+        }
+        assert!(
+            off_the_sum > 1000,
+            "the host's times differ from the sums: {off_the_sum}"
+        );
+        assert_eq!(
+            computed, 100,
+            "one sin_cos per {ROTATIONS_BEFORE_RESYNC} steps"
+        );
+        assert!(worst < 3e-13, "{worst:e}");
+        // A time further off than a few ulps is not the carried one.
+        let mut far = Phase::NONE;
+        far.at(1.0, w, phi);
+        far.rotate(rotation, 1.0 + h);
+        far.at(1.0 + h + 1e-12, w, phi);
+        assert_eq!(far.rotations, 0, "computed afresh");
     }
 }
