@@ -316,7 +316,9 @@ impl Phase {
     #[inline]
     pub fn at(&mut self, t: f64, frequency: f64, phase: f64) -> (f64, f64) {
         let near = PHASE_TIME_ULPS * f64::EPSILON * t.abs();
-        if !((self.time - t).abs() <= near) || self.rotations >= ROTATIONS_BEFORE_RESYNC {
+        // False for a NaN time (none carried yet).
+        let carried = (self.time - t).abs() <= near;
+        if !carried || self.rotations >= ROTATIONS_BEFORE_RESYNC {
             let (sin, cos) = (frequency * t + phase).sin_cos();
             *self = Phase {
                 time: t,
