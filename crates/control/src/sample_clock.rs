@@ -75,6 +75,15 @@ impl std::fmt::Display for TooManySamples {
 
 impl std::error::Error for TooManySamples {}
 
+impl TooManySamples {
+    /// Cold, so that a step the clock accepts falls through past the refusals.
+    #[cold]
+    #[inline(never)]
+    fn new(h: f64, period: f64, behind: bool) -> TooManySamples {
+        TooManySamples { h, period, behind }
+    }
+}
+
 impl SampleClock {
     /// A clock of period `period` (> 0, finite) before its first step.
     pub fn new(period: f64) -> SampleClock {
@@ -133,11 +142,7 @@ impl SampleClock {
     pub fn plan(&self, t: f64, h: f64, time_tolerance: f64) -> Result<ClockStep, TooManySamples> {
         // Every sample of the step lies before t + h, so at most h/Ts + 2 of them.
         if h.is_nan() || h > self.longest_step {
-            return Err(TooManySamples {
-                h,
-                period: self.period,
-                behind: false,
-            });
+            return Err(TooManySamples::new(h, self.period, false));
         }
         // Comparisons, not the NaN-aware `min`/`max` (h and the period are finite here).
         let shorter = if h < self.period { h } else { self.period };
@@ -154,11 +159,7 @@ impl SampleClock {
         // A restored clock may lag the step arbitrarily far: bound the catch-up as well, so
         // that the loop below takes at most twice the samples of the longest step.
         if at < t - self.longest_step {
-            return Err(TooManySamples {
-                h,
-                period: self.period,
-                behind: true,
-            });
+            return Err(TooManySamples::new(h, self.period, true));
         }
         while at < end - tolerance {
             k += 1;

@@ -300,6 +300,14 @@ pub(crate) enum ArrayFault {
 }
 
 impl ArrayFault {
+    /// The fault itself, through a cold call: the branches that make one are then laid out
+    /// off the usual path.
+    #[cold]
+    #[inline(never)]
+    fn cold(self) -> ArrayFault {
+        self
+    }
+
     #[cold]
     #[inline(never)]
     pub(crate) fn message(self, what: &str, len: usize) -> String {
@@ -319,12 +327,13 @@ pub(crate) unsafe fn array<'a, T>(ptr: *const T, len: usize) -> Result<&'a [T], 
     if len == 0 {
         return Ok(&[]);
     }
+    // The faults go through a cold call, so that the usual call falls through the tests.
     if ptr.is_null() {
-        Err(ArrayFault::Null)
+        Err(ArrayFault::Null.cold())
     } else if (ptr as usize) % std::mem::align_of::<T>() != 0 {
-        Err(ArrayFault::Misaligned)
+        Err(ArrayFault::Misaligned.cold())
     } else if len > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        Err(ArrayFault::TooLong)
+        Err(ArrayFault::TooLong.cold())
     } else {
         // SAFETY: non-NULL, aligned, size in range; the host promises `len` valid elements.
         Ok(unsafe { std::slice::from_raw_parts(ptr, len) })

@@ -99,6 +99,14 @@ fn first_non_finite(block: &[f64]) -> Option<usize> {
             return None;
         }
     }
+    position_of_non_finite(block)
+}
+
+/// Where [`first_non_finite`] looks once its one test failed (cold, so that the usual
+/// block of finite values falls through).
+#[cold]
+#[inline(never)]
+fn position_of_non_finite(block: &[f64]) -> Option<usize> {
     block.iter().position(|value| !value.is_finite())
 }
 
@@ -439,7 +447,9 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    /// Builds the model from the parameters in the value store.
+    /// Builds the model from the parameters in the value store (once per change of a
+    /// parameter: cold, so that the usual read falls through past it).
+    #[cold]
     #[inline(never)]
     fn configure_model(&mut self) -> Result<(), String> {
         self.model

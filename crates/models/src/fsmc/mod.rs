@@ -623,7 +623,9 @@ impl Model for FsmcModel {
 }
 
 impl FsmcModel {
-    /// [`Model::calculate`] for any law and clock.
+    /// [`Model::calculate`] for any law and clock (cold: so that the usual calculation
+    /// falls through past its call).
+    #[cold]
     #[inline(never)]
     fn calculate_in_general(&mut self, values: &mut [f64]) {
         let Some(running) = &self.running else {
@@ -652,7 +654,9 @@ impl FsmcModel {
         write_outputs(values, s);
     }
 
-    /// [`Model::do_step`] for any law, clock and number of samples.
+    /// [`Model::do_step`] for any law, clock and number of samples (cold: so that the usual
+    /// step falls through past its call).
+    #[cold]
     #[inline(never)]
     fn do_step_in_general(
         &mut self,
