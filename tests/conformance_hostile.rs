@@ -354,65 +354,115 @@ fn crafted_fmu_states_are_refused_and_change_nothing() {
             b[STATE_AT..STATE_AT + 2].copy_from_slice(&bits.to_le_bytes())
         })
     };
-    let forgeries: Vec<(&str, Edit)> = vec![
-        ("state Fatal", set_state(1 << 8)),
-        ("state StepInProgress", set_state(1 << 3)),
-        ("state StepFailed", set_state(1 << 4)),
-        ("state StepCanceled", set_state(1 << 5)),
-        ("Instantiated with a configured model", set_state(1)),
+    // Each forgery, what its refusal must say (one refused for another reason did not test
+    // its check), and the edit.
+    let forgeries: Vec<(&str, &str, Edit)> = vec![
+        (
+            "state Fatal",
+            "not one an instance of this FMU can save",
+            set_state(1 << 8),
+        ),
+        (
+            "state StepInProgress",
+            "not one an instance of this FMU can save",
+            set_state(1 << 3),
+        ),
+        (
+            "state StepFailed",
+            "not one an instance of this FMU can save",
+            set_state(1 << 4),
+        ),
+        (
+            "state StepCanceled",
+            "not one an instance of this FMU can save",
+            set_state(1 << 5),
+        ),
+        (
+            "Instantiated with a configured model",
+            "in state Instantiated",
+            set_state(1),
+        ),
         (
             "last successful time apart from the time",
+            "last successful time 5e-1 differs",
             Box::new(|b| put_f64(b, LAST_TIME_AT, 0.5)),
         ),
         (
             "time before the start",
+            "time -1e0 in state StepComplete",
             Box::new(|b| {
                 put_f64(b, TIME_AT, -1.0);
                 put_f64(b, LAST_TIME_AT, -1.0);
             }),
         ),
-        ("time NaN", Box::new(|b| put_f64(b, TIME_AT, f64::NAN))),
+        (
+            "time NaN",
+            "not finite",
+            Box::new(|b| put_f64(b, TIME_AT, f64::NAN)),
+        ),
         (
             "model state without a model",
+            "a model state without a configured model",
             Box::new(|b| b[FLAGS_AT] |= 1),
         ),
         (
             "a forged output",
+            "is not what its model state gives",
             Box::new(move |b| put_f64(b, VALUES_AT + 8 * u, 0.123)),
         ),
-        ("u beyond u_max", Box::new(move |b| put_f64(b, m, 5.0))),
-        ("u NaN", Box::new(move |b| put_f64(b, m, f64::NAN))),
-        ("started = 0.5", Box::new(move |b| put_f64(b, m + 16, 0.5))),
+        (
+            "u beyond u_max",
+            "u = 5 lies outside [u_min, u_max]",
+            Box::new(move |b| put_f64(b, m, 5.0)),
+        ),
+        (
+            "u NaN",
+            "u = NaN",
+            Box::new(move |b| put_f64(b, m, f64::NAN)),
+        ),
+        (
+            "started = 0.5",
+            "started = 0.5",
+            Box::new(move |b| put_f64(b, m + 16, 0.5)),
+        ),
         (
             "a sample counter that is no whole number",
+            "sample counter 2.05e1 is not a whole number",
             Box::new(move |b| put_f64(b, m + CLOCK_COUNTER, 20.5)),
         ),
         (
             "a sample clock flag 2",
+            "sample clock flag 2 is neither 0 nor 1",
             Box::new(move |b| put_f64(b, m + CLOCK_DUE, 2.0)),
         ),
         (
             "a sample clock started long after the start time",
+            "sample clock started at 1e3",
             Box::new(move |b| put_f64(b, m + CLOCK_START, 1000.0)),
         ),
         (
             "a sample clock started a sample period early",
+            "sample clock started at -1e-2",
             Box::new(move |b| put_f64(b, m + CLOCK_START, -0.01)),
         ),
         (
             "a sample counter that does not belong to the time",
+            "sample counter 3 (next sample",
             Box::new(move |b| put_f64(b, m + CLOCK_COUNTER, 3.0)),
         ),
         (
             "the sample due at the time marked not due",
+            "due: false) does not belong to time",
             Box::new(move |b| put_f64(b, m + CLOCK_DUE, 0.0)),
         ),
         (
             "a held output NaN",
+            "a held output is NaN",
             Box::new(move |b| put_f64(b, m + HELD_U, f64::NAN)),
         ),
         (
             "C with C*B = 0",
+            "C*B = 0",
             Box::new(move |b| {
                 for name in ["C[1]", "C[2]", "C[3]"] {
                     put_f64(b, VALUES_AT + 8 * fx_vr_static(name), 0.0);
@@ -421,24 +471,22 @@ fn crafted_fmu_states_are_refused_and_change_nothing() {
         ),
         (
             "law = 7",
+            ") = 7 is not a value of type Integer",
             Box::new(|b| put_f64(b, VALUES_AT + 8 * fx_vr_static("law"), 7.0)),
         ),
         (
             "u0 outside the limits",
+            "u0 = 3 lies outside the actuator limits",
             Box::new(|b| put_f64(b, VALUES_AT + 8 * fx_vr_static("u0"), 3.0)),
         ),
     ];
     let outputs = fx.outputs.clone();
-    for (what, edit) in &forgeries {
+    for (what, reason, edit) in &forgeries {
         let forged = forge(&genuine, |b| edit(b));
         let mut target = run(&fx, "target", steps / 2);
         let mut twin = run(&fx, "twin", steps / 2);
         let status = restore_bytes(&target, &forged);
         assert_eq!(status, ERROR, "{what}: accepted: {}", target.log_text());
-        let reason = FORGERY_REASONS
-            .iter()
-            .find(|(name, _)| name == what)
-            .map_or_else(|| panic!("no reason listed for {what}"), |(_, r)| *r);
         assert!(
             target.last_log().contains(reason),
             "{what}: refused for another reason than \"{reason}\": {}",
@@ -496,73 +544,6 @@ fn a_sample_clock_flag_that_does_not_fit_the_time_is_refused() {
         target.log_text()
     );
 }
-
-/// What the refusal of each forgery above says (a forgery refused for another reason did not
-/// test its check).
-const FORGERY_REASONS: [(&str, &str); 23] = [
-    ("state Fatal", "not one an instance of this FMU can save"),
-    (
-        "state StepInProgress",
-        "not one an instance of this FMU can save",
-    ),
-    (
-        "state StepFailed",
-        "not one an instance of this FMU can save",
-    ),
-    (
-        "state StepCanceled",
-        "not one an instance of this FMU can save",
-    ),
-    (
-        "Instantiated with a configured model",
-        "in state Instantiated",
-    ),
-    (
-        "last successful time apart from the time",
-        "last successful time 5e-1 differs",
-    ),
-    ("time before the start", "time -1e0 in state StepComplete"),
-    ("time NaN", "not finite"),
-    (
-        "model state without a model",
-        "a model state without a configured model",
-    ),
-    ("a forged output", "is not what its model state gives"),
-    ("u beyond u_max", "u = 5 lies outside [u_min, u_max]"),
-    ("u NaN", "u = NaN"),
-    ("started = 0.5", "started = 0.5"),
-    (
-        "a sample counter that is no whole number",
-        "sample counter 2.05e1 is not a whole number",
-    ),
-    (
-        "a sample clock flag 2",
-        "sample clock flag 2 is neither 0 nor 1",
-    ),
-    (
-        "a sample clock started long after the start time",
-        "sample clock started at 1e3",
-    ),
-    (
-        "a sample clock started a sample period early",
-        "sample clock started at -1e-2",
-    ),
-    (
-        "a sample counter that does not belong to the time",
-        "sample counter 3 (next sample",
-    ),
-    (
-        "the sample due at the time marked not due",
-        "due: false) does not belong to time",
-    ),
-    ("a held output NaN", "a held output is NaN"),
-    ("C with C*B = 0", "C*B = 0"),
-    ("law = 7", ") = 7 is not a value of type Integer"),
-    (
-        "u0 outside the limits",
-        "u0 = 3 lies outside the actuator limits",
-    ),
-];
 
 /// Value references of FSMC_Heading by name (for the closures above).
 fn fx_vr_static(name: &str) -> usize {

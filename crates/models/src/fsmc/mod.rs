@@ -1021,11 +1021,11 @@ fn inputs<'a>(values: &'a [f64], v: &FsmcVariables) -> (&'a [f64], &'a [f64]) {
     v.inputs.get(values).split_at(v.n)
 }
 
-/// Why a step with a non-finite signal or next estimator state is refused.
+/// Why a step with a non-finite signal or next estimator state is refused. Takes the numbers
+/// it names, not the evaluation: a reference would make the sampling path store a fresh
+/// evaluation to the stack for this cold call.
 #[cold]
 #[inline(never)]
-/// Takes the numbers it names, not the evaluation: a reference would make the sampling path
-/// store a fresh evaluation to the stack for this cold call.
 fn not_finite_step([omega, sigma_hat, d_hat, next_z_hat]: [f64; 4], h: f64) -> String {
     format!(
         "the law is not finite at this sample (omega = {}, sigma_hat = {}, d_hat = {}, next z_hat = {}): x or x_ref is too large for this design, or the step of {} s too long; the step is refused, nothing changed",
