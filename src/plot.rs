@@ -161,14 +161,14 @@ fn draw_time_panels<'a>(
             panel.title.to_string()
         };
         let size = fitted(&caption, width, 16);
+        let frame = Frame {
+            x_label: 30,
+            y_label: 60,
+        };
         let mut builder = ChartBuilder::on(area);
-        builder
-            .caption(caption, ("sans-serif", size))
-            .margin(8)
-            // Room for the last tick label of the time axis, centred on the right edge.
-            .margin_right(24)
-            .x_label_area_size(30)
-            .y_label_area_size(60);
+        frame
+            .configure(&mut builder)
+            .caption(caption, ("sans-serif", size));
         // The y axis, and where a value lies on it (0 at the bottom, 1 at the top).
         let (ylo, yhi) = if panel.log_abs {
             (lo, if hi <= lo { lo * 10.0 } else { hi * 1.5 })
@@ -199,12 +199,7 @@ fn draw_time_panels<'a>(
             })
             .collect();
         let names: Vec<&str> = labels.iter().map(String::as_str).collect();
-        // The plotting area: the panel less the margins, the label areas and the caption.
-        let (aw, ah) = area.dim_in_pixel();
-        let plot = (
-            f64::from(aw) - 8.0 - 24.0 - 60.0,
-            f64::from(ah) - 16.0 - 30.0 - f64::from(size) - 8.0,
-        );
+        let plot = frame.plotting_area(area.dim_in_pixel(), size);
         let place = legend_place(legend_box(&names), plot, &polylines);
         let top = stretched(alo, ahi, place.headroom);
         if panel.log_abs {
@@ -347,22 +342,18 @@ fn draw_xy_panels(
                     .map(|(_, a, b)| vec![fraction(*a), fraction(*b)]),
             )
             .collect();
-        // The plotting area: the panel less the margins, the label areas and the caption.
-        let (aw, ah) = area.dim_in_pixel();
-        let caption = f64::from(fitted(panel.title, 520, 16)) + 8.0;
-        let plot = (
-            f64::from(aw) - 8.0 - 24.0 - 50.0,
-            f64::from(ah) - 16.0 - 35.0 - caption,
-        );
+        let size = fitted(panel.title, 520, 16);
+        let frame = Frame {
+            x_label: 35,
+            y_label: 50,
+        };
+        let plot = frame.plotting_area(area.dim_in_pixel(), size);
         let place = legend_place(legend_box(&names), plot, &polylines);
         ay1 = stretched(ay0, ay1, place.headroom);
-        let mut chart = ChartBuilder::on(area)
-            .caption(panel.title, ("sans-serif", fitted(panel.title, 520, 16)))
-            .margin(8)
-            // Room for the last tick label of the x axis, centred on the right edge.
-            .margin_right(24)
-            .x_label_area_size(35)
-            .y_label_area_size(50)
+        let mut builder = ChartBuilder::on(area);
+        let mut chart = frame
+            .configure(&mut builder)
+            .caption(panel.title, ("sans-serif", size))
             .build_cartesian_2d(ax0..ax1, ay0..ay1)
             .map_err(|e| err(&e))?;
         chart
@@ -590,6 +581,39 @@ impl LegendPlace {
             (2, 2) => LowerRight,
             _ => MiddleRight,
         }
+    }
+}
+
+/// A chart's margins and label areas, in pixels: set on its builder, and known before the
+/// chart is built, so that the legend's place can be chosen for the plotting area it leaves.
+struct Frame {
+    x_label: u32,
+    y_label: u32,
+}
+
+impl Frame {
+    const MARGIN: u32 = 8;
+    /// Room for the last tick label of the x axis, centred on the right edge.
+    const MARGIN_RIGHT: u32 = 24;
+
+    fn configure<'a, 'b, 'c, DB: DrawingBackend>(
+        &self,
+        builder: &'c mut ChartBuilder<'a, 'b, DB>,
+    ) -> &'c mut ChartBuilder<'a, 'b, DB> {
+        builder
+            .margin(Self::MARGIN)
+            .margin_right(Self::MARGIN_RIGHT)
+            .x_label_area_size(self.x_label)
+            .y_label_area_size(self.y_label)
+    }
+
+    /// The plotting area of a panel of `(width, height)` pixels under a caption in a font
+    /// of `caption` pixels (plotters adds about 8 px below it).
+    fn plotting_area(&self, (width, height): (u32, u32), caption: u32) -> (f64, f64) {
+        (
+            f64::from(width) - f64::from(Self::MARGIN + Self::MARGIN_RIGHT + self.y_label),
+            f64::from(height) - f64::from(2 * Self::MARGIN + self.x_label + caption) - 8.0,
+        )
     }
 }
 
