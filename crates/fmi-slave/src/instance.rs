@@ -469,18 +469,12 @@ impl<M: Model> Instance<M> {
         // the store's slice, in locals: the model's writes through `values` cannot change
         // them, so the check after the calculation tests no length again.
         if let Previous::FirstFour(previous) = &mut self.previous {
-            // The store holds the whole table, so its first four values exist.
-            let block = self
-                .values
-                .first_chunk::<4>()
-                .expect("four calculated values");
-            *previous = *block;
-            self.model.calculate(self.time, &mut self.values);
-            if let Some(k) = self
-                .values
-                .first_chunk::<4>()
-                .and_then(|b| first_non_finite(b))
-            {
+            // The store holds the whole table, so its first four values exist. One slice
+            // for the save, the calculation and the check: the store's length is read once.
+            let values = &mut self.values[..];
+            *previous = *values.first_chunk::<4>().expect("four calculated values");
+            self.model.calculate(self.time, values);
+            if let Some(k) = values.first_chunk::<4>().and_then(|b| first_non_finite(b)) {
                 return Err(self.reject_calculation(k));
             }
             self.outputs_stale = false;

@@ -606,10 +606,10 @@ impl Model for FsmcModel {
             if planned.taken == 1 {
                 let current = calculated && self.last_evaluation.current;
                 self.last_evaluation.clear();
-                let stored = &self.last_evaluation.evaluation;
                 let ts = clock.period();
                 if current {
-                    sample_fsmc(fsmc, held, stored, ts)?;
+                    let stored = self.last_evaluation.evaluation();
+                    sample_fsmc(fsmc, held, &stored, ts)?;
                 } else {
                     let evaluation = fsmc.evaluate_side_by_side(side_by_side(values));
                     sample_fsmc(fsmc, held, &evaluation, ts)?;
@@ -618,7 +618,10 @@ impl Model for FsmcModel {
                 return Ok(());
             }
         }
-        self.do_step_in_general(step, values, calculated, log)
+        // The step's times as three numbers, passed in registers: a `Step` passed to the
+        // call was stored to the stack on the usual path as well.
+        let Step { time, h, tolerance } = step;
+        self.do_step_in_general((time, h, tolerance), values, calculated, log)
     }
 }
 
@@ -660,7 +663,7 @@ impl FsmcModel {
     #[inline(never)]
     fn do_step_in_general(
         &mut self,
-        Step { time, h, tolerance }: Step,
+        (time, h, tolerance): (f64, f64, f64),
         values: &[f64],
         calculated: bool,
         log: &mut dyn Log,
@@ -690,12 +693,12 @@ impl FsmcModel {
         // current after it.
         let current = calculated && self.last_evaluation.current;
         self.last_evaluation.clear();
-        let stored = &self.last_evaluation.evaluation;
+        let stored = self.last_evaluation.evaluation();
         take_samples(
             r,
             (samples, h, ts),
             current,
-            stored,
+            &stored,
             values,
             &self.vars,
             log,
@@ -709,9 +712,7 @@ impl FsmcModel {
 
 /// The `samples` samples of `ts` seconds of a step of `h` seconds (`(samples, h, ts)`), the
 /// first with the `stored` evaluation if it is `current`: either way `advance(evaluate(..))`
-/// is `step(..)`, bit for bit. The stored evaluation is read through a reference, not copied
-/// (a copy read back in wider loads than it was written stalls the law's result;
-/// docs/performance.md). Refused before anything changes.
+/// is `step(..)`, bit for bit. Refused before anything changes.
 #[inline(always)]
 fn take_samples(
     r: &mut Running,
@@ -829,10 +830,7 @@ fn sample_fsmc(
 fn check_sample(evaluation: &Evaluation, ts: f64) -> Result<(), String> {
     let s = &evaluation.signals;
     let next_z_hat = evaluation.z_hat + ts * evaluation.z_hat_rate;
-    // `v * 0.0` is 0 for a finite `v` and NaN otherwise: one test for all four. In this
-    // order the compiler reads `omega` alone and `sigma_hat, d_hat` as one pair, as
-    // `calculate` stored them; a load across two stores still in flight waits for them
-    // (docs/performance.md).
+    // `v * 0.0` is 0 for a finite `v` and NaN otherwise: one test for all four.
     if (s.omega * 0.0 + s.d_hat * 0.0) + (next_z_hat * 0.0 + s.sigma_hat * 0.0) != 0.0 {
         return Err(not_finite_step(
             [s.omega, s.sigma_hat, s.d_hat, next_z_hat],
@@ -932,13 +930,34 @@ fn advance_baseline(
 #[derive(Clone, Copy, Debug, Default)]
 struct LastEvaluation {
     current: bool,
-    evaluation: Evaluation,
+    stored: StoredEvaluation,
+}
+
+/// An [`Evaluation`] as stored between `calculate` and `do_step`, in an order where each
+/// field the FSMC's step reads lies between two it does not (the other laws' fields). The
+/// step then reads them one by one, as `calculate` wrote them: the compiler pairs adjacent
+/// fields in one 16-byte load, which cannot take its value from two 8-byte stores still in
+/// flight and waits until they are written (docs/performance.md, "The C anchor").
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+struct StoredEvaluation {
+    omega: f64,
+    period: f64,
+    sigma_hat: f64,
+    integrand: f64,
+    d_hat: f64,
+    p0: f64,
+    u: f64,
+    p1: f64,
+    z_hat: f64,
+    p2: f64,
+    z_hat_rate: f64,
+    p3: f64,
 }
 
 impl LastEvaluation {
     #[inline(always)]
     fn set(&mut self, evaluation: Evaluation) {
-        // Field by field: a whole-struct assignment is copied through the stack.
         let Evaluation {
             signals:
                 Signals {
@@ -953,17 +972,18 @@ impl LastEvaluation {
             period,
             integrand,
         } = evaluation;
-        let stored = &mut self.evaluation;
-        stored.signals.u = u;
-        stored.signals.omega = omega;
-        stored.signals.sigma_hat = sigma_hat;
-        stored.signals.d_hat = d_hat;
+        // Field by field: a whole-struct assignment is copied through the stack.
+        let stored = &mut self.stored;
+        stored.u = u;
+        stored.omega = omega;
+        stored.sigma_hat = sigma_hat;
+        stored.d_hat = d_hat;
         stored.z_hat = z_hat;
         stored.z_hat_rate = z_hat_rate;
-        stored.predictor[0] = p0;
-        stored.predictor[1] = p1;
-        stored.predictor[2] = p2;
-        stored.predictor[3] = p3;
+        stored.p0 = p0;
+        stored.p1 = p1;
+        stored.p2 = p2;
+        stored.p3 = p3;
         stored.period = period;
         stored.integrand = integrand;
         self.current = true;
@@ -973,14 +993,32 @@ impl LastEvaluation {
     /// changes only with a new configuration, which clears this).
     #[inline(always)]
     fn set_fsmc(&mut self, evaluation: &Evaluation) {
-        let stored = &mut self.evaluation;
-        stored.signals.u = evaluation.signals.u;
-        stored.signals.omega = evaluation.signals.omega;
-        stored.signals.sigma_hat = evaluation.signals.sigma_hat;
-        stored.signals.d_hat = evaluation.signals.d_hat;
+        let stored = &mut self.stored;
+        stored.u = evaluation.signals.u;
+        stored.omega = evaluation.signals.omega;
+        stored.sigma_hat = evaluation.signals.sigma_hat;
+        stored.d_hat = evaluation.signals.d_hat;
         stored.z_hat = evaluation.z_hat;
         stored.z_hat_rate = evaluation.z_hat_rate;
         self.current = true;
+    }
+    /// The stored evaluation, by value.
+    #[inline(always)]
+    fn evaluation(&self) -> Evaluation {
+        let s = &self.stored;
+        Evaluation {
+            signals: Signals {
+                u: s.u,
+                omega: s.omega,
+                sigma_hat: s.sigma_hat,
+                d_hat: s.d_hat,
+            },
+            z_hat: s.z_hat,
+            z_hat_rate: s.z_hat_rate,
+            predictor: [s.p0, s.p1, s.p2, s.p3],
+            period: s.period,
+            integrand: s.integrand,
+        }
     }
     #[inline(always)]
     fn clear(&mut self) {
