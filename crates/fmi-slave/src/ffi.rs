@@ -229,10 +229,21 @@ pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
+/// Whether `addr` is a non-NULL multiple of `align` (a power of two), in one comparison
+/// (the two tests compile to flag arithmetic, five instructions): `addr − align` rotated
+/// right by `log2(align)` is below `usize::MAX >> log2(align)` exactly then. A multiple
+/// `m · align` becomes `m − 1`; NULL becomes that bound; a misaligned address carries its
+/// low bits to the top.
+#[inline(always)]
+pub(crate) const fn non_null_aligned(addr: usize, align: usize) -> bool {
+    let k = align.trailing_zeros();
+    addr.wrapping_sub(align).rotate_right(k) < usize::MAX >> k
+}
+
 /// The component behind `c`, if `c` is one of ours.
 #[inline(always)]
 unsafe fn component<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Component<M>> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<Component<M>>() != 0 {
+    if !non_null_aligned(c as usize, std::mem::align_of::<Component<M>>()) {
         return None;
     }
     // SAFETY: non-NULL and aligned; the host promises it came from fmi2Instantiate and
@@ -1471,4 +1482,28 @@ macro_rules! export_fmu {
             unsafe { $crate::ffi::get_string_status::<$model>(c, kind, value) }
         }
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::non_null_aligned;
+
+    #[test]
+    fn non_null_aligned_is_the_two_tests() {
+        let plain = |addr: usize, align: usize| addr != 0 && addr % align == 0;
+        let mut addrs: Vec<usize> = (0..=4200).collect();
+        for top in [usize::MAX, usize::MAX / 2, usize::MAX >> 3, usize::MAX >> 2] {
+            addrs.extend((0..=40).map(|k| top - k));
+            addrs.extend((0..=40).map(|k| (top >> 1).wrapping_add(k)));
+        }
+        for align in [1, 2, 4, 8, 16, 64, 4096] {
+            for &addr in &addrs {
+                assert_eq!(
+                    non_null_aligned(addr, align),
+                    plain(addr, align),
+                    "address {addr:#x}, alignment {align}"
+                );
+            }
+        }
+    }
 }

@@ -6,7 +6,9 @@
 // The safety contract of every function here is the FMI 3.0 standard's, not repeated per item.
 #![allow(clippy::missing_safety_doc)]
 
-use super::ffi::{FmuStates, array, array_mut, c_str, panic_message, slice, slice_mut};
+use super::ffi::{
+    FmuStates, array, array_mut, c_str, non_null_aligned, panic_message, slice, slice_mut,
+};
 use super::fmi3::{Form, Function3, Instance3, Snapshot3, parse_token};
 use super::fmu_state::fnv1a;
 use super::instance::{LOG_CATEGORIES, LogSink, Status};
@@ -128,7 +130,7 @@ impl LogSink for HostLogger3 {
 /// The instance behind `c`, if `c` is one of ours.
 #[inline(always)]
 unsafe fn component<'a, M: Model>(c: Fmi3Instance) -> Option<&'a mut Component3<M>> {
-    if c.is_null() || (c as usize) % std::mem::align_of::<Component3<M>>() != 0 {
+    if !non_null_aligned(c as usize, std::mem::align_of::<Component3<M>>()) {
         return None;
     }
     // SAFETY: non-NULL and aligned; the host promises it came from
