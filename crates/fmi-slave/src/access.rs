@@ -161,11 +161,11 @@ pub(crate) fn open_and_finite(
     call: Call,
     value: f64,
 ) -> Option<&Access> {
-    // `is_finite` as a float test (`v · 0` is ±0 for a finite `v`, NaN for an infinite or
-    // NaN one): no integer masks held in registers through the caller's loop.
+    // `is_finite` as a float test (`|v| <= f64::MAX`, false for NaN and ±∞): no integer
+    // masks held in registers through the caller's loop, one compare and one branch.
     access
         .get(vr as usize)
-        .filter(|a| a.verdicts[call.0] == Verdict::Open && value * 0.0 == 0.0)
+        .filter(|a| a.verdicts[call.0] == Verdict::Open && value.abs() <= f64::MAX)
 }
 
 /// The rules of a Set call at `vr` with `value`, in this order: a known value reference (its

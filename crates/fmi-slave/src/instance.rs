@@ -7,7 +7,7 @@ use super::access::{
     writable,
 };
 use super::fmu_state::Snapshot;
-use super::model::{Log, Model, RestoredTimes, Step};
+use super::model::{Log, Model, RestoredTimes, Step, first_non_finite};
 pub use super::state_machine::{Function, State};
 use super::time;
 use super::variables::{Causality, VarType};
@@ -85,29 +85,6 @@ fn save_values<const N: usize>(saved: &mut [f64], block: &[f64]) {
         (Ok(saved), Ok(block)) => *saved = *block,
         _ => saved.copy_from_slice(block),
     }
-}
-
-/// The position of the first NaN or infinity in `block`. The usual block of four finite
-/// values is one test (`v * 0.0` is 0 for a finite `v` and NaN for NaN and ±∞, so the sum
-/// is 0 exactly when all four are finite); the position is looked for only when it is not.
-/// Summed as `(a, b) + (c, d)` pairs: the block is read in the two halves the model wrote,
-/// not across them (a load across two stores still in flight waits for them).
-#[inline(always)]
-fn first_non_finite(block: &[f64]) -> Option<usize> {
-    if let Ok([a, b, c, d]) = <&[f64; 4]>::try_from(block) {
-        if (a * 0.0 + c * 0.0) + (b * 0.0 + d * 0.0) == 0.0 {
-            return None;
-        }
-    }
-    position_of_non_finite(block)
-}
-
-/// Where [`first_non_finite`] looks once its one test failed (cold, so that the usual
-/// block of finite values falls through).
-#[cold]
-#[inline(never)]
-fn position_of_non_finite(block: &[f64]) -> Option<usize> {
-    block.iter().position(|value| !value.is_finite())
 }
 
 /// From the first to the last of ascending value references (empty if there are none).
@@ -473,8 +450,7 @@ impl<M: Model> Instance<M> {
             // for the save, the calculation and the check: the store's length is read once.
             let values = &mut self.values[..];
             *previous = *values.first_chunk::<4>().expect("four calculated values");
-            self.model.calculate(self.time, values);
-            if let Some(k) = values.first_chunk::<4>().and_then(|b| first_non_finite(b)) {
+            if let Some(k) = self.model.calculate_first_four(self.time, values) {
                 return Err(self.reject_calculation(k));
             }
             self.outputs_stale = false;
@@ -1339,6 +1315,77 @@ mod tests {
             "getters work in Error"
         );
         assert!(y[0].is_finite());
+    }
+
+    /// Four outputs first (the layout the layer saves and checks as one block of four):
+    /// o_j = x · w_j (vr 0 to 3) for the input x (vr 4), with w = (1, 2, 3, 4).
+    struct FourFirst {
+        table: VariableTable,
+    }
+
+    impl Model for FourFirst {
+        fn variables(&self) -> &VariableTable {
+            &self.table
+        }
+        fn configure(&mut self, _values: &[f64], _log: &mut dyn Log) -> Result<(), String> {
+            Ok(())
+        }
+        fn calculate(&mut self, _time: f64, values: &mut [f64]) {
+            let x = values[4];
+            for (j, o) in values[..4].iter_mut().enumerate() {
+                *o = x * (j + 1) as f64;
+            }
+        }
+        fn save_state(&self, _out: &mut Vec<f64>) {}
+        fn restore_state(&mut self, _state: &[f64], _times: RestoredTimes) -> Result<(), String> {
+            Ok(())
+        }
+        fn do_step(
+            &mut self,
+            _step: Step,
+            _values: &[f64],
+            _calculated: bool,
+            _log: &mut dyn Log,
+        ) -> Result<(), String> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn each_of_the_first_four_outputs_is_checked_and_the_last_values_kept() {
+        // x large enough that o_j = x · j overflows from position k on: the message names
+        // the first, and all four keep the values of the last good calculation.
+        for (x, first) in [
+            (f64::MAX / 3.5, 3),
+            (f64::MAX / 2.5, 2),
+            (f64::MAX / 1.5, 1),
+        ] {
+            let mut table = VariableTable::new();
+            for name in ["o1", "o2", "o3", "o4"] {
+                table.push(Variable::output(name, "", vec![4]));
+            }
+            table.push(Variable::input("x", 0.0, ""));
+            let buffer = Buffer::default();
+            let mut i = Instance::new("four", FourFirst { table }, Box::new(buffer.clone()), false);
+            assert!(matches!(i.previous, Previous::FirstFour(_)));
+            i.setup_experiment(None, 0.0, None);
+            i.enter_initialization_mode();
+            assert_eq!(i.exit_initialization_mode(), Status::Ok);
+            let mut y = [0.0; 4];
+            assert_eq!(i.set_real(&[4], &[-0.5]), Status::Ok);
+            assert_eq!(i.get_real(&[0, 1, 2, 3], &mut y), Status::Ok);
+            assert_eq!(y, [-0.5, -1.0, -1.5, -2.0]);
+            assert_eq!(i.set_real(&[4], &[x]), Status::Ok);
+            assert_eq!(i.get_real(&[0, 1, 2, 3], &mut y), Status::Error);
+            let message = buffer.0.lock().unwrap().last().unwrap().clone();
+            let name = ["o1", "o2", "o3", "o4"][first];
+            assert!(
+                message.contains(&format!("{name} (vr {first}) became inf")),
+                "x = {x}: {message}"
+            );
+            assert_eq!(i.get_real(&[0, 1, 2, 3], &mut y), Status::Ok);
+            assert_eq!(y, [-0.5, -1.0, -1.5, -2.0], "x = {x}: the last good values");
+        }
     }
 
     /// Outputs on both sides of an input and a parameter: a = 2x (vr 0), x (vr 1),

@@ -32,6 +32,30 @@ pub trait Log {
     fn info(&mut self, message: &str);
 }
 
+/// The position of the first NaN or infinity in `block`. The usual block of four finite
+/// values is one test: each `|v| <= f64::MAX` (false for NaN and ±∞), the four combined
+/// without branches (two absolute values, two compares and a mask of packed pairs); the
+/// position is looked for only when it fails. The compares' short chain matters: the
+/// check follows the law's last division, and the call cannot finish before it.
+#[inline(always)]
+pub(crate) fn first_non_finite(block: &[f64]) -> Option<usize> {
+    if let Ok([a, b, c, d]) = <&[f64; 4]>::try_from(block) {
+        let max = f64::MAX;
+        if (a.abs() <= max) & (b.abs() <= max) & (c.abs() <= max) & (d.abs() <= max) {
+            return None;
+        }
+    }
+    position_of_non_finite(block)
+}
+
+/// Where [`first_non_finite`] looks once its one test failed (cold, so that the usual
+/// block of finite values falls through).
+#[cold]
+#[inline(never)]
+fn position_of_non_finite(block: &[f64]) -> Option<usize> {
+    block.iter().position(|value| !value.is_finite())
+}
+
 /// A co-simulation model behind the FMI layer. The layer owns the value store
 /// (`values[vr]`, laid out by [`Model::variables`]) and the state machine; the model owns its
 /// internal state.
@@ -48,6 +72,18 @@ pub trait Model: Send {
     /// `calculated` there) but must not change the model's state otherwise. Must not
     /// allocate.
     fn calculate(&mut self, time: f64, values: &mut [f64]);
+
+    /// [`Model::calculate`], then the position of the first of the store's first four
+    /// values that is not finite (the FMI layer's check of a model whose calculated values
+    /// are those four). A model does not implement this; a type that holds several models
+    /// (an enum of them) forwards it to each, so that the check is compiled beside each
+    /// model's calculation and tests the values it left in registers instead of reading
+    /// them back from the store.
+    #[inline(always)]
+    fn calculate_first_four(&mut self, time: f64, values: &mut [f64]) -> Option<usize> {
+        self.calculate(time, values);
+        values.first_chunk::<4>().and_then(|b| first_non_finite(b))
+    }
 
     /// Writes the outputs in Initialization Mode (the InitialUnknowns) into `values`, from the
     /// parameters and inputs in `values` alone (and `time`, the start time): the model is not
@@ -93,3 +129,38 @@ pub struct RestoredTimes {
 
 /// Creates models at `fmi2Instantiate`: checks the GUID against the resources it reads.
 pub type ModelFactory<M> = fn(guid: &str, resources: Option<&Path>) -> Result<M, String>;
+
+#[cfg(test)]
+mod tests {
+    use super::first_non_finite;
+
+    #[test]
+    fn first_non_finite_finds_nan_and_both_infinities_and_passes_every_finite_value() {
+        let finite = [
+            0.0,
+            -0.0,
+            1.0,
+            -f64::MAX,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+        ];
+        let bad = [f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+        for &a in &finite {
+            assert_eq!(first_non_finite(&[a, 1.0, -2.0, a]), None, "{a:e}");
+            for (k, &b) in bad.iter().enumerate() {
+                for position in 0..4 {
+                    let mut block = [a; 4];
+                    block[position] = b;
+                    block[(position + 1 + k) % 4] = bad[(k + 1) % 4];
+                    let first = position.min((position + 1 + k) % 4);
+                    assert_eq!(first_non_finite(&block), Some(first), "{block:?}");
+                }
+            }
+        }
+        // Blocks of other lengths take the general search.
+        assert_eq!(first_non_finite(&[1.0, 2.0, f64::NAN]), Some(2));
+        assert_eq!(first_non_finite(&[1.0; 7]), None);
+    }
+}

@@ -160,6 +160,10 @@ impl Model for AnyModel {
     fn calculate(&mut self, time: f64, values: &mut [f64]) {
         each_model!(self, m => m.calculate(time, values))
     }
+    #[inline(always)]
+    fn calculate_first_four(&mut self, time: f64, values: &mut [f64]) -> Option<usize> {
+        each_model!(self, m => m.calculate_first_four(time, values))
+    }
     fn calculate_initial(&mut self, time: f64, values: &mut [f64]) {
         each_model!(self, m => m.calculate_initial(time, values))
     }

@@ -830,8 +830,14 @@ fn sample_fsmc(
 fn check_sample(evaluation: &Evaluation, ts: f64) -> Result<(), String> {
     let s = &evaluation.signals;
     let next_z_hat = evaluation.z_hat + ts * evaluation.z_hat_rate;
-    // `v * 0.0` is 0 for a finite `v` and NaN otherwise: one test for all four.
-    if (s.omega * 0.0 + s.d_hat * 0.0) + (next_z_hat * 0.0 + s.sigma_hat * 0.0) != 0.0 {
+    // `|v| <= f64::MAX` is false for NaN and ±∞; the four combined without branches, in
+    // packed pairs: a short chain after the law's last division.
+    let max = f64::MAX;
+    let finite = (s.omega.abs() <= max)
+        & (s.d_hat.abs() <= max)
+        & (next_z_hat.abs() <= max)
+        & (s.sigma_hat.abs() <= max);
+    if !finite {
         return Err(not_finite_step(
             [s.omega, s.sigma_hat, s.d_hat, next_z_hat],
             ts,
