@@ -952,13 +952,13 @@ struct StoredEvaluation {
     sigma_hat: f64,
     integrand: f64,
     d_hat: f64,
-    p0: f64,
+    predictor_0: f64,
     u: f64,
-    p1: f64,
+    predictor_1: f64,
     z_hat: f64,
-    p2: f64,
+    predictor_2: f64,
     z_hat_rate: f64,
-    p3: f64,
+    predictor_3: f64,
 }
 
 impl LastEvaluation {
@@ -974,7 +974,7 @@ impl LastEvaluation {
                 },
             z_hat,
             z_hat_rate,
-            predictor: [p0, p1, p2, p3],
+            predictor: [predictor_0, predictor_1, predictor_2, predictor_3],
             period,
             integrand,
         } = evaluation;
@@ -986,10 +986,10 @@ impl LastEvaluation {
         stored.d_hat = d_hat;
         stored.z_hat = z_hat;
         stored.z_hat_rate = z_hat_rate;
-        stored.p0 = p0;
-        stored.p1 = p1;
-        stored.p2 = p2;
-        stored.p3 = p3;
+        stored.predictor_0 = predictor_0;
+        stored.predictor_1 = predictor_1;
+        stored.predictor_2 = predictor_2;
+        stored.predictor_3 = predictor_3;
         stored.period = period;
         stored.integrand = integrand;
         self.current = true;
@@ -1021,7 +1021,7 @@ impl LastEvaluation {
             },
             z_hat: s.z_hat,
             z_hat_rate: s.z_hat_rate,
-            predictor: [s.p0, s.p1, s.p2, s.p3],
+            predictor: [s.predictor_0, s.predictor_1, s.predictor_2, s.predictor_3],
             period: s.period,
             integrand: s.integrand,
         }
